@@ -1,0 +1,52 @@
+#pragma once
+// What solving one table cell produces, and what seeds it.
+//
+// CONTRACT between the planner (common/ocp) and the farm (proto, coordinator,
+// worker, store).  Owner: planner.  The farm serializes these fields; adding a
+// field needs a matching change in proto/ and the SQLite schema.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace trajlut {
+
+enum class CellStatus : int { kConverged = 0, kInfeasible = 1, kFailed = 2 };
+const char* to_string(CellStatus s);
+
+// A previously solved trajectory offered as an initial guess (e.g. a solved
+// neighbouring cell).  Same layout as CellResult's spline fields.
+struct Seed {
+  double T = 0;
+  std::vector<double> coefficients;  // joint-major: coefficients[j * n_ctrl + i]
+};
+
+struct TimeSplit {
+  double wall_s = 0;       // whole solve, all starts
+  double collision_s = 0;  // signed distances and their gradients (incl. waiting for the GPU)
+  double gpu_wait_s = 0;   // part of collision_s spent waiting on the device/batcher
+  double dynamics_s = 0;   // kinematics, base and target propagation, Jacobians
+  double solver_s = 0;     // inside NLopt itself (wall - callbacks)
+};
+
+struct CellResult {
+  CellStatus status = CellStatus::kFailed;
+  std::string reason;        // NLopt return code / why infeasible or failed
+  double cost = 0;
+  double max_violation = 0;  // worst constraint violation of the kept solution (>= 0)
+  double T = 0;              // final time [s]
+  int n_joints = 0;
+  int n_ctrl = 0;                     // free spline control points per joint
+  std::vector<double> coefficients;   // n_joints * n_ctrl, joint-major
+  int n_via = 0;
+  std::vector<double> t_via;          // n_via sample times
+  std::vector<double> q_via;          // n_via * n_joints, via-point-major
+  std::vector<double> base_pose_via;  // n_via * 7: x y z qw qx qy qz (world), empty for fixed base
+  double min_signed_distance = 0;     // over all pairs and via points of the kept solution
+  int iterations = 0;
+  int evaluations = 0;
+  int starts = 0;                     // initial guesses tried
+  int best_start = -1;                // which one was kept (seeds come first)
+  TimeSplit time;
+};
+
+}  // namespace trajlut
