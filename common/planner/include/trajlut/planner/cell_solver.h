@@ -1,0 +1,41 @@
+#pragma once
+// Solving one table cell.
+//
+// CONTRACT between the planner (owner: common/planner) and the worker/CLI.
+// The worker creates one CellSolver per solver thread and calls solve() for
+// each cell it is handed; the CLI's `trajlut solve` does the same once.
+#include <memory>
+#include <vector>
+
+#include "trajlut/common/cell_result.h"
+#include "trajlut/common/scenario.h"
+#include "trajlut/gpu_collision/batch.h"
+
+namespace trajlut::planner {
+
+struct SolverConfig {
+  collision::Backend backend = collision::Backend::kCpu;
+  collision::Precision precision = collision::Precision::kDouble;
+  bool use_seeds = true;     // false: cold starts only (the thesis's serial baseline)
+  int max_starts = -1;       // -1: the scenario's setting
+};
+
+class CellSolver {
+ public:
+  // Throws std::runtime_error (clear message) if the backend cannot be created.
+  CellSolver(std::shared_ptr<const Scenario> scenario, const SolverConfig& config);
+  ~CellSolver();
+  CellSolver(const CellSolver&) = delete;
+  CellSolver& operator=(const CellSolver&) = delete;
+
+  // cell_params: one value per scenario axis, in axis order.
+  // Never throws for a solver failure: that is a CellResult with kFailed and a reason.
+  // Throws std::invalid_argument for a wrong number of parameters.
+  CellResult solve(const std::vector<double>& cell_params, const std::vector<Seed>& seeds);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace trajlut::planner
