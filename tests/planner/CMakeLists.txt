@@ -1,0 +1,7 @@
+# Planner tests: B-spline basis, gradients vs finite differences, solved cells
+# re-checked on a finer grid, determinism.
+add_executable(test_planner
+  test_bspline.cpp
+)
+target_link_libraries(test_planner PRIVATE trajlut::planner GTest::gtest_main)
+gtest_discover_tests(test_planner DISCOVERY_TIMEOUT 60)
