@@ -1,0 +1,88 @@
+#pragma once
+// Helpers shared by the pair functions: scalar constants, branch-free-ish
+// min/max/clamp, the point-point result with its documented tie-break, and
+// the inflation of a "core" result (point, segment, box) by the radii of
+// sphere and capsule.  Everything is TRAJLUT_HD, allocation-free and
+// non-recursive so the same bodies compile for host and CUDA device.
+#include "trajlut/gpu_collision/distance_result.h"
+#include "trajlut/gpu_collision/primitives.h"
+
+namespace trajlut::collision::pairs {
+
+// Own constants instead of std::numeric_limits: its members are host
+// constexpr functions, which device code may only call with
+// --expt-relaxed-constexpr.
+template <class S>
+struct ScalarTraits;
+template <>
+struct ScalarTraits<float> {
+  static constexpr float kEps = 1.1920929e-7f;          // FLT_EPSILON
+  static constexpr float kMinNormal = 1.17549435e-38f;  // FLT_MIN
+};
+template <>
+struct ScalarTraits<double> {
+  static constexpr double kEps = 2.220446049250313e-16;           // DBL_EPSILON
+  static constexpr double kMinNormal = 2.2250738585072014e-308;  // DBL_MIN
+};
+
+template <class S> TRAJLUT_HD S min_s(S a, S b) { return a < b ? a : b; }
+template <class S> TRAJLUT_HD S max_s(S a, S b) { return a > b ? a : b; }
+template <class S> TRAJLUT_HD S abs_s(S a) { return a < S(0) ? -a : a; }
+template <class S> TRAJLUT_HD S clamp_s(S x, S lo, S hi) { return x < lo ? lo : (x > hi ? hi : x); }
+// Sign with sign(0) = +1 (the tie-break used for "which side" questions).
+template <class S> TRAJLUT_HD S sign_pos(S a) { return a < S(0) ? S(-1) : S(1); }
+
+template <class S>
+TRAJLUT_HD Vec3<S> unit_axis(int k) {
+  return {k == 0 ? S(1) : S(0), k == 1 ? S(1) : S(0), k == 2 ? S(1) : S(0)};
+}
+
+// True when v can be normalised with full relative precision: |v|^2 is a
+// normal number (not zero, not denormal), so v / |v| is unit to a few eps.
+template <class S>
+TRAJLUT_HD bool normalizable(Vec3<S> v) {
+  return squared_norm(v) > ScalarTraits<S>::kMinNormal;
+}
+template <class S>
+TRAJLUT_HD Vec3<S> normalized(Vec3<S> v) {
+  return (S(1) / norm(v)) * v;
+}
+
+// A deterministic unit vector perpendicular to v: v x e_k, with e_k the
+// coordinate axis where |v_k| is smallest (ties: lowest k), normalised.  That
+// choice keeps |v x e_k| >= |v| sqrt(2/3), so the normalisation is well
+// conditioned.  Odd in v (perpendicular(-v) = -perpendicular(v)).  For
+// v == 0 it returns +z of the frame v is expressed in.
+template <class S>
+TRAJLUT_HD Vec3<S> perpendicular(Vec3<S> v) {
+  const S ax = abs_s(v.x), ay = abs_s(v.y), az = abs_s(v.z);
+  const int k = (ax <= ay && ax <= az) ? 0 : (ay <= az ? 1 : 2);
+  const Vec3<S> c = cross(v, unit_axis<S>(k));
+  return normalizable(c) ? normalized(c) : Vec3<S>{0, 0, 1};
+}
+
+// Result between point a (on A) and point b (on B): distance |b - a| and
+// n = (b - a) / |b - a|.  When a and b coincide (|b - a|^2 not a normal
+// number) the direction is undefined; n = fallback_n, which the caller
+// chooses and documents (it must be unit).
+template <class S>
+TRAJLUT_HD DistanceResult<S> point_point(Vec3<S> a, Vec3<S> b, Vec3<S> fallback_n) {
+  const Vec3<S> ab = b - a;
+  if (!normalizable(ab)) return {S(0), a, a, fallback_n};
+  const S len = norm(ab);
+  return {len, a, b, (S(1) / len) * ab};
+}
+
+// A core result (between point/segment/box cores) turned into the result of
+// the cores inflated by radius rA around A's core and rB around B's core
+// (sphere = point + ball, capsule = segment + ball).  For convex cores the
+// signed distance of the inflated sets is exactly d_core - rA - rB (the
+// Minkowski difference is inflated by rA + rB, and the signed distance to
+// an offset convex set is the offset signed distance), the normal is the
+// same and the witnesses move along it: p_B - p_A = (d - rA - rB) n holds.
+template <class S>
+TRAJLUT_HD DistanceResult<S> inflate(const DistanceResult<S>& r, S rA, S rB) {
+  return {r.distance - rA - rB, r.p_A_W + rA * r.n_AB_W, r.p_B_W - rB * r.n_AB_W, r.n_AB_W};
+}
+
+}  // namespace trajlut::collision::pairs

@@ -1,0 +1,31 @@
+#pragma once
+// signed_distance(a, b) for every ordered pair of {Sphere, Capsule, Obb, Aabb}
+// (scalar S = float or double), host and device.  One exact function per
+// unordered pair lives in pairs/<a>_<b>.h; the reversed order is that
+// function with the roles swapped (swapped(): witnesses exchanged, normal
+// negated), so (A, B) and (B, A) agree by construction.
+//
+// Result (distance_result.h): distance = separation when apart, minus the
+// penetration depth (length of the shortest separating translation) when
+// overlapping; p_B_W - p_A_W = distance * n_AB_W; n_AB_W unit, from A to B.
+// Never NaN for finite input with radii and half extents >= 0; the
+// tie-breaks of degenerate configurations are documented in each pair file.
+#include "trajlut/gpu_collision/pairs/sphere_capsule.h"
+#include "trajlut/gpu_collision/pairs/sphere_sphere.h"
+
+namespace trajlut::collision {
+
+template <class S>
+TRAJLUT_HD DistanceResult<S> signed_distance(const Sphere<S>& a, const Sphere<S>& b) {
+  return pairs::sphere_sphere(a, b);
+}
+template <class S>
+TRAJLUT_HD DistanceResult<S> signed_distance(const Sphere<S>& a, const Capsule<S>& b) {
+  return pairs::sphere_capsule(a, b);
+}
+template <class S>
+TRAJLUT_HD DistanceResult<S> signed_distance(const Capsule<S>& a, const Sphere<S>& b) {
+  return swapped(pairs::sphere_capsule(b, a));
+}
+
+}  // namespace trajlut::collision
