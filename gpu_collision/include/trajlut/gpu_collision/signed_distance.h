@@ -10,8 +10,16 @@
 // overlapping; p_B_W - p_A_W = distance * n_AB_W; n_AB_W unit, from A to B.
 // Never NaN for finite input with radii and half extents >= 0; the
 // tie-breaks of degenerate configurations are documented in each pair file.
-#include "trajlut/gpu_collision/pairs/sphere_capsule.h"
 #include "trajlut/gpu_collision/pairs/sphere_sphere.h"
+#include "trajlut/gpu_collision/pairs/sphere_capsule.h"
+#include "trajlut/gpu_collision/pairs/sphere_obb.h"
+#include "trajlut/gpu_collision/pairs/sphere_aabb.h"
+#include "trajlut/gpu_collision/pairs/capsule_capsule.h"
+#include "trajlut/gpu_collision/pairs/capsule_obb.h"
+#include "trajlut/gpu_collision/pairs/capsule_aabb.h"
+#include "trajlut/gpu_collision/pairs/obb_obb.h"
+#include "trajlut/gpu_collision/pairs/obb_aabb.h"
+#include "trajlut/gpu_collision/pairs/aabb_aabb.h"
 
 namespace trajlut::collision {
 
@@ -24,8 +32,60 @@ TRAJLUT_HD DistanceResult<S> signed_distance(const Sphere<S>& a, const Capsule<S
   return pairs::sphere_capsule(a, b);
 }
 template <class S>
+TRAJLUT_HD DistanceResult<S> signed_distance(const Sphere<S>& a, const Obb<S>& b) {
+  return pairs::sphere_obb(a, b);
+}
+template <class S>
+TRAJLUT_HD DistanceResult<S> signed_distance(const Sphere<S>& a, const Aabb<S>& b) {
+  return pairs::sphere_aabb(a, b);
+}
+template <class S>
 TRAJLUT_HD DistanceResult<S> signed_distance(const Capsule<S>& a, const Sphere<S>& b) {
   return swapped(pairs::sphere_capsule(b, a));
+}
+template <class S>
+TRAJLUT_HD DistanceResult<S> signed_distance(const Capsule<S>& a, const Capsule<S>& b) {
+  return pairs::capsule_capsule(a, b);
+}
+template <class S>
+TRAJLUT_HD DistanceResult<S> signed_distance(const Capsule<S>& a, const Obb<S>& b) {
+  return pairs::capsule_obb(a, b);
+}
+template <class S>
+TRAJLUT_HD DistanceResult<S> signed_distance(const Capsule<S>& a, const Aabb<S>& b) {
+  return pairs::capsule_aabb(a, b);
+}
+template <class S>
+TRAJLUT_HD DistanceResult<S> signed_distance(const Obb<S>& a, const Sphere<S>& b) {
+  return swapped(pairs::sphere_obb(b, a));
+}
+template <class S>
+TRAJLUT_HD DistanceResult<S> signed_distance(const Obb<S>& a, const Capsule<S>& b) {
+  return swapped(pairs::capsule_obb(b, a));
+}
+template <class S>
+TRAJLUT_HD DistanceResult<S> signed_distance(const Obb<S>& a, const Obb<S>& b) {
+  return pairs::obb_obb(a, b);
+}
+template <class S>
+TRAJLUT_HD DistanceResult<S> signed_distance(const Obb<S>& a, const Aabb<S>& b) {
+  return pairs::obb_aabb(a, b);
+}
+template <class S>
+TRAJLUT_HD DistanceResult<S> signed_distance(const Aabb<S>& a, const Sphere<S>& b) {
+  return swapped(pairs::sphere_aabb(b, a));
+}
+template <class S>
+TRAJLUT_HD DistanceResult<S> signed_distance(const Aabb<S>& a, const Capsule<S>& b) {
+  return swapped(pairs::capsule_aabb(b, a));
+}
+template <class S>
+TRAJLUT_HD DistanceResult<S> signed_distance(const Aabb<S>& a, const Obb<S>& b) {
+  return swapped(pairs::obb_aabb(b, a));
+}
+template <class S>
+TRAJLUT_HD DistanceResult<S> signed_distance(const Aabb<S>& a, const Aabb<S>& b) {
+  return pairs::aabb_aabb(a, b);
 }
 
 }  // namespace trajlut::collision

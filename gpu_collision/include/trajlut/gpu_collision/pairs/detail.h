@@ -18,11 +18,13 @@ template <>
 struct ScalarTraits<float> {
   static constexpr float kEps = 1.1920929e-7f;          // FLT_EPSILON
   static constexpr float kMinNormal = 1.17549435e-38f;  // FLT_MIN
+  static constexpr float kMax = 3.40282347e+38f;        // FLT_MAX
 };
 template <>
 struct ScalarTraits<double> {
   static constexpr double kEps = 2.220446049250313e-16;           // DBL_EPSILON
   static constexpr double kMinNormal = 2.2250738585072014e-308;  // DBL_MIN
+  static constexpr double kMax = 1.7976931348623157e+308;        // DBL_MAX
 };
 
 template <class S> TRAJLUT_HD S min_s(S a, S b) { return a < b ? a : b; }

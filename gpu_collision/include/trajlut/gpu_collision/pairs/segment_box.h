@@ -1,0 +1,74 @@
+#pragma once
+// Segment against box: the core of capsule-box.  Exact in both regimes:
+//  * separated: the closest pair of a segment and a convex polytope is an
+//    endpoint against the box, or the segment against one of the box's 12
+//    edges (a closest point in a face's interior with the segment's interior
+//    needs the segment parallel to that face, and then the distance is also
+//    attained where the segment passes over an edge or at an endpoint);
+//  * intersecting: the Minkowski difference (box swept along the segment) is
+//    a convex polytope whose face normals are the 3 box axes and the 3 cross
+//    products (segment direction x box axis), so SAT over those 6 axes gives
+//    the exact penetration depth (shortest translation).
+// Witness points when intersecting: the box is translated by depth * n
+// (touching), the closest pair of segment and translated box is found as in
+// the separated case, and p_B is that pair's box point moved back.
+#include "trajlut/gpu_collision/pairs/point_box.h"
+#include "trajlut/gpu_collision/pairs/sat.h"
+#include "trajlut/gpu_collision/pairs/segment_segment.h"
+
+namespace trajlut::collision::pairs {
+
+// Closest pair (unsigned: 0 when they intersect) of segment [q0, q1] and the
+// solid box centred at 0 with half extents h, all in the box frame.  a is on
+// the segment, b on the box.
+template <class S>
+TRAJLUT_HD ClosestPair<S> closest_segment_box_local(Vec3<S> q0, Vec3<S> q1, Vec3<S> h) {
+  ClosestPair<S> best{q0, clamp_to_box(q0, h), S(0)};
+  best.dist2 = squared_norm(best.b - best.a);
+  keep_closer(best, q1, clamp_to_box(q1, h));
+  for (int i = 0; i < 12; ++i) {
+    Vec3<S> e0, e1;
+    box_edge(h, i, e0, e1);
+    const ClosestPair<S> cp = closest_segment_segment(q0, q1, e0, e1);
+    if (cp.dist2 < best.dist2) best = cp;
+  }
+  return best;
+}
+
+// Core result of segment [p0, p1] (A) against box (center, R, half) (B).
+// Degenerate cases: a zero-length segment is the point p0 (point_box_core,
+// whose tie-breaks apply); when SAT proves separation but the closest pair
+// rounds to distance 0, or at penetration, n is the SAT axis (ties between
+// axes: box axes x, y, z first, then the cross axes; along one axis, equal
+// centre projections give n = +axis).
+template <class S>
+TRAJLUT_HD DistanceResult<S> segment_box_core(Vec3<S> p0, Vec3<S> p1, Vec3<S> center, const Mat3<S>& R,
+                                              Vec3<S> half) {
+  const Vec3<S> q0 = transpose_mul(R, p0 - center), q1 = transpose_mul(R, p1 - center);
+  const Vec3<S> d = q1 - q0;
+  if (!normalizable(d)) return point_box_core(p0, center, R, half);
+  const Vec3<S> mid = S(0.5) * (q0 + q1);
+  // A is the segment (centre mid, radius |u.d|/2), B the box (centre 0).
+  const auto radius = [&](Vec3<S> u) {
+    return S(0.5) * abs_s(dot(u, d)) + half.x * abs_s(u.x) + half.y * abs_s(u.y) + half.z * abs_s(u.z);
+  };
+  SatBest<S> sat{ScalarTraits<S>::kMax, Vec3<S>{0, 0, 1}};  // replaced by the first axis
+  const Vec3<S> t_AB = -mid;
+  for (int k = 0; k < 3; ++k) sat_consider(sat, unit_axis<S>(k), t_AB, radius);
+  for (int k = 0; k < 3; ++k) sat_consider(sat, cross(d, unit_axis<S>(k)), t_AB, radius);
+
+  if (sat.overlap < S(0)) {
+    const ClosestPair<S> cp = closest_segment_box_local(q0, q1, half);
+    const DistanceResult<S> r = point_point(cp.a, cp.b, sat.n);
+    return {r.distance, center + R * r.p_A_W, center + R * r.p_B_W, R * r.n_AB_W};
+  }
+  const S depth = sat.overlap;
+  // Moving the box by +depth n touches: in the box frame the segment moves by -depth n.
+  const Vec3<S> shift = depth * sat.n;
+  const ClosestPair<S> cp = closest_segment_box_local(q0 - shift, q1 - shift, half);
+  const Vec3<S> p_B = cp.b;           // on the box
+  const Vec3<S> p_A = p_B + shift;    // on the segment, up to rounding
+  return {-depth, center + R * p_A, center + R * p_B, R * sat.n};
+}
+
+}  // namespace trajlut::collision::pairs
