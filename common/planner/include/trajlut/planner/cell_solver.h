@@ -10,6 +10,7 @@
 #include "trajlut/common/cell_result.h"
 #include "trajlut/common/scenario.h"
 #include "trajlut/gpu_collision/batch.h"
+#include "trajlut/planner/trajectory_problem.h"
 
 namespace trajlut::planner {
 
@@ -24,6 +25,10 @@ class CellSolver {
  public:
   // Throws std::runtime_error (clear message) if the backend cannot be created.
   CellSolver(std::shared_ptr<const Scenario> scenario, const SolverConfig& config);
+  // The same with explicit problem options (collision layout, soft-min
+  // sharpness, base integration steps), for tests and benchmarks.
+  CellSolver(std::shared_ptr<const Scenario> scenario, const SolverConfig& config,
+             const ProblemOptions& options);
   ~CellSolver();
   CellSolver(const CellSolver&) = delete;
   CellSolver& operator=(const CellSolver&) = delete;
@@ -31,7 +36,15 @@ class CellSolver {
   // cell_params: one value per scenario axis, in axis order.
   // Never throws for a solver failure: that is a CellResult with kFailed and a reason.
   // Throws std::invalid_argument for a wrong number of parameters.
+  //
+  // Starts: the seeds (when config.use_seeds), then heuristic guesses, max_starts
+  // in all; every start runs to completion and the feasible one of lowest cost
+  // is kept.  CellResult.iterations / evaluations are summed over all starts.
   CellResult solve(const std::vector<double>& cell_params, const std::vector<Seed>& seeds);
+
+  // The problem and collision model behind solve() (for tests and benches).
+  TrajectoryProblem& problem();
+  const ScenarioCollision& collision_model() const;
 
  private:
   struct Impl;

@@ -1,0 +1,152 @@
+#pragma once
+// One table cell as a smooth nonlinear program (SPEC §3).
+//
+// Decision vector x = [P (n_joints * n_ctrl, joint-major), T]:
+//   q_j(s) = sum_i N_i(s) P_{j,i},  s = t / T in [0, 1],  P_{j,0} = P_{j,1} = q0_j
+//   (so q(0) = q0 and qdot(0) = 0), x holds P_{j,2..n_ctrl+1}.
+//   qdot = q'(s) / T, qddot = q''(s) / T^2.
+//
+// Cost  w_acc * T^-3 * sum_j P_j^T G P_j   (= integral |qddot|^2 dt, exact: G is
+//       the Gram matrix of the basis' second derivatives)
+//     + w_att * |log(q_W_Base(T) q_W_Base(0)^-1)|^2   (free-floating base only).
+//
+// Bounds  joint position limits on every free control point (convex hull of
+//         a B-spline: conservative and exact, no constraint rows needed);
+//         T in [T_min, T_max].
+// Inequalities g(x) <= 0:
+//   velocity: |c_i (P_{j,i+1} - P_{j,i})| / vmax_j - T <= 0 for the derivative
+//     spline's control points (again the convex hull: qdot within limits on
+//     all of [0, T], not only at via points); 2 * n_joints * n_ctrl rows.
+//   collision at via points s_k = k / (n_via - 1), k >= 1 (k = 0 is q0 and
+//     the target's initial pose: no variable moves it; the re-check covers
+//     it): margin - d <= 0, one row per (pair, via point) or one row per pair
+//     with a soft-min over its via points (CollisionLayout).  Pairs exempt
+//     after a fraction of T (gripper vs handle) are not enforced there.
+// Equalities h(x) = 0 at s = 1:
+//   p_gripper - p_grasp (3), 1/2 vee(M - M^T) with M = R_gripper R_grasp^T
+//   (= sin(angle) * axis, 3), v_gripper - v_grasp (3).
+//
+// The base of a free-floating robot follows from zero momentum.  The base
+// twist is linear in qdot, so the base path as a function of s does not
+// depend on T: it is integrated in s (H3's integrate_base_with_sensitivity),
+// and d(base)/dT = 0 exactly.
+//
+// Gradients are exact for the discretised problem except where the model
+// itself differences (RobotModel::base_twist_local_derivatives' d/dq).  A
+// collision row's gradient is n . (v_B - v_A) of the witness points as
+// material points of their bodies, chained through the link point
+// Jacobians, the base pose sensitivity and (for the target) t_k = s_k T.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "trajlut/common/scenario.h"
+#include "trajlut/common/target.h"
+#include "trajlut/gpu_collision/batch.h"
+#include "trajlut/planner/bspline.h"
+#include "trajlut/planner/smooth_problem.h"
+
+namespace trajlut::planner {
+
+enum class CollisionLayout {
+  kPerViaPoint,     // one row per enforced (pair, via point)
+  kSoftMinPerPair,  // one row per pair: margin - softmin_k d_k (a lower bound of min_k d_k)
+};
+
+struct ProblemOptions {
+  CollisionLayout layout = CollisionLayout::kSoftMinPerPair;
+  // Soft-min sharpness beta [1/m]: softmin = -1/beta log sum_k exp(-beta d_k)
+  // lies in [min d - log(K)/beta, min d], so the row is conservative by at most
+  // log(K)/beta (5 mm at K = 40, beta = 750).
+  double softmin_beta = 750.0;
+  int base_substeps = 2;  // RK4 steps per via interval for the free-floating base
+};
+
+// Time spent inside evaluate(), by kind (accumulated until reset).
+struct ProblemTimers {
+  double collision_s = 0;   // batch evaluate() + chaining distance gradients
+  double gpu_wait_s = 0;    // part of collision_s inside a CUDA evaluate()
+  double dynamics_s = 0;    // spline, base integration, FK, target, terminal terms
+  void reset() { *this = ProblemTimers{}; }
+};
+
+class TrajectoryProblem final : public SmoothProblem {
+ public:
+  // scenario, collision and evaluator must outlive the problem.  Call
+  // set_target() before evaluate().
+  TrajectoryProblem(const Scenario& scenario, const ScenarioCollision& collision,
+                    collision::BatchEvaluator& evaluator, const ProblemOptions& options);
+  ~TrajectoryProblem() override;
+
+  // The target's motion for the current cell (must cover [0, T_max]).
+  void set_target(const TargetTrajectory* target) { target_ = target; }
+
+  int n_x() const override { return n_x_; }
+  int n_ineq() const override { return n_ineq_; }
+  int n_eq() const override { return 9; }
+  const std::vector<double>& lower_bounds() const override { return lb_; }
+  const std::vector<double>& upper_bounds() const override { return ub_; }
+  const std::vector<double>& ineq_tolerance() const override { return ineq_tol_; }
+  const std::vector<double>& eq_tolerance() const override { return eq_tol_; }
+  std::string ineq_name(int i) const override;
+  std::string eq_name(int i) const override;
+  void evaluate(const double* x, bool with_gradient, Evaluation& out) override;
+
+  // Layout helpers.
+  int n_joints() const { return nj_; }
+  int n_ctrl() const { return nc_; }
+  int n_via() const { return nv_; }
+  const CubicBSplineBasis& basis() const { return basis_; }
+  const std::vector<double>& s_via() const { return s_via_; }
+  int n_velocity_rows() const { return 2 * nj_ * nc_; }
+  int n_collision_rows() const { return n_ineq_ - n_velocity_rows(); }
+  const ProblemOptions& options() const { return options_; }
+
+  // Results of the last evaluate(), for result assembly.
+  const std::vector<Eigen::VectorXd>& q_via() const { return q_; }
+  const std::vector<BasePose>& base_via() const { return base_; }
+  // Smallest signed distance over enforced (pair, via point), k = 0 included.
+  double min_enforced_distance() const { return min_distance_; }
+  // Terminal errors of the last evaluate(): |dp| [m], angle [rad], |dv| [m/s].
+  double terminal_position_error() const { return terminal_position_; }
+  double terminal_angle_error() const { return terminal_angle_; }
+  double terminal_velocity_error() const { return terminal_velocity_; }
+
+  ProblemTimers& timers() { return timers_; }
+
+  // Spline control points of joint j (n_ctrl + 2 values) from x.
+  void control_points(const double* x, int j, double* P) const;
+
+ private:
+  struct Scratch;
+  void evaluate_collision(bool with_gradient, Evaluation& out);
+  void evaluate_terminal(const double* x, bool with_gradient, Evaluation& out);
+
+  const Scenario& sc_;
+  const ScenarioCollision& col_;
+  collision::BatchEvaluator& evaluator_;
+  ProblemOptions options_;
+  const TargetTrajectory* target_ = nullptr;
+  CubicBSplineBasis basis_;
+  int nj_, nc_, np_, nv_, nz_, n_x_, n_ineq_;
+  bool free_base_;
+  std::vector<double> lb_, ub_, ineq_tol_, eq_tol_;
+  std::vector<double> s_via_;
+  // Basis rows at the via points: N_[k * np + i], and first derivatives.
+  std::vector<double> N_, dN_;
+  // Collision rows: per-via layout maps (k, pair) -> row; soft-min maps pair -> row.
+  std::vector<int> row_of_;          // nv * n_pairs, -1 when not enforced
+  std::vector<int> pair_of_row_, via_of_row_;  // per collision row (via = -1 for soft-min)
+  // Per-evaluation results.
+  std::vector<Eigen::VectorXd> q_, qs_;  // q and q' = dq/ds at the via points
+  std::vector<BasePose> base_;
+  std::vector<Eigen::MatrixXd> dbase_;   // 7 x nz per via point
+  double min_distance_ = 0;
+  double terminal_position_ = 0, terminal_angle_ = 0, terminal_velocity_ = 0;
+  std::unique_ptr<Scratch> scratch_;
+  ProblemTimers timers_;
+};
+
+}  // namespace trajlut::planner

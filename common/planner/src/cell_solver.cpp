@@ -1,0 +1,204 @@
+#include "trajlut/planner/cell_solver.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "trajlut/planner/initial_guess.h"
+#include "trajlut/planner/slsqp.h"
+#include "trajlut/planner/trajectory_problem.h"
+
+namespace trajlut::planner {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Index and text of the worst violated row (for the infeasible reason).
+std::string worst_violation(const TrajectoryProblem& problem, const Evaluation& e) {
+  double worst = 0;
+  std::string name = "bounds";
+  for (int r = 0; r < problem.n_ineq(); ++r) {
+    const double v = e.ineq[r] - problem.ineq_tolerance()[r];
+    if (v > worst) {
+      worst = v;
+      name = problem.ineq_name(r) + " = " + std::to_string(e.ineq[r]);
+    }
+  }
+  for (int r = 0; r < problem.n_eq(); ++r) {
+    const double v = std::abs(e.eq[r]) - problem.eq_tolerance()[r];
+    if (v > worst) {
+      worst = v;
+      name = problem.eq_name(r) + " = " + std::to_string(e.eq[r]);
+    }
+  }
+  return name;
+}
+
+}  // namespace
+
+struct CellSolver::Impl {
+  std::shared_ptr<const Scenario> scenario;
+  SolverConfig config;
+  ScenarioCollision collision;
+  std::unique_ptr<collision::BatchEvaluator> evaluator;
+  std::unique_ptr<TrajectoryProblem> problem;
+  Evaluation eval;
+};
+
+CellSolver::CellSolver(std::shared_ptr<const Scenario> scenario, const SolverConfig& config)
+    : CellSolver(std::move(scenario), config, ProblemOptions{}) {}
+
+CellSolver::CellSolver(std::shared_ptr<const Scenario> scenario, const SolverConfig& config,
+                       const ProblemOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  if (!scenario) throw std::invalid_argument("CellSolver: null scenario");
+  impl_->scenario = std::move(scenario);
+  impl_->config = config;
+  impl_->collision = impl_->scenario->collision();
+  impl_->evaluator = collision::make_evaluator(impl_->collision.model, config.backend, config.precision);
+  impl_->problem = std::make_unique<TrajectoryProblem>(*impl_->scenario, impl_->collision,
+                                                       *impl_->evaluator, options);
+  impl_->eval = impl_->problem->make_evaluation();
+}
+
+CellSolver::~CellSolver() = default;
+
+TrajectoryProblem& CellSolver::problem() { return *impl_->problem; }
+const ScenarioCollision& CellSolver::collision_model() const { return impl_->collision; }
+
+CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::vector<Seed>& seeds) {
+  const Scenario& sc = *impl_->scenario;
+  if (cell_params.size() != sc.axes.size()) {
+    throw std::invalid_argument("CellSolver::solve: " + std::to_string(cell_params.size()) +
+                                " parameters given, the scenario has " + std::to_string(sc.axes.size()) +
+                                " axes");
+  }
+  const auto t_start = Clock::now();
+  TrajectoryProblem& problem = *impl_->problem;
+  Evaluation& eval = impl_->eval;
+  problem.timers().reset();
+
+  CellResult result;
+  result.n_joints = problem.n_joints();
+  result.n_ctrl = problem.n_ctrl();
+  result.n_via = problem.n_via();
+  try {
+    const TargetTrajectory target(sc.target, sc.motion, sc.target_initial_state(cell_params), sc.T_max);
+    problem.set_target(&target);
+
+    // Initial guesses: seeds first (when allowed), then heuristics.
+    const int max_starts = impl_->config.max_starts > 0 ? impl_->config.max_starts : sc.solver.starts;
+    std::vector<std::vector<double>> starts;
+    const int n_z = problem.n_joints() * problem.n_ctrl();
+    if (impl_->config.use_seeds) {
+      for (const Seed& s : seeds) {
+        if (static_cast<int>(starts.size()) >= max_starts) break;
+        if (static_cast<int>(s.coefficients.size()) != n_z) {
+          throw std::invalid_argument("CellSolver::solve: seed has " + std::to_string(s.coefficients.size()) +
+                                      " coefficients, expected " + std::to_string(n_z));
+        }
+        std::vector<double> x = s.coefficients;
+        x.push_back(s.T);
+        starts.push_back(std::move(x));
+      }
+    }
+    const int n_heuristic = max_starts - static_cast<int>(starts.size());
+    for (auto& x : heuristic_guesses(sc, target, problem, n_heuristic)) starts.push_back(std::move(x));
+
+    SlsqpSettings settings;
+    settings.max_evaluations = sc.solver.max_evaluations;
+    settings.ftol_rel = sc.solver.ftol_rel;
+    settings.xtol_rel = sc.solver.xtol_rel;
+
+    // Keep the feasible run of lowest cost; without any, the run of smallest
+    // violation (reported infeasible).  Ties keep the earlier start.
+    std::vector<double> best_x;
+    bool best_feasible = false;
+    double best_cost = std::numeric_limits<double>::infinity();
+    double best_violation = std::numeric_limits<double>::infinity();
+    std::string best_reason;
+    int n_errors = 0;
+    std::string last_error;
+    for (size_t s = 0; s < starts.size(); ++s) {
+      const SlsqpRun run = run_slsqp(problem, starts[s], settings);
+      result.evaluations += run.evaluations;
+      result.iterations += run.gradient_evaluations;
+      if (run.solver_error) {
+        ++n_errors;
+        last_error = run.reason;
+        continue;
+      }
+      problem.evaluate(run.x.data(), false, eval);
+      const Tolerances& tol = sc.tolerances;
+      const bool feasible = is_feasible(problem, run.x, eval) && std::isfinite(eval.cost) &&
+                            problem.terminal_position_error() <= tol.position &&
+                            problem.terminal_angle_error() <= tol.orientation &&
+                            problem.terminal_velocity_error() <= tol.velocity;
+      const double violation = max_violation(problem, run.x, eval);
+      const bool better = feasible ? (!best_feasible || eval.cost < best_cost)
+                                   : (!best_feasible && violation < best_violation);
+      if (better) {
+        best_x = run.x;
+        best_feasible = feasible;
+        best_cost = eval.cost;
+        best_violation = violation;
+        best_reason = feasible ? run.reason : run.reason + "; worst: " + worst_violation(problem, eval);
+        result.best_start = static_cast<int>(s);
+      }
+    }
+    result.starts = static_cast<int>(starts.size());
+    if (best_x.empty()) {
+      result.status = CellStatus::kFailed;
+      result.reason = starts.empty() ? "no initial guess" : "every start failed in NLopt: " + last_error;
+    } else {
+      problem.evaluate(best_x.data(), false, eval);
+      result.status = best_feasible ? CellStatus::kConverged : CellStatus::kInfeasible;
+      result.reason = best_reason;
+      if (n_errors > 0) result.reason += "; " + std::to_string(n_errors) + " start(s) failed in NLopt";
+      result.cost = eval.cost;
+      result.max_violation = std::max(0.0, max_violation(problem, best_x, eval));
+      result.T = best_x.back();
+      result.coefficients.assign(best_x.begin(), best_x.end() - 1);
+      result.t_via.resize(problem.n_via());
+      result.q_via.resize(static_cast<size_t>(problem.n_via()) * problem.n_joints());
+      const bool free_base = sc.robot.base_type() == BaseType::kFreeFloating;
+      if (free_base) result.base_pose_via.resize(static_cast<size_t>(problem.n_via()) * 7);
+      for (int k = 0; k < problem.n_via(); ++k) {
+        result.t_via[k] = problem.s_via()[k] * result.T;
+        for (int j = 0; j < problem.n_joints(); ++j) {
+          result.q_via[static_cast<size_t>(k) * problem.n_joints() + j] = problem.q_via()[k][j];
+        }
+        if (free_base) {
+          const BasePose& b = problem.base_via()[k];
+          double* o = &result.base_pose_via[static_cast<size_t>(k) * 7];
+          o[0] = b.p_W.x();
+          o[1] = b.p_W.y();
+          o[2] = b.p_W.z();
+          o[3] = b.q_W_Base.w();
+          o[4] = b.q_W_Base.x();
+          o[5] = b.q_W_Base.y();
+          o[6] = b.q_W_Base.z();
+        }
+      }
+      result.min_signed_distance = problem.min_enforced_distance();
+    }
+  } catch (const std::invalid_argument&) {
+    throw;  // caller's error (parameters, seeds): not a solver result
+  } catch (const std::exception& e) {
+    result.status = CellStatus::kFailed;
+    result.reason = std::string("exception: ") + e.what();
+  }
+  problem.set_target(nullptr);
+  const ProblemTimers& tm = problem.timers();
+  result.time.wall_s = std::chrono::duration<double>(Clock::now() - t_start).count();
+  result.time.collision_s = tm.collision_s;
+  result.time.gpu_wait_s = tm.gpu_wait_s;
+  result.time.dynamics_s = tm.dynamics_s;
+  result.time.solver_s = std::max(0.0, result.time.wall_s - tm.collision_s - tm.dynamics_s);
+  return result;
+}
+
+}  // namespace trajlut::planner

@@ -1,0 +1,567 @@
+#include "trajlut/planner/trajectory_problem.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace trajlut::planner {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+Eigen::Vector3d to_eigen(const collision::Vec3<double>& v) { return {v.x, v.y, v.z}; }
+
+// vee of the antisymmetric part: 1/2 vee(M - M^T).
+Eigen::Vector3d half_vee_antisym(const Eigen::Matrix3d& M) {
+  return 0.5 * Eigen::Vector3d(M(2, 1) - M(1, 2), M(0, 2) - M(2, 0), M(1, 0) - M(0, 1));
+}
+
+// World-frame rotation perturbation of a quaternion: q + dq = exp(dtheta/2) q
+// to first order gives dtheta = 2 vec(dq (x) q^*).
+Eigen::Vector3d rotation_perturbation(const Eigen::Quaterniond& q, const Eigen::Vector4d& dq_wxyz) {
+  const Eigen::Vector3d qv(q.x(), q.y(), q.z());
+  const Eigen::Vector3d dqv = dq_wxyz.tail<3>();
+  return 2.0 * (q.w() * dqv - dq_wxyz[0] * qv - dqv.cross(qv));
+}
+
+}  // namespace
+
+struct TrajectoryProblem::Scratch {
+  explicit Scratch(const RobotModel& model) : data_term(model) {}
+  std::vector<RobotData> data;           // per via point: kinematics at (base_k, q_k)
+  RobotData data_term;                   // base-twist derivatives (overwritten by the model)
+  std::vector<TargetState> target;       // per via point
+  std::vector<collision::Pose<double>> poses;
+  std::vector<collision::DistanceResult<double>> results;
+  Eigen::MatrixXd P;                     // nj x np control points
+  std::vector<double> Ns, dNs, ddNs;     // basis at an arbitrary s (integration callback)
+  std::vector<Eigen::Matrix3Xd> dp_base, dth_base;  // per via: 3 x nz base sensitivities
+  Matrix6Xd J, d_dq, d_dqdot;
+  std::vector<double> row;               // one gradient row (n_x)
+  std::vector<double> pair_dmin, pair_wsum;  // soft-min per pair
+  JointTrajectorySensitivityFn trajectory;
+  std::vector<std::vector<char>> supports;  // supports[i][j]: joint i moves joint j's body
+  Eigen::VectorXd qd, vmax;
+  Matrix3Xd Dq, Dqd;
+  JointTrajectoryFn plain;                  // the same path without sensitivities
+};
+
+TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCollision& collision,
+                                     collision::BatchEvaluator& evaluator,
+                                     const ProblemOptions& options)
+    : sc_(scenario),
+      col_(collision),
+      evaluator_(evaluator),
+      options_(options),
+      basis_(scenario.n_ctrl + 2),
+      nj_(scenario.robot.n_joints()),
+      nc_(scenario.n_ctrl),
+      np_(scenario.n_ctrl + 2),
+      nv_(scenario.n_via),
+      nz_(nj_ * nc_),
+      n_x_(nz_ + 1),
+      free_base_(scenario.robot.base_type() == BaseType::kFreeFloating),
+      scratch_(std::make_unique<Scratch>(scenario.robot)) {
+  if (nv_ < 2) throw std::invalid_argument("TrajectoryProblem: n_via must be >= 2");
+  if (scenario.q0.size() != nj_) throw std::invalid_argument("TrajectoryProblem: q0 size != n_joints");
+  if (options_.softmin_beta <= 0) throw std::invalid_argument("TrajectoryProblem: softmin_beta must be > 0");
+  if (options_.base_substeps < 1) throw std::invalid_argument("TrajectoryProblem: base_substeps must be >= 1");
+
+  // Bounds: joint limits on every free control point, T in [T_min, T_max].
+  const Eigen::VectorXd lo = scenario.robot.lower_limits(), hi = scenario.robot.upper_limits();
+  lb_.resize(n_x_);
+  ub_.resize(n_x_);
+  for (int j = 0; j < nj_; ++j) {
+    for (int i = 0; i < nc_; ++i) {
+      lb_[j * nc_ + i] = lo[j];
+      ub_[j * nc_ + i] = hi[j];
+    }
+  }
+  lb_[nz_] = scenario.T_min;
+  ub_[nz_] = scenario.T_max;
+
+  s_via_.resize(nv_);
+  N_.resize(static_cast<size_t>(nv_) * np_);
+  dN_.resize(static_cast<size_t>(nv_) * np_);
+  std::vector<double> dd(np_);
+  for (int k = 0; k < nv_; ++k) {
+    s_via_[k] = static_cast<double>(k) / (nv_ - 1);
+    basis_.evaluate(s_via_[k], &N_[k * np_], &dN_[k * np_], dd.data());
+  }
+
+  // Collision rows.
+  const int n_pairs = static_cast<int>(col_.model.pairs.size());
+  row_of_.assign(static_cast<size_t>(nv_) * n_pairs, -1);
+  int row = 2 * nj_ * nc_;
+  // Enforced iff t_k <= enforce_until * T, i.e. s_k <= enforce_until; the 1e-12
+  // keeps s = 1 enforced for enforce_until = 1 despite rounding of k / (n - 1).
+  auto enforced = [&](int k, int p) { return s_via_[k] <= col_.enforce_until[p] + 1e-12; };
+  if (options_.layout == CollisionLayout::kPerViaPoint) {
+    for (int k = 1; k < nv_; ++k) {
+      for (int p = 0; p < n_pairs; ++p) {
+        if (!enforced(k, p)) continue;
+        row_of_[k * n_pairs + p] = row++;
+        pair_of_row_.push_back(p);
+        via_of_row_.push_back(k);
+      }
+    }
+  } else {
+    for (int p = 0; p < n_pairs; ++p) {
+      bool any = false;
+      for (int k = 1; k < nv_; ++k) {
+        if (!enforced(k, p)) continue;
+        row_of_[k * n_pairs + p] = row;
+        any = true;
+      }
+      if (any) {
+        pair_of_row_.push_back(p);
+        via_of_row_.push_back(-1);
+        ++row;
+      }
+    }
+  }
+  n_ineq_ = row;
+
+  // Tolerances.  Velocity rows are in seconds (|V|/vmax - T): 1e-9 s is far
+  // below anything physical.  Collision rows: 1e-6 m (a micrometre).  The
+  // terminal equalities: each component within tol / sqrt(3), so the norm is
+  // within the scenario's tolerance (orientation rows are sin(angle) * axis).
+  ineq_tol_.assign(n_ineq_, 1e-9);
+  for (int r = 2 * nj_ * nc_; r < n_ineq_; ++r) ineq_tol_[r] = 1e-6;
+  const double inv_sqrt3 = 1.0 / std::sqrt(3.0);
+  const Tolerances& tol = scenario.tolerances;
+  eq_tol_ = {tol.position * inv_sqrt3, tol.position * inv_sqrt3, tol.position * inv_sqrt3,
+             std::sin(tol.orientation) * inv_sqrt3, std::sin(tol.orientation) * inv_sqrt3,
+             std::sin(tol.orientation) * inv_sqrt3, tol.velocity * inv_sqrt3,
+             tol.velocity * inv_sqrt3, tol.velocity * inv_sqrt3};
+
+  // Scratch, sized once.
+  Scratch& S = *scratch_;
+  S.data.reserve(nv_);
+  for (int k = 0; k < nv_; ++k) S.data.emplace_back(scenario.robot);
+  S.target.resize(nv_);
+  S.poses.resize(static_cast<size_t>(nv_) * col_.model.n_bodies);
+  S.P.resize(nj_, np_);
+  S.Ns.resize(np_);
+  S.dNs.resize(np_);
+  S.ddNs.resize(np_);
+  S.dp_base.assign(nv_, Eigen::Matrix3Xd::Zero(3, nz_));
+  S.dth_base.assign(nv_, Eigen::Matrix3Xd::Zero(3, nz_));
+  S.J.resize(6, nj_);
+  S.d_dq.resize(6, nj_);
+  S.d_dqdot.resize(6, nj_);
+  S.row.assign(n_x_, 0.0);
+  S.qd.resize(nj_);
+  S.vmax = scenario.robot.velocity_limits();
+  S.Dq.resize(3, nj_);
+  S.Dqd.resize(3, nj_);
+  S.pair_dmin.assign(n_pairs, 0.0);
+  S.pair_wsum.assign(n_pairs, 0.0);
+  q_.assign(nv_, Eigen::VectorXd::Zero(nj_));
+  qs_.assign(nv_, Eigen::VectorXd::Zero(nj_));
+  base_.assign(nv_, scenario.base_pose);
+  dbase_.assign(nv_, Eigen::MatrixXd::Zero(7, nz_));
+
+  // Joint ancestry: joint i supports joint j when i's body is j's body or an
+  // ancestor of it.
+  const auto& bodies = scenario.robot.bodies();
+  const auto& joints = scenario.robot.joints();
+  S.supports.assign(nj_, std::vector<char>(nj_, 0));
+  for (int j = 0; j < nj_; ++j) {
+    for (int b = joints[j].body; b >= 0; b = bodies[b].parent) {
+      if (bodies[b].joint >= 0) S.supports[bodies[b].joint][j] = 1;
+    }
+  }
+
+  // The joint path in s for the base integration: q(s), q'(s) and their
+  // derivatives with respect to the free control points.
+  S.trajectory = [this](double s, Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> qs,
+                        Eigen::Ref<Eigen::MatrixXd> dq_dz, Eigen::Ref<Eigen::MatrixXd> dqs_dz) {
+    Scratch& T = *scratch_;
+    basis_.evaluate(s, T.Ns.data(), T.dNs.data(), T.ddNs.data());
+    dq_dz.setZero();
+    dqs_dz.setZero();
+    for (int j = 0; j < nj_; ++j) {
+      double v = 0, d = 0;
+      for (int i = 0; i < np_; ++i) {
+        v += T.Ns[i] * T.P(j, i);
+        d += T.dNs[i] * T.P(j, i);
+      }
+      q[j] = v;
+      qs[j] = d;
+      for (int i = 2; i < np_; ++i) {
+        dq_dz(j, j * nc_ + i - 2) = T.Ns[i];
+        dqs_dz(j, j * nc_ + i - 2) = T.dNs[i];
+      }
+    }
+  };
+  S.plain = [this](double s, Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> qs) {
+    Scratch& T = *scratch_;
+    basis_.evaluate(s, T.Ns.data(), T.dNs.data(), T.ddNs.data());
+    for (int j = 0; j < nj_; ++j) {
+      double v = 0, d = 0;
+      for (int i = 0; i < np_; ++i) {
+        v += T.Ns[i] * T.P(j, i);
+        d += T.dNs[i] * T.P(j, i);
+      }
+      q[j] = v;
+      qs[j] = d;
+    }
+  };
+}
+
+TrajectoryProblem::~TrajectoryProblem() = default;
+
+void TrajectoryProblem::control_points(const double* x, int j, double* P) const {
+  P[0] = P[1] = sc_.q0[j];
+  for (int i = 0; i < nc_; ++i) P[i + 2] = x[j * nc_ + i];
+}
+
+std::string TrajectoryProblem::ineq_name(int r) const {
+  const int nvel = 2 * nj_ * nc_;
+  if (r < nvel) {
+    const int side = r % 2, ji = r / 2;
+    return "velocity " + sc_.robot.joints()[ji / nc_].name + " derivative control point " +
+           std::to_string(ji % nc_ + 1) + (side == 0 ? " upper" : " lower");
+  }
+  const int c = r - nvel;
+  const auto& pr = col_.model.pairs[pair_of_row_[c]];
+  const std::string pair = col_.geometry_names[pr.first] + " vs " + col_.geometry_names[pr.second];
+  return via_of_row_[c] < 0 ? "collision " + pair + " (soft-min over via points)"
+                            : "collision " + pair + " at via " + std::to_string(via_of_row_[c]);
+}
+
+std::string TrajectoryProblem::eq_name(int i) const {
+  static const char* names[9] = {"terminal position x", "terminal position y", "terminal position z",
+                                 "terminal orientation x", "terminal orientation y",
+                                 "terminal orientation z", "terminal velocity x",
+                                 "terminal velocity y", "terminal velocity z"};
+  return names[i];
+}
+
+void TrajectoryProblem::evaluate(const double* x, bool with_gradient, Evaluation& out) {
+  if (!target_) throw std::logic_error("TrajectoryProblem::evaluate: set_target() was not called");
+  const auto t_dyn0 = Clock::now();
+  Scratch& S = *scratch_;
+  const double T = x[nz_];
+  for (int j = 0; j < nj_; ++j) {
+    S.P(j, 0) = S.P(j, 1) = sc_.q0[j];
+    for (int i = 0; i < nc_; ++i) S.P(j, i + 2) = x[j * nc_ + i];
+  }
+  for (int k = 0; k < nv_; ++k) {
+    for (int j = 0; j < nj_; ++j) {
+      double v = 0, d = 0;
+      for (int i = 0; i < np_; ++i) {
+        v += N_[k * np_ + i] * S.P(j, i);
+        d += dN_[k * np_ + i] * S.P(j, i);
+      }
+      q_[k][j] = v;
+      qs_[k][j] = d;
+    }
+  }
+
+  // Base path (in s; see the header), with its sensitivity when asked.
+  if (free_base_) {
+    if (with_gradient) {
+      integrate_base_with_sensitivity(sc_.robot, S.data_term, sc_.base_pose, S.trajectory, nz_, s_via_,
+                                      options_.base_substeps, base_, dbase_);
+      for (int k = 0; k < nv_; ++k) {
+        for (int z = 0; z < nz_; ++z) {
+          S.dp_base[k].col(z) = dbase_[k].block<3, 1>(0, z);
+          S.dth_base[k].col(z) = rotation_perturbation(base_[k].q_W_Base, dbase_[k].block<4, 1>(3, z));
+        }
+      }
+    } else {
+      integrate_base(sc_.robot, S.data_term, sc_.base_pose, S.plain, s_via_, options_.base_substeps, base_);
+    }
+  }
+
+  // Kinematics and target at every via point, then the batch's body poses.
+  const int nb = col_.model.n_bodies;
+  for (int k = 0; k < nv_; ++k) {
+    const Eigen::Isometry3d X_W_Base = base_[k].isometry();
+    sc_.robot.forward_kinematics(X_W_Base, q_[k], S.data[k]);
+    target_->state_at(s_via_[k] * T, S.target[k]);
+    sc_.fill_collision_poses(S.data[k], X_W_Base, S.target[k].X_WB(), &S.poses[static_cast<size_t>(k) * nb]);
+  }
+
+  // Cost: joint accelerations (exact) and base attitude.
+  const double w_acc = sc_.weights.joint_acceleration;
+  const auto& G = basis_.second_derivative_gram();
+  double acc = 0;
+  if (with_gradient) std::fill(out.cost_grad.begin(), out.cost_grad.end(), 0.0);
+  for (int j = 0; j < nj_; ++j) {
+    for (int a = 0; a < np_; ++a) {
+      double GP = 0;
+      for (int b = 0; b < np_; ++b) GP += G[a * np_ + b] * S.P(j, b);
+      acc += S.P(j, a) * GP;
+      if (with_gradient && a >= 2) out.cost_grad[j * nc_ + a - 2] = 2.0 * w_acc * GP / (T * T * T);
+    }
+  }
+  out.cost = w_acc * acc / (T * T * T);
+  if (with_gradient) out.cost_grad[nz_] = -3.0 * out.cost / T;
+  if (free_base_ && sc_.weights.base_attitude > 0) {
+    const Eigen::Vector3d r =
+        rotation_vector_from_quaternion(base_[nv_ - 1].q_W_Base * sc_.base_pose.q_W_Base.conjugate());
+    out.cost += sc_.weights.base_attitude * r.squaredNorm();
+    // d|r|^2 = 2 r^T J_l^-1(r) dtheta = 2 r^T dtheta (r is an eigenvector of J_l^-1).
+    if (with_gradient) {
+      for (int z = 0; z < nz_; ++z) {
+        out.cost_grad[z] += 2.0 * sc_.weights.base_attitude * r.dot(S.dth_base[nv_ - 1].col(z));
+      }
+    }
+  }
+
+  // Velocity rows (linear).
+  const Eigen::VectorXd& vmax = S.vmax;
+  if (with_gradient) std::fill(out.ineq_jac.begin(), out.ineq_jac.end(), 0.0);
+  for (int j = 0; j < nj_; ++j) {
+    for (int i = 1; i <= nc_; ++i) {
+      const double c = basis_.velocity_factor(i) / vmax[j];
+      const double V = c * (S.P(j, i + 1) - S.P(j, i));
+      const int r = 2 * (j * nc_ + i - 1);
+      out.ineq[r] = V - T;
+      out.ineq[r + 1] = -V - T;
+      if (with_gradient) {
+        double* g0 = &out.ineq_jac[static_cast<size_t>(r) * n_x_];
+        double* g1 = g0 + n_x_;
+        // P_{i+1} is free for i >= 1; P_i is free for i >= 2.
+        g0[j * nc_ + i - 1] += c;
+        g1[j * nc_ + i - 1] -= c;
+        if (i >= 2) {
+          g0[j * nc_ + i - 2] -= c;
+          g1[j * nc_ + i - 2] += c;
+        }
+        g0[nz_] = -1.0;
+        g1[nz_] = -1.0;
+      }
+    }
+  }
+  timers_.dynamics_s += seconds_since(t_dyn0);
+
+  evaluate_collision(with_gradient, out);
+
+  const auto t_term0 = Clock::now();
+  evaluate_terminal(x, with_gradient, out);
+  timers_.dynamics_s += seconds_since(t_term0);
+}
+
+void TrajectoryProblem::evaluate_collision(bool with_gradient, Evaluation& out) {
+  Scratch& S = *scratch_;
+  const auto t0 = Clock::now();
+  evaluator_.evaluate(S.poses, nv_, S.results);
+  const double batch_s = seconds_since(t0);
+  if (evaluator_.backend() == collision::Backend::kCuda) timers_.gpu_wait_s += batch_s;
+
+  const int n_pairs = static_cast<int>(col_.model.pairs.size());
+  const int n_arm = sc_.robot.n_bodies();
+  const double margin = sc_.safety_margin;
+  const int row0 = 2 * nj_ * nc_;
+
+  // Adds weight * d(distance)/dx of pair p at via k to row.
+  auto add_gradient = [&](int k, int p, double weight, double* row) {
+    const auto& r = S.results[static_cast<size_t>(k) * n_pairs + p];
+    const Eigen::Vector3d n = to_eigen(r.n_AB_W);
+    const Eigen::Vector3d p_base = base_[k].p_W;
+    Eigen::Vector3d g_lin = Eigen::Vector3d::Zero(), g_ang = Eigen::Vector3d::Zero();
+    bool base_moves = false;
+    const int geoms[2] = {col_.model.pairs[p].first, col_.model.pairs[p].second};
+    for (int side = 0; side < 2; ++side) {
+      // d(distance) = n . (dp_B - dp_A) for witness points moving with their bodies.
+      const double sign = side == 0 ? -1.0 : 1.0;
+      const Eigen::Vector3d w = to_eigen(side == 0 ? r.p_A_W : r.p_B_W);
+      const int body = col_.model.geometries[geoms[side]].body;
+      if (body < n_arm) {
+        sc_.robot.point_jacobian(body, w, S.data[k], S.J);
+        for (int j = 0; j < nj_; ++j) {
+          const double gj = sign * weight * n.dot(S.J.block<3, 1>(0, j));
+          if (gj == 0.0) continue;
+          for (int i = 2; i < np_; ++i) row[j * nc_ + i - 2] += gj * N_[k * np_ + i];
+        }
+      }
+      if (body < n_arm || body == col_.base_body) {
+        g_lin += sign * n;
+        g_ang += sign * (w - p_base).cross(n);
+        base_moves = true;
+      } else if (body == col_.target_body) {
+        const TargetState& ts = S.target[k];
+        const Eigen::Vector3d v = ts.v_W + ts.w_W.cross(w - ts.p_W);
+        row[nz_] += sign * weight * n.dot(v) * s_via_[k];
+      }
+    }
+    if (free_base_ && base_moves) {
+      // Rigid motion of the whole robot: dp = dp_base + dtheta x (p - p_base).
+      for (int z = 0; z < nz_; ++z) {
+        row[z] += weight * (g_lin.dot(S.dp_base[k].col(z)) + g_ang.dot(S.dth_base[k].col(z)));
+      }
+    }
+  };
+
+  double dmin = std::numeric_limits<double>::infinity();
+  for (int p = 0; p < n_pairs; ++p) dmin = std::min(dmin, S.results[p].distance);  // via 0: always enforced
+  if (options_.layout == CollisionLayout::kPerViaPoint) {
+    for (int k = 1; k < nv_; ++k) {
+      for (int p = 0; p < n_pairs; ++p) {
+        const int r = row_of_[k * n_pairs + p];
+        if (r < 0) continue;
+        const double d = S.results[static_cast<size_t>(k) * n_pairs + p].distance;
+        dmin = std::min(dmin, d);
+        out.ineq[r] = margin - d;
+        if (with_gradient) add_gradient(k, p, -1.0, &out.ineq_jac[static_cast<size_t>(r) * n_x_]);
+      }
+    }
+  } else {
+    // softmin = dmin_p - 1/beta log sum_k exp(-beta (d_k - dmin_p)): shifted by the
+    // pair's own minimum so no exponent is positive (no overflow).
+    const double beta = options_.softmin_beta;
+    for (int c = 0; c < static_cast<int>(pair_of_row_.size()); ++c) {
+      const int p = pair_of_row_[c];
+      const int r = row0 + c;
+      double m = std::numeric_limits<double>::infinity();
+      for (int k = 1; k < nv_; ++k) {
+        if (row_of_[k * n_pairs + p] >= 0) m = std::min(m, S.results[static_cast<size_t>(k) * n_pairs + p].distance);
+      }
+      double sum = 0;
+      for (int k = 1; k < nv_; ++k) {
+        if (row_of_[k * n_pairs + p] >= 0) sum += std::exp(-beta * (S.results[static_cast<size_t>(k) * n_pairs + p].distance - m));
+      }
+      dmin = std::min(dmin, m);
+      out.ineq[r] = margin - (m - std::log(sum) / beta);  // sum >= 1: the minimum's own term
+      if (with_gradient) {
+        double* row = &out.ineq_jac[static_cast<size_t>(r) * n_x_];
+        for (int k = 1; k < nv_; ++k) {
+          if (row_of_[k * n_pairs + p] < 0) continue;
+          const double w = std::exp(-beta * (S.results[static_cast<size_t>(k) * n_pairs + p].distance - m)) / sum;
+          // Weights below 1e-12 change the row by less than 1e-12 of a distance gradient.
+          if (w < 1e-12) continue;
+          add_gradient(k, p, -w, row);
+        }
+      }
+    }
+  }
+  min_distance_ = dmin;
+  timers_.collision_s += seconds_since(t0);
+}
+
+void TrajectoryProblem::evaluate_terminal(const double* x, bool with_gradient, Evaluation& out) {
+  Scratch& S = *scratch_;
+  const double T = x[nz_];
+  const int k = nv_ - 1;
+  const RobotData& data = S.data[k];
+  const Eigen::Isometry3d X_W_E = sc_.robot.frame_pose(sc_.gripper_frame, data);
+  const int body_E = sc_.robot.frames()[sc_.gripper_frame].body;
+  const Eigen::Vector3d p_E = X_W_E.translation();
+  sc_.robot.point_jacobian(body_E, p_E, data, S.J);
+  Eigen::VectorXd& qd = S.qd;
+  qd = qs_[k] / T;
+  const Eigen::Vector3d p_base = base_[k].p_W;
+  const Eigen::Matrix3d R_base = base_[k].q_W_Base.toRotationMatrix();
+  const Eigen::Vector3d r_E = p_E - p_base;
+
+  Eigen::Vector3d v_E = S.J.topRows<3>() * qd;
+  Vector6d nu_local = Vector6d::Zero();
+  if (free_base_) {
+    nu_local = sc_.robot.base_twist_local_derivatives(q_[k], qd, S.data_term, S.d_dq, S.d_dqdot);
+    const Eigen::Vector3d v_b = R_base * nu_local.head<3>(), w_b = R_base * nu_local.tail<3>();
+    v_E += v_b + w_b.cross(r_E);
+  }
+
+  TargetState ts;
+  target_->state_at(T, ts);
+  const Eigen::Vector3d p_G = ts.X_W_G.translation();
+  const Eigen::Matrix3d M = X_W_E.rotation() * ts.X_W_G.rotation().transpose();
+  const Eigen::Vector3d e_p = p_E - p_G, e_R = half_vee_antisym(M), e_v = v_E - ts.v_W_G;
+  for (int i = 0; i < 3; ++i) {
+    out.eq[i] = e_p[i];
+    out.eq[3 + i] = e_R[i];
+    out.eq[6 + i] = e_v[i];
+  }
+  terminal_position_ = e_p.norm();
+  terminal_velocity_ = e_v.norm();
+  terminal_angle_ = std::atan2(e_R.norm(), 0.5 * (M.trace() - 1.0));  // in [0, pi], no division
+  if (!with_gradient) return;
+
+  // Orientation rows: de = L_E w_E + L_G w_G for angular perturbations of the
+  // gripper (dM = [w_E] M) and the grasp frame (dM = -M [w_G]); linear in w,
+  // so the columns are exact.
+  Eigen::Matrix3d L_E, L_G;
+  for (int c = 0; c < 3; ++c) {
+    const Eigen::Matrix3d W = skew(Eigen::Vector3d::Unit(c));
+    L_E.col(c) = half_vee_antisym(W * M);
+    L_G.col(c) = half_vee_antisym(-M * W);
+  }
+
+  // Velocity rows: derivatives of v_E with respect to q and qdot.
+  Matrix3Xd& Dq = S.Dq;
+  Matrix3Xd& Dqd = S.Dqd;
+  Dq.setZero();
+  Dqd = S.J.topRows<3>();
+  const auto& joints = sc_.robot.joints();
+  for (int i = 0; i < nj_; ++i) {
+    // d(J_v qdot)/dq_i for a tree of revolute/prismatic joints: joint i turning
+    // rotates J_vj (i supports j), or moves the point that joint j's column
+    // measures (j supports i): z_j x J_vi.
+    for (int j = 0; j < nj_; ++j) {
+      if (qd[j] == 0.0) continue;
+      const Eigen::Vector3d Jvj = S.J.block<3, 1>(0, j), Jvi = S.J.block<3, 1>(0, i);
+      if (S.supports[i][j]) {
+        if (joints[i].type == JointType::kRevolute) Dq.col(i) += qd[j] * data.axis_W.col(i).cross(Jvj);
+      } else if (S.supports[j][i]) {
+        if (joints[j].type == JointType::kRevolute) Dq.col(i) += qd[j] * data.axis_W.col(j).cross(Jvi);
+      }
+    }
+  }
+  if (free_base_) {
+    const Eigen::Vector3d w_b = R_base * nu_local.tail<3>();
+    for (int i = 0; i < nj_; ++i) {
+      Dq.col(i) += R_base * S.d_dq.block<3, 1>(0, i) + (R_base * S.d_dq.block<3, 1>(3, i)).cross(r_E) +
+                   w_b.cross(S.J.block<3, 1>(0, i));
+      Dqd.col(i) += R_base * S.d_dqdot.block<3, 1>(0, i) + (R_base * S.d_dqdot.block<3, 1>(3, i)).cross(r_E);
+    }
+  }
+
+  std::fill(out.eq_jac.begin(), out.eq_jac.end(), 0.0);
+  auto jac = [&](int row, int col) -> double& { return out.eq_jac[static_cast<size_t>(row) * n_x_ + col]; };
+  for (int j = 0; j < nj_; ++j) {
+    const Eigen::Vector3d Jv = S.J.block<3, 1>(0, j), Jw = S.J.block<3, 1>(3, j);
+    const Eigen::Vector3d dR = L_E * Jw;
+    for (int i = 2; i < np_; ++i) {
+      const int z = j * nc_ + i - 2;
+      const double Nq = N_[k * np_ + i], Nd = dN_[k * np_ + i] / T;
+      for (int c = 0; c < 3; ++c) {
+        jac(c, z) += Jv[c] * Nq;
+        jac(3 + c, z) += dR[c] * Nq;
+        jac(6 + c, z) += Dq(c, j) * Nq + Dqd(c, j) * Nd;
+      }
+    }
+  }
+  if (free_base_) {
+    // Whole robot moved rigidly by (dp_base, dtheta): p_E moves by
+    // dp + dtheta x r_E, the gripper turns by dtheta, v_E turns by dtheta.
+    const Eigen::Matrix3d Dth_p = -skew(r_E), Dth_v = -skew(v_E);
+    for (int z = 0; z < nz_; ++z) {
+      const Eigen::Vector3d dp = S.dp_base[k].col(z), dth = S.dth_base[k].col(z);
+      const Eigen::Vector3d gp = dp + Dth_p * dth, gR = L_E * dth, gv = Dth_v * dth;
+      for (int c = 0; c < 3; ++c) {
+        jac(c, z) += gp[c];
+        jac(3 + c, z) += gR[c];
+        jac(6 + c, z) += gv[c];
+      }
+    }
+  }
+  // T: the grasp frame moves (v_G, w), its velocity changes (a_G), and
+  // qdot = q'/T scales.
+  const Eigen::Vector3d gT_p = -ts.v_W_G, gT_R = L_G * ts.w_W, gT_v = -ts.a_W_G - Dqd * qd / T;
+  for (int c = 0; c < 3; ++c) {
+    jac(c, nz_) = gT_p[c];
+    jac(3 + c, nz_) = gT_R[c];
+    jac(6 + c, nz_) = gT_v[c];
+  }
+}
+
+}  // namespace trajlut::planner
