@@ -1,5 +1,31 @@
-# trajlut::gpu_collision — signed distance between sphere, capsule, OBB, AABB.
-# Device math headers (include/.../pairs/) are shared by the CPU batch path and the kernels.
-add_library(trajlut_gpu_collision INTERFACE)
+# trajlut::gpu_collision — signed distance between sphere, capsule, OBB, AABB,
+# batched.  Device math headers (include/.../pairs/, signed_distance.h) are
+# shared by the CPU batch path and the kernels; src/ holds the batch layers:
+# CPU path and host API (C++), and with CUDA the kernels + launchers (.cu) and
+# the CUDA evaluator.
+add_library(trajlut_gpu_collision
+  src/model_tables.cpp
+  src/batch_cpu.cpp
+  src/batch.cpp)
 add_library(trajlut::gpu_collision ALIAS trajlut_gpu_collision)
-target_include_directories(trajlut_gpu_collision INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+set_target_properties(trajlut_gpu_collision PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_include_directories(trajlut_gpu_collision
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(trajlut_gpu_collision PUBLIC Threads::Threads)
+
+if(TRAJLUT_HAVE_CUDA)
+  target_sources(trajlut_gpu_collision PRIVATE
+    src/cuda_support.cpp
+    src/batch_cuda.cpp
+    src/flat_float.cu
+    src/flat_double.cu
+    src/trajectory_float.cu
+    src/trajectory_double.cu)
+  target_compile_definitions(trajlut_gpu_collision PUBLIC TRAJLUT_HAVE_CUDA=1)
+  target_link_libraries(trajlut_gpu_collision PUBLIC CUDA::cudart)
+  # numeric_limits<S>::infinity() in the kernels is a host constexpr function;
+  # -lineinfo keeps source lines for profiles at no run-time cost.
+  target_compile_options(trajlut_gpu_collision PRIVATE
+    $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr -lineinfo>)
+endif()

@@ -12,6 +12,7 @@
 // (out[f * n_pairs + k] is pair k at frame f), optionally reduced.
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "trajlut/gpu_collision/distance_result.h"
@@ -37,6 +38,22 @@ struct CollisionModel {
 enum class Backend { kCpu, kCuda };
 enum class Precision { kFloat, kDouble };
 
+// The closest pair of one frame (reduction over all pairs of the model).
+// Tie-break: the lowest pair index among equal distances.  A model without
+// pairs gives distance = +infinity and pair = -1.
+struct FrameMinimum {
+  double distance;
+  int pair;
+};
+
+struct EvaluatorOptions {
+  // CPU backend: worker threads over frame chunks (1 = the calling thread
+  // only, 0 = std::thread::hardware_concurrency()).  Results are bit-identical
+  // for any count: each pair is computed by the same function, no sums cross
+  // threads.  Ignored by the CUDA backend.
+  int cpu_threads = 1;
+};
+
 class BatchEvaluator {
  public:
   virtual ~BatchEvaluator() = default;
@@ -44,15 +61,33 @@ class BatchEvaluator {
   // out: n_frames * n_pairs results (resized by the call, reused across calls).
   virtual void evaluate(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
                         std::vector<DistanceResult<double>>& out) = 0;
+  // Signed distances only (out[f * n_pairs + k]): a tenth of the bytes of
+  // evaluate(), for callers that need no witness points.
+  virtual void evaluate_distances(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+                                  std::vector<double>& out) = 0;
+  // The closest pair per frame (out[f]), reduced on the device.
+  virtual void evaluate_min_per_frame(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+                                      std::vector<FrameMinimum>& out) = 0;
+  virtual int n_pairs() const = 0;
   virtual Backend backend() const = 0;
   virtual Precision precision() const = 0;
   virtual std::string device_name() const = 0;
 };
 
 // Creates the evaluator; kCuda throws a clear std::runtime_error when no GPU
-// is usable (callers decide on fallback explicitly, never silently).
+// is usable (callers decide on fallback explicitly, never silently).  An
+// invalid model (index out of range, negative size, NaN) throws
+// std::invalid_argument; evaluate() throws std::invalid_argument when
+// X_W_bodies.size() != n_frames * n_bodies.  Pose rotations are taken as
+// given (not re-orthonormalized).
+//
+// One evaluator per thread: an evaluator is not thread-safe, but several
+// evaluators (each CUDA one with its own stream and buffers) may run
+// concurrently from different threads.
 std::unique_ptr<BatchEvaluator> make_evaluator(const CollisionModel& model, Backend backend,
                                                Precision precision);
+std::unique_ptr<BatchEvaluator> make_evaluator(const CollisionModel& model, Backend backend,
+                                               Precision precision, const EvaluatorOptions& options);
 // True when a CUDA device is present and this build has the CUDA path.
 bool cuda_available();
 

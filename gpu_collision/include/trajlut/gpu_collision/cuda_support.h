@@ -1,0 +1,132 @@
+#pragma once
+// CUDA plumbing for the collision batch: error checks that throw, device
+// initialization, and RAII device/pinned buffers, streams and events.
+// Only available when TRAJLUT_HAVE_CUDA is defined.
+#include <cuda_runtime_api.h>
+
+#include <cstddef>
+#include <utility>
+
+namespace trajlut::collision::cuda {
+
+// Throws std::runtime_error("FILE:LINE: EXPR: cudaGetErrorString(e)").
+[[noreturn]] void throw_cuda_error(cudaError_t e, const char* expr, const char* file, int line);
+
+#define TRAJLUT_CUDA_CHECK(expr)                                                               \
+  do {                                                                                         \
+    const cudaError_t trajlut_cuda_err_ = (expr);                                              \
+    if (trajlut_cuda_err_ != cudaSuccess)                                                      \
+      ::trajlut::collision::cuda::throw_cuda_error(trajlut_cuda_err_, #expr, __FILE__, __LINE__); \
+  } while (0)
+
+// Number of CUDA devices usable by this process; 0 when the runtime reports
+// none or fails (no driver, no device).  Thread-safe, queried once.
+int usable_device_count();
+// Makes sure the calling thread's current device has a context and returns
+// its index; throws std::runtime_error with the runtime's reason when no
+// device is usable.  Thread-safe (the runtime serializes context creation).
+int init_device();
+// Properties of `device`, cached after the first query (thread-safe).
+const cudaDeviceProp& device_properties(int device);
+
+// Device memory that only grows: reserve(n) keeps the allocation when it is
+// large enough, so buffers are reused across calls.  Move-only.
+template <class T>
+class DeviceBuffer {
+ public:
+  DeviceBuffer() = default;
+  explicit DeviceBuffer(std::size_t n) { reserve(n); }
+  DeviceBuffer(DeviceBuffer&& o) noexcept : p_(std::exchange(o.p_, nullptr)), cap_(std::exchange(o.cap_, 0)) {}
+  DeviceBuffer& operator=(DeviceBuffer&& o) noexcept {
+    std::swap(p_, o.p_);
+    std::swap(cap_, o.cap_);
+    return *this;
+  }
+  DeviceBuffer(const DeviceBuffer&) = delete;
+  DeviceBuffer& operator=(const DeviceBuffer&) = delete;
+  // Errors on release cannot be reported from a destructor; a failed
+  // cudaFree means the context is already broken.
+  ~DeviceBuffer() { cudaFree(p_); }
+  void reserve(std::size_t n) {
+    if (n <= cap_) return;
+    cudaFree(p_);
+    p_ = nullptr;
+    cap_ = 0;
+    void* p = nullptr;
+    TRAJLUT_CUDA_CHECK(cudaMalloc(&p, n * sizeof(T)));
+    p_ = static_cast<T*>(p);
+    cap_ = n;
+  }
+  T* data() const { return p_; }
+  std::size_t capacity() const { return cap_; }
+
+ private:
+  T* p_ = nullptr;
+  std::size_t cap_ = 0;
+};
+
+// Page-locked host memory (fast, truly asynchronous copies), grow-only.
+template <class T>
+class PinnedBuffer {
+ public:
+  PinnedBuffer() = default;
+  PinnedBuffer(PinnedBuffer&& o) noexcept : p_(std::exchange(o.p_, nullptr)), cap_(std::exchange(o.cap_, 0)) {}
+  PinnedBuffer& operator=(PinnedBuffer&& o) noexcept {
+    std::swap(p_, o.p_);
+    std::swap(cap_, o.cap_);
+    return *this;
+  }
+  PinnedBuffer(const PinnedBuffer&) = delete;
+  PinnedBuffer& operator=(const PinnedBuffer&) = delete;
+  ~PinnedBuffer() { cudaFreeHost(p_); }
+  void reserve(std::size_t n) {
+    if (n <= cap_) return;
+    cudaFreeHost(p_);
+    p_ = nullptr;
+    cap_ = 0;
+    void* p = nullptr;
+    TRAJLUT_CUDA_CHECK(cudaMallocHost(&p, n * sizeof(T)));
+    p_ = static_cast<T*>(p);
+    cap_ = n;
+  }
+  T* data() const { return p_; }
+  std::size_t capacity() const { return cap_; }
+
+ private:
+  T* p_ = nullptr;
+  std::size_t cap_ = 0;
+};
+
+class Stream {
+ public:
+  Stream() { TRAJLUT_CUDA_CHECK(cudaStreamCreateWithFlags(&s_, cudaStreamNonBlocking)); }
+  Stream(const Stream&) = delete;
+  Stream& operator=(const Stream&) = delete;
+  ~Stream() { cudaStreamDestroy(s_); }
+  cudaStream_t get() const { return s_; }
+  void synchronize() const { TRAJLUT_CUDA_CHECK(cudaStreamSynchronize(s_)); }
+
+ private:
+  cudaStream_t s_ = nullptr;
+};
+
+class Event {
+ public:
+  Event() { TRAJLUT_CUDA_CHECK(cudaEventCreate(&e_)); }
+  Event(const Event&) = delete;
+  Event& operator=(const Event&) = delete;
+  ~Event() { cudaEventDestroy(e_); }
+  void record(cudaStream_t s) { TRAJLUT_CUDA_CHECK(cudaEventRecord(e_, s)); }
+  // Milliseconds from `start` to this event (both recorded, this one completed).
+  float elapsed_ms_since(const Event& start) const {
+    TRAJLUT_CUDA_CHECK(cudaEventSynchronize(e_));
+    float ms = 0;
+    TRAJLUT_CUDA_CHECK(cudaEventElapsedTime(&ms, start.e_, e_));
+    return ms;
+  }
+
+ private:
+  cudaEvent_t e_ = nullptr;
+};
+
+}  // namespace trajlut::collision::cuda

@@ -1,0 +1,41 @@
+// Host API entry points: backend choice, and whether a GPU can be used.
+#include <stdexcept>
+
+#include "batch_impl.h"
+#if defined(TRAJLUT_HAVE_CUDA)
+#include "trajlut/gpu_collision/cuda_support.h"
+#endif
+
+namespace trajlut::collision {
+
+bool cuda_available() {
+#if defined(TRAJLUT_HAVE_CUDA)
+  return cuda::usable_device_count() > 0;
+#else
+  return false;
+#endif
+}
+
+std::unique_ptr<BatchEvaluator> make_evaluator(const CollisionModel& model, Backend backend,
+                                               Precision precision) {
+  return make_evaluator(model, backend, precision, EvaluatorOptions{});
+}
+
+std::unique_ptr<BatchEvaluator> make_evaluator(const CollisionModel& model, Backend backend, Precision precision,
+                                               const EvaluatorOptions& options) {
+  switch (backend) {
+    case Backend::kCpu:
+      return make_cpu_evaluator(model, precision, options);
+    case Backend::kCuda:
+#if defined(TRAJLUT_HAVE_CUDA)
+      return make_cuda_evaluator(model, precision);
+#else
+      throw std::runtime_error(
+          "make_evaluator(kCuda): this trajlut build has no CUDA path (configured without nvcc); "
+          "use Backend::kCpu explicitly");
+#endif
+  }
+  throw std::invalid_argument("make_evaluator: unknown backend");
+}
+
+}  // namespace trajlut::collision

@@ -1,0 +1,93 @@
+#pragma once
+// Flat pair-list kernels: one pair per thread, inputs and outputs contiguous.
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <algorithm>
+
+#include "trajlut/gpu_collision/batch_cuda.h"
+
+namespace trajlut::collision::cuda {
+
+namespace kernels {
+
+constexpr int kFlatBlock = 256;
+
+template <class A, class B, bool kFull, class Out>
+__global__ void __launch_bounds__(kFlatBlock) flat_kernel(const A* __restrict__ a, const B* __restrict__ b,
+                                                          std::size_t n, Out* __restrict__ out) {
+  const std::size_t stride = static_cast<std::size_t>(gridDim.x) * blockDim.x;
+  for (std::size_t i = static_cast<std::size_t>(blockIdx.x) * blockDim.x + threadIdx.x; i < n; i += stride) {
+    const auto r = detail::pair_distance(a[i], b[i]);
+    if constexpr (kFull) {
+      out[i] = r;
+    } else {
+      out[i] = r.distance;
+    }
+  }
+}
+
+template <class A, class B, bool kFull, class Out>
+void launch_flat_impl(const A* d_a, const B* d_b, std::size_t n, Out* d_out, cudaStream_t stream) {
+  if constexpr (!detail::kPairAvailable<A, B>) {
+    throw std::runtime_error(std::string("launch_flat: no signed_distance for ") +
+                             detail::shape_name(detail::ShapeOf<A>::value) + "-" +
+                             detail::shape_name(detail::ShapeOf<B>::value) + " in this build");
+  } else {
+    if (n == 0) return;
+    if (d_a == nullptr || d_b == nullptr || d_out == nullptr)
+      throw std::invalid_argument("launch_flat: null device pointer for n > 0 pairs");
+    // One pair per thread up to the grid limit; the grid-stride loop covers the rest.
+    const std::size_t blocks = (n + kFlatBlock - 1) / kFlatBlock;
+    const unsigned grid = static_cast<unsigned>(std::min<std::size_t>(blocks, std::numeric_limits<int>::max()));
+    flat_kernel<A, B, kFull><<<grid, kFlatBlock, 0, stream>>>(d_a, d_b, n, d_out);
+    TRAJLUT_CUDA_CHECK(cudaGetLastError());
+  }
+}
+
+}  // namespace kernels
+
+template <class A, class B>
+void launch_flat(const A* d_a, const B* d_b, std::size_t n, DistanceResult<detail::scalar_t<A>>* d_out,
+                 cudaStream_t stream) {
+  kernels::launch_flat_impl<A, B, true>(d_a, d_b, n, d_out, stream);
+}
+
+template <class A, class B>
+void launch_flat_distance(const A* d_a, const B* d_b, std::size_t n, detail::scalar_t<A>* d_out,
+                          cudaStream_t stream) {
+  kernels::launch_flat_impl<A, B, false>(d_a, d_b, n, d_out, stream);
+}
+
+template <class A, class B>
+void flat_gpu(const std::vector<A>& a, const std::vector<B>& b,
+              std::vector<DistanceResult<detail::scalar_t<A>>>& out) {
+  if (a.size() != b.size())
+    throw std::invalid_argument("flat_gpu: " + std::to_string(a.size()) + " A primitives but " +
+                                std::to_string(b.size()) + " B primitives");
+  const std::size_t n = a.size();
+  out.resize(n);
+  if (n == 0) return;
+  init_device();
+  const Stream stream;
+  DeviceBuffer<A> d_a(n);
+  DeviceBuffer<B> d_b(n);
+  DeviceBuffer<DistanceResult<detail::scalar_t<A>>> d_out(n);
+  TRAJLUT_CUDA_CHECK(cudaMemcpyAsync(d_a.data(), a.data(), n * sizeof(A), cudaMemcpyHostToDevice, stream.get()));
+  TRAJLUT_CUDA_CHECK(cudaMemcpyAsync(d_b.data(), b.data(), n * sizeof(B), cudaMemcpyHostToDevice, stream.get()));
+  launch_flat(d_a.data(), d_b.data(), n, d_out.data(), stream.get());
+  TRAJLUT_CUDA_CHECK(cudaMemcpyAsync(out.data(), d_out.data(), n * sizeof(out[0]), cudaMemcpyDeviceToHost,
+                                     stream.get()));
+  stream.synchronize();
+}
+
+// Explicit instantiations for one canonical pair type.
+#define TRAJLUT_INSTANTIATE_FLAT(A, B)                                                                        \
+  template void launch_flat<A, B>(const A*, const B*, std::size_t, DistanceResult<detail::scalar_t<A>>*,      \
+                                  cudaStream_t);                                                              \
+  template void launch_flat_distance<A, B>(const A*, const B*, std::size_t, detail::scalar_t<A>*, cudaStream_t); \
+  template void flat_gpu<A, B>(const std::vector<A>&, const std::vector<B>&,                                  \
+                               std::vector<DistanceResult<detail::scalar_t<A>>>&);
+
+}  // namespace trajlut::collision::cuda

@@ -1,0 +1,219 @@
+#pragma once
+// Trajectory-layout kernels: a block takes a run of consecutive frames, reads
+// their body poses once into shared memory, places the pair group's geometries
+// in W there, and computes every pair of the group for those frames.
+#include <algorithm>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "trajlut/gpu_collision/batch_cuda.h"
+
+namespace trajlut::collision::cuda {
+
+namespace kernels {
+
+constexpr int kTrajBlock = 256;
+constexpr int kWarpsPerBlock = kTrajBlock / 32;
+constexpr int kModeFull = 0;
+constexpr int kModeDistance = 1;
+constexpr int kModeMin = 2;
+// Pairs per block aimed for: enough work per thread (8) to amortize the
+// pose load and geometry placement of the block's frames.
+constexpr int kPairsPerBlock = 8 * kTrajBlock;
+// Shared memory a block uses without opting in to more (CUDA's default limit).
+constexpr std::size_t kDefaultSharedBytes = 48 * 1024;
+
+template <class S>
+struct TrajectoryArgs {
+  const Pose<S>* X_W_bodies;
+  int n_frames;
+  int n_bodies;
+  int frames_per_block;
+  const detail::GeometryRecord<S>* geoms_a;
+  int n_a;
+  const detail::GeometryRecord<S>* geoms_b;
+  int n_b;
+  const PairRef* pairs;
+  int n_p;          // pairs in this group
+  int n_pairs;      // pairs in the model (output row length)
+  int group;        // group index (row of the per-group minima)
+};
+
+template <class A, class B>
+std::size_t shared_bytes_per_frame(int n_bodies, int n_a, int n_b) {
+  using S = detail::scalar_t<A>;
+  return n_bodies * sizeof(Pose<S>) + n_a * sizeof(A) + n_b * sizeof(B);
+}
+
+template <class A, class B, int kMode, class Out>
+__global__ void __launch_bounds__(kTrajBlock) trajectory_kernel(const TrajectoryArgs<detail::scalar_t<A>> args,
+                                                                Out* __restrict__ out) {
+  using S = detail::scalar_t<A>;
+  extern __shared__ __align__(16) unsigned char shared_raw[];
+  const int f0 = blockIdx.x * args.frames_per_block;
+  const int nf = min(args.frames_per_block, args.n_frames - f0);
+  Pose<S>* const X_W = reinterpret_cast<Pose<S>*>(shared_raw);
+  A* const placed_a = reinterpret_cast<A*>(X_W + args.frames_per_block * args.n_bodies);
+  B* const placed_b = reinterpret_cast<B*>(placed_a + args.frames_per_block * args.n_a);
+
+  // The frames' poses are contiguous in global memory: copy them scalar by
+  // scalar so consecutive threads read consecutive words.
+  {
+    const S* src = reinterpret_cast<const S*>(args.X_W_bodies + static_cast<std::size_t>(f0) * args.n_bodies);
+    S* dst = reinterpret_cast<S*>(X_W);
+    const int n_scalars = nf * args.n_bodies * static_cast<int>(sizeof(Pose<S>) / sizeof(S));
+    for (int i = threadIdx.x; i < n_scalars; i += blockDim.x) dst[i] = src[i];
+  }
+  __syncthreads();
+  for (int i = threadIdx.x; i < nf * args.n_a; i += blockDim.x) {
+    const int f = i / args.n_a;
+    const detail::GeometryRecord<S>& g = args.geoms_a[i - f * args.n_a];
+    placed_a[i] = detail::place<A>(g, X_W[f * args.n_bodies + g.body]);
+  }
+  for (int i = threadIdx.x; i < nf * args.n_b; i += blockDim.x) {
+    const int f = i / args.n_b;
+    const detail::GeometryRecord<S>& g = args.geoms_b[i - f * args.n_b];
+    placed_b[i] = detail::place<B>(g, X_W[f * args.n_bodies + g.body]);
+  }
+  __syncthreads();
+
+  if constexpr (kMode == kModeMin) {
+    // One warp per frame: lanes stride over the group's pairs, then a
+    // shuffle reduction in the order of detail::better (deterministic).
+    const int lane = threadIdx.x % 32;
+    for (int f = threadIdx.x / 32; f < nf; f += blockDim.x / 32) {
+      S best = std::numeric_limits<S>::infinity();
+      int best_pair = std::numeric_limits<int>::max();
+      for (int k = lane; k < args.n_p; k += 32) {
+        const PairRef p = args.pairs[k];
+        const S d = detail::pair_distance(placed_a[f * args.n_a + p.a], placed_b[f * args.n_b + p.b]).distance;
+        if (detail::better(d, p.pair, best, best_pair)) {
+          best = d;
+          best_pair = p.pair;
+        }
+      }
+      for (int offset = 16; offset > 0; offset /= 2) {
+        const S other = __shfl_down_sync(0xffffffffu, best, offset);
+        const int other_pair = __shfl_down_sync(0xffffffffu, best_pair, offset);
+        if (detail::better(other, other_pair, best, best_pair)) {
+          best = other;
+          best_pair = other_pair;
+        }
+      }
+      if (lane == 0) out[static_cast<std::size_t>(args.group) * args.n_frames + f0 + f] = {best, best_pair};
+    }
+  } else {
+    for (int i = threadIdx.x; i < nf * args.n_p; i += blockDim.x) {
+      const int f = i / args.n_p;
+      const PairRef p = args.pairs[i - f * args.n_p];
+      const DistanceResult<S> r = detail::pair_distance(placed_a[f * args.n_a + p.a], placed_b[f * args.n_b + p.b]);
+      const std::size_t slot = static_cast<std::size_t>(f0 + f) * args.n_pairs + p.pair;
+      if constexpr (kMode == kModeFull) {
+        out[slot] = p.swap ? swapped(r) : r;
+      } else {
+        out[slot] = r.distance;
+      }
+    }
+  }
+}
+
+}  // namespace kernels
+
+template <class S>
+DeviceModel<S>::DeviceModel(const CollisionModel& model) : tables_(build_tables(model)), device_(init_device()) {
+  const std::vector<detail::GeometryRecord<S>> records = geometry_records<S>(model);
+  const auto upload = [](const auto& host, auto& buffer) {
+    buffer.reserve(host.size());
+    TRAJLUT_CUDA_CHECK(cudaMemcpy(buffer.data(), host.data(), host.size() * sizeof(host[0]), cudaMemcpyHostToDevice));
+  };
+  for (const PairGroup& g : tables_.groups) {
+    visit_pair_type<S>(g.type_a, g.type_b, [](auto, auto) {});  // throws for a pair type this build lacks
+    std::vector<detail::GeometryRecord<S>> a, b;
+    for (const int i : g.geoms_a) a.push_back(records[i]);
+    for (const int i : g.geoms_b) b.push_back(records[i]);
+    Group d{g.type_a, g.type_b, static_cast<int>(a.size()), static_cast<int>(b.size()),
+            static_cast<int>(g.pairs.size()), {}, {}, {}};
+    upload(a, d.geoms_a);
+    upload(b, d.geoms_b);
+    upload(g.pairs, d.pairs);
+    groups_.push_back(std::move(d));
+  }
+}
+
+template <class S>
+template <int kMode>
+void DeviceModel<S>::launch(const Pose<S>* d_X_W_bodies, int n_frames, void* d_out, cudaStream_t stream) const {
+  if (n_frames < 0) throw std::invalid_argument("DeviceModel::launch: n_frames < 0");
+  if (n_frames == 0 || groups_.empty()) return;
+  if (d_X_W_bodies == nullptr || d_out == nullptr)
+    throw std::invalid_argument("DeviceModel::launch: null device pointer");
+  TRAJLUT_CUDA_CHECK(cudaSetDevice(device_));
+  const cudaDeviceProp& props = device_properties(device_);
+  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
+    const Group& g = groups_[gi];
+    visit_pair_type<S>(g.type_a, g.type_b, [&](auto pa, auto pb) {
+      using A = decltype(pa);
+      using B = decltype(pb);
+      using Out = std::conditional_t<kMode == kernels::kModeFull, DistanceResult<S>,
+                                     std::conditional_t<kMode == kernels::kModeDistance, S, detail::MinCandidate<S>>>;
+      const std::size_t per_frame = kernels::shared_bytes_per_frame<A, B>(tables_.n_bodies, g.n_a, g.n_b);
+      const std::size_t max_shared = props.sharedMemPerBlockOptin;
+      if (per_frame > max_shared)
+        throw std::runtime_error("DeviceModel: one frame of a " + std::string(detail::shape_name(g.type_a)) + "-" +
+                                 detail::shape_name(g.type_b) + " group needs " + std::to_string(per_frame) +
+                                 " bytes of shared memory, the device allows " + std::to_string(max_shared) +
+                                 " per block (too many bodies or geometries)");
+      // Frames per block: enough pairs per block (kMin: a frame per warp),
+      // enough blocks to fill every SM twice, within the default shared
+      // memory when a frame fits it.
+      int fpb = (kernels::kPairsPerBlock + g.n_p - 1) / g.n_p;
+      if (kMode == kernels::kModeMin) fpb = std::max(fpb, kernels::kWarpsPerBlock);
+      fpb = std::min(fpb, std::max(1, n_frames / (2 * props.multiProcessorCount)));
+      const std::size_t budget = std::max(kernels::kDefaultSharedBytes, per_frame);
+      fpb = std::max(1, std::min(fpb, static_cast<int>(budget / per_frame)));
+      const std::size_t shared = per_frame * fpb;
+      const auto kernel = kernels::trajectory_kernel<A, B, kMode, Out>;
+      if (shared > kernels::kDefaultSharedBytes)
+        TRAJLUT_CUDA_CHECK(
+            cudaFuncSetAttribute(kernel, cudaFuncAttributeMaxDynamicSharedMemorySize, static_cast<int>(shared)));
+      const kernels::TrajectoryArgs<S> args{d_X_W_bodies,   n_frames,           tables_.n_bodies,
+                                            fpb,            g.geoms_a.data(),   g.n_a,
+                                            g.geoms_b.data(), g.n_b,            g.pairs.data(),
+                                            g.n_p,          tables_.n_pairs,    static_cast<int>(gi)};
+      const unsigned grid = static_cast<unsigned>((n_frames + fpb - 1) / fpb);
+      kernel<<<grid, kernels::kTrajBlock, shared, stream>>>(args, static_cast<Out*>(d_out));
+      TRAJLUT_CUDA_CHECK(cudaGetLastError());
+    });
+  }
+}
+
+template <class S>
+void DeviceModel<S>::launch_full(const Pose<S>* d_X_W_bodies, int n_frames, DistanceResult<S>* d_out,
+                                 cudaStream_t stream) const {
+  launch<kernels::kModeFull>(d_X_W_bodies, n_frames, d_out, stream);
+}
+template <class S>
+void DeviceModel<S>::launch_distances(const Pose<S>* d_X_W_bodies, int n_frames, S* d_out,
+                                      cudaStream_t stream) const {
+  launch<kernels::kModeDistance>(d_X_W_bodies, n_frames, d_out, stream);
+}
+template <class S>
+void DeviceModel<S>::launch_min_per_frame(const Pose<S>* d_X_W_bodies, int n_frames,
+                                          detail::MinCandidate<S>* d_out, cudaStream_t stream) const {
+  launch<kernels::kModeMin>(d_X_W_bodies, n_frames, d_out, stream);
+}
+
+template <class S>
+void merge_group_minima(const detail::MinCandidate<S>* group_minima, int n_groups, int n_frames,
+                        std::vector<FrameMinimum>& out) {
+  out.assign(n_frames, FrameMinimum{std::numeric_limits<double>::infinity(), -1});
+  for (int g = 0; g < n_groups; ++g)
+    for (int f = 0; f < n_frames; ++f) {
+      const detail::MinCandidate<S>& c = group_minima[static_cast<std::size_t>(g) * n_frames + f];
+      const double d = static_cast<double>(c.distance);
+      if (detail::better(d, c.pair, out[f].distance, out[f].pair)) out[f] = {d, c.pair};
+    }
+}
+
+}  // namespace trajlut::collision::cuda
