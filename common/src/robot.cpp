@@ -1,0 +1,628 @@
+#include "trajlut/common/robot.h"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include <Eigen/Eigenvalues>
+
+#include <urdf_parser/urdf_parser.h>
+
+namespace trajlut {
+namespace {
+
+Eigen::Isometry3d to_isometry(const urdf::Pose& pose) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = Eigen::Vector3d(pose.position.x, pose.position.y, pose.position.z);
+  Eigen::Quaterniond q(pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z);
+  X.linear() = q.normalized().toRotationMatrix();
+  return X;
+}
+
+// Adds `part` (given in the body frame) to `total` (parallel-axis theorem).
+void merge_inertia(RigidInertia& total, const RigidInertia& part) {
+  const double m = total.mass + part.mass;
+  if (m <= 0) return;  // both massless: nothing to merge, and no division by zero
+  const Eigen::Vector3d c = (total.mass * total.p_B_com + part.mass * part.p_B_com) / m;
+  auto shifted = [&c](const RigidInertia& r) -> Eigen::Matrix3d {
+    const Eigen::Vector3d d = r.p_B_com - c;
+    return r.I_com + r.mass * (d.squaredNorm() * Eigen::Matrix3d::Identity() - d * d.transpose());
+  };
+  const Eigen::Matrix3d I = shifted(total) + shifted(part);
+  total.mass = m;
+  total.p_B_com = c;
+  total.I_com = I;
+}
+
+// The motion of a movable joint: X_J_C(q).
+Eigen::Isometry3d joint_motion(const RobotJoint& joint, double q) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  if (joint.type == JointType::kRevolute) {
+    X.linear() = Eigen::AngleAxisd(q, joint.axis_J).toRotationMatrix();
+  } else {
+    X.translation() = q * joint.axis_J;
+  }
+  return X;
+}
+
+struct Builder {
+  std::string source;
+  std::vector<RobotBody> bodies;
+  std::vector<RobotJoint> joints;
+  std::vector<RobotFrame> frames;
+
+  [[noreturn]] void fail(const std::string& what) const { throw RobotModelError(source + ": " + what); }
+
+  void add_link(const urdf::Link& link, int body, const Eigen::Isometry3d& X_B_L) {
+    frames.push_back({link.name, body, X_B_L});
+    RobotBody& b = bodies[body];
+    b.links.push_back(link.name);
+    const int link_slot = static_cast<int>(b.links.size()) - 1;
+    if (link.inertial) {
+      const urdf::Inertial& in = *link.inertial;
+      if (!(in.mass >= 0) || !std::isfinite(in.mass))
+        fail("link '" + link.name + "': inertial mass must be >= 0 (got " + std::to_string(in.mass) + ")");
+      Eigen::Matrix3d I_I;
+      I_I << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
+      if (!I_I.allFinite()) fail("link '" + link.name + "': inertia is not finite");
+      // Physically valid inertia: positive semi-definite (a point mass has I = 0).
+      // -1e-12 kg m^2 absorbs the rounding of printed URDF values.
+      const double min_eig = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(I_I).eigenvalues().minCoeff();
+      if (min_eig < -1e-12)
+        fail("link '" + link.name + "': inertia is not positive semi-definite (smallest eigenvalue " +
+             std::to_string(min_eig) + ")");
+      const Eigen::Isometry3d X_B_I = X_B_L * to_isometry(in.origin);
+      RigidInertia part;
+      part.mass = in.mass;
+      part.p_B_com = X_B_I.translation();
+      part.I_com = X_B_I.linear() * I_I * X_B_I.linear().transpose();
+      merge_inertia(b.inertia, part);
+    }
+    for (std::size_t k = 0; k < link.collision_array.size(); ++k) {
+      const urdf::Collision& col = *link.collision_array[k];
+      if (!col.geometry) fail("link '" + link.name + "': collision without geometry");
+      CollisionShape s;
+      s.name = col.name.empty() ? link.name + "#" + std::to_string(k) : col.name;
+      s.X_B_G = X_B_L * to_isometry(col.origin);
+      switch (col.geometry->type) {
+        case urdf::Geometry::SPHERE: {
+          const auto& g = static_cast<const urdf::Sphere&>(*col.geometry);
+          s.type = collision::ShapeType::kSphere;
+          s.radius = g.radius;
+          break;
+        }
+        case urdf::Geometry::BOX: {
+          const auto& g = static_cast<const urdf::Box&>(*col.geometry);
+          s.type = collision::ShapeType::kObb;
+          s.half = 0.5 * Eigen::Vector3d(g.dim.x, g.dim.y, g.dim.z);
+          break;
+        }
+        case urdf::Geometry::CYLINDER: {
+          const auto& g = static_cast<const urdf::Cylinder&>(*col.geometry);
+          s.type = collision::ShapeType::kCapsule;
+          s.radius = g.radius;
+          s.half_length = 0.5 * g.length;
+          // Named "capsule...": the capsule itself.  Otherwise the capsule
+          // enclosing the cylinder (same radius and segment; caps overhang by r).
+          s.exact = col.name.rfind("capsule", 0) == 0;
+          break;
+        }
+        default:
+          fail("link '" + link.name + "': collision '" + s.name +
+               "' is a mesh; only sphere, box and cylinder (capsule) are supported");
+      }
+      if (!(s.radius >= 0) || !(s.half_length >= 0) || !(s.half.minCoeff() >= 0) ||
+          !std::isfinite(s.radius + s.half_length + s.half.sum()))
+        fail("link '" + link.name + "': collision '" + s.name + "' has a negative or non-finite size");
+      for (const auto& other : b.shapes)
+        if (other.name == s.name) fail("link '" + link.name + "': duplicate collision name '" + s.name + "' in body '" + b.name + "'");
+      b.shapes.push_back(s);
+      b.link_of_shape.push_back(link_slot);
+    }
+  }
+
+  void visit(const urdf::Link& link, int body, const Eigen::Isometry3d& X_B_L) {
+    add_link(link, body, X_B_L);
+    for (std::size_t c = 0; c < link.child_joints.size(); ++c) {
+      const urdf::Joint& j = *link.child_joints[c];
+      const urdf::Link& child = *link.child_links[c];
+      if (child.name != j.child_link_name) fail("internal: urdfdom child order mismatch at joint '" + j.name + "'");
+      const Eigen::Isometry3d X_B_J = X_B_L * to_isometry(j.parent_to_joint_origin_transform);
+      switch (j.type) {
+        case urdf::Joint::FIXED:
+          visit(child, body, X_B_J);
+          break;
+        case urdf::Joint::REVOLUTE:
+        case urdf::Joint::PRISMATIC: {
+          RobotJoint rj;
+          rj.name = j.name;
+          rj.type = j.type == urdf::Joint::REVOLUTE ? JointType::kRevolute : JointType::kPrismatic;
+          const Eigen::Vector3d axis(j.axis.x, j.axis.y, j.axis.z);
+          if (!(axis.norm() > 1e-9)) fail("joint '" + j.name + "': axis is zero");
+          rj.axis_J = axis.normalized();
+          if (!j.limits) fail("joint '" + j.name + "': <limit> is required (lower, upper, velocity)");
+          rj.lower = j.limits->lower;
+          rj.upper = j.limits->upper;
+          rj.velocity_limit = j.limits->velocity;
+          if (!(rj.lower <= rj.upper) || !std::isfinite(rj.lower) || !std::isfinite(rj.upper))
+            fail("joint '" + j.name + "': limits need finite lower <= upper");
+          if (!(rj.velocity_limit > 0) || !std::isfinite(rj.velocity_limit))
+            fail("joint '" + j.name + "': velocity limit must be > 0");
+          const int new_body = static_cast<int>(bodies.size());
+          rj.body = new_body;
+          RobotBody nb;
+          nb.name = child.name;
+          nb.parent = body;
+          nb.joint = static_cast<int>(joints.size());
+          nb.X_P_J = X_B_J;
+          bodies.push_back(nb);
+          joints.push_back(rj);
+          visit(child, new_body, Eigen::Isometry3d::Identity());
+          break;
+        }
+        case urdf::Joint::CONTINUOUS:
+          fail("joint '" + j.name + "': continuous joints are not supported (use revolute with limits)");
+        default:
+          fail("joint '" + j.name + "': only revolute, prismatic and fixed joints are supported");
+      }
+    }
+  }
+};
+
+void check_size(const char* what, Eigen::Index got, Eigen::Index want) {
+  if (got != want) {
+    std::ostringstream os;
+    os << what << ": size " << got << ", expected " << want;
+    throw std::invalid_argument(os.str());
+  }
+}
+
+}  // namespace
+
+Eigen::Isometry3d BasePose::isometry() const {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = q_W_Base.normalized().toRotationMatrix();
+  X.translation() = p_W;
+  return X;
+}
+
+BasePose BasePose::from_isometry(const Eigen::Isometry3d& X_W_Base) {
+  BasePose p;
+  p.p_W = X_W_Base.translation();
+  p.q_W_Base = Eigen::Quaterniond(X_W_Base.linear()).normalized();
+  return p;
+}
+
+RobotData::RobotData(const RobotModel& model)
+    : X_W_B(model.n_bodies(), Eigen::Isometry3d::Identity()),
+      axis_W(3, model.n_joints()),
+      p_W_J(3, model.n_joints()),
+      H_bm(6, model.n_joints()),
+      H_m(model.n_joints(), model.n_joints()),
+      J_scratch(6, model.n_joints()),
+      d_scratch(6, model.n_joints()),
+      q_scratch(model.n_joints()) {
+  axis_W.setZero();
+  p_W_J.setZero();
+  H_bm.setZero();
+  H_m.setZero();
+  J_scratch.setZero();
+  d_scratch.setZero();
+  q_scratch.setZero();
+}
+
+RobotModel RobotModel::from_urdf(const std::string& urdf_text, const std::string& source_name,
+                                 const Eigen::Isometry3d& X_Base_Root, BaseModel base) {
+  const urdf::ModelInterfaceSharedPtr urdf_model = urdf::parseURDF(urdf_text);
+  if (!urdf_model) throw RobotModelError(source_name + ": not a valid URDF (urdfdom could not parse it)");
+  const urdf::LinkConstSharedPtr root = urdf_model->getRoot();
+  if (!root) throw RobotModelError(source_name + ": URDF has no root link");
+
+  Builder b;
+  b.source = source_name;
+  RobotBody root_body;
+  root_body.name = root->name;
+  root_body.X_P_J = X_Base_Root;
+  b.bodies.push_back(root_body);
+  b.visit(*root, 0, Eigen::Isometry3d::Identity());
+  if (b.joints.empty()) throw RobotModelError(source_name + ": URDF has no revolute or prismatic joint");
+
+  if (base.type == BaseType::kFreeFloating) {
+    if (!(base.inertia.mass > 0)) throw RobotModelError(source_name + ": free-floating base needs mass > 0");
+    const double min_eig =
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(base.inertia.I_com).eigenvalues().minCoeff();
+    if (!(min_eig > 0))
+      throw RobotModelError(source_name + ": free-floating base inertia must be positive definite");
+  }
+
+  RobotModel m;
+  m.name_ = urdf_model->getName();
+  m.bodies_ = std::move(b.bodies);
+  m.joints_ = std::move(b.joints);
+  m.frames_ = std::move(b.frames);
+  m.base_ = std::move(base);
+  m.supports_.resize(m.bodies_.size());
+  for (std::size_t k = 1; k < m.bodies_.size(); ++k) {
+    m.supports_[k] = m.supports_[m.bodies_[k].parent];
+    m.supports_[k].push_back(m.bodies_[k].joint);
+  }
+  return m;
+}
+
+int RobotModel::body_index(const std::string& name) const {
+  for (int k = 0; k < n_bodies(); ++k)
+    if (bodies_[k].name == name) return k;
+  return -1;
+}
+int RobotModel::joint_index(const std::string& name) const {
+  for (int j = 0; j < n_joints(); ++j)
+    if (joints_[j].name == name) return j;
+  return -1;
+}
+int RobotModel::frame_index(const std::string& name) const {
+  for (std::size_t f = 0; f < frames_.size(); ++f)
+    if (frames_[f].name == name) return static_cast<int>(f);
+  return -1;
+}
+int RobotModel::body_of_link(const std::string& link) const {
+  for (int k = 0; k < n_bodies(); ++k)
+    for (const auto& l : bodies_[k].links)
+      if (l == link) return k;
+  return -1;
+}
+
+int RobotModel::add_frame(const std::string& name, const std::string& parent_frame,
+                          const Eigen::Isometry3d& X_Parent_New) {
+  const int parent = frame_index(parent_frame);
+  if (parent < 0) throw RobotModelError("add_frame '" + name + "': unknown parent frame '" + parent_frame + "'");
+  if (frame_index(name) >= 0) throw RobotModelError("add_frame: frame '" + name + "' already exists");
+  frames_.push_back({name, frames_[parent].body, frames_[parent].X_B_F * X_Parent_New});
+  return static_cast<int>(frames_.size()) - 1;
+}
+
+Eigen::VectorXd RobotModel::lower_limits() const {
+  Eigen::VectorXd v(n_joints());
+  for (int j = 0; j < n_joints(); ++j) v[j] = joints_[j].lower;
+  return v;
+}
+Eigen::VectorXd RobotModel::upper_limits() const {
+  Eigen::VectorXd v(n_joints());
+  for (int j = 0; j < n_joints(); ++j) v[j] = joints_[j].upper;
+  return v;
+}
+Eigen::VectorXd RobotModel::velocity_limits() const {
+  Eigen::VectorXd v(n_joints());
+  for (int j = 0; j < n_joints(); ++j) v[j] = joints_[j].velocity_limit;
+  return v;
+}
+double RobotModel::total_mass() const {
+  double m = base_.inertia.mass;
+  for (const auto& b : bodies_) m += b.inertia.mass;
+  return m;
+}
+
+void RobotModel::forward_kinematics(const Eigen::Isometry3d& X_W_Base,
+                                    const Eigen::Ref<const Eigen::VectorXd>& q, RobotData& data) const {
+  check_size("forward_kinematics q", q.size(), n_joints());
+  check_size("forward_kinematics data", static_cast<Eigen::Index>(data.X_W_B.size()), n_bodies());
+  data.X_W_Base = X_W_Base;
+  data.X_W_B[0] = X_W_Base * bodies_[0].X_P_J;
+  for (int k = 1; k < n_bodies(); ++k) {
+    const RobotBody& b = bodies_[k];
+    const RobotJoint& j = joints_[b.joint];
+    const Eigen::Isometry3d X_W_J = data.X_W_B[b.parent] * b.X_P_J;
+    data.X_W_B[k] = X_W_J * joint_motion(j, q[b.joint]);
+    // Both motions leave the axis fixed in J, so J's axis in W is the child's.
+    data.axis_W.col(b.joint) = X_W_J.linear() * j.axis_J;
+    data.p_W_J.col(b.joint) = X_W_J.translation();
+  }
+}
+
+Eigen::Isometry3d RobotModel::frame_pose(int frame, const RobotData& data) const {
+  if (frame < 0 || frame >= static_cast<int>(frames_.size()))
+    throw std::out_of_range("frame_pose: frame index " + std::to_string(frame));
+  return data.X_W_B[frames_[frame].body] * frames_[frame].X_B_F;
+}
+
+void RobotModel::point_jacobian(int body, const Eigen::Vector3d& p_W, const RobotData& data,
+                                Eigen::Ref<Matrix6Xd> J) const {
+  if (body < 0 || body >= n_bodies()) throw std::out_of_range("point_jacobian: body " + std::to_string(body));
+  check_size("point_jacobian J cols", J.cols(), n_joints());
+  J.setZero();
+  for (const int j : supports_[body]) {
+    const Eigen::Vector3d a = data.axis_W.col(j);
+    if (joints_[j].type == JointType::kRevolute) {
+      J.block<3, 1>(0, j) = a.cross(p_W - data.p_W_J.col(j));
+      J.block<3, 1>(3, j) = a;
+    } else {
+      J.block<3, 1>(0, j) = a;
+    }
+  }
+}
+
+Matrix6d RobotModel::base_point_jacobian(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_W_Base) {
+  Matrix6d A = Matrix6d::Identity();
+  A.block<3, 3>(0, 3) = -skew(p_W - p_W_Base);
+  return A;
+}
+
+void RobotModel::system_inertia(RobotData& data) const {
+  const Eigen::Vector3d p_b = data.X_W_Base.translation();
+  data.H_b.setZero();
+  data.H_bm.setZero();
+  data.H_m.setZero();
+  // Adds one rigid body's contribution to H_b (the part every body has).
+  auto add_rigid = [&data, &p_b](double m, const Eigen::Vector3d& c_W, const Eigen::Matrix3d& I_W) {
+    const Eigen::Matrix3d S = skew(c_W - p_b);
+    data.H_b.block<3, 3>(0, 0) += m * Eigen::Matrix3d::Identity();
+    data.H_b.block<3, 3>(0, 3) -= m * S;
+    data.H_b.block<3, 3>(3, 0) += m * S;
+    data.H_b.block<3, 3>(3, 3) += I_W - m * S * S;
+  };
+  {
+    const Eigen::Matrix3d R = data.X_W_Base.linear();
+    add_rigid(base_.inertia.mass, data.X_W_Base * base_.inertia.p_B_com, R * base_.inertia.I_com * R.transpose());
+  }
+  for (int k = 0; k < n_bodies(); ++k) {
+    const RigidInertia& in = bodies_[k].inertia;
+    if (in.mass <= 0 && in.I_com.isZero(0)) continue;  // massless link: contributes nothing
+    const Eigen::Matrix3d R = data.X_W_B[k].linear();
+    const Eigen::Vector3d c_W = data.X_W_B[k] * in.p_B_com;
+    const Eigen::Matrix3d I_W = R * in.I_com * R.transpose();
+    add_rigid(in.mass, c_W, I_W);
+    if (k == 0) continue;  // the root body is rigid with the base: no joint columns
+    point_jacobian(k, c_W, data, data.J_scratch);
+    const auto Jv = data.J_scratch.topRows<3>();
+    const auto Jw = data.J_scratch.bottomRows<3>();
+    const Eigen::Matrix3d S = skew(c_W - p_b);
+    data.H_bm.topRows<3>().noalias() += in.mass * Jv;
+    data.H_bm.bottomRows<3>().noalias() += in.mass * S * Jv;
+    data.H_bm.bottomRows<3>().noalias() += I_W * Jw;
+    data.H_m.noalias() += in.mass * Jv.transpose() * Jv;
+    data.H_m.noalias() += Jw.transpose() * I_W * Jw;
+  }
+}
+
+Vector6d RobotModel::base_twist_local(const Eigen::Ref<const Eigen::VectorXd>& q,
+                                      const Eigen::Ref<const Eigen::VectorXd>& qdot, RobotData& data) const {
+  check_size("base_twist qdot", qdot.size(), n_joints());
+  if (base_.type == BaseType::kFixed) return Vector6d::Zero();
+  forward_kinematics(Eigen::Isometry3d::Identity(), q, data);
+  system_inertia(data);
+  data.H_b_ldlt.compute(data.H_b);
+  // H_b is positive definite (base mass > 0 and inertia SPD are checked on
+  // load), so the LDLT solve is well posed.
+  Vector6d rhs = -(data.H_bm * qdot);
+  return data.H_b_ldlt.solve(rhs);
+}
+
+Vector6d RobotModel::base_twist(const Eigen::Isometry3d& X_W_Base, const Eigen::Ref<const Eigen::VectorXd>& q,
+                                const Eigen::Ref<const Eigen::VectorXd>& qdot, RobotData& data) const {
+  const Vector6d nu = base_twist_local(q, qdot, data);
+  Vector6d out;
+  out.head<3>() = X_W_Base.linear() * nu.head<3>();
+  out.tail<3>() = X_W_Base.linear() * nu.tail<3>();
+  return out;
+}
+
+Vector6d RobotModel::base_twist_local_derivatives(const Eigen::Ref<const Eigen::VectorXd>& q,
+                                                  const Eigen::Ref<const Eigen::VectorXd>& qdot,
+                                                  RobotData& data, Eigen::Ref<Matrix6Xd> d_dq,
+                                                  Eigen::Ref<Matrix6Xd> d_dqdot) const {
+  check_size("base_twist_local_derivatives q", q.size(), n_joints());
+  check_size("base_twist_local_derivatives d_dq", d_dq.cols(), n_joints());
+  check_size("base_twist_local_derivatives d_dqdot", d_dqdot.cols(), n_joints());
+  if (base_.type == BaseType::kFixed) {
+    d_dq.setZero();
+    d_dqdot.setZero();
+    return Vector6d::Zero();
+  }
+  // Central differences: step 1e-6 rad balances truncation (h^2 ~ 1e-12) and
+  // round-off (eps/h ~ 1e-10) relative errors.
+  constexpr double h = 1e-6;
+  for (int j = 0; j < n_joints(); ++j) {
+    data.q_scratch = q;
+    data.q_scratch[j] = q[j] + h;
+    const Vector6d plus = base_twist_local(data.q_scratch, qdot, data);
+    data.q_scratch[j] = q[j] - h;
+    const Vector6d minus = base_twist_local(data.q_scratch, qdot, data);
+    d_dq.col(j) = (plus - minus) / (2 * h);
+  }
+  // Nominal last, so `data` ends holding the kinematics and inertia at q.
+  const Vector6d nu = base_twist_local(q, qdot, data);
+  d_dqdot = data.H_bm;
+  data.H_b_ldlt.solveInPlace(d_dqdot);
+  d_dqdot = -d_dqdot;
+  return nu;
+}
+
+Vector6d RobotModel::momentum(const Eigen::Isometry3d& X_W_Base, const Vector6d& nu_W,
+                              const Eigen::Ref<const Eigen::VectorXd>& q,
+                              const Eigen::Ref<const Eigen::VectorXd>& qdot, RobotData& data) const {
+  check_size("momentum qdot", qdot.size(), n_joints());
+  forward_kinematics(X_W_Base, q, data);
+  system_inertia(data);
+  // Rows of H_b, H_bm give [P; L about the base origin].
+  Vector6d h = data.H_b * nu_W + data.H_bm * qdot;
+  h.tail<3>() += X_W_Base.translation().cross(h.head<3>());
+  return h;
+}
+
+Eigen::Vector3d RobotModel::center_of_mass(const Eigen::Isometry3d& X_W_Base,
+                                           const Eigen::Ref<const Eigen::VectorXd>& q, RobotData& data) const {
+  forward_kinematics(X_W_Base, q, data);
+  Eigen::Vector3d sum = base_.inertia.mass * (X_W_Base * base_.inertia.p_B_com);
+  double m = base_.inertia.mass;
+  for (int k = 0; k < n_bodies(); ++k) {
+    sum += bodies_[k].inertia.mass * (data.X_W_B[k] * bodies_[k].inertia.p_B_com);
+    m += bodies_[k].inertia.mass;
+  }
+  if (!(m > 0)) throw std::logic_error("center_of_mass: the system has no mass");
+  return sum / m;
+}
+
+namespace {
+
+using Vector7d = Eigen::Matrix<double, 7, 1>;
+
+// q4 = (qw, qx, qy, qz).  q (x) (0, w) = L(w) q4.
+Eigen::Matrix4d quat_rate_matrix(const Eigen::Vector3d& w) {
+  Eigen::Matrix4d L;
+  L << 0, -w.x(), -w.y(), -w.z(),
+       w.x(), 0, w.z(), -w.y(),
+       w.y(), -w.z(), 0, w.x(),
+       w.z(), w.y(), -w.x(), 0;
+  return L;
+}
+
+Eigen::Matrix3d rotation_of(const Eigen::Vector4d& q4) {
+  // The RK4 stages leave the unit sphere by O((h w)^2); the rotation uses the
+  // normalised quaternion (|q4| ~ 1, never near zero).
+  return Eigen::Quaterniond(q4[0], q4[1], q4[2], q4[3]).normalized().toRotationMatrix();
+}
+
+// State (p, q4) and, optionally, its sensitivity S (7 x m).
+struct BaseOde {
+  // d/dt of (p, q4) for base-frame twist nu.
+  static Vector7d rate(const Vector7d& x, const Vector6d& nu) {
+    Vector7d d;
+    const Eigen::Vector4d q4 = x.tail<4>();
+    d.head<3>() = rotation_of(q4) * nu.head<3>();
+    d.tail<4>() = 0.5 * quat_rate_matrix(nu.tail<3>()) * q4;
+    return d;
+  }
+  // d/dt of S = f_x S + f_nu U, U = dnu/dz (6 x m).
+  static Eigen::MatrixXd sens_rate(const Vector7d& x, const Vector6d& nu, const Eigen::MatrixXd& S,
+                                   const Eigen::MatrixXd& U) {
+    const Eigen::Vector4d q4 = x.tail<4>();
+    const double n = q4.norm();
+    const Eigen::Vector4d qh = q4 / n;
+    const double w0 = qh[0];
+    const Eigen::Vector3d u = qh.tail<3>();
+    const Eigen::Vector3d v = nu.head<3>();
+    // d(R(qh) v)/d qh for R v = v + 2 w0 u x v + 2 u x (u x v), valid on the unit sphere
+    // (the projection N below keeps only tangent directions).
+    Eigen::Matrix<double, 3, 4> D;
+    D.col(0) = 2 * u.cross(v);
+    D.rightCols<3>() = -2 * w0 * skew(v) +
+                       2 * (u.dot(v) * Eigen::Matrix3d::Identity() + u * v.transpose() - 2 * v * u.transpose());
+    const Eigen::Matrix4d N = (Eigen::Matrix4d::Identity() - qh * qh.transpose()) / n;
+    Eigen::Matrix<double, 7, 7> fx = Eigen::Matrix<double, 7, 7>::Zero();
+    fx.block<3, 4>(0, 3) = D * N;
+    fx.block<4, 4>(3, 3) = 0.5 * quat_rate_matrix(nu.tail<3>());
+    Eigen::Matrix<double, 7, 6> fu = Eigen::Matrix<double, 7, 6>::Zero();
+    fu.block<3, 3>(0, 0) = rotation_of(q4);
+    // d(L(w) q4)/dw = [-qv^T; qw I + [qv]x] (unnormalised q4, as in rate()).
+    fu.block<1, 3>(3, 3) = -0.5 * q4.tail<3>().transpose();
+    fu.block<3, 3>(4, 3) = 0.5 * (q4[0] * Eigen::Matrix3d::Identity() + skew(q4.tail<3>()));
+    return fx * S + fu * U;
+  }
+};
+
+// Twist provider: nu at t and (if U != nullptr) dnu/dz.
+using TwistAt = std::function<Vector6d(double t, Eigen::MatrixXd* U)>;
+
+void integrate_core(const BasePose& initial, const TwistAt& twist_at, int m, const std::vector<double>& t_via,
+                    int substeps, std::vector<BasePose>& out, std::vector<Eigen::MatrixXd>* d_out) {
+  if (substeps < 1) throw std::invalid_argument("integrate_base: substeps must be >= 1");
+  if (t_via.empty()) throw std::invalid_argument("integrate_base: t_via is empty");
+  for (std::size_t k = 1; k < t_via.size(); ++k)
+    if (!(t_via[k] >= t_via[k - 1])) throw std::invalid_argument("integrate_base: t_via must be non-decreasing");
+  const bool sens = d_out != nullptr;
+  out.resize(t_via.size());
+  if (sens) d_out->assign(t_via.size(), Eigen::MatrixXd::Zero(7, m));
+  Vector7d x;
+  const Eigen::Quaterniond q0 = initial.q_W_Base.normalized();
+  x << initial.p_W, q0.w(), q0.x(), q0.y(), q0.z();
+  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(7, m);
+  out[0] = initial;
+  out[0].q_W_Base = q0;
+  Eigen::MatrixXd U_a(6, m), U_mid(6, m), U_b(6, m);
+  Vector6d nu_a = twist_at(t_via[0], sens ? &U_a : nullptr);
+  for (std::size_t k = 0; k + 1 < t_via.size(); ++k) {
+    const double h = (t_via[k + 1] - t_via[k]) / substeps;
+    for (int s = 0; s < substeps; ++s) {
+      const double t = t_via[k] + s * h;
+      // nu depends on t only (not on the base state): the two middle RK4
+      // stages share one evaluation and each step's end starts the next.
+      const Vector6d nu_mid = twist_at(t + 0.5 * h, sens ? &U_mid : nullptr);
+      const Vector6d nu_b = twist_at(s + 1 == substeps ? t_via[k + 1] : t + h, sens ? &U_b : nullptr);
+      const Vector7d k1 = BaseOde::rate(x, nu_a);
+      const Vector7d x2 = x + 0.5 * h * k1;
+      const Vector7d k2 = BaseOde::rate(x2, nu_mid);
+      const Vector7d x3 = x + 0.5 * h * k2;
+      const Vector7d k3 = BaseOde::rate(x3, nu_mid);
+      const Vector7d x4 = x + h * k3;
+      const Vector7d k4 = BaseOde::rate(x4, nu_b);
+      if (sens) {
+        const Eigen::MatrixXd K1 = BaseOde::sens_rate(x, nu_a, S, U_a);
+        const Eigen::MatrixXd K2 = BaseOde::sens_rate(x2, nu_mid, S + 0.5 * h * K1, U_mid);
+        const Eigen::MatrixXd K3 = BaseOde::sens_rate(x3, nu_mid, S + 0.5 * h * K2, U_mid);
+        const Eigen::MatrixXd K4 = BaseOde::sens_rate(x4, nu_b, S + h * K3, U_b);
+        S += (h / 6) * (K1 + 2 * K2 + 2 * K3 + K4);
+      }
+      x += (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4);
+      // Renormalise the quaternion (and project its sensitivity the same way,
+      // so S stays the exact derivative of the discrete map).
+      const Eigen::Vector4d q4 = x.tail<4>();
+      const double n = q4.norm();
+      const Eigen::Vector4d qh = q4 / n;
+      if (sens) S.bottomRows<4>() = ((Eigen::Matrix4d::Identity() - qh * qh.transpose()) / n) * S.bottomRows<4>();
+      x.tail<4>() = qh;
+      nu_a = nu_b;
+      if (sens) U_a = U_b;
+    }
+    out[k + 1].p_W = x.head<3>();
+    out[k + 1].q_W_Base = Eigen::Quaterniond(x[3], x[4], x[5], x[6]);
+    if (sens) (*d_out)[k + 1] = S;
+  }
+}
+
+}  // namespace
+
+Eigen::Matrix<double, 7, 1> base_pose_rate(const BasePose& pose, const Vector6d& nu_local) {
+  Vector7d x;
+  const Eigen::Quaterniond q = pose.q_W_Base.normalized();
+  x << pose.p_W, q.w(), q.x(), q.y(), q.z();
+  return BaseOde::rate(x, nu_local);
+}
+
+void integrate_base(const RobotModel& model, RobotData& data, const BasePose& initial,
+                    const JointTrajectoryFn& trajectory, const std::vector<double>& t_via, int substeps,
+                    std::vector<BasePose>& out) {
+  const int n = model.n_joints();
+  Eigen::VectorXd q(n), qdot(n);
+  const bool fixed = model.base_type() == BaseType::kFixed;
+  const TwistAt twist_at = [&](double t, Eigen::MatrixXd*) -> Vector6d {
+    if (fixed) return Vector6d::Zero();
+    trajectory(t, q, qdot);
+    return model.base_twist_local(q, qdot, data);
+  };
+  integrate_core(initial, twist_at, 0, t_via, substeps, out, nullptr);
+}
+
+void integrate_base_with_sensitivity(const RobotModel& model, RobotData& data, const BasePose& initial,
+                                     const JointTrajectorySensitivityFn& trajectory, int m,
+                                     const std::vector<double>& t_via, int substeps, std::vector<BasePose>& out,
+                                     std::vector<Eigen::MatrixXd>& d_out) {
+  if (m < 0) throw std::invalid_argument("integrate_base_with_sensitivity: m < 0");
+  const int n = model.n_joints();
+  Eigen::VectorXd q(n), qdot(n);
+  Eigen::MatrixXd dq_dz(n, m), dqdot_dz(n, m);
+  Matrix6Xd nu_q(6, n), nu_qdot(6, n);
+  const bool fixed = model.base_type() == BaseType::kFixed;
+  const TwistAt twist_at = [&](double t, Eigen::MatrixXd* U) -> Vector6d {
+    if (fixed) {
+      U->setZero();
+      return Vector6d::Zero();
+    }
+    trajectory(t, q, qdot, dq_dz, dqdot_dz);
+    const Vector6d nu = model.base_twist_local_derivatives(q, qdot, data, nu_q, nu_qdot);
+    U->noalias() = nu_q * dq_dz;
+    U->noalias() += nu_qdot * dqdot_dz;
+    return nu;
+  };
+  integrate_core(initial, twist_at, m, t_via, substeps, out, &d_out);
+}
+
+}  // namespace trajlut
