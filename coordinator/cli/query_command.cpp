@@ -1,0 +1,174 @@
+#include "query_command.h"
+
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "exit_codes.h"
+#include "export_command.h"
+#include "text_format.h"
+#include "trajlut/common/scenario.h"
+#include "trajlut/gpu_collision/batch.h"
+#include "trajlut/lookup/lookup_table.h"
+#include "trajlut/planner/cell_solver.h"
+
+namespace trajlut::cli {
+namespace {
+
+struct QueryOptions {
+  std::string db;
+  std::vector<std::string> params;
+  std::uint64_t job_id = 0;
+  bool json = false;
+  bool any_status = false;
+  bool reoptimize = false;
+  std::string backend = "auto";
+};
+
+collision::Backend choose_backend(const std::string& name) {
+  if (name == "cpu") return collision::Backend::kCpu;
+  if (name == "cuda") {
+    if (!collision::cuda_available()) {
+      throw CliError(Exit::kRuntime, "--backend cuda: no usable CUDA device in this build/host");
+    }
+    return collision::Backend::kCuda;
+  }
+  return collision::cuda_available() ? collision::Backend::kCuda : collision::Backend::kCpu;
+}
+
+std::string fields_json(const std::vector<ExportField>& fields) {
+  std::string out = "{";
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    const ExportField& f = fields[i];
+    out += (i ? "," : "") + json_string(f.name) + ":";
+    switch (f.kind) {
+      case ExportField::Kind::kNumber:
+      case ExportField::Kind::kArray: out += f.text; break;
+      case ExportField::Kind::kString: out += json_string(f.text); break;
+      case ExportField::Kind::kNull: out += "null"; break;
+    }
+  }
+  return out + "}";
+}
+
+std::string result_json(const CellResult& r) {
+  std::ostringstream o;
+  o << "{\"status\":" << json_string(lookup::status_name(r.status))
+    << ",\"reason\":" << json_string(r.reason) << ",\"cost\":" << number_text(r.cost)
+    << ",\"max_violation\":" << number_text(r.max_violation) << ",\"T\":" << number_text(r.T)
+    << ",\"min_signed_distance\":" << number_text(r.min_signed_distance)
+    << ",\"iterations\":" << r.iterations << ",\"evaluations\":" << r.evaluations
+    << ",\"wall_s\":" << number_text(r.time.wall_s) << ",\"n_joints\":" << r.n_joints
+    << ",\"n_ctrl\":" << r.n_ctrl << ",\"coefficients\":" << json_array(r.coefficients)
+    << ",\"n_via\":" << r.n_via << ",\"t_via\":" << json_array(r.t_via)
+    << ",\"q_via\":" << json_array(r.q_via) << ",\"base_pose_via\":" << json_array(r.base_pose_via)
+    << "}";
+  return o.str();
+}
+
+void print_result(const char* title, const CellResult& r) {
+  std::printf("%s\n  status %s%s%s\n  cost %.9g  max_violation %.3g  T %.6g s  min_signed_distance %.6g m\n"
+              "  iterations %d  evaluations %d  wall %.3f s\n",
+              title, lookup::status_name(r.status), r.reason.empty() ? "" : " (",
+              r.reason.empty() ? "" : (r.reason + ")").c_str(), r.cost, r.max_violation, r.T,
+              r.min_signed_distance, r.iterations, r.evaluations, r.time.wall_s);
+  std::printf("  coefficients (%d joints x %d control points, joint-major) %s\n", r.n_joints,
+              r.n_ctrl, json_array(r.coefficients).c_str());
+}
+
+void run_query(const QueryOptions& options) {
+  const lookup::LookupTable table = lookup::LookupTable::open(options.db, options.job_id);
+  const lookup::JobInfo& job = table.job();
+  const std::vector<double> params = table.params_from_assignments(options.params);
+  lookup::NearestOptions nearest_options;
+  nearest_options.converged_only = !options.any_status;
+  const lookup::Match match = table.nearest(params, nearest_options);
+
+  std::optional<CellResult> reoptimized;
+  std::string backend_used;
+  if (options.reoptimize) {
+    // The table file holds the scenario as submitted (YAML + URDF), so it alone suffices.
+    ScenarioSource source;
+    source.path = options.db + ":" + job.scenario_name;
+    source.yaml = job.scenario_yaml;
+    source.files = table.job_files();
+    auto scenario = std::make_shared<const Scenario>(parse_scenario(source));
+    planner::SolverConfig config;
+    config.backend = choose_backend(options.backend);
+    backend_used = config.backend == collision::Backend::kCuda ? "cuda" : "cpu";
+    planner::CellSolver solver(scenario, config);
+    Seed seed;
+    seed.T = match.cell.result.T;
+    seed.coefficients = match.cell.result.coefficients;
+    reoptimized = solver.solve(params, {seed});
+  }
+
+  if (options.json) {
+    std::string query = "{";
+    for (std::size_t k = 0; k < job.axes.size(); ++k) {
+      query += (k ? "," : "") + json_string(job.axes[k].name) + ":" + number_text(params[k]);
+    }
+    query += "}";
+    std::cout << "{\"job_id\":" << job.job_id << ",\"query\":" << query
+              << ",\"distance_grid_steps\":" << number_text(match.distance)
+              << ",\"cell\":" << fields_json(export_fields(job, match.cell));
+    if (reoptimized) {
+      std::cout << ",\"reoptimized\":" << result_json(*reoptimized)
+                << ",\"reoptimize_backend\":" << json_string(backend_used);
+    }
+    std::cout << "}\n";
+    return;
+  }
+  std::printf("job %llu '%s': nearest %s cell %llu at %.4g grid steps (of %zu stored, %zu converged)\n",
+              static_cast<unsigned long long>(job.job_id), job.name.c_str(),
+              options.any_status ? "stored" : "converged",
+              static_cast<unsigned long long>(match.cell.cell_id), match.distance,
+              table.n_stored(), table.n_converged());
+  std::printf("  %-12s %-22s %s\n", "axis", "query", "cell");
+  for (std::size_t k = 0; k < job.axes.size(); ++k) {
+    std::printf("  %-12s %-22.17g %.17g\n", job.axes[k].name.c_str(), params[k],
+                match.cell.params[k]);
+  }
+  print_result("stored result:", match.cell.result);
+  if (reoptimized) {
+    print_result(("re-optimized at the query point (warm start from the stored cell, backend " +
+                  backend_used + "):").c_str(),
+                 *reoptimized);
+  }
+}
+
+}  // namespace
+
+void add_query_command(CLI::App& app) {
+  auto options = std::make_shared<QueryOptions>();
+  CLI::App* sub = app.add_subcommand(
+      "query", "Nearest stored trajectory to a task-space point (the online phase)");
+  sub->add_option("--db", options->db, "The table's SQLite file (opened read-only)")->required();
+  sub->add_option("--param,-p", options->params,
+                  "name=value for an axis (repeat for each axis; single-point axes may be left out)")
+      ->take_all();
+  sub->add_option("--job", options->job_id, "Job id (needed when the file holds several jobs)");
+  sub->add_flag("--json", options->json, "Print one JSON object (the export fields of the cell)");
+  sub->add_flag("--any-status", options->any_status,
+                "Consider infeasible and failed cells too (default: converged only)");
+  sub->add_flag("--reoptimize", options->reoptimize,
+                "Re-plan at the query point, warm-started from the stored trajectory");
+  sub->add_option("--backend", options->backend, "Collision backend for --reoptimize")
+      ->check(CLI::IsMember({"auto", "cpu", "cuda"}))
+      ->capture_default_str();
+  sub->footer(
+      "Distance is measured in grid steps (each axis scaled by its spacing); ties go to the\n"
+      "lowest cell id.  Values outside an axis' range are rejected.  The database is never\n"
+      "modified (re-optimized results are printed, not stored).\n\n"
+      "Examples:\n"
+      "  trajlut query --db capture.sqlite --param wx=0.02 --param wy=-0.01 --param wz=0.03\n"
+      "  trajlut query --db catch.sqlite -p vx=1.2 -p vz=3.1 --json | jq .cell.T\n"
+      "  trajlut query --db capture.sqlite -p wx=0.02 -p wy=0 -p wz=0.01 --reoptimize\n");
+  sub->callback([options] { run_query(*options); });
+}
+
+}  // namespace trajlut::cli

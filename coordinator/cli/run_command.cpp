@@ -1,0 +1,194 @@
+#include "run_command.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "control_commands.h"
+#include "exit_codes.h"
+#include "job_spec.h"
+#include "progress.h"
+#include "signals.h"
+#include "trajlut/coordinator/client.h"
+#include "trajlut/coordinator/coordinator.h"
+#include "trajlut/gpu_collision/batch.h"
+#include "trajlut/lookup/lookup_table.h"
+#include "trajlut/worker/worker.h"
+
+namespace trajlut::cli {
+namespace {
+
+struct RunOptions {
+  JobFileOptions job;
+  std::string db;
+  std::string endpoint = "tcp://127.0.0.1:*";
+  int workers = 1;
+  int threads = 0;  // 0: all cores, split over the workers
+  bool cpu = false;
+  double log_interval_s = 10;
+  double heartbeat_s = 1;
+};
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+ProgressSnapshot snapshot(const proto::JobStatus& j, double elapsed_s) {
+  ProgressSnapshot s;
+  s.n_cells = j.n_cells();
+  s.done = j.done() + j.failed();
+  s.failed = j.failed() + j.solver_failed();
+  s.infeasible = j.infeasible();
+  s.elapsed_s = elapsed_s;
+  return s;
+}
+
+bool finished(const proto::JobStatus& j) {
+  return j.state() != "running" || j.done() + j.failed() >= j.n_cells();
+}
+
+void run_embedded(const RunOptions& o) {
+  // 1. Everything the user typed is checked before any file is created or opened for
+  //    writing: a bad scenario or a foreign database leaves the disk as it was.
+  const proto::JobSpec spec = make_job_spec(o.job, /*resume_existing=*/true);
+  const lookup::TableFile existing = lookup::inspect_table_file(o.db);
+
+  const bool use_cuda = !o.cpu && collision::cuda_available();
+  const int cores = std::max(1u, std::thread::hardware_concurrency());
+  const int threads = o.threads > 0 ? o.threads : std::max(1, cores / o.workers);
+
+  install_stop_signals();
+  const Clock::time_point t0 = Clock::now();
+
+  // 2. The coordinator, in this process, on a loopback port of its own.
+  coordinator::CoordinatorConfig cc;
+  cc.endpoint = o.endpoint;
+  cc.db_path = o.db;
+  cc.heartbeat_interval = std::chrono::milliseconds(static_cast<long>(o.heartbeat_s * 1000));
+  coordinator::Coordinator coord(cc);
+  const std::string endpoint = coord.endpoint();
+
+  coordinator::ClientConfig client_config;
+  client_config.endpoint = endpoint;
+  client_config.timeout = std::chrono::milliseconds(30000);
+  coordinator::ControlClient client(client_config);
+  const proto::SubmitReply submitted =
+      call_coordinator(endpoint, [&] { return client.submit(spec); });
+  const std::uint64_t job_id = submitted.job_id();
+  const auto job_status = [&] {
+    const proto::StatusReply reply = call_coordinator(endpoint, [&] { return client.status(job_id); });
+    if (reply.jobs_size() != 1) {
+      throw CliError(Exit::kRuntime, "coordinator returned no status for job " + std::to_string(job_id));
+    }
+    return reply.jobs(0);
+  };
+  proto::JobStatus status = job_status();
+  const std::uint64_t done_at_start = status.done() + status.failed();
+  std::fprintf(stderr, "trajlut run: job %llu '%s' %s in %s: %llu cells, %llu stored already%s\n",
+               static_cast<unsigned long long>(job_id), status.name().c_str(),
+               submitted.resumed() ? "resumed" : "created", o.db.c_str(),
+               static_cast<unsigned long long>(status.n_cells()),
+               static_cast<unsigned long long>(done_at_start),
+               existing == lookup::TableFile::kOlder ? " (schema migrated)" : "");
+
+  // 3. Local workers, unless there is nothing left to compute.
+  std::vector<std::unique_ptr<worker::Worker>> workers;
+  if (!finished(status)) {
+    for (int i = 0; i < o.workers; ++i) {
+      worker::WorkerConfig wc;
+      wc.endpoint = endpoint;
+      wc.threads = threads;
+      wc.force_cpu = !use_cuda;
+      wc.heartbeat_interval = cc.heartbeat_interval;
+      wc.name = "run-" + std::to_string(::getpid()) + "/" + std::to_string(i);
+      workers.push_back(std::make_unique<worker::Worker>(wc));
+    }
+    std::fprintf(stderr, "trajlut run: %d worker(s) x %d solver thread(s), %s collision\n",
+                 o.workers, threads,
+                 use_cuda ? ("CUDA (" + workers.front()->gpu_name() + ")").c_str() : "CPU");
+  }
+
+  // 4. Progress until the table is complete or we are told to stop.
+  const bool tty = ::isatty(STDERR_FILENO) == 1;
+  ProgressReporter reporter(stderr, tty, o.log_interval_s, done_at_start);
+  const auto poll = std::chrono::milliseconds(tty ? 250 : 500);
+  while (!finished(status) && !stop_requested()) {
+    reporter.update(snapshot(status, seconds_since(t0)));
+    std::this_thread::sleep_for(poll);
+    status = job_status();
+  }
+  reporter.finish(snapshot(status, seconds_since(t0)));
+
+  // 5. Shut down: workers hand their cells in flight back, then the coordinator stops
+  //    (cells still leased return to pending on the next start: resume).
+  for (auto& w : workers) w->request_stop();
+  for (auto& w : workers) w->wait();
+  coord.request_stop();
+  coord.wait();
+
+  const std::uint64_t stored = status.done() + status.failed();
+  if (stop_requested() && !finished(status)) {
+    throw CliError(Exit::kInterrupted,
+                   "interrupted: " + std::to_string(stored) + "/" + std::to_string(status.n_cells()) +
+                       " cells stored in " + o.db + "; run the same command again to resume");
+  }
+  if (status.state() == "cancelled") {
+    throw CliError(Exit::kRuntime, "job " + std::to_string(job_id) + " was cancelled");
+  }
+  std::printf("job %llu '%s': %llu cells in %s (converged %llu, infeasible %llu, failed %llu); "
+              "computed now %llu, already stored %llu; %.1f s\n",
+              static_cast<unsigned long long>(job_id), status.name().c_str(),
+              static_cast<unsigned long long>(status.n_cells()), o.db.c_str(),
+              static_cast<unsigned long long>(status.converged()),
+              static_cast<unsigned long long>(status.infeasible()),
+              static_cast<unsigned long long>(status.solver_failed() + status.failed()),
+              static_cast<unsigned long long>(stored - done_at_start),
+              static_cast<unsigned long long>(done_at_start), seconds_since(t0));
+}
+
+}  // namespace
+
+void add_run_command(CLI::App& app) {
+  auto o = std::make_shared<RunOptions>();
+  CLI::App* sub = app.add_subcommand(
+      "run", "Compute a table on this machine (in-process coordinator + local workers)");
+  sub->add_option("scenario", o->job.path, "Scenario YAML (see examples/)")->required();
+  sub->add_option("--db", o->db, "SQLite file for the table (created, or resumed)")->required();
+  sub->add_option("--grid-points", o->job.grid_points,
+                  "Override the grid: N (every multi-point axis) or N1,N2,... (per axis)");
+  sub->add_option("--name", o->job.name, "Job name (default: the scenario's name)");
+  sub->add_option("--workers", o->workers, "Local worker processes' worth of workers")
+      ->check(CLI::Range(1, 1024))
+      ->capture_default_str();
+  sub->add_option("--threads", o->threads,
+                  "Solver threads per worker (default: all cores split over the workers)")
+      ->check(CLI::Range(0, 4096));
+  sub->add_flag("--cpu", o->cpu, "CPU collision even when a GPU is available");
+  sub->add_option("--endpoint", o->endpoint,
+                  "Loopback endpoint of the in-process coordinator")
+      ->capture_default_str();
+  sub->add_option("--log-interval", o->log_interval_s,
+                  "Seconds between progress lines when stderr is not a terminal")
+      ->check(CLI::Range(0.0, 86400.0))
+      ->capture_default_str();
+  sub->footer(
+      "Progress (done / failed / rate / ETA) goes to stderr: one updating line on a\n"
+      "terminal, a log line every --log-interval seconds otherwise; the summary goes to\n"
+      "stdout.  Interrupted (Ctrl-C, exit 130) and re-run with the same scenario, grid and\n"
+      "database, it resumes: stored cells are not recomputed.\n\n"
+      "Examples:\n"
+      "  trajlut run examples/capture.yaml --db capture.sqlite\n"
+      "  trajlut run examples/catch.yaml --db catch.sqlite --grid-points 3 --threads 2\n"
+      "  trajlut run examples/capture.yaml --db capture.sqlite --cpu 2> run.log\n");
+  sub->callback([o] { run_embedded(*o); });
+}
+
+}  // namespace trajlut::cli
