@@ -87,6 +87,20 @@ trajlut::Seed from_proto(const Seed& in) {
   return out;
 }
 
+void to_proto(const trajlut::ScenarioSource& in, ScenarioSource* out) {
+  out->set_yaml(in.yaml);
+  out->set_name(in.path);
+  for (const auto& [path, content] : in.files) (*out->mutable_files())[path] = content;
+}
+
+trajlut::ScenarioSource from_proto(const ScenarioSource& in) {
+  trajlut::ScenarioSource out;
+  out.path = in.name();
+  out.yaml = in.yaml();
+  for (const auto& [path, content] : in.files()) out.files[path] = content;
+  return out;
+}
+
 std::string validate(const CellResult& r) {
   if (!CellStatus_IsValid(r.status())) return "status: unknown value " + std::to_string(r.status());
   if (r.n_joints() < 0 || r.n_ctrl() < 0 || r.n_via() < 0) return "n_joints/n_ctrl/n_via: negative";

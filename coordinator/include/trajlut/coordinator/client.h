@@ -5,8 +5,11 @@
 // by a timeout.  Replies are the protocol's messages (trajlut/proto/messages.pb.h),
 // so `--json` can print them with google::protobuf::util::MessageToJsonString.
 #include <chrono>
+#include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "trajlut/proto/messages.pb.h"
 
@@ -50,5 +53,13 @@ class ControlClient {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// A JobSpec from a scenario file: reads the YAML and the files it refers to
+// (trajlut::read_scenario_source; throws its ScenarioError).  grid_points: one
+// count per axis to override the scenario's grid, or empty.  resume_existing:
+// see proto::JobSpec.  name: "" -> the scenario's name.
+proto::JobSpec make_job_spec(const std::string& scenario_path,
+                             const std::vector<int>& grid_points = {},
+                             bool resume_existing = false, const std::string& name = "");
 
 }  // namespace trajlut::coordinator

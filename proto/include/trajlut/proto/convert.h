@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "trajlut/common/cell_result.h"
+#include "trajlut/common/scenario.h"
 #include "trajlut/proto/messages.pb.h"
 
 namespace trajlut::proto {
@@ -13,6 +14,10 @@ void to_proto(const trajlut::CellResult& in, CellResult* out);
 trajlut::CellResult from_proto(const CellResult& in);
 void to_proto(const trajlut::Seed& in, Seed* out);
 trajlut::Seed from_proto(const Seed& in);
+
+void to_proto(const trajlut::ScenarioSource& in, ScenarioSource* out);
+// path <- name (used in the parser's error messages).
+trajlut::ScenarioSource from_proto(const ScenarioSource& in);
 
 // "" when the array sizes agree with n_joints / n_ctrl / n_via and every number
 // is finite; otherwise a reason naming the field.

@@ -1,0 +1,313 @@
+#include "store.h"
+
+#include <stdexcept>
+
+#include "sqlite_util.h"
+#include "trajlut/coordinator/store_schema.h"
+#include "trajlut/proto/convert.h"
+
+namespace trajlut::coordinator {
+
+namespace {
+
+// PRAGMA application_id: 'TLUT', so a foreign SQLite file is recognised and refused.
+constexpr int kApplicationId = 0x544C5554;
+
+CellState parse_state(const std::string& s) {
+  if (s == "pending") return CellState::kPending;
+  if (s == "leased") return CellState::kLeased;
+  if (s == "done") return CellState::kDone;
+  if (s == "failed") return CellState::kFailed;
+  throw std::runtime_error("store: unknown cell state '" + s + "'");
+}
+
+int parse_status(const std::string& s) {
+  if (s == "converged") return proto::CELL_CONVERGED;
+  if (s == "infeasible") return proto::CELL_INFEASIBLE;
+  if (s == "failed") return proto::CELL_FAILED;
+  return -1;
+}
+
+std::string json_of(const google::protobuf::RepeatedField<double>& v) {
+  return to_json_array(v.data(), static_cast<std::size_t>(v.size()));
+}
+
+int pragma_int(sqlite3* db, const char* sql) {
+  Statement s(db, sql);
+  if (!s.step()) throw std::runtime_error(std::string("store: no value from ") + sql);
+  return static_cast<int>(s.int64(0));
+}
+
+}  // namespace
+
+const char* to_string(CellState s) {
+  switch (s) {
+    case CellState::kPending: return "pending";
+    case CellState::kLeased: return "leased";
+    case CellState::kDone: return "done";
+    case CellState::kFailed: return "failed";
+  }
+  return "pending";
+}
+
+Store::Store(const std::string& path) : path_(path) {
+  if (path.empty()) throw std::runtime_error("store: no database path given (--db)");
+  if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) !=
+      SQLITE_OK) {
+    const std::string msg = db_ ? sqlite3_errmsg(db_) : "out of memory";
+    sqlite3_close(db_);
+    throw std::runtime_error("cannot open database '" + path + "': " + msg);
+  }
+  try {
+    // Readers (trajlut query/export, sqlite3) may hold short read locks.
+    sqlite3_busy_timeout(db_, 5000);
+    {
+      Statement wal(db_, "PRAGMA journal_mode=WAL");
+      if (!wal.step() || wal.text(0) != "wal") {
+        throw std::runtime_error("cannot switch to WAL mode");
+      }
+    }
+    exec(db_, "PRAGMA synchronous=FULL; PRAGMA foreign_keys=ON;");
+    const int version = pragma_int(db_, "PRAGMA user_version");
+    const int app_id = pragma_int(db_, "PRAGMA application_id");
+    if (version == 0) {
+      const int n_tables = pragma_int(db_, "SELECT count(*) FROM sqlite_master");
+      if (n_tables != 0) {
+        throw std::runtime_error("has tables but no trajlut schema version: not a trajlut table");
+      }
+      Transaction tx(*this);
+      exec(db_, kSchemaSql);
+      exec(db_, ("PRAGMA user_version=" + std::to_string(kSchemaVersion)).c_str());
+      exec(db_, ("PRAGMA application_id=" + std::to_string(kApplicationId)).c_str());
+      tx.commit();
+    } else if (app_id != kApplicationId) {
+      throw std::runtime_error("application_id " + std::to_string(app_id) +
+                               " is not trajlut's: not a trajlut table");
+    } else if (version > kSchemaVersion) {
+      throw std::runtime_error("schema version " + std::to_string(version) +
+                               " is newer than this build's (" + std::to_string(kSchemaVersion) +
+                               "); use a newer trajlut");
+    }
+    // version < kSchemaVersion: no older versions exist yet (1 is the first).
+  } catch (const std::exception& e) {
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw std::runtime_error("database '" + path + "': " + e.what());
+  }
+}
+
+Store::~Store() { sqlite3_close(db_); }
+
+Store::Transaction::Transaction(Store& store) : store_(store) {
+  exec(store_.db_, "BEGIN IMMEDIATE");
+}
+Store::Transaction::~Transaction() {
+  if (!done_) sqlite3_exec(store_.db_, "ROLLBACK", nullptr, nullptr, nullptr);
+}
+void Store::Transaction::commit() {
+  exec(store_.db_, "COMMIT");
+  done_ = true;
+}
+
+int Store::reset_leased() {
+  Transaction tx(*this);
+  const int n = Statement(db_, "UPDATE cells SET state='pending' WHERE state='leased'").run();
+  tx.commit();
+  return n;
+}
+
+std::vector<JobRow> Store::load_jobs() {
+  std::vector<JobRow> jobs;
+  Statement s(db_,
+              "SELECT job_id, name, state, spec_hash, scenario_name, scenario_yaml, n_cells, "
+              "created_at, coalesce(finished_at, 0) FROM jobs ORDER BY job_id");
+  while (s.step()) {
+    JobRow j;
+    j.job_id = s.int64(0);
+    j.name = s.text(1);
+    j.state = s.text(2);
+    j.spec_hash = s.text(3);
+    j.scenario.set_name(s.text(4));
+    j.scenario.set_yaml(s.text(5));
+    j.n_cells = s.int64(6);
+    j.created_at = s.real(7);
+    j.finished_at = s.real(8);
+    jobs.push_back(std::move(j));
+  }
+  for (JobRow& j : jobs) {
+    Statement f(db_, "SELECT path, content FROM job_files WHERE job_id=?1");
+    f.bind(1, j.job_id);
+    while (f.step()) (*j.scenario.mutable_files())[f.text(0)] = f.text(1);
+    Statement a(db_,
+                "SELECT name, min, max, points FROM axes WHERE job_id=?1 ORDER BY axis_index");
+    a.bind(1, j.job_id);
+    while (a.step()) j.axes.push_back({a.text(0), a.real(1), a.real(2), static_cast<int>(a.int64(3))});
+  }
+  return jobs;
+}
+
+std::vector<CellRow> Store::load_cells(std::int64_t job_id) {
+  std::vector<CellRow> cells;
+  Statement s(db_,
+              "SELECT cell_id, state, attempts, losses, params, coalesce(status, '') FROM cells "
+              "WHERE job_id=?1 ORDER BY cell_id");
+  s.bind(1, job_id);
+  while (s.step()) {
+    CellRow c;
+    c.cell_id = s.int64(0);
+    c.state = parse_state(s.text(1));
+    c.attempts = static_cast<int>(s.int64(2));
+    c.losses = static_cast<int>(s.int64(3));
+    c.params = parse_json_array(s.text(4));
+    c.status = parse_status(s.text(5));
+    cells.push_back(std::move(c));
+  }
+  return cells;
+}
+
+std::optional<std::int64_t> Store::find_running_job(const std::string& spec_hash) {
+  Statement s(db_,
+              "SELECT job_id FROM jobs WHERE spec_hash=?1 AND state!='cancelled' "
+              "ORDER BY job_id DESC LIMIT 1");
+  s.bind(1, spec_hash);
+  if (s.step()) return s.int64(0);
+  return std::nullopt;
+}
+
+std::int64_t Store::create_job(const NewJob& job, double now) {
+  Transaction tx(*this);
+  Statement ins(db_,
+                "INSERT INTO jobs (name, state, spec_hash, scenario_name, scenario_yaml, n_axes, "
+                "n_cells, created_at) VALUES (?1, 'running', ?2, ?3, ?4, ?5, ?6, ?7)");
+  ins.bind(1, job.name)
+      .bind(2, job.spec_hash)
+      .bind(3, job.scenario.name())
+      .bind(4, job.scenario.yaml())
+      .bind(5, static_cast<std::int64_t>(job.axes.size()))
+      .bind(6, static_cast<std::int64_t>(job.cell_params.size()))
+      .bind(7, now)
+      .run();
+  const std::int64_t job_id = sqlite3_last_insert_rowid(db_);
+  Statement file(db_, "INSERT INTO job_files (job_id, path, content) VALUES (?1, ?2, ?3)");
+  for (const auto& [path, content] : job.scenario.files()) {
+    file.bind(1, job_id).bind(2, path).bind_blob(3, content).run();
+  }
+  Statement axis(db_,
+                 "INSERT INTO axes (job_id, axis_index, name, min, max, points) "
+                 "VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
+  for (std::size_t i = 0; i < job.axes.size(); ++i) {
+    const AxisRow& a = job.axes[i];
+    axis.bind(1, job_id).bind(2, static_cast<std::int64_t>(i)).bind(3, a.name).bind(4, a.min)
+        .bind(5, a.max).bind(6, a.points).run();
+  }
+  Statement cell(db_,
+                 "INSERT INTO cells (job_id, cell_id, params, state) VALUES (?1, ?2, ?3, 'pending')");
+  for (std::size_t i = 0; i < job.cell_params.size(); ++i) {
+    const auto& p = job.cell_params[i];
+    cell.bind(1, job_id).bind(2, static_cast<std::int64_t>(i))
+        .bind(3, to_json_array(p.data(), p.size())).run();
+  }
+  tx.commit();
+  return job_id;
+}
+
+void Store::mark_leased(std::int64_t job, std::int64_t cell, int attempt) {
+  Statement s(db_, "UPDATE cells SET state='leased', attempts=?3 WHERE job_id=?1 AND cell_id=?2");
+  s.bind(1, job).bind(2, cell).bind(3, attempt);
+  if (s.run() != 1) throw std::runtime_error("store: no cell " + std::to_string(cell));
+}
+
+void Store::return_to_pending(std::int64_t job, std::int64_t cell) {
+  Statement s(db_,
+              "UPDATE cells SET state='pending' WHERE job_id=?1 AND cell_id=?2 AND state='leased'");
+  s.bind(1, job).bind(2, cell).run();
+}
+
+bool Store::record_loss(std::int64_t job, std::int64_t cell, int max_losses,
+                        const std::string& reason, double now) {
+  Statement s(db_,
+              "UPDATE cells SET losses=losses+1, "
+              "state=CASE WHEN losses+1>=?3 THEN 'failed' ELSE 'pending' END, "
+              "status=CASE WHEN losses+1>=?3 THEN 'failed' ELSE status END, "
+              "reason=CASE WHEN losses+1>=?3 THEN ?4 ELSE reason END, "
+              "stored_at=CASE WHEN losses+1>=?3 THEN ?5 ELSE stored_at END "
+              "WHERE job_id=?1 AND cell_id=?2 AND state='leased' RETURNING state");
+  s.bind(1, job).bind(2, cell).bind(3, max_losses).bind(4, reason).bind(5, now);
+  bool failed = false;
+  if (s.step()) failed = s.text(0) == "failed";
+  s.reset();
+  return failed;
+}
+
+bool Store::store_result(std::int64_t job, std::int64_t cell, int attempt,
+                         const proto::CellResult& r, const ResultMeta& meta, double now) {
+  Statement s(db_,
+              "UPDATE cells SET state='done', status=?4, reason=?5, cost=?6, max_violation=?7, "
+              "T=?8, n_joints=?9, n_ctrl=?10, coefficients=?11, n_via=?12, t_via=?13, q_via=?14, "
+              "base_pose_via=?15, min_signed_distance=?16, iterations=?17, evaluations=?18, "
+              "starts=?19, best_start=?20, wall_s=?21, collision_s=?22, gpu_wait_s=?23, "
+              "dynamics_s=?24, solver_s=?25, worker=?26, backend=?27, gpu_name=?28, attempt=?3, "
+              "n_seeds=?29, stored_at=?30 "
+              "WHERE job_id=?1 AND cell_id=?2 AND state='leased' AND attempts=?3");
+  s.bind(1, job).bind(2, cell).bind(3, attempt)
+      .bind(4, std::string(proto::status_name(r.status())))
+      .bind(5, r.reason())
+      .bind(6, r.cost())
+      .bind(7, r.max_violation())
+      .bind(8, r.t())
+      .bind(9, r.n_joints())
+      .bind(10, r.n_ctrl())
+      .bind(11, json_of(r.coefficients()))
+      .bind(12, r.n_via())
+      .bind(13, json_of(r.t_via()))
+      .bind(14, json_of(r.q_via()))
+      .bind(15, json_of(r.base_pose_via()))
+      .bind(16, r.min_signed_distance())
+      .bind(17, r.iterations())
+      .bind(18, r.evaluations())
+      .bind(19, r.starts())
+      .bind(20, r.best_start())
+      .bind(21, r.time().wall_s())
+      .bind(22, r.time().collision_s())
+      .bind(23, r.time().gpu_wait_s())
+      .bind(24, r.time().dynamics_s())
+      .bind(25, r.time().solver_s())
+      .bind(26, meta.worker)
+      .bind(27, meta.backend)
+      .bind(28, meta.gpu_name)
+      .bind(29, meta.n_seeds)
+      .bind(30, now);
+  return s.run() == 1;
+}
+
+void Store::set_job_state(std::int64_t job, const std::string& state, double finished_at) {
+  Statement s(db_, "UPDATE jobs SET state=?2, finished_at=?3 WHERE job_id=?1");
+  s.bind(1, job).bind(2, state);
+  if (finished_at > 0) {
+    s.bind(3, finished_at);
+  } else {
+    s.bind_null(3);
+  }
+  s.run();
+}
+
+std::vector<std::pair<std::int64_t, trajlut::Seed>> Store::converged_splines(
+    std::int64_t job, const std::vector<std::int64_t>& cells) {
+  std::vector<std::pair<std::int64_t, trajlut::Seed>> out;
+  Statement s(db_,
+              "SELECT T, coefficients FROM cells WHERE job_id=?1 AND cell_id=?2 "
+              "AND state='done' AND status='converged'");
+  for (const std::int64_t c : cells) {
+    s.bind(1, job).bind(2, c);
+    if (s.step()) {
+      trajlut::Seed seed;
+      seed.T = s.real(0);
+      seed.coefficients = parse_json_array(s.text(1));
+      out.emplace_back(c, std::move(seed));
+    }
+    s.reset();
+  }
+  return out;
+}
+
+}  // namespace trajlut::coordinator

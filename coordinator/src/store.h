@@ -1,0 +1,110 @@
+#pragma once
+// The SQLite store (schema: trajlut/coordinator/store_schema.h).  Used only by
+// the coordinator's event-loop thread: one connection, one writer.  WAL,
+// synchronous=FULL, every write inside BEGIN IMMEDIATE ... COMMIT, and a result
+// is committed before it is acknowledged.
+#include <sqlite3.h>
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "trajlut/common/cell_result.h"
+#include "trajlut/proto/messages.pb.h"
+
+namespace trajlut::coordinator {
+
+enum class CellState : std::uint8_t { kPending, kLeased, kDone, kFailed };
+const char* to_string(CellState s);
+
+struct AxisRow {
+  std::string name;
+  double min = 0, max = 0;
+  int points = 1;
+};
+
+struct NewJob {
+  std::string name;
+  std::string spec_hash;
+  proto::ScenarioSource scenario;
+  std::vector<AxisRow> axes;
+  std::vector<std::vector<double>> cell_params;  // one entry per cell
+};
+
+struct CellRow {
+  std::int64_t cell_id = 0;
+  CellState state = CellState::kPending;
+  int attempts = 0;
+  int losses = 0;
+  std::vector<double> params;
+  int status = -1;  // proto::CellStatus of a stored result, -1 if none
+};
+
+struct JobRow {
+  std::int64_t job_id = 0;
+  std::string name, state, spec_hash;
+  proto::ScenarioSource scenario;
+  std::vector<AxisRow> axes;
+  std::int64_t n_cells = 0;
+  double created_at = 0, finished_at = 0;
+};
+
+struct ResultMeta {
+  std::string worker, backend, gpu_name;
+  int n_seeds = 0;
+};
+
+class Store {
+ public:
+  // Opens or creates; throws std::runtime_error naming the file and the problem.
+  explicit Store(const std::string& path);
+  ~Store();
+  Store(const Store&) = delete;
+  Store& operator=(const Store&) = delete;
+
+  // RAII BEGIN IMMEDIATE; rolls back unless commit() was called.
+  class Transaction {
+   public:
+    explicit Transaction(Store& store);
+    ~Transaction();
+    void commit();
+
+   private:
+    Store& store_;
+    bool done_ = false;
+  };
+
+  // Cells left 'leased' by a previous run go back to 'pending'; returns how many.
+  int reset_leased();
+  std::vector<JobRow> load_jobs();
+  std::vector<CellRow> load_cells(std::int64_t job_id);
+  std::optional<std::int64_t> find_running_job(const std::string& spec_hash);
+  // One transaction: the job, its files, axes and every cell (pending).
+  std::int64_t create_job(const NewJob& job, double now);
+
+  // The following expect the caller's Transaction.
+  void mark_leased(std::int64_t job, std::int64_t cell, int attempt);
+  void return_to_pending(std::int64_t job, std::int64_t cell);
+  // Increments losses; at max_losses marks the cell failed (status 'failed',
+  // reason given) and returns true.
+  bool record_loss(std::int64_t job, std::int64_t cell, int max_losses, const std::string& reason,
+                   double now);
+  // Stores the result iff the cell is leased with this attempt; returns whether it did.
+  bool store_result(std::int64_t job, std::int64_t cell, int attempt, const proto::CellResult& r,
+                    const ResultMeta& meta, double now);
+  void set_job_state(std::int64_t job, const std::string& state, double finished_at);
+
+  // Splines (T, coefficients) of the converged cells among `cells`, in that order.
+  std::vector<std::pair<std::int64_t, trajlut::Seed>> converged_splines(
+      std::int64_t job, const std::vector<std::int64_t>& cells);
+
+  const std::string& path() const { return path_; }
+
+ private:
+  sqlite3* db_ = nullptr;
+  std::string path_;
+};
+
+}  // namespace trajlut::coordinator
