@@ -10,7 +10,16 @@ add_library(trajlut_planner STATIC
   src/initial_guess.cpp
   src/cell_solver.cpp
   src/trajectory_check.cpp
+  src/result_io.cpp
 )
 add_library(trajlut::planner ALIAS trajlut_planner)
 target_include_directories(trajlut_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(trajlut_planner PUBLIC trajlut::common PRIVATE PkgConfig::NLOPT)
+
+# trajlut-solve: `trajlut solve` without the rest of the CLI (the planner's
+# debugging tool).  Compiles the CLI's solve_command.cpp, which it shares.
+find_package(CLI11 REQUIRED)
+set(TRAJLUT_CLI_DIR ${PROJECT_SOURCE_DIR}/coordinator/cli)
+add_executable(trajlut-solve tools/trajlut_solve.cpp ${TRAJLUT_CLI_DIR}/solve_command.cpp)
+target_include_directories(trajlut-solve PRIVATE ${TRAJLUT_CLI_DIR})
+target_link_libraries(trajlut-solve PRIVATE trajlut::planner CLI11::CLI11)

@@ -1,0 +1,13 @@
+#pragma once
+// `trajlut solve SCENARIO --param name=value ... [--json] [--out FILE]
+//                [--baseline] [--gpu] [--check]`: solves one cell and prints
+// the result and its timings (SPEC §1.4).
+#include <CLI/CLI.hpp>
+
+namespace trajlut::cli {
+
+void add_solve_command(CLI::App& app);
+
+}  // namespace trajlut::cli
+
+using trajlut::cli::add_solve_command;
