@@ -37,8 +37,8 @@ TRAJLUT_HD ClosestPair<S> closest_box_box_local(Vec3<S> hA, Vec3<S> t, const Mat
     for (int j = 0; j < 12; ++j) {
       int b0, b1;
       box_edge_vertices(j, b0, b1);
-      const ClosestPair<S> cp = closest_segment_segment(vA[a0], vA[a1], vB[b0], vB[b1]);
-      if (cp.dist2 < best.dist2) best = cp;
+      const SegmentPair<S> cp = closest_segment_segment(vA[a0], vA[a1], vB[b0], vB[b1]);
+      if (cp.dist2 < best.dist2) best = {cp.a, cp.b, cp.dist2};
     }
   }
   return best;

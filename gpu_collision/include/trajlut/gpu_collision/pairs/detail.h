@@ -63,16 +63,42 @@ TRAJLUT_HD Vec3<S> perpendicular(Vec3<S> v) {
   return normalizable(c) ? normalized(c) : Vec3<S>{0, 0, 1};
 }
 
+template <class S>
+TRAJLUT_HD S max_abs(Vec3<S> v) {
+  return max_s(abs_s(v.x), max_s(abs_s(v.y), abs_s(v.z)));
+}
+
+// Two points closer than this many ulps of their coordinates count as
+// coincident: the points come out of transforms and closest-point
+// arithmetic, each coordinate carrying a few eps * |coordinate| of rounding,
+// so below ~8 ulps the direction of b - a is rounding noise (in float, at
+// coordinates of size 3, that is 6e-6).  The distance error of treating them
+// as coincident is at most that bound.
+constexpr int kCoincidentUlps = 8;
+
+template <class S>
+TRAJLUT_HD bool nearly_coincident(Vec3<S> a, Vec3<S> b) {
+  const Vec3<S> ab = b - a;
+  const S tol = S(kCoincidentUlps) * ScalarTraits<S>::kEps * (max_abs(a) + max_abs(b));
+  return !normalizable(ab) || !(squared_norm(ab) > tol * tol);
+}
+
 // Result between point a (on A) and point b (on B): distance |b - a| and
-// n = (b - a) / |b - a|.  When a and b coincide (|b - a|^2 not a normal
-// number) the direction is undefined; n = fallback_n, which the caller
-// chooses and documents (it must be unit).
+// n = (b - a) / |b - a|.  When a and b are nearly_coincident the direction is
+// undefined; then distance = 0, both witnesses = a, and n = fallback_n, which
+// the caller chooses and documents (it must be unit).
 template <class S>
 TRAJLUT_HD DistanceResult<S> point_point(Vec3<S> a, Vec3<S> b, Vec3<S> fallback_n) {
+  if (nearly_coincident(a, b)) return {S(0), a, a, fallback_n};
   const Vec3<S> ab = b - a;
-  if (!normalizable(ab)) return {S(0), a, a, fallback_n};
   const S len = norm(ab);
   return {len, a, b, (S(1) / len) * ab};
+}
+
+// v without its component along axis (axis may be zero: v unchanged).
+template <class S>
+TRAJLUT_HD Vec3<S> reject(Vec3<S> v, Vec3<S> axis) {
+  return normalizable(axis) ? v - (dot(v, axis) / squared_norm(axis)) * axis : v;
 }
 
 // A core result (between point/segment/box cores) turned into the result of

@@ -34,7 +34,7 @@ TRAJLUT_HD void box_edge(Vec3<S> h, int i, Vec3<S>& e0, Vec3<S>& e1) {
 // Signed distance of point q to the box (negative inside), the boundary
 // point nearest to q, and the outward unit normal m from the box towards q
 // (q = boundary + phi m).  Outside: the clamped point.  Inside or on the
-// boundary: the nearest face plane k (the exact depth of a point in a
+// boundary (within nearly_coincident of it): the nearest face plane k (the exact depth of a point in a
 // convex polytope is the distance to the nearest face plane); ties go to the
 // lowest axis index and, for q_k == 0, to the + face (so the box centre
 // exits through +x of the box).
@@ -48,8 +48,8 @@ struct PointBox {
 template <class S>
 TRAJLUT_HD PointBox<S> point_box_local(Vec3<S> q, Vec3<S> h) {
   const Vec3<S> c = clamp_to_box(q, h);
-  const Vec3<S> diff = q - c;
-  if (normalizable(diff)) {
+  if (!nearly_coincident(c, q)) {
+    const Vec3<S> diff = q - c;
     const S len = norm(diff);
     return {len, c, (S(1) / len) * diff};
   }

@@ -29,8 +29,8 @@ TRAJLUT_HD ClosestPair<S> closest_segment_box_local(Vec3<S> q0, Vec3<S> q1, Vec3
   for (int i = 0; i < 12; ++i) {
     Vec3<S> e0, e1;
     box_edge(h, i, e0, e1);
-    const ClosestPair<S> cp = closest_segment_segment(q0, q1, e0, e1);
-    if (cp.dist2 < best.dist2) best = cp;
+    const SegmentPair<S> cp = closest_segment_segment(q0, q1, e0, e1);
+    if (cp.dist2 < best.dist2) best = {cp.a, cp.b, cp.dist2};
   }
   return best;
 }

@@ -1,0 +1,288 @@
+#pragma once
+// Shared helpers of the gpu_collision math tests: random primitives and poses
+// (fixed seeds), rigid transforms of primitives, scalar casts, and
+// brute-force references written independently of the pair code (support
+// functions, projections, golden-section searches) so that the checks do
+// not reuse the code under test.
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "trajlut/gpu_collision/signed_distance.h"
+
+namespace trajlut::collision::test {
+
+using V = Vec3<double>;
+using M = Mat3<double>;
+
+inline M rotation_from_quaternion(double w, double x, double y, double z) {
+  const double n = std::sqrt(w * w + x * x + y * y + z * z);
+  w /= n, x /= n, y /= n, z /= n;
+  return {{{1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)},
+           {2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)},
+           {2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)}}};
+}
+// Rotation by angle about a unit axis (Rodrigues).
+inline M rotation_axis_angle(V axis, double angle) {
+  const double n = norm(axis);
+  const double s = std::sin(angle / 2) / n;
+  return rotation_from_quaternion(std::cos(angle / 2), axis.x * s, axis.y * s, axis.z * s);
+}
+inline M transpose(const M& R) {
+  M T;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) T.m[i][j] = R.m[j][i];
+  return T;
+}
+
+// A fixed, arbitrary (non-identity) rigid transform for the named configurations.
+inline Pose<double> arbitrary_pose() {
+  return {rotation_axis_angle({0.3, -0.5, 0.81}, 1.234), {0.7, -1.9, 2.3}};
+}
+// A rigid transform that keeps axis-aligned boxes axis-aligned: 90 deg about
+// z then 90 deg about x (a signed permutation, exact in floating point).
+inline Pose<double> axis_preserving_pose() {
+  return {{{{0, -1, 0}, {0, 0, -1}, {1, 0, 0}}}, {0.7, -1.9, 2.3}};
+}
+
+// Rigid transform X applied to primitives (their geometry moves, sizes stay).
+inline Sphere<double> transformed(const Pose<double>& X, const Sphere<double>& s) { return {X * s.center, s.radius}; }
+inline Capsule<double> transformed(const Pose<double>& X, const Capsule<double>& c) {
+  return {X * c.p0, X * c.p1, c.radius};
+}
+inline Obb<double> transformed(const Pose<double>& X, const Obb<double>& b) { return {X * b.center, X.R * b.R, b.half}; }
+// Only valid for X.R a signed permutation: the half extents permute.
+inline Aabb<double> transformed(const Pose<double>& X, const Aabb<double>& b) {
+  V h{0, 0, 0};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      if (X.R.m[i][j] != 0) h[i] = b.half[j];
+  return {X * b.center, h};
+}
+
+inline Obb<double> as_obb(const Aabb<double>& b) { return {b.center, M::identity(), b.half}; }
+inline Sphere<double> as_sphere(const Capsule<double>& c) { return {c.p0, c.radius}; }
+
+// Scalar casts of the primitives (double -> float for the float-vs-double tests).
+template <class T> Vec3<T> cast(V v) { return {T(v.x), T(v.y), T(v.z)}; }
+template <class T> Mat3<T> cast(const M& R) {
+  Mat3<T> o;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) o.m[i][j] = T(R.m[i][j]);
+  return o;
+}
+template <class T> Sphere<T> cast(const Sphere<double>& s) { return {cast<T>(s.center), T(s.radius)}; }
+template <class T> Capsule<T> cast(const Capsule<double>& c) { return {cast<T>(c.p0), cast<T>(c.p1), T(c.radius)}; }
+template <class T> Obb<T> cast(const Obb<double>& b) { return {cast<T>(b.center), cast<T>(b.R), cast<T>(b.half)}; }
+template <class T> Aabb<T> cast(const Aabb<double>& b) { return {cast<T>(b.center), cast<T>(b.half)}; }
+inline V to_double(Vec3<float> v) { return {v.x, v.y, v.z}; }
+inline V to_double(V v) { return v; }
+// Double copy of a float primitive (so the double reference sees exactly the float input).
+inline Sphere<double> widen(const Sphere<float>& s) { return {to_double(s.center), s.radius}; }
+inline Capsule<double> widen(const Capsule<float>& c) { return {to_double(c.p0), to_double(c.p1), c.radius}; }
+inline Obb<double> widen(const Obb<float>& b) {
+  M R;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) R.m[i][j] = b.R.m[i][j];
+  return {to_double(b.center), R, to_double(b.half)};
+}
+inline Aabb<double> widen(const Aabb<float>& b) { return {to_double(b.center), to_double(b.half)}; }
+template <class T> T widen(const T& double_shape) { return double_shape; }
+
+// ---------------------------------------------------------------- random
+struct Rng {
+  std::mt19937_64 gen;
+  explicit Rng(unsigned long long seed) : gen(seed) {}
+  double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(gen); }
+  V vec(double lo, double hi) { return {uniform(lo, hi), uniform(lo, hi), uniform(lo, hi)}; }
+  V unit() {
+    std::normal_distribution<double> n(0, 1);
+    for (;;) {
+      const V v{n(gen), n(gen), n(gen)};
+      if (norm(v) > 1e-3) return (1 / norm(v)) * v;
+    }
+  }
+  M rotation() {
+    std::normal_distribution<double> n(0, 1);
+    return rotation_from_quaternion(n(gen), n(gen), n(gen), n(gen));
+  }
+  Pose<double> pose() { return {rotation(), vec(-3, 3)}; }
+};
+
+// Primitives with centres in a cube of side 3 and sizes 0.05..1.2, so that
+// about half of the random pairs overlap.
+inline Sphere<double> random_sphere(Rng& r) { return {r.vec(-1.5, 1.5), r.uniform(0.05, 1.0)}; }
+inline Capsule<double> random_capsule(Rng& r) {
+  const V c = r.vec(-1.5, 1.5), axis = r.unit();
+  const double half = r.uniform(0.05, 1.2);
+  return {c - half * axis, c + half * axis, r.uniform(0.05, 0.8)};
+}
+inline Obb<double> random_obb(Rng& r) { return {r.vec(-1.5, 1.5), r.rotation(), r.vec(0.05, 1.2)}; }
+inline Aabb<double> random_aabb(Rng& r) { return {r.vec(-1.5, 1.5), r.vec(0.05, 1.2)}; }
+template <class T> T random_shape(Rng& r);
+template <> inline Sphere<double> random_shape<Sphere<double>>(Rng& r) { return random_sphere(r); }
+template <> inline Capsule<double> random_shape<Capsule<double>>(Rng& r) { return random_capsule(r); }
+template <> inline Obb<double> random_shape<Obb<double>>(Rng& r) { return random_obb(r); }
+template <> inline Aabb<double> random_shape<Aabb<double>>(Rng& r) { return random_aabb(r); }
+
+// ------------------------------------------- independent point queries
+// Exact signed distance of a point to each primitive (negative inside),
+// written from the textbook formulas: used to check that witness points lie
+// on the surfaces.
+inline double point_sd(const Sphere<double>& s, V p) { return norm(p - s.center) - s.radius; }
+inline V closest_on_segment(V a, V b, V p) {
+  const V ab = b - a;
+  const double l2 = dot(ab, ab);
+  const double t = l2 > 0 ? std::clamp(dot(p - a, ab) / l2, 0.0, 1.0) : 0.0;
+  return a + t * ab;
+}
+inline double point_sd(const Capsule<double>& c, V p) { return norm(p - closest_on_segment(c.p0, c.p1, p)) - c.radius; }
+inline double box_sdf_local(V q, V h) {  // the standard box SDF: |max(q,0)| + min(max_i q_i, 0)
+  const V d{std::fabs(q.x) - h.x, std::fabs(q.y) - h.y, std::fabs(q.z) - h.z};
+  const V o{std::max(d.x, 0.0), std::max(d.y, 0.0), std::max(d.z, 0.0)};
+  return norm(o) + std::min(std::max(d.x, std::max(d.y, d.z)), 0.0);
+}
+inline double point_sd(const Obb<double>& b, V p) { return box_sdf_local(transpose_mul(b.R, p - b.center), b.half); }
+inline double point_sd(const Aabb<double>& b, V p) { return box_sdf_local(p - b.center, b.half); }
+
+// Euclidean projection onto each (solid) primitive.
+inline V project(const Sphere<double>& s, V p) {
+  const V d = p - s.center;
+  const double n = norm(d);
+  return n <= s.radius ? p : s.center + (s.radius / n) * d;
+}
+inline V project(const Capsule<double>& c, V p) {
+  const V q = closest_on_segment(c.p0, c.p1, p);
+  const V d = p - q;
+  const double n = norm(d);
+  return n <= c.radius ? p : q + (c.radius / n) * d;
+}
+inline V project(const Obb<double>& b, V p) {
+  const V q = transpose_mul(b.R, p - b.center);
+  const V c{std::clamp(q.x, -b.half.x, b.half.x), std::clamp(q.y, -b.half.y, b.half.y),
+            std::clamp(q.z, -b.half.z, b.half.z)};
+  return b.center + b.R * c;
+}
+inline V project(const Aabb<double>& b, V p) { return project(as_obb(b), p); }
+
+// Support functions h(u) = max over the shape of u.x.
+inline double support(const Sphere<double>& s, V u) { return dot(u, s.center) + s.radius; }
+inline double support(const Capsule<double>& c, V u) { return std::max(dot(u, c.p0), dot(u, c.p1)) + c.radius; }
+inline double support(const Obb<double>& b, V u) {
+  return dot(u, b.center) + b.half.x * std::fabs(dot(u, b.R.col(0))) + b.half.y * std::fabs(dot(u, b.R.col(1))) +
+         b.half.z * std::fabs(dot(u, b.R.col(2)));
+}
+inline double support(const Aabb<double>& b, V u) { return support(as_obb(b), u); }
+
+// Translation of B along unit u needed to separate it from A:
+// h_A(u) + h_B(-u).  The penetration depth is its minimum over all u.
+template <class A, class B>
+double overlap_along(const A& a, const B& b, V u) {
+  return support(a, u) + support(b, -1.0 * u);
+}
+
+// A unit vector perpendicular to unit u (test-side helper).
+inline V perp_helper(V u) {
+  const V a = std::fabs(u.x) < 0.6 ? V{1, 0, 0} : V{0, 1, 0};
+  const V c = cross(u, a);
+  return (1 / norm(c)) * c;
+}
+
+// Brute-force penetration depth: minimum of overlap_along over 4000
+// Fibonacci-lattice directions, refined from the 4 best by a pattern search
+// on the sphere (16 tangent directions, step halving to 1e-10 rad).  Every
+// evaluated direction is a real separating direction, so the result is an
+// upper bound of the exact depth that converges to it.
+template <class A, class B>
+double brute_depth(const A& a, const B& b, V* best_u = nullptr) {
+  constexpr int kN = 4000;
+  struct Cand {
+    double f;
+    V u;
+  };
+  Cand best[4];
+  for (auto& c : best) c = {1e300, {0, 0, 1}};
+  const double golden = M_PI * (3 - std::sqrt(5.0));
+  for (int i = 0; i < kN; ++i) {
+    const double z = 1 - (2 * i + 1.0) / kN, r = std::sqrt(1 - z * z);
+    const V u{r * std::cos(golden * i), r * std::sin(golden * i), z};
+    const double f = overlap_along(a, b, u);
+    if (f < best[3].f) {
+      best[3] = {f, u};
+      for (int k = 3; k > 0 && best[k].f < best[k - 1].f; --k) std::swap(best[k], best[k - 1]);
+    }
+  }
+  Cand out = best[0];
+  for (Cand c : best) {
+    double step = 0.05;
+    while (step > 1e-10) {
+      const V t1 = perp_helper(c.u);
+      const V t2 = cross(c.u, t1);
+      bool improved = false;
+      for (int k = 0; k < 16; ++k) {
+        const double ang = 2 * M_PI * k / 16;
+        V v = c.u + step * (std::cos(ang) * t1 + std::sin(ang) * t2);
+        v = (1 / norm(v)) * v;
+        const double f = overlap_along(a, b, v);
+        if (f < c.f) {
+          c = {f, v};
+          improved = true;
+          break;
+        }
+      }
+      if (!improved) step *= 0.5;
+    }
+    if (c.f < out.f) out = c;
+  }
+  if (best_u) *best_u = out.u;
+  return out.f;
+}
+
+// Brute-force separation distance by alternating projections between the
+// two convex sets (von Neumann): the pair distance decreases monotonically
+// and converges to the distance; every iterate is a real pair of points, so
+// the result is an upper bound.
+template <class A, class B>
+double brute_separation(const A& a, const B& b, V start) {
+  V x = project(a, start);
+  V y = project(b, x);
+  double d = norm(y - x);
+  for (int it = 0; it < 20000; ++it) {
+    x = project(a, y);
+    y = project(b, x);
+    const double dn = norm(y - x);
+    if (d - dn < 1e-16) {
+      d = std::min(d, dn);
+      break;
+    }
+    d = dn;
+  }
+  return d;
+}
+
+// Minimum over s in [0, 1] of a convex function by golden-section search.
+template <class F>
+double golden_min(const F& f) {
+  double lo = 0, hi = 1;
+  const double g = (std::sqrt(5.0) - 1) / 2;
+  double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
+  double f1 = f(x1), f2 = f(x2);
+  for (int i = 0; i < 120; ++i) {
+    if (f1 < f2) {
+      hi = x2, x2 = x1, f2 = f1, x1 = hi - g * (hi - lo), f1 = f(x1);
+    } else {
+      lo = x1, x1 = x2, f1 = f2, x2 = lo + g * (hi - lo), f2 = f(x2);
+    }
+  }
+  return std::min({f(0.0), f(1.0), f1, f2});
+}
+// Segment-segment distance by golden section over the first segment of the
+// (convex) point-segment distance.
+inline double brute_segment_distance(V p0, V p1, V q0, V q1) {
+  return golden_min([&](double s) {
+    const V p = p0 + s * (p1 - p0);
+    return norm(p - closest_on_segment(q0, q1, p));
+  });
+}
+
+}  // namespace trajlut::collision::test
