@@ -481,12 +481,14 @@ struct Coordinator::Impl {
     auto lease = leases.find(key);
     if (lease == leases.end() || lease->second.identity != identity ||
         lease->second.attempt != static_cast<int>(msg.attempt())) {
+      // Duplicate: the attempt whose result is stored, arriving again.  Late:
+      // any other attempt (its lease expired or was handed back / re-issued).
       const auto job = jobs.find(key.first);
-      const bool finished = job != jobs.end() && key.second >= 0 &&
-                            key.second < static_cast<std::int64_t>(job->second.cells.size()) &&
-                            (job->second.cells[key.second].state == CellState::kDone ||
-                             job->second.cells[key.second].state == CellState::kFailed);
-      if (finished) {
+      const bool duplicate = job != jobs.end() && key.second >= 0 &&
+                             key.second < static_cast<std::int64_t>(job->second.cells.size()) &&
+                             job->second.cells[key.second].state == CellState::kDone &&
+                             job->second.cells[key.second].attempts == static_cast<int>(msg.attempt());
+      if (duplicate) {
         counters.set_duplicate_results_discarded(counters.duplicate_results_discarded() + 1);
         ack->set_reason("cell already has a stored result");
       } else {

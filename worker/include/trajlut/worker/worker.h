@@ -6,6 +6,7 @@
 // — also while every solver is busy on a long cell — reconnects with backoff);
 // N solver threads each own a planner::CellSolver per job.
 #include <chrono>
+#include <cstddef>
 #include <memory>
 #include <string>
 
@@ -60,6 +61,9 @@ class Worker {
   bool handed_back() const;
   // Blocks until every thread has ended.
   void wait();
+  // True when the worker gave up (protocol version refused, fatal socket
+  // error); the reason was logged.
+  bool failed() const;
 
   std::string backend() const;   // "cuda" or "cpu"
   std::string gpu_name() const;  // "" on the CPU backend
