@@ -181,83 +181,92 @@ double overlap_along(const A& a, const B& b, V u) {
   return support(a, u) + support(b, -1.0 * u);
 }
 
-// A unit vector perpendicular to unit u (test-side helper).
-inline V perp_helper(V u) {
-  const V a = std::fabs(u.x) < 0.6 ? V{1, 0, 0} : V{0, 1, 0};
-  const V c = cross(u, a);
-  return (1 / norm(c)) * c;
-}
+inline double max_abs_t(V v) { return std::max({std::fabs(v.x), std::fabs(v.y), std::fabs(v.z)}); }
 
-// Brute-force penetration depth: minimum of overlap_along over 4000
-// Fibonacci-lattice directions, refined from the 4 best by a pattern search
-// on the sphere (16 tangent directions, step halving to 1e-10 rad).  Every
-// evaluated direction is a real separating direction, so the result is an
-// upper bound of the exact depth that converges to it.
-template <class A, class B>
-double brute_depth(const A& a, const B& b, V* best_u = nullptr) {
-  constexpr int kN = 4000;
-  struct Cand {
-    double f;
-    V u;
-  };
-  Cand best[4];
-  for (auto& c : best) c = {1e300, {0, 0, 1}};
-  const double golden = M_PI * (3 - std::sqrt(5.0));
-  for (int i = 0; i < kN; ++i) {
-    const double z = 1 - (2 * i + 1.0) / kN, r = std::sqrt(1 - z * z);
-    const V u{r * std::cos(golden * i), r * std::sin(golden * i), z};
-    const double f = overlap_along(a, b, u);
-    if (f < best[3].f) {
-      best[3] = {f, u};
-      for (int k = 3; k > 0 && best[k].f < best[k - 1].f; --k) std::swap(best[k], best[k - 1]);
-    }
-  }
-  Cand out = best[0];
-  for (Cand c : best) {
-    double step = 0.05;
-    while (step > 1e-10) {
-      const V t1 = perp_helper(c.u);
-      const V t2 = cross(c.u, t1);
-      bool improved = false;
-      for (int k = 0; k < 16; ++k) {
-        const double ang = 2 * M_PI * k / 16;
-        V v = c.u + step * (std::cos(ang) * t1 + std::sin(ang) * t2);
-        v = (1 / norm(v)) * v;
-        const double f = overlap_along(a, b, v);
-        if (f < c.f) {
-          c = {f, v};
-          improved = true;
-          break;
+// ------------------------------------------------ brute-force signed distance
+// Each primitive is a core (point, segment or box) inflated by a radius.
+// The cores' signed distance is computed by brute force and the radii are
+// subtracted (the textbook offset property of convex sets).
+inline int core_vertices(const Sphere<double>& s, V* out) { return out[0] = s.center, 1; }
+inline int core_vertices(const Capsule<double>& c, V* out) { return out[0] = c.p0, out[1] = c.p1, 2; }
+inline int core_vertices(const Obb<double>& b, V* out) {
+  for (int i = 0; i < 8; ++i)
+    out[i] = b.center + b.R * V{(i & 1) ? b.half.x : -b.half.x, (i & 2) ? b.half.y : -b.half.y,
+                                (i & 4) ? b.half.z : -b.half.z};
+  return 8;
+}
+inline int core_vertices(const Aabb<double>& b, V* out) { return core_vertices(as_obb(b), out); }
+inline double radius_of(const Sphere<double>& s) { return s.radius; }
+inline double radius_of(const Capsule<double>& c) { return c.radius; }
+inline double radius_of(const Obb<double>&) { return 0; }
+inline double radius_of(const Aabb<double>&) { return 0; }
+inline V project_core(const Sphere<double>& s, V) { return s.center; }
+inline V project_core(const Capsule<double>& c, V p) { return closest_on_segment(c.p0, c.p1, p); }
+inline V project_core(const Obb<double>& b, V p) { return project(b, p); }
+inline V project_core(const Aabb<double>& b, V p) { return project(b, p); }
+
+// Penetration depth of the origin in the convex hull of pts (n <= 64) by
+// brute-force facet enumeration: every triple spans a candidate plane, kept
+// when all points lie on one side of it; the depth is the least distance
+// from the origin to a facet plane.  Returns <= 0 when the origin is not
+// strictly inside (or the hull is flat).  Exact up to rounding, O(n^4).
+inline double hull_depth_of_origin(const V* pts, int n) {
+  double scale = 1e-300;
+  for (int i = 0; i < n; ++i) scale = std::max(scale, max_abs_t(pts[i]));
+  const double tol = 1e-12 * scale;
+  double depth = 1e300;
+  bool any = false;
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j)
+      for (int k = j + 1; k < n; ++k) {
+        V nrm = cross(pts[j] - pts[i], pts[k] - pts[i]);
+        const double len = norm(nrm);
+        if (len < 1e-9 * scale * scale) continue;
+        nrm = (1 / len) * nrm;
+        const double off = dot(nrm, pts[i]);
+        bool pos = false, neg = false;
+        for (int m = 0; m < n && !(pos && neg); ++m) {
+          const double s = dot(nrm, pts[m]) - off;
+          pos |= s > tol;
+          neg |= s < -tol;
         }
+        if (pos && neg) continue;       // not a supporting plane
+        if (!pos) depth = std::min(depth, off);   // outward normal nrm: origin at distance off inside
+        if (!neg) depth = std::min(depth, -off);  // outward normal -nrm
+        any = true;
       }
-      if (!improved) step *= 0.5;
-    }
-    if (c.f < out.f) out = c;
-  }
-  if (best_u) *best_u = out.u;
-  return out.f;
+  return any ? depth : 0.0;
 }
 
-// Brute-force separation distance by alternating projections between the
-// two convex sets (von Neumann): the pair distance decreases monotonically
-// and converges to the distance; every iterate is a real pair of points, so
-// the result is an upper bound.
+// Brute-force signed distance: cores overlapping (origin strictly inside the
+// hull of the core vertex differences a_i - b_j) -> minus the facet depth;
+// otherwise the cores' distance by alternating projections between them.
+// Then the radii are subtracted.
 template <class A, class B>
-double brute_separation(const A& a, const B& b, V start) {
-  V x = project(a, start);
-  V y = project(b, x);
-  double d = norm(y - x);
-  for (int it = 0; it < 20000; ++it) {
-    x = project(a, y);
-    y = project(b, x);
-    const double dn = norm(y - x);
-    if (d - dn < 1e-16) {
-      d = std::min(d, dn);
-      break;
+double brute_signed_distance(const A& a, const B& b) {
+  V va[8], vb[8], diff[64];
+  const int na = core_vertices(a, va), nb = core_vertices(b, vb);
+  int n = 0;
+  for (int i = 0; i < na; ++i)
+    for (int j = 0; j < nb; ++j) diff[n++] = vb[j] - va[i];
+  const double depth = hull_depth_of_origin(diff, n);
+  double core_sd;
+  if (depth > 0) {
+    core_sd = -depth;
+  } else {
+    V x = project_core(a, va[0]);
+    V y = project_core(b, x);
+    core_sd = norm(y - x);
+    for (int it = 0; it < 100000; ++it) {
+      x = project_core(a, y);
+      y = project_core(b, x);
+      const double dn = norm(y - x);
+      const bool done = core_sd - dn < 1e-17;
+      core_sd = std::min(core_sd, dn);
+      if (done) break;
     }
-    d = dn;
   }
-  return d;
+  return core_sd - radius_of(a) - radius_of(b);
 }
 
 // Minimum over s in [0, 1] of a convex function by golden-section search.
