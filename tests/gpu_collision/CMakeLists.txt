@@ -20,3 +20,14 @@ if(TRAJLUT_HAVE_CUDA)
   target_link_libraries(trajlut_gpu_collision_device_check PRIVATE trajlut::gpu_collision)
   target_compile_definitions(trajlut_gpu_collision_device_check PRIVATE TRAJLUT_HAVE_CUDA=1)
 endif()
+
+# FCL and ODE as independent references.  FCL's pkg-config file adds
+# -std=c++11 to its cflags, which would override C++17: use its include
+# directories and libraries only.
+add_executable(test_gpu_collision_references
+  fcl_reference_test.cc
+)
+target_include_directories(test_gpu_collision_references SYSTEM PRIVATE ${FCL_INCLUDE_DIRS})
+target_link_libraries(test_gpu_collision_references PRIVATE trajlut::gpu_collision ${FCL_LINK_LIBRARIES}
+                      GTest::gtest_main)
+gtest_discover_tests(test_gpu_collision_references DISCOVERY_TIMEOUT 60)
