@@ -26,8 +26,9 @@ endif()
 # directories and libraries only.
 add_executable(test_gpu_collision_references
   fcl_reference_test.cc
+  ode_reference_test.cc
 )
 target_include_directories(test_gpu_collision_references SYSTEM PRIVATE ${FCL_INCLUDE_DIRS})
 target_link_libraries(test_gpu_collision_references PRIVATE trajlut::gpu_collision ${FCL_LINK_LIBRARIES}
-                      GTest::gtest_main)
+                      PkgConfig::ODE GTest::gtest_main)
 gtest_discover_tests(test_gpu_collision_references DISCOVERY_TIMEOUT 60)
