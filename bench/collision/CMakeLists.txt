@@ -1,0 +1,16 @@
+# Collision benchmarks and the GPU-vs-CPU check (programs, not tests).
+pkg_check_modules(FCL IMPORTED_TARGET fcl)
+
+add_executable(trajlut-bench-collision bench_collision.cpp)
+target_include_directories(trajlut-bench-collision PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../../tests/collision_batch)
+target_link_libraries(trajlut-bench-collision PRIVATE trajlut::gpu_collision)
+if(FCL_FOUND)
+  target_link_libraries(trajlut-bench-collision PRIVATE PkgConfig::FCL)
+  target_compile_definitions(trajlut-bench-collision PRIVATE TRAJLUT_BENCH_HAVE_FCL=1)
+endif()
+
+if(TRAJLUT_HAVE_CUDA)
+  add_executable(trajlut-gpu-check gpu_vs_cpu.cpp)
+  target_include_directories(trajlut-gpu-check PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../../tests/collision_batch)
+  target_link_libraries(trajlut-gpu-check PRIVATE trajlut::gpu_collision)
+endif()
