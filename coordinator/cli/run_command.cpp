@@ -1,5 +1,6 @@
 #include "run_command.h"
 
+#include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -33,6 +34,7 @@ struct RunOptions {
   bool cpu = false;
   double log_interval_s = 10;
   double heartbeat_s = 1;
+  std::string log_level = "warn";
 };
 
 using Clock = std::chrono::steady_clock;
@@ -65,6 +67,9 @@ void run_embedded(const RunOptions& o) {
   const int cores = std::max(1u, std::thread::hardware_concurrency());
   const int threads = o.threads > 0 ? o.threads : std::max(1, cores / o.workers);
 
+  // The daemons' info lines would break the progress line on a terminal: warnings only,
+  // unless asked.
+  spdlog::set_level(spdlog::level::from_str(o.log_level));
   install_stop_signals();
   const Clock::time_point t0 = Clock::now();
 
@@ -178,6 +183,10 @@ void add_run_command(CLI::App& app) {
   sub->add_option("--log-interval", o->log_interval_s,
                   "Seconds between progress lines when stderr is not a terminal")
       ->check(CLI::Range(0.0, 86400.0))
+      ->capture_default_str();
+  sub->add_option("--log-level", o->log_level,
+                  "Coordinator/worker log level: trace, debug, info, warn, error, off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
       ->capture_default_str();
   sub->footer(
       "Progress (done / failed / rate / ETA) goes to stderr: one updating line on a\n"

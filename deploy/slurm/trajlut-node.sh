@@ -34,7 +34,7 @@ for gpu in "${gpus[@]}"; do
   for ((slot = 0; slot < slots; ++slot)); do
     if [[ "$gpu" == cpu ]]; then dev=; else dev=$gpu; fi
     # shellcheck disable=SC2086  # TRAJLUT_WORKER_ARGS is a list of options
-    CUDA_VISIBLE_DEVICES=$dev "$worker_bin" --id "$host-$gpu-$slot" \
+    CUDA_VISIBLE_DEVICES=$dev "$worker_bin" --name "$host-$gpu-$slot" \
       --endpoint "$TRAJLUT_ENDPOINT" ${TRAJLUT_WORKER_ARGS:-} &
     pids+=($!)
   done

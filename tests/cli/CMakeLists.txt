@@ -6,3 +6,19 @@ add_executable(trajlut_lookup_test lookup_table_test.cpp)
 target_include_directories(trajlut_lookup_test PRIVATE ${PROJECT_SOURCE_DIR}/coordinator/include)
 target_link_libraries(trajlut_lookup_test PRIVATE trajlut::lookup SQLite::SQLite3 GTest::gtest_main)
 gtest_discover_tests(trajlut_lookup_test DISCOVERY_TIMEOUT 60)
+
+# The real binary as a child process: bad input (exit codes, messages, database bytes).
+if(TARGET trajlut)
+  add_executable(trajlut_cli_errors_test cli_errors_test.cpp)
+  target_include_directories(trajlut_cli_errors_test PRIVATE ${PROJECT_SOURCE_DIR}/coordinator/include)
+  target_compile_definitions(trajlut_cli_errors_test PRIVATE
+    TRAJLUT_BIN="$<TARGET_FILE:trajlut>" TRAJLUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(trajlut_cli_errors_test PRIVATE SQLite::SQLite3 GTest::gtest_main)
+  add_dependencies(trajlut_cli_errors_test trajlut)
+  gtest_discover_tests(trajlut_cli_errors_test DISCOVERY_TIMEOUT 60)
+
+  # deploy/: install.sh, units (systemd-analyze verify), worker instances, Slurm, CURVE keys.
+  add_test(NAME cli.deploy
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy_test.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+  set_tests_properties(cli.deploy PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+endif()

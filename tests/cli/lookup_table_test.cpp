@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "fixture_db.h"
 #include "trajlut/coordinator/store_schema.h"
 
 namespace trajlut::lookup {
@@ -22,46 +23,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The fixture grid: a in [-1, 1] x 5 (step 0.5), b in [0, 10] x 3 (step 5), c fixed at 2.
-// Cells row-major, last axis fastest: cell = ia * 3 + ib.
-struct FixtureAxis {
-  const char* name;
-  double min, max;
-  int points;
-};
-constexpr FixtureAxis kAxes[] = {{"a", -1, 1, 5}, {"b", 0, 10, 3}, {"c", 2, 2, 1}};
-constexpr int kCells = 15;
-
-// Status per cell: converged except these (cell 14 pending: no result yet).
-const char* fixture_status(int cell) {
-  switch (cell) {
-    case 4: return "infeasible";
-    case 9: return "failed";
-    case 14: return nullptr;
-    default: return "converged";
-  }
-}
-
-std::vector<double> fixture_params(int cell) {
-  const int ia = cell / 3;
-  const int ib = cell % 3;
-  return {-1 + 0.5 * ia, 5.0 * ib, 2.0};
-}
-
-void exec(sqlite3* db, const std::string& sql) {
-  char* err = nullptr;
-  ASSERT_EQ(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &err), SQLITE_OK) << (err ? err : "");
-}
-
-std::string json(const std::vector<double>& v) {
-  std::string s = "[";
-  char buf[32];
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    std::snprintf(buf, sizeof buf, "%.17g", v[i]);
-    s += (i ? "," : "") + std::string(buf);
-  }
-  return s + "]";
-}
+using test::fixture_params;
+using test::fixture_status;
+using test::kFixtureCells;
+constexpr int kCells = kFixtureCells;
 
 class LookupTableTest : public ::testing::Test {
  protected:
@@ -76,45 +41,7 @@ class LookupTableTest : public ::testing::Test {
   void TearDown() override { fs::remove_all(dir_); }
 
   static void write_fixture(const std::string& path, int user_version) {
-    sqlite3* db = nullptr;
-    ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
-    // One transaction: a commit per row would fsync 20 times.
-    exec(db, "BEGIN");
-    exec(db, coordinator::kSchemaSql);
-    exec(db, "PRAGMA user_version = " + std::to_string(user_version));
-    exec(db,
-         "INSERT INTO jobs VALUES (1, 'fixture', 'running', '0', 'fixture.yaml', 'name: x', 3, " +
-             std::to_string(kCells) + ", 1000.5, NULL)");
-    exec(db, "INSERT INTO job_files VALUES (1, 'robot.urdf', X'3c726f626f742f3e')");
-    for (int k = 0; k < 3; ++k) {
-      exec(db, "INSERT INTO axes VALUES (1, " + std::to_string(k) + ", '" + kAxes[k].name +
-                   "', " + std::to_string(kAxes[k].min) + ", " + std::to_string(kAxes[k].max) +
-                   ", " + std::to_string(kAxes[k].points) + ")");
-    }
-    for (int c = 0; c < kCells; ++c) {
-      const std::string params = "'" + json(fixture_params(c)) + "'";
-      const char* status = fixture_status(c);
-      if (status == nullptr) {
-        exec(db, "INSERT INTO cells (job_id, cell_id, params, state) VALUES (1, " +
-                     std::to_string(c) + ", " + params + ", 'pending')");
-        continue;
-      }
-      // Distinct, exactly representable values per cell: cost = c + 0.25, T = 1 + c / 8.
-      const std::vector<double> coefficients = {0.5 * c, -0.5 * c, 0.125, 1.0 + c, 2.0, 3.0};
-      exec(db,
-           "INSERT INTO cells (job_id, cell_id, params, state, attempts, losses, status, reason, "
-           "cost, max_violation, T, n_joints, n_ctrl, coefficients, n_via, t_via, q_via, "
-           "base_pose_via, min_signed_distance, iterations, evaluations, starts, best_start, "
-           "wall_s, collision_s, gpu_wait_s, dynamics_s, solver_s, worker, backend, gpu_name, "
-           "attempt, n_seeds, stored_at) VALUES (1, " +
-               std::to_string(c) + ", " + params + ", 'done', 1, 0, '" + status + "', 'r" +
-               std::to_string(c) + "', " + std::to_string(c + 0.25) + ", 0, " +
-               std::to_string(1 + c / 8.0) + ", 2, 3, '" + json(coefficients) +
-               "', 2, '[0,1]', '[0,0,1,1]', '[]', 0.01, 7, 9, 1, 0, 0.5, 0.1, 0, 0.2, 0.2, "
-               "'w', 'cpu', '', 1, 0, 1001)");
-    }
-    exec(db, "COMMIT");
-    sqlite3_close(db);
+    test::write_fixture_table(path, coordinator::kSchemaSql, user_version);
   }
 
   fs::path dir_;

@@ -1,0 +1,243 @@
+// Bad invocations and bad input, through the real `trajlut` binary: each one exits with
+// its documented non-zero code, names the problem on stderr, and leaves the database file
+// byte-for-byte as it was (or absent, if it did not exist).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <string>
+#include <vector>
+
+#include "child_process.h"
+#include "fixture_db.h"
+#include "trajlut/coordinator/store_schema.h"
+
+namespace trajlut::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kTrajlut = TRAJLUT_BIN;
+const std::string kSource = TRAJLUT_SOURCE_DIR;
+
+class CliErrorsTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("trajlut-cli-errors-" + std::to_string(::getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    table_ = path("table.sqlite");
+    write_fixture_table(table_, coordinator::kSchemaSql, coordinator::kSchemaVersion);
+    // Scenario variants live beside a copy of the robots/ folder, so relative URDF paths
+    // resolve exactly as they do for examples/capture.yaml.
+    fs::copy(kSource + "/examples/robots", dir_ / "robots", fs::copy_options::recursive);
+    capture_ = read_file(kSource + "/examples/capture.yaml");
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+
+  // capture.yaml with one regex substitution (which must match), written to dir_/name.
+  std::string scenario_variant(const std::string& name, const std::string& pattern,
+                               const std::string& replacement) {
+    const std::string text = std::regex_replace(capture_, std::regex(pattern), replacement);
+    EXPECT_NE(text, capture_) << "pattern " << pattern << " did not match capture.yaml";
+    std::ofstream(path(name)) << text;
+    return path(name);
+  }
+
+  // Runs trajlut, checks exit code and an expected piece of the message on stderr, and
+  // that `db` (if given) is unchanged.
+  void expect_failure(const std::vector<std::string>& args, int exit_code,
+                      const std::string& message, const std::string& db = "") {
+    const bool existed = !db.empty() && fs::exists(db);
+    const std::string before = existed ? read_file(db) : "";
+    std::vector<std::string> argv = {kTrajlut};
+    argv.insert(argv.end(), args.begin(), args.end());
+    const ChildResult r = run_child(argv, dir_.string());
+    std::string cmd;
+    for (const auto& a : args) cmd += " " + a;
+    EXPECT_EQ(r.exit_code, exit_code) << "trajlut" << cmd << "\nstderr: " << r.err;
+    EXPECT_NE(r.err.find(message), std::string::npos)
+        << "trajlut" << cmd << "\nexpected on stderr: " << message << "\nstderr: " << r.err;
+    if (!db.empty()) {
+      if (existed) {
+        EXPECT_EQ(read_file(db), before) << "trajlut" << cmd << " modified " << db;
+      } else {
+        EXPECT_FALSE(fs::exists(db)) << "trajlut" << cmd << " created " << db;
+      }
+      // No journal or WAL left behind either: nothing was opened for writing.
+      EXPECT_FALSE(fs::exists(db + "-journal")) << cmd;
+      EXPECT_FALSE(fs::exists(db + "-wal")) << cmd;
+    }
+  }
+
+  fs::path dir_;
+  std::string table_;
+  std::string capture_;
+};
+
+// ---- invocation -------------------------------------------------------------------------
+
+TEST_F(CliErrorsTest, UnknownSubcommand) {
+  expect_failure({"frobnicate", "--db", table_}, 2, "unknown subcommand 'frobnicate'", table_);
+}
+
+TEST_F(CliErrorsTest, NoSubcommand) { expect_failure({}, 2, "subcommand"); }
+
+TEST_F(CliErrorsTest, UnknownOption) {
+  expect_failure({"query", "--db", table_, "--frob"}, 2, "--frob", table_);
+}
+
+TEST_F(CliErrorsTest, MissingRequiredDb) {
+  expect_failure({"run", kSource + "/examples/capture.yaml"}, 2, "--db is required");
+}
+
+TEST_F(CliErrorsTest, ExportUnknownFormat) {
+  expect_failure({"export", "--db", table_, "--format", "xml"}, 2, "xml", table_);
+}
+
+// ---- job / scenario files ---------------------------------------------------------------
+
+TEST_F(CliErrorsTest, RunMissingScenarioFile) {
+  expect_failure({"run", path("nope.yaml"), "--db", table_}, 3, "nope.yaml: no such scenario file",
+                 table_);
+}
+
+TEST_F(CliErrorsTest, RunBadYamlSyntaxLeavesNewDbUncreated) {
+  const std::string bad = scenario_variant("bad_syntax.yaml", "name: capture", "name: [capture");
+  const std::string fresh = path("fresh.sqlite");
+  expect_failure({"run", bad, "--db", fresh}, 2, "bad_syntax.yaml", fresh);
+}
+
+TEST_F(CliErrorsTest, RunWrongFieldTypeNamesTheField) {
+  const std::string bad =
+      scenario_variant("wrong_type.yaml", "via_points: 40", "via_points: forty");
+  expect_failure({"run", bad, "--db", table_}, 2, "via_points", table_);
+}
+
+TEST_F(CliErrorsTest, RunUnknownFieldNamesTheField) {
+  const std::string bad =
+      scenario_variant("typo.yaml", "safety_margin: 0.02", "safety_margn: 0.02");
+  expect_failure({"run", bad, "--db", table_}, 2, "safety_margn", table_);
+}
+
+TEST_F(CliErrorsTest, RunMissingUrdf) {
+  const std::string bad = scenario_variant("no_urdf.yaml", "robots/servicer_iiwa.urdf",
+                                           "robots/missing.urdf");
+  expect_failure({"run", bad, "--db", table_}, 2, "missing.urdf", table_);
+}
+
+TEST_F(CliErrorsTest, RunGridPointsForWrongAxisCount) {
+  expect_failure({"run", kSource + "/examples/capture.yaml", "--db", table_, "--grid-points",
+                  "2,2"},
+                 2, "2 counts for 6 axes", table_);
+}
+
+TEST_F(CliErrorsTest, SubmitBadJobFileIsRejectedBeforeConnecting) {
+  const std::string bad =
+      scenario_variant("bad_submit.yaml", "via_points: 40", "via_points: forty");
+  // Port 1 on loopback has no coordinator: the failure must be the file's, not the socket's.
+  expect_failure({"submit", bad, "--endpoint", "tcp://127.0.0.1:1", "--timeout", "0.5"}, 2,
+                 "via_points");
+}
+
+// ---- databases --------------------------------------------------------------------------
+
+TEST_F(CliErrorsTest, RunOnATextFileIsNotATable) {
+  const std::string notes = path("notes.sqlite");
+  std::ofstream(notes) << "not a database\n";
+  expect_failure({"run", kSource + "/examples/capture.yaml", "--db", notes}, 4,
+                 "not an SQLite database", notes);
+}
+
+TEST_F(CliErrorsTest, RunOnAForeignSqliteDatabase) {
+  const std::string foreign = path("foreign.sqlite");
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(foreign.c_str(), &db), SQLITE_OK);
+  sql_exec(db, "CREATE TABLE customers (id INTEGER PRIMARY KEY, name TEXT)");
+  sqlite3_close(db);
+  expect_failure({"run", kSource + "/examples/capture.yaml", "--db", foreign}, 4,
+                 "not a trajlut table", foreign);
+}
+
+TEST_F(CliErrorsTest, RunOnANewerSchemaVersion) {
+  const std::string newer = path("newer.sqlite");
+  write_fixture_table(newer, coordinator::kSchemaSql, coordinator::kSchemaVersion + 1);
+  expect_failure({"run", kSource + "/examples/capture.yaml", "--db", newer}, 4,
+                 "schema version " + std::to_string(coordinator::kSchemaVersion + 1), newer);
+}
+
+TEST_F(CliErrorsTest, QueryWrongSchemaVersion) {
+  const std::string newer = path("newer.sqlite");
+  write_fixture_table(newer, coordinator::kSchemaSql, coordinator::kSchemaVersion + 1);
+  expect_failure({"query", "--db", newer, "--param", "a=0", "--param", "b=0"}, 4,
+                 "schema version", newer);
+}
+
+TEST_F(CliErrorsTest, QueryMissingDb) {
+  const std::string missing = path("missing.sqlite");
+  expect_failure({"query", "--db", missing, "--param", "a=0"}, 3, "no such database file",
+                 missing);
+}
+
+TEST_F(CliErrorsTest, ExportMissingDb) {
+  const std::string missing = path("missing.sqlite");
+  expect_failure({"export", "--db", missing, "--format", "csv"}, 3, "no such database file",
+                 missing);
+}
+
+// ---- query parameters -------------------------------------------------------------------
+
+TEST_F(CliErrorsTest, QueryUnknownAxis) {
+  expect_failure({"query", "--db", table_, "--param", "a=0", "--param", "b=0", "--param",
+                  "wx=0.1"},
+                 2, "wx: unknown axis (this table's axes: a, b, c)", table_);
+}
+
+TEST_F(CliErrorsTest, QueryValueOutOfRange) {
+  expect_failure({"query", "--db", table_, "--param", "a=1.5", "--param", "b=0"}, 2,
+                 "outside the table's range", table_);
+}
+
+TEST_F(CliErrorsTest, QueryValueNotANumber) {
+  expect_failure({"query", "--db", table_, "--param", "a=zero", "--param", "b=0"}, 2,
+                 "'zero' is not a finite number", table_);
+}
+
+TEST_F(CliErrorsTest, QueryMissingAxis) {
+  expect_failure({"query", "--db", table_, "--param", "a=0"}, 2, "missing --param b", table_);
+}
+
+TEST_F(CliErrorsTest, QueryUnknownJob) {
+  expect_failure({"query", "--db", table_, "--job", "7", "--param", "a=0", "--param", "b=0"}, 3,
+                 "no job 7", table_);
+}
+
+// ---- coordinator ------------------------------------------------------------------------
+
+TEST_F(CliErrorsTest, StatusWithoutCoordinatorTimesOut) {
+  // Nothing listens on loopback port 1: the request times out (exit 5), it does not hang.
+  expect_failure({"status", "--endpoint", "tcp://127.0.0.1:1", "--timeout", "0.3"}, 5,
+                 "tcp://127.0.0.1:1");
+}
+
+// ---- the good path of the same fixture, so the checks above cannot pass vacuously -------
+
+TEST_F(CliErrorsTest, QueryOnTheFixtureSucceeds) {
+  const std::string before = read_file(table_);
+  const ChildResult r = run_child(
+      {kTrajlut, "query", "--db", table_, "--param", "a=0.1", "--param", "b=4", "--json"},
+      dir_.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // a=0.1 -> nearest a=0 (index 2), b=4 -> nearest b=5 (index 1): cell 7, converged.
+  EXPECT_NE(r.out.find("\"cell_id\":7,"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\"cost\":7.25,"), std::string::npos) << r.out;
+  EXPECT_EQ(read_file(table_), before);
+}
+
+}  // namespace
+}  // namespace trajlut::test
