@@ -1,0 +1,452 @@
+// End-to-end farm tests: real trajlut-coordinator and trajlut-worker processes
+// on tcp://127.0.0.1, a real SQLite file, the real planner on a 2x2x2 grid of
+// examples/catch.yaml (8 cells).  Timing: farm_harness.h (heartbeat 250 ms x liveness 4).
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <thread>
+#include <zmq.hpp>
+#include <zmq_addon.hpp>
+
+#include "farm_harness.h"
+#include "trajlut/common/scenario.h"
+#include "trajlut/planner/cell_solver.h"
+#include "trajlut/proto/convert.h"
+#include "trajlut/proto/curve_keys.h"
+#include "trajlut/proto/wire.h"
+
+namespace trajlut::farm_test {
+namespace {
+
+using namespace std::chrono_literals;
+
+// Generous bound for a small job: 8 cells on 1-2 single-thread CPU workers on
+// a loaded 2-core machine.
+constexpr auto kJobTimeout = 120s;
+// A dead worker's cells must be re-issued within liveness x interval (1 s)
+// after its last message; the slack covers one poll wake-up (<= one interval),
+// the 20 ms polling of this test and process-scheduling delays on a loaded
+// 2-core CI machine.
+constexpr auto kReissueBound = std::chrono::milliseconds(kHeartbeatMs * kLiveness) + 1500ms;
+
+const proto::JobStatus& job_of(const proto::StatusReply& s, std::uint64_t id) {
+  for (const auto& j : s.jobs()) {
+    if (j.job_id() == id) return j;
+  }
+  throw std::runtime_error("job not in status");
+}
+
+bool job_finished(const Farm& farm, std::uint64_t id) {
+  try {
+    return job_of(farm.status(id), id).state() == "done";
+  } catch (const coordinator::ClientError&) {
+    return false;  // coordinator restarting
+  }
+}
+
+// Every cell of the job has exactly one row, in a final state.
+void expect_complete_table(const std::string& db_path, std::uint64_t job, std::int64_t n_cells) {
+  const Db db(db_path);
+  const std::string j = std::to_string(job);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM cells WHERE job_id=" + j), n_cells);
+  EXPECT_EQ(db.scalar("SELECT count(DISTINCT cell_id) FROM cells WHERE job_id=" + j), n_cells);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM cells WHERE job_id=" + j +
+                      " AND state IN ('done','failed') AND status IS NOT NULL"),
+            n_cells);
+  EXPECT_EQ(db.text("PRAGMA integrity_check"), "ok");
+}
+
+// What the worker would be doing: the in-flight cells of the worker with `pid`.
+std::vector<proto::CellRef> in_flight_of(const proto::StatusReply& s, pid_t pid) {
+  for (const auto& w : s.workers()) {
+    if (w.pid() == pid) return {w.in_flight().begin(), w.in_flight().end()};
+  }
+  return {};
+}
+
+// Freezes a worker that holds a lease: SIGSTOP, then confirm in the status that
+// it holds cells (a stopped worker cannot report them done any more).  Retries
+// while the worker happens to be between cells.
+std::vector<proto::CellRef> freeze_holding_worker(Farm& farm, Process& worker) {
+  for (int tries = 0; tries < 200; ++tries) {
+    worker.signal(SIGSTOP);
+    // Let anything it sent before the stop reach the coordinator.
+    std::this_thread::sleep_for(50ms);
+    const auto cells = in_flight_of(farm.status(), worker.pid());
+    if (!cells.empty()) return cells;
+    worker.signal(SIGCONT);
+    std::this_thread::sleep_for(30ms);
+  }
+  return {};
+}
+
+TEST(FarmEndToEnd, SmallJobCompletesWithTwoWorkersOneRowPerCell) {
+  TempDir dir;
+  Farm farm(dir);
+  farm.start_coordinator();
+  farm.start_worker("w1");
+  farm.start_worker("w2");
+  const proto::JobSpec spec = small_catch_job();
+  const proto::SubmitReply sub = farm.client().submit(spec);
+  ASSERT_EQ(sub.n_cells(), 8u);
+  ASSERT_TRUE(wait_until([&] { return job_finished(farm, sub.job_id()); }, kJobTimeout))
+      << farm.coordinator->log();
+  const proto::StatusReply st = farm.status(sub.job_id());
+  const proto::JobStatus& js = job_of(st, sub.job_id());
+  EXPECT_EQ(js.done(), 8u);
+  EXPECT_EQ(js.failed(), 0u);
+  EXPECT_EQ(js.converged() + js.infeasible() + js.solver_failed(), 8u);
+  EXPECT_EQ(st.counters().results_stored(), 8u);
+  EXPECT_EQ(st.counters().late_results_discarded() + st.counters().duplicate_results_discarded(),
+            0u);
+  expect_complete_table(farm.db, sub.job_id(), 8);
+
+  const Db db(farm.db);
+  // Both workers took part (each offers one credit, so the first two cells go one to each).
+  EXPECT_EQ(db.scalar("SELECT count(DISTINCT worker) FROM cells WHERE job_id=1"), 2);
+  // Sizes of the stored arrays agree with their counts (the JSON round trip).
+  for (const auto& row : db.rows("SELECT n_joints, n_ctrl, json_array_length(coefficients), "
+                                 "n_via, json_array_length(t_via), json_array_length(q_via) "
+                                 "FROM cells WHERE job_id=1")) {
+    EXPECT_GT(std::stoi(row[0]), 0);
+    EXPECT_EQ(std::stoi(row[0]) * std::stoi(row[1]), std::stoi(row[2]));
+    EXPECT_EQ(std::stoi(row[3]), std::stoi(row[4]));
+    EXPECT_EQ(std::stoi(row[3]) * std::stoi(row[0]), std::stoi(row[5]));
+  }
+  // The sqlite3 command-line tool reads the same table.
+  const std::string cmd = "sqlite3 -readonly '" + farm.db + "' 'SELECT count(*) FROM cells'";
+  if (FILE* p = popen(cmd.c_str(), "r")) {
+    char buf[64] = {};
+    const bool got = std::fgets(buf, sizeof buf, p) != nullptr;
+    const int rc = pclose(p);
+    if (WIFEXITED(rc) && WEXITSTATUS(rc) == 0) {
+      ASSERT_TRUE(got);
+      EXPECT_EQ(std::string(buf), "8\n");
+    } else {
+      GTEST_LOG_(WARNING) << "sqlite3 CLI not available; checked through the SQLite API only";
+    }
+  }
+
+  // The farm transports the planner's result faithfully: cell 0 is the first
+  // one issued (rank 0, so no solved neighbours, no seeds); solving it here with
+  // the same planner on the CPU must give the same numbers.  Tolerance: the
+  // result went through protobuf doubles and JSON with 17 significant digits,
+  // both exact, and the solver is deterministic on one machine -> 1e-12 relative.
+  ASSERT_EQ(db.scalar("SELECT n_seeds FROM cells WHERE job_id=1 AND cell_id=0"), 0);
+  const auto stored = db.rows("SELECT params, cost, T, status, iterations FROM cells "
+                              "WHERE job_id=1 AND cell_id=0")[0];
+  auto scenario = std::make_shared<const Scenario>(
+      parse_scenario(proto::from_proto(spec.scenario())));
+  planner::CellSolver solver(scenario, planner::SolverConfig{});
+  const CellResult local = solver.solve(scenario->cell_params(0), {});
+  EXPECT_NEAR(std::stod(stored[1]), local.cost, 1e-12 * std::max(1.0, std::abs(local.cost)));
+  EXPECT_NEAR(std::stod(stored[2]), local.T, 1e-12 * std::max(1.0, local.T));
+  EXPECT_EQ(stored[3], proto::status_name(static_cast<proto::CellStatus>(local.status)));
+  EXPECT_EQ(std::stoi(stored[4]), local.iterations);
+}
+
+TEST(FarmReliability, Kill9WorkerMidCellIsReissuedWithinLiveness) {
+  TempDir dir;
+  Farm farm(dir);
+  farm.start_coordinator();
+  Process& victim = farm.start_worker("victim");
+  farm.start_worker("survivor");
+  const proto::SubmitReply sub = farm.client().submit(small_catch_job());
+  const std::vector<proto::CellRef> held = freeze_holding_worker(farm, victim);
+  ASSERT_FALSE(held.empty()) << "the victim never held a cell";
+  victim.signal(SIGKILL);
+  const auto killed_at = std::chrono::steady_clock::now();
+  // Re-issued: the cell is leased to the survivor (or already solved by it).
+  const auto reissued = [&] {
+    const proto::StatusReply s = farm.status();
+    for (const auto& w : s.workers()) {
+      if (w.pid() == victim.pid()) return false;
+    }
+    return s.counters().worker_losses() >= 1 && s.counters().cells_reissued() >= held.size();
+  };
+  ASSERT_TRUE(wait_until(reissued, 10s));
+  EXPECT_LT(std::chrono::steady_clock::now() - killed_at, kReissueBound);
+  ASSERT_TRUE(wait_until([&] { return job_finished(farm, sub.job_id()); }, kJobTimeout));
+  expect_complete_table(farm.db, sub.job_id(), 8);
+  const Db db(farm.db);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM cells WHERE state='done'"), 8);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM cells WHERE worker='victim'") +
+                db.scalar("SELECT count(*) FROM cells WHERE worker='survivor'"),
+            8);
+  for (const auto& c : held) {
+    // The killed attempt's cell was solved by another attempt, with one loss recorded.
+    const std::string where = " FROM cells WHERE cell_id=" + std::to_string(c.cell_id());
+    EXPECT_EQ(db.text("SELECT worker" + where), "survivor");
+    EXPECT_GT(db.scalar("SELECT attempt" + where), static_cast<std::int64_t>(c.attempt()));
+    EXPECT_EQ(db.scalar("SELECT losses" + where), 1);
+  }
+}
+
+TEST(FarmReliability, FrozenWorkerLateResultIsDiscarded) {
+  TempDir dir;
+  Farm farm(dir);
+  farm.start_coordinator();
+  Process& frozen = farm.start_worker("frozen");
+  farm.start_worker("other");
+  const proto::SubmitReply sub = farm.client().submit(small_catch_job());
+  const std::vector<proto::CellRef> held = freeze_holding_worker(farm, frozen);
+  ASSERT_FALSE(held.empty());
+  // Past liveness: the coordinator drops the frozen worker and re-issues.
+  ASSERT_TRUE(wait_until([&] { return in_flight_of(farm.status(), frozen.pid()).empty() &&
+                                      farm.status().counters().worker_losses() >= 1; },
+                         10s));
+  frozen.signal(SIGCONT);
+  // It finishes its cell and reports with the expired attempt: discarded, counted.
+  ASSERT_TRUE(wait_until([&] { return farm.status().counters().late_results_discarded() >= 1; },
+                         kJobTimeout))
+      << frozen.log();
+  ASSERT_TRUE(wait_until([&] { return job_finished(farm, sub.job_id()); }, kJobTimeout));
+  expect_complete_table(farm.db, sub.job_id(), 8);
+  const Db db(farm.db);
+  for (const auto& c : held) {
+    // The stored row is not the frozen attempt's.
+    EXPECT_NE(db.scalar("SELECT attempt FROM cells WHERE cell_id=" + std::to_string(c.cell_id())),
+              static_cast<std::int64_t>(c.attempt()));
+  }
+  // The worker registered again after its session expired (UNKNOWN_WORKER -> READY).
+  EXPECT_TRUE(wait_until([&] {
+    const proto::StatusReply s = farm.status();
+    for (const auto& w : s.workers()) {
+      if (w.pid() == frozen.pid()) return true;
+    }
+    return false;
+  }, 10s));
+  EXPECT_GE(farm.status().counters().unknown_worker_messages(), 1u);
+}
+
+TEST(FarmReliability, CellThatCrashesWorkersIsMarkedFailedAndJobFinishes) {
+  TempDir dir;
+  Farm farm(dir);
+  farm.start_coordinator({"--max-worker-losses", "3"});
+  // Fault injection: every worker kills itself when handed cell 5.
+  const std::map<std::string, std::string> crash{{"TRAJLUT_TEST_CRASH_ON_CELL", "5"}};
+  farm.start_worker("a", {}, crash);
+  farm.start_worker("b", {}, crash);
+  const proto::SubmitReply sub = farm.client().submit(small_catch_job());
+  // Supervisor (what systemd's Restart= does): replace dead workers.
+  int restarts = 0;
+  const bool finished = wait_until(
+      [&] {
+        for (std::size_t i = 0; i < farm.workers.size(); ++i) {
+          if (farm.workers[i] && farm.workers[i]->exited()) {
+            farm.workers[i].reset();
+            ++restarts;
+            farm.start_worker("r" + std::to_string(restarts), {}, crash);
+          }
+        }
+        return job_finished(farm, sub.job_id());
+      },
+      kJobTimeout);
+  ASSERT_TRUE(finished) << farm.coordinator->log();
+  EXPECT_EQ(restarts, 3);  // one crash per loss, 3 losses then the cell is failed
+  const proto::StatusReply st = farm.status(sub.job_id());
+  EXPECT_EQ(job_of(st, sub.job_id()).failed(), 1u);
+  EXPECT_EQ(job_of(st, sub.job_id()).done(), 7u);
+  EXPECT_EQ(st.counters().cells_abandoned(), 1u);
+  expect_complete_table(farm.db, sub.job_id(), 8);
+  const Db db(farm.db);
+  const auto row = db.rows("SELECT state, status, losses, reason FROM cells WHERE cell_id=5")[0];
+  EXPECT_EQ(row[0], "failed");
+  EXPECT_EQ(row[1], "failed");
+  EXPECT_EQ(row[2], "3");
+  EXPECT_NE(row[3].find("abandoned"), std::string::npos) << row[3];
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM cells WHERE state='done' AND losses=0"), 7);
+}
+
+TEST(FarmReliability, Kill9CoordinatorRestartKeepsCommittedResults) {
+  TempDir dir;
+  Farm farm(dir);
+  farm.start_coordinator();
+  const int port = std::stoi(farm.endpoint.substr(farm.endpoint.rfind(':') + 1));
+  farm.start_worker("w1");
+  farm.start_worker("w2");
+  const proto::SubmitReply sub = farm.client().submit(small_catch_job());
+  // Crash once some results are committed and others are in flight.
+  ASSERT_TRUE(wait_until([&] {
+    const auto j = job_of(farm.status(sub.job_id()), sub.job_id());
+    return j.done() >= 2 && j.leased() >= 1 && j.done() < 7;
+  }, kJobTimeout));
+  farm.coordinator->signal(SIGKILL);
+  ASSERT_NE(farm.coordinator->wait_for(5s), -1);
+  std::vector<std::vector<std::string>> committed;
+  std::int64_t leased_at_crash = 0;
+  {
+    const Db db(farm.db);
+    committed = db.rows("SELECT cell_id, attempt, worker, stored_at, cost FROM cells "
+                        "WHERE state='done' ORDER BY cell_id");
+    leased_at_crash = db.scalar("SELECT count(*) FROM cells WHERE state='leased'");
+  }
+  ASSERT_GE(committed.size(), 2u);
+  EXPECT_GE(leased_at_crash, 1);
+  // Same port, same file: the workers reconnect on their own.
+  farm.start_coordinator({}, port);
+  EXPECT_NE(farm.coordinator->log().find("pending again"), std::string::npos);
+  ASSERT_TRUE(wait_until([&] { return job_finished(farm, sub.job_id()); }, kJobTimeout))
+      << farm.coordinator->log();
+  const proto::StatusReply st = farm.status();
+  EXPECT_EQ(st.workers_size(), 2);  // both reconnected
+  // Only the cells not committed before the crash were solved after it.
+  EXPECT_EQ(st.counters().results_stored(), 8u - committed.size());
+  expect_complete_table(farm.db, sub.job_id(), 8);
+  const Db db(farm.db);
+  for (const auto& c : committed) {
+    // Not recomputed: the very same stored row.
+    const auto now = db.rows("SELECT cell_id, attempt, worker, stored_at, cost FROM cells "
+                             "WHERE cell_id=" + c[0])[0];
+    EXPECT_EQ(now, c);
+  }
+}
+
+// Raw peer for sending bad input.
+struct RawPeer {
+  zmq::context_t ctx{1};
+  zmq::socket_t s{ctx, zmq::socket_type::dealer};
+  explicit RawPeer(const std::string& endpoint) {
+    s.set(zmq::sockopt::linger, 0);
+    s.connect(endpoint);
+  }
+  proto::Envelope exchange(const std::vector<std::string>& frames) {
+    std::vector<zmq::const_buffer> parts;
+    for (const auto& f : frames) parts.push_back(zmq::buffer(f));
+    zmq::send_multipart(s, parts);
+    zmq::pollitem_t item{s.handle(), 0, ZMQ_POLLIN, 0};
+    zmq::poll(&item, 1, std::chrono::milliseconds(5000));
+    proto::Envelope env;
+    if (item.revents & ZMQ_POLLIN) {
+      zmq::message_t m;
+      (void)s.recv(m);
+      env.ParseFromArray(m.data(), static_cast<int>(m.size()));
+    }
+    return env;
+  }
+};
+
+TEST(FarmRobustness, BadInputIsRejectedAndCountedWhileAJobRuns) {
+  TempDir dir;
+  Farm farm(dir);
+  constexpr int kMaxBytes = 1 << 20;
+  farm.start_coordinator({"--max-message-bytes", std::to_string(kMaxBytes)});
+  farm.start_worker("w1");
+  const proto::SubmitReply sub = farm.client().submit(small_catch_job());
+  ASSERT_TRUE(wait_until([&] { return job_of(farm.status(), sub.job_id()).leased() >= 1; }, 30s));
+
+  RawPeer peer(farm.endpoint);
+  // 1. Garbage bytes.
+  EXPECT_EQ(peer.exchange({"\xff\xff\xff\xff garbage"}).error().code(), proto::ERROR_MALFORMED);
+  // 2. A truncated protobuf: a Result cut inside its packed arrays.
+  proto::Envelope result;
+  result.mutable_result()->set_job_id(1);
+  result.mutable_result()->mutable_result()->mutable_q_via()->Resize(100, 0.5);
+  std::string bytes = proto::encode(result);
+  bytes.resize(bytes.size() / 2);
+  ASSERT_FALSE(proto::Envelope().ParseFromString(bytes));  // precondition: really unparsable
+  EXPECT_EQ(peer.exchange({bytes}).error().code(), proto::ERROR_MALFORMED);
+  // 3. Oversized: a valid envelope above the limit.
+  proto::Envelope big;
+  big.mutable_ready()->set_worker_name(std::string(kMaxBytes + 1000, 'x'));
+  EXPECT_EQ(peer.exchange({proto::encode(big)}).error().code(), proto::ERROR_OVERSIZED);
+  // 4. Unknown command: version 1 and a body field number this protocol lacks (99).
+  const std::string unknown = std::string("\x08\x01", 2) + std::string("\x9a\x06\x00", 3);
+  EXPECT_EQ(peer.exchange({unknown}).error().code(), proto::ERROR_UNKNOWN_COMMAND);
+  // 5. Wrong protocol version.
+  proto::Envelope v7;
+  v7.mutable_heartbeat();
+  std::string v7_bytes = proto::encode(v7);
+  v7.set_protocol_version(7);
+  v7.SerializeToString(&v7_bytes);
+  const proto::Envelope v7_reply = peer.exchange({v7_bytes});
+  EXPECT_EQ(v7_reply.error().code(), proto::ERROR_VERSION_MISMATCH);
+  EXPECT_NE(v7_reply.error().reason().find("7"), std::string::npos);
+  // 6. Two payload frames.
+  proto::Envelope hb;
+  hb.mutable_heartbeat();
+  const std::string hb_bytes = proto::encode(hb);
+  EXPECT_EQ(peer.exchange({hb_bytes, hb_bytes}).error().code(), proto::ERROR_MALFORMED);
+  // 7. Worker traffic from a peer that never sent READY.
+  EXPECT_EQ(peer.exchange({hb_bytes}).error().code(), proto::ERROR_UNKNOWN_WORKER);
+
+  const proto::Counters c = farm.status().counters();
+  EXPECT_EQ(c.malformed_messages(), 2u);
+  EXPECT_EQ(c.oversized_messages(), 1u);
+  EXPECT_EQ(c.unknown_commands(), 1u);
+  EXPECT_EQ(c.version_mismatches(), 1u);
+  EXPECT_EQ(c.malformed_frames(), 1u);
+  EXPECT_EQ(c.unknown_worker_messages(), 1u);
+  // A bad job is refused with the field named, and nothing is written.
+  proto::JobSpec bad = small_catch_job();
+  bad.mutable_grid()->add_points(2);  // one count too many
+  try {
+    farm.client().submit(bad);
+    ADD_FAILURE() << "bad job accepted";
+  } catch (const coordinator::ClientError& e) {
+    EXPECT_EQ(e.code(), proto::ERROR_BAD_JOB);
+    EXPECT_NE(std::string(e.what()).find("grid.points"), std::string::npos) << e.what();
+  }
+  // The job kept running and finishes normally.
+  ASSERT_TRUE(wait_until([&] { return job_finished(farm, sub.job_id()); }, kJobTimeout));
+  expect_complete_table(farm.db, sub.job_id(), 8);
+  EXPECT_EQ(Db(farm.db).scalar("SELECT count(*) FROM jobs"), 1);
+}
+
+TEST(FarmSecurity, CurveRefusesWorkerWithoutAllowedKey) {
+  TempDir dir;
+  const auto server = proto::generate_curve_keypair();
+  const auto allowed = proto::generate_curve_keypair();
+  const auto stranger = proto::generate_curve_keypair();
+  proto::write_curve_keypair(server, dir.file("server"));
+  proto::write_curve_keypair(allowed, dir.file("allowed"));
+  proto::write_curve_keypair(stranger, dir.file("stranger"));
+  {
+    std::ofstream allow(dir.file("allow.list"));
+    allow << "# workers and clients\n" << allowed.public_z85 << "\n";
+  }
+  Farm farm(dir);
+  farm.start_coordinator({"--force-curve", "--curve-secret-key", dir.file("server.key"),
+                          "--curve-allow", dir.file("allow.list")});
+  const std::vector<std::string> curve_allowed{"--curve-server-key", dir.file("server.pub"),
+                                               "--curve-secret-key", dir.file("allowed.key")};
+  const std::vector<std::string> curve_stranger{"--curve-server-key", dir.file("server.pub"),
+                                                "--curve-secret-key", dir.file("stranger.key")};
+  farm.start_worker("stranger", curve_stranger);
+  farm.start_worker("trusted", curve_allowed);
+  coordinator::ClientConfig cc;
+  cc.curve_server_key_file = dir.file("server.pub");
+  cc.curve_secret_key_file = dir.file("allowed.key");
+  // 1x2x2 = 4 cells: the point is who may connect, not the table.
+  const proto::SubmitReply sub = farm.client(cc).submit(small_catch_job(/*points_first_axis=*/1));
+  ASSERT_TRUE(wait_until([&] {
+    return job_of(farm.client(cc).status(sub.job_id()), sub.job_id()).state() == "done";
+  }, kJobTimeout));
+  const proto::StatusReply st = farm.client(cc).status();
+  ASSERT_EQ(st.workers_size(), 1);
+  EXPECT_EQ(st.workers(0).worker_name(), "trusted");
+  EXPECT_GE(st.counters().curve_refused(), 1u);
+  const Db db(farm.db);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM cells WHERE worker='trusted'"), sub.n_cells());
+  // A client without keys gets no answer at all (the handshake never completes).
+  coordinator::ClientConfig plain;
+  plain.timeout = 500ms;
+  EXPECT_THROW(farm.client(plain).status(), coordinator::ClientError);
+}
+
+TEST(FarmSecurity, NonLoopbackBindWithoutCurveRefusesToStart) {
+  TempDir dir;
+  Process p(coordinator_bin(), {"--endpoint", "tcp://0.0.0.0:0", "--db", dir.file("t.sqlite")},
+            dir.file("refused.log"));
+  const int status = p.wait_for(10s);
+  ASSERT_NE(status, -1);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) != 0);
+  EXPECT_NE(p.log().find("without CURVE"), std::string::npos) << p.log();
+}
+
+}  // namespace
+}  // namespace trajlut::farm_test
