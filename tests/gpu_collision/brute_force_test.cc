@@ -2,8 +2,9 @@
 // the pair functions (test_support.h: brute_signed_distance): each primitive
 // is a core (point, segment, box) plus a radius; overlapping cores get their
 // exact penetration depth from facet enumeration of the hull of all core
-// vertex differences (O(n^4), exact to rounding), separated cores their
-// distance from alternating projections; the radii are subtracted.
+// vertex differences (O(n^4)), separated cores the distance from the origin
+// to that hull by enumerating all its triangles (O(n^3)); both are exact to
+// rounding, without iteration; the radii are subtracted.
 // Also checked: the reported penetration is realised along the reported
 // normal (support functions h_A(n) + h_B(-n) give the same translation).
 #include <gtest/gtest.h>
@@ -39,12 +40,9 @@ TEST(BruteForce, AllPairsAgreeWithBruteForceSignedDistance) {
     }
     std::printf("brute %-16s separated %3d worst %.1e  penetrating %3d worst %.1e  own-normal %.1e\n",
                 pair_name<A, B>().c_str(), n_sep, worst_sep, n_pen, worst_pen, worst_own);
-    // Measured worst: 5e-15 (both regimes).  Bounds: 1e-11 separated
-    // (alternating projections stop when their progress per step drops
-    // below 1e-17, which on slowly converging, nearly parallel contacts can
-    // leave more than rounding), 1e-12 penetrating (facet enumeration is
-    // exact to rounding of the plane fits).
-    EXPECT_LE(worst_sep, 1e-11) << pair_name<A, B>();
+    // Measured worst: ~5e-15 in both regimes; bound 1e-12 (both references
+    // are exact to rounding of plane fits and triangle projections).
+    EXPECT_LE(worst_sep, 1e-12) << pair_name<A, B>();
     EXPECT_LE(worst_pen, 1e-12) << pair_name<A, B>();
     EXPECT_LE(worst_own, 1e-12) << pair_name<A, B>();
     // Both regimes must be exercised.

@@ -233,5 +233,44 @@ TEST(Properties, FloatAgreesWithDouble) {
   });
 }
 
+// Nearly parallel edges are where SAT cross axes degenerate (sat.h): boxes
+// turned against each other, and capsules turned against a box axis, by
+// angles from 1e-2 rad down to 1e-7 rad and exactly 0.  Double against the
+// brute force (1e-9, as in brute_force_test.cc; the brute force has no
+// iteration that slows down near parallel), float against double on the
+// same float-rounded input (2e-6, as in FloatAgreesWithDouble): skipping or
+// keeping near-degenerate axes must cost no accuracy.
+TEST(Properties, NearlyParallelEdges) {
+  Rng rng(9000);
+  const double angles[] = {1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 0.0};
+  double worst_box = 0, worst_capsule = 0, worst_box_f = 0, worst_capsule_f = 0;
+  for (const double angle : angles) {
+    for (int i = 0; i < 60; ++i) {
+      const Obb<double> a = random_obb(rng);
+      const M tilt = angle == 0 ? M::identity() : rotation_axis_angle(rng.unit(), angle);
+      const Obb<double> b{a.center + rng.vec(-1.5, 1.5), tilt * a.R, rng.vec(0.05, 1.2)};
+      const V axis = tilt * a.R.col(i % 3);
+      const V mid = a.center + rng.vec(-1.5, 1.5);
+      const double half = rng.uniform(0.05, 1.2);
+      const Capsule<double> c{mid - half * axis, mid + half * axis, rng.uniform(0.05, 0.8)};
+      worst_box = std::max(worst_box, std::fabs(signed_distance(a, b).distance - brute_signed_distance(a, b)));
+      worst_capsule = std::max(worst_capsule, std::fabs(signed_distance(c, a).distance - brute_signed_distance(c, a)));
+      const auto af = cast<float>(a);
+      const auto bf = cast<float>(b);
+      const auto cf = cast<float>(c);
+      worst_box_f = std::max(worst_box_f, std::fabs(double(signed_distance(af, bf).distance) -
+                                                    signed_distance(widen(af), widen(bf)).distance));
+      worst_capsule_f = std::max(worst_capsule_f, std::fabs(double(signed_distance(cf, af).distance) -
+                                                            signed_distance(widen(cf), widen(af)).distance));
+    }
+  }
+  std::printf("nearly parallel: double vs brute box-box %.2e capsule-box %.2e; float vs double %.2e %.2e\n",
+              worst_box, worst_capsule, worst_box_f, worst_capsule_f);
+  EXPECT_LE(worst_box, 1e-9);
+  EXPECT_LE(worst_capsule, 1e-9);
+  EXPECT_LE(worst_box_f, 2e-6);
+  EXPECT_LE(worst_capsule_f, 2e-6);
+}
+
 }  // namespace
 }  // namespace trajlut::collision::test

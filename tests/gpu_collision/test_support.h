@@ -200,10 +200,6 @@ inline double radius_of(const Sphere<double>& s) { return s.radius; }
 inline double radius_of(const Capsule<double>& c) { return c.radius; }
 inline double radius_of(const Obb<double>&) { return 0; }
 inline double radius_of(const Aabb<double>&) { return 0; }
-inline V project_core(const Sphere<double>& s, V) { return s.center; }
-inline V project_core(const Capsule<double>& c, V p) { return closest_on_segment(c.p0, c.p1, p); }
-inline V project_core(const Obb<double>& b, V p) { return project(b, p); }
-inline V project_core(const Aabb<double>& b, V p) { return project(b, p); }
 
 // Penetration depth of the origin in the convex hull of pts (n <= 64) by
 // brute-force facet enumeration: every triple spans a candidate plane, kept
@@ -238,10 +234,54 @@ inline double hull_depth_of_origin(const V* pts, int n) {
   return any ? depth : 0.0;
 }
 
-// Brute-force signed distance: cores overlapping (origin strictly inside the
-// hull of the core vertex differences a_i - b_j) -> minus the facet depth;
-// otherwise the cores' distance by alternating projections between them.
-// Then the radii are subtracted.
+// Distance from point p to triangle abc (Ericson, Real-Time Collision
+// Detection 5.1.5, Voronoi regions); abc must not be degenerate.
+inline double point_triangle_distance(V p, V a, V b, V c) {
+  const V ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+  if (d1 <= 0 && d2 <= 0) return norm(p - a);
+  const V bp = p - b;
+  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return norm(p - b);
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return norm(p - (a + (d1 / (d1 - d3)) * ab));
+  const V cp = p - c;
+  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return norm(p - c);
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return norm(p - (a + (d2 / (d2 - d6)) * ac));
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return norm(p - (b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b)));
+  const double denom = 1 / (va + vb + vc);
+  return norm(p - (a + (vb * denom) * ab + (vc * denom) * ac));
+}
+
+// Distance from the origin to the convex hull of pts when the origin is
+// outside: the nearest hull point lies in a triangle (or segment, or point)
+// spanned by input points, and every such simplex lies in the hull, so the
+// minimum over all points, pairs and non-degenerate triples is exact.
+// O(n^3), no iteration, so nearly parallel contacts cost no accuracy.
+inline double hull_distance_of_origin(const V* pts, int n) {
+  const V o{0, 0, 0};
+  double best = 1e300;
+  for (int i = 0; i < n; ++i) {
+    best = std::min(best, norm(pts[i]));
+    for (int j = i + 1; j < n; ++j) {
+      best = std::min(best, norm(closest_on_segment(pts[i], pts[j], o)));
+      for (int k = j + 1; k < n; ++k) {
+        if (norm(cross(pts[j] - pts[i], pts[k] - pts[i])) < 1e-12) continue;  // covered by its edges
+        best = std::min(best, point_triangle_distance(o, pts[i], pts[j], pts[k]));
+      }
+    }
+  }
+  return best;
+}
+
+// Brute-force signed distance of two primitives: the cores' Minkowski
+// difference is the hull of all core vertex differences b_j - a_i; origin
+// strictly inside -> minus the facet depth, otherwise the distance from the
+// origin to the hull; then the radii are subtracted.
 template <class A, class B>
 double brute_signed_distance(const A& a, const B& b) {
   V va[8], vb[8], diff[64];
@@ -250,22 +290,7 @@ double brute_signed_distance(const A& a, const B& b) {
   for (int i = 0; i < na; ++i)
     for (int j = 0; j < nb; ++j) diff[n++] = vb[j] - va[i];
   const double depth = hull_depth_of_origin(diff, n);
-  double core_sd;
-  if (depth > 0) {
-    core_sd = -depth;
-  } else {
-    V x = project_core(a, va[0]);
-    V y = project_core(b, x);
-    core_sd = norm(y - x);
-    for (int it = 0; it < 100000; ++it) {
-      x = project_core(a, y);
-      y = project_core(b, x);
-      const double dn = norm(y - x);
-      const bool done = core_sd - dn < 1e-17;
-      core_sd = std::min(core_sd, dn);
-      if (done) break;
-    }
-  }
+  const double core_sd = depth > 0 ? -depth : hull_distance_of_origin(diff, n);
   return core_sd - radius_of(a) - radius_of(b);
 }
 
