@@ -200,14 +200,12 @@ RobotData::RobotData(const RobotModel& model)
       H_bm(6, model.n_joints()),
       H_m(model.n_joints(), model.n_joints()),
       J_scratch(6, model.n_joints()),
-      d_scratch(6, model.n_joints()),
       q_scratch(model.n_joints()) {
   axis_W.setZero();
   p_W_J.setZero();
   H_bm.setZero();
   H_m.setZero();
   J_scratch.setZero();
-  d_scratch.setZero();
   q_scratch.setZero();
 }
 

@@ -35,9 +35,15 @@ class Field {
     if (!node_.IsMap()) fail("expected a map");
     return Field(*file_, node_[key], path_.empty() ? key : path_ + "." + key);
   }
+  // The error for a missing field names the field itself (its full path),
+  // with the line of the enclosing map.
   Field required(const std::string& key) const {
     Field f = child(key);
-    if (!f.defined()) fail("missing required field '" + key + "'");
+    if (!f.defined()) {
+      std::string what = "missing required field";
+      if (node_.Mark().line >= 0) what += " (in the map at line " + std::to_string(node_.Mark().line + 1) + ")";
+      throw ScenarioError(*file_, f.path(), what);
+    }
     return f;
   }
   Field item(std::size_t i) const { return Field(*file_, node_[i], path_ + "[" + std::to_string(i) + "]"); }

@@ -136,7 +136,6 @@ struct RobotData {
 
   // Scratch (not part of the interface).
   Matrix6Xd J_scratch;
-  Matrix6Xd d_scratch;
   Eigen::VectorXd q_scratch;
   Eigen::LDLT<Matrix6d> H_b_ldlt;
 };

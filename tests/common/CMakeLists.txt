@@ -1,0 +1,12 @@
+# Tests of trajlut::common: robot kinematics and free-floating dynamics, target motion,
+# scenario loading and validation (budget ~30 s).
+add_executable(trajlut_common_tests
+  test_robot.cpp
+  test_free_floating.cpp
+  test_target.cpp
+  test_scenario.cpp
+)
+target_link_libraries(trajlut_common_tests PRIVATE trajlut::common GTest::gtest_main)
+target_compile_definitions(trajlut_common_tests PRIVATE
+  TRAJLUT_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+gtest_discover_tests(trajlut_common_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS common)
