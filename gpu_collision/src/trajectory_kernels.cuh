@@ -104,9 +104,20 @@ __global__ void __launch_bounds__(kTrajBlock) trajectory_kernel(const Trajectory
       if (lane == 0) out[static_cast<std::size_t>(args.group) * args.n_frames + f0 + f] = {best, best_pair};
     }
   } else {
-    for (int i = threadIdx.x; i < nf * args.n_p; i += blockDim.x) {
-      const int f = i / args.n_p;
-      const PairRef p = args.pairs[i - f * args.n_p];
+    // Walks i = f * n_p + k in steps of blockDim with (f, k) updated
+    // incrementally: an integer division per pair would cost about as much
+    // as a sphere-capsule distance.
+    const int step_f = blockDim.x / args.n_p;
+    const int step_k = blockDim.x - step_f * args.n_p;
+    int f = threadIdx.x / args.n_p;
+    int k = threadIdx.x - f * args.n_p;
+    for (; f < nf; f += step_f, k += step_k) {
+      if (k >= args.n_p) {
+        k -= args.n_p;
+        ++f;
+        if (f >= nf) break;
+      }
+      const PairRef p = args.pairs[k];
       const DistanceResult<S> r = detail::pair_distance(placed_a[f * args.n_a + p.a], placed_b[f * args.n_b + p.b]);
       const std::size_t slot = static_cast<std::size_t>(f0 + f) * args.n_pairs + p.pair;
       if constexpr (kMode == kModeFull) {
