@@ -3,7 +3,17 @@
 // (scalar S = float or double), host and device.  One exact function per
 // unordered pair lives in pairs/<a>_<b>.h; the reversed order is that
 // function with the roles swapped (swapped(): witnesses exchanged, normal
-// negated), so (A, B) and (B, A) agree by construction.
+// negated), so (A, B) and (B, A) agree by construction.  Same-type pairs
+// run the pair function with the arguments exchanged: they agree to
+// rounding, except in the documented tie-breaks, which give the same rule's
+// normal for both orders (e.g. coincident sphere centres: +z of W both ways).
+//
+// Methods (exact in both regimes, no GJK/EPA): sphere and capsule pairs via
+// point-segment and segment-segment closest points minus the radii; boxes
+// via point-box, segment-box and box-box cores: separation from closest
+// feature pairs (vertices, edges), penetration by the separating-axis
+// theorem over the complete set of face normals of the Minkowski
+// difference (6 for segment-box, 15 for box-box).  See pairs/*.h.
 //
 // Result (distance_result.h): distance = separation when apart, minus the
 // penetration depth (length of the shortest separating translation) when

@@ -16,17 +16,23 @@ struct SatBest {
 };
 
 // Considers axis `axis` (any length).  Axes whose |axis|^2 is not a normal
-// number are skipped: they come from (nearly) parallel edge pairs.
-// Why that tolerance is enough: including ANY unit direction is safe, since
-// every direction's overlap bounds the penetration depth from above (the
-// depth is the minimum over all directions) and a negative overlap along any
-// direction proves separation; so a cross product that is mostly rounding
-// noise still yields a valid (if useless) axis.  Skipping the cross axis of
-// two edges at angle theta drops a "sliver" face of the Minkowski difference
-// whose width is |edge| sin(theta) = |axis| for unit-length edge directions
-// (|axis| times the segment length for a segment direction), and the depth
-// through a sliver face is never smaller than through its neighbours minus
-// that width; so skipping only below |axis| ~ 1e-19 (float) costs nothing.
+// number (|axis| < ~1e-19 in float) are skipped: they are the cross
+// products of (nearly) parallel edge directions.
+// Why that tolerance is enough:
+//  * keeping ANY unit direction is safe: every direction's overlap bounds
+//    the penetration depth from above (the depth is the minimum over all
+//    directions) and a negative overlap along any direction proves
+//    separation, so a cross product that is mostly rounding noise still
+//    yields a valid, if useless, axis (and its projections are computed
+//    explicitly, not with the orthonormality shortcuts that make noisy
+//    axes report false separations);
+//  * skipping the cross axis of two edges at angle theta drops a "sliver"
+//    face of the Minkowski difference of width (edge length) * sin(theta),
+//    and the depth through a sliver face is never smaller than through its
+//    neighbours minus that width.  Here |axis| = |d| sin(theta) for a
+//    segment vector d (segment-box) and sin(theta) for unit box axes
+//    (box-box, width 2 h sin(theta)), so the skip costs < 1e-19 * size.
+// tests/gpu_collision NearlyParallelEdges checks angles down to 1e-7 and 0.
 // proj_radius(u) must return rA(u) + rB(u).
 template <class S, class ProjRadius>
 TRAJLUT_HD void sat_consider(SatBest<S>& best, Vec3<S> axis, Vec3<S> t_AB, const ProjRadius& proj_radius) {
