@@ -35,18 +35,23 @@ target:
     type: ballistic
     gravity: [0, 0, -9.81]
   initial_state:
-    # Thrown from 1.35 m in front of the robot, 0.30 m above the floor, at (-1.0, 0, 5.0) m/s:
-    # apex 1.57 m at t = 0.51 s; at t = 0.6-0.75 s the ball is 0.75-0.9 m from the shoulder
-    # (reach 1.10 m) and moves at 1.3-2.1 m/s; it reaches the floor at t = 1.07 s.
-    position: [1.35, 0, 0.30]
-    velocity: [-1.0, 0, 5.0]
+    # Tossed up from 0.95 m in front of the robot, 0.25 m above the floor, at (-0.6, 0, 4.7) m/s:
+    # apex 1.38 m at t = 0.48 s, 0.66 m in front of the robot and 0.84 m from the shoulder
+    # (reach 1.10 m).  A catch is a velocity match, and from rest, within the iiwa's joint speed
+    # limits (joint 4: 75 deg/s), the tool point reaches ~1 m/s in half a second; so the ball is
+    # caught around its apex, where it is slowest (0.6 m/s; 1.2 m/s at +-0.1 s).  It reaches the
+    # floor at t = 1.01 s.
+    position: [0.95, 0, 0.25]
+    velocity: [-0.6, 0, 4.7]
 
-# 3 axes x 3 points = 27 cells: lateral offset +-0.2 m, approach speed 0.8-1.2 m/s, vertical
-# launch speed 4.6-5.4 m/s (apex 1.38-1.79 m).
+# 3 axes x 3 points = 27 cells: lateral offset +-0.15 m, approach speed 0.4-0.8 m/s, vertical
+# launch speed 4.5-4.9 m/s (apex 1.28-1.47 m at 0.46-0.50 s).  Higher balls need joint 4 faster
+# than its limit from this ready pose; the planner (cold starts, 4 per cell) converged in 20 of
+# the 27 cells when this file was written, the misses being low (vz 4.5) or fast-lateral corners.
 task_space:
-  - {param: y, lo: -0.2, hi: 0.2, n: 3}
-  - {param: vx, lo: -1.2, hi: -0.8, n: 3}
-  - {param: vz, lo: 4.6, hi: 5.4, n: 3}
+  - {param: y, lo: -0.15, hi: 0.15, n: 3}
+  - {param: vx, lo: -0.8, hi: -0.4, n: 3}
+  - {param: vz, lo: 4.5, hi: 4.9, n: 3}
 
 collision:
   safety_margin: 0.01      # 1 cm: a catch is a fast (< 1 s) motion sampled at 30 via points
@@ -62,14 +67,14 @@ collision:
     - {a: gripper, b: target/ball, after: 0.8}
 
 problem:
-  # Ready pose [rad]: tool point at (0.50, 0, 1.32) m, facing +x, ~0.2 m behind the nominal
-  # ball's path at t = 0.65 s; closest pair 0.13 m.
-  q0: [0.0, -0.42, 0.0, -1.81, 0.0, 0.18, 0.0]
+  # Ready pose [rad]: tool point at (0.50, 0, 1.45) m facing +x, 0.16 m short of and 0.07 m
+  # above the nominal apex; closest pair 0.18 m.
+  q0: [0.0, -0.31, 0.0, -1.39, 0.0, 0.49, 0.0]
   via_points: 30
   control_points: 5
-  # Before 0.4 s the ball is out of reach (> 1.1 m from the shoulder); after 1.0 s it is at the floor.
-  T_min: 0.4
-  T_max: 1.0
+  # The ball is within reach from ~0.2 s on; by 0.9 s it has fallen to 0.5 m (floor at 1.01 s).
+  T_min: 0.3
+  T_max: 0.9
   tolerances:
     position: 0.01         # m: a 5 cm-radius ball in a cup
     orientation: 0.5       # rad: a ball has no preferred grasp orientation; only the cup must face it

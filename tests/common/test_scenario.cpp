@@ -68,9 +68,9 @@ TEST(Scenario, CatchExampleLoads) {
   EXPECT_EQ(sc.n_cells(), 27);
   EXPECT_EQ(sc.target.shapes[0].type, collision::ShapeType::kSphere);
   const TargetInitialState s = sc.target_initial_state(sc.cell_params(0));
-  EXPECT_LT((s.p_W - Eigen::Vector3d(1.35, -0.2, 0.3)).norm(), 1e-15);
-  EXPECT_LT((s.v_W - Eigen::Vector3d(-1.2, 0, 4.6)).norm(), 1e-15);
-  // The ball is still above the floor at T_max (the scenario's comment: floor at 1.07 s).
+  EXPECT_LT((s.p_W - Eigen::Vector3d(0.95, -0.15, 0.25)).norm(), 1e-15);
+  EXPECT_LT((s.v_W - Eigen::Vector3d(-0.8, 0, 4.5)).norm(), 1e-15);
+  // The ball is still above the floor at T_max (the scenario's comment: floor at 1.01 s).
   const TargetTrajectory tr(sc.target, sc.motion, sc.target_initial_state(sc.cell_params(13)), sc.T_max);
   EXPECT_GT(tr.state_at(sc.T_max).p_W.z(), 0.05);
 }
