@@ -1,6 +1,7 @@
 # tests/cli: the trajlut::lookup library, the `trajlut` binary run as a child process (bad
 # input, end to end), and the deploy/ units through systemd-analyze verify.
 find_package(SQLite3 REQUIRED)
+find_package(Protobuf REQUIRED)
 
 add_executable(trajlut_lookup_test lookup_table_test.cpp)
 target_include_directories(trajlut_lookup_test PRIVATE ${PROJECT_SOURCE_DIR}/coordinator/include)
@@ -21,4 +22,15 @@ if(TARGET trajlut)
   add_test(NAME cli.deploy
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy_test.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
   set_tests_properties(cli.deploy PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+endif()
+
+# End to end on examples/catch.yaml with a 4- and a 6-cell grid (~15 s on 2 cores).
+if(TARGET trajlut)
+  add_executable(trajlut_cli_e2e_test cli_e2e_test.cpp)
+  target_compile_definitions(trajlut_cli_e2e_test PRIVATE
+    TRAJLUT_BIN="$<TARGET_FILE:trajlut>" TRAJLUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(trajlut_cli_e2e_test PRIVATE
+    SQLite::SQLite3 protobuf::libprotobuf GTest::gtest_main)
+  add_dependencies(trajlut_cli_e2e_test trajlut)
+  gtest_discover_tests(trajlut_cli_e2e_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 180)
 endif()

@@ -1,6 +1,7 @@
 #pragma once
 // Runs the real `trajlut` binary as a child process (no shell), capturing exit code,
 // stdout and stderr: the CLI tests exercise exactly what a user runs.
+#include <errno.h>
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -27,9 +28,10 @@ inline std::string read_file(const std::string& path) {
   return s.str();
 }
 
-// argv[0] is the program path; stdout/stderr go to files in scratch_dir, read back after.
-inline ChildResult run_child(const std::vector<std::string>& argv, const std::string& scratch_dir,
-                             const std::string& cwd = "") {
+// Starts argv (argv[0] is the program path) with stdout/stderr going to files in
+// scratch_dir; returns its pid.  finish_child() waits for it and reads the output back.
+inline pid_t start_child(const std::vector<std::string>& argv, const std::string& scratch_dir,
+                         const std::string& cwd = "") {
   const std::string out_path = scratch_dir + "/child.stdout";
   const std::string err_path = scratch_dir + "/child.stderr";
   const pid_t pid = ::fork();
@@ -49,14 +51,26 @@ inline ChildResult run_child(const std::vector<std::string>& argv, const std::st
     ::execv(args[0], args.data());
     ::_exit(127);
   }
+  return pid;
+}
+
+inline ChildResult finish_child(pid_t pid, const std::string& scratch_dir) {
+  const std::string out_path = scratch_dir + "/child.stdout";
+  const std::string err_path = scratch_dir + "/child.stderr";
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) throw std::runtime_error("waitpid failed");
   }
   ChildResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   r.out = read_file(out_path);
   r.err = read_file(err_path);
   return r;
+}
+
+inline ChildResult run_child(const std::vector<std::string>& argv, const std::string& scratch_dir,
+                             const std::string& cwd = "") {
+  return finish_child(start_child(argv, scratch_dir, cwd), scratch_dir);
 }
 
 }  // namespace trajlut::test
