@@ -58,6 +58,8 @@ target:
     # random cells, T in {4, 5, 6.5} s, fixed base, no collision terms, reached the grasp pose in
     # 187 of them;
     # the misses are corners with +ry / +wy, which lift the handle out of the workspace).
+    # With the planner (4 cold starts per cell) 12 of 13 sampled cells converged when this file
+    # was written (4-9 s each on one core); the all-positive corner (cell 728) was infeasible.
     position: [1.90, 0, 1.25]
     rotation_vector: [0, 0, 0]
     velocity: [0, 0, 0]
