@@ -136,9 +136,14 @@ double in_child_process(const std::function<double()>& fn) {
   if (pid < 0) throw std::runtime_error("fork() failed");
   if (pid == 0) {
     close(fds[0]);
-    const double r = fn();
-    const ssize_t w = write(fds[1], &r, sizeof(r));
-    _exit(w == sizeof(r) ? 0 : 1);
+    try {
+      const double r = fn();
+      const ssize_t w = write(fds[1], &r, sizeof(r));
+      _exit(w == sizeof(r) ? 0 : 1);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "FCL threw: %.200s\n", e.what());
+      _exit(1);
+    }
   }
   close(fds[1]);
   double r = 0;
@@ -241,8 +246,8 @@ void bench_fcl(const char* name, std::size_t n) {
   std::string best_name, failed;
   for (const Variant& v : variants) {
     // Debian's libfcl keeps its assertions, and some of its signed-distance
-    // paths assert on penetrating pairs: each variant runs in a child
-    // process so an abort drops that variant, not the benchmark.
+    // paths assert (or throw) on penetrating or degenerate pairs: each
+    // variant runs in a child process so a failure drops that variant only.
     const double rate = in_child_process([&] {
       count = pairs_for_budget(n, [&](std::size_t k) { count = k; v.run(); });
       return count / cpu_seconds(v.run, 3);

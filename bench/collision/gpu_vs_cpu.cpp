@@ -34,13 +34,18 @@ namespace {
 // expected (float ulp at 1 m: 1.2e-7, double: 2.2e-16); the bounds leave
 // ~1000x margin for cancellation (penetration = difference of projections)
 // and are still far below any geometric bug (>= 1e-3 m).
+//   distance     every pair: |d_gpu - d_cpu| <= distance
+//   consistency  every GPU result: |p_B - p_A - d n| and ||n| - 1| <= consistency
+//                (about 100 ulp: a few roundings of O(1) coordinates)
+//   normal       |n_gpu - n_cpu| <= normal for kAgreement of the pairs: the
+//                normal may flip where two separating axes tie within rounding
+// Witness points are counted but not judged: on a flat contact (parallel
+// faces, parallel segments, every AABB-AABB face contact) a whole set of
+// witness pairs is valid, and rounding picks another one of them.
 template <class S> struct Tol;
-template <> struct Tol<float> { static constexpr double distance = 1e-4, point = 1e-3; };
-template <> struct Tol<double> { static constexpr double distance = 1e-10, point = 1e-8; };
-// Witness points and normals are not continuous everywhere (near-parallel
-// segments, equal-depth box axes): a rounding difference can move them along
-// a flat contact.  Required: agreement within Tol::point for this share.
-constexpr double kWitnessAgreement = 0.999;
+template <> struct Tol<float> { static constexpr double distance = 1e-4, consistency = 1e-5, normal = 1e-3; };
+template <> struct Tol<double> { static constexpr double distance = 1e-10, consistency = 1e-12, normal = 1e-8; };
+constexpr double kAgreement = 0.999;
 
 bool g_all_pass = true;
 
@@ -53,36 +58,51 @@ double vec_diff(const tc::Vec3<double>& a, const tc::Vec3<double>& b) {
 
 struct Comparison {
   std::size_t n = 0;
-  double max_abs_d = 0, max_rel_d = 0, max_point = 0, max_normal = 0;
-  std::size_t bad_distance = 0, witness_mismatch = 0;
-  void add(double d_gpu, double d_cpu, double point, double normal, double tol_d, double tol_p) {
+  double max_abs_d = 0, max_rel_d = 0, max_point = 0, max_normal = 0, max_inconsistency = 0;
+  std::size_t bad_distance = 0, inconsistent = 0, normal_mismatch = 0, point_mismatch = 0;
+  static double worst(double a, double b) { return std::isnan(b) ? INFINITY : std::max(a, b); }
+  // NaN (an unwritten, poisoned slot) fails every test below: !(x <= tol).
+  template <class S>
+  void add(double d_gpu, double d_cpu, double point, double normal, double inconsistency) {
     ++n;
     const double ad = std::abs(d_gpu - d_cpu);
-    // NaN (an unwritten, poisoned slot) fails: !(x <= tol).
-    if (!(ad <= tol_d)) ++bad_distance;
-    if (!(std::max(point, normal) <= tol_p)) ++witness_mismatch;
-    max_abs_d = std::max(max_abs_d, std::isnan(ad) ? INFINITY : ad);
-    max_rel_d = std::max(max_rel_d, ad / std::max(std::abs(d_cpu), 1e-6));
-    max_point = std::max(max_point, std::isnan(point) ? INFINITY : point);
-    max_normal = std::max(max_normal, std::isnan(normal) ? INFINITY : normal);
+    bad_distance += !(ad <= Tol<S>::distance);
+    inconsistent += !(inconsistency <= Tol<S>::consistency);
+    normal_mismatch += !(normal <= Tol<S>::normal);
+    point_mismatch += !(point <= Tol<S>::normal);
+    max_abs_d = worst(max_abs_d, ad);
+    max_rel_d = worst(max_rel_d, ad / std::max(std::abs(d_cpu), 1e-6));
+    max_point = worst(max_point, point);
+    max_normal = worst(max_normal, normal);
+    max_inconsistency = worst(max_inconsistency, inconsistency);
+  }
+  template <class S>
+  void add_result(const tc::DistanceResult<S>& g, const tc::DistanceResult<S>& c) {
+    const double point = std::max(vec_diff(g.p_A_W, c.p_A_W), vec_diff(g.p_B_W, c.p_B_W));
+    const tc::Vec3<S> e = (g.p_B_W - g.p_A_W) - g.distance * g.n_AB_W;
+    const double inconsistency =
+        std::max({std::abs(double(e.x)), std::abs(double(e.y)), std::abs(double(e.z)),
+                  std::abs(std::sqrt(double(tc::squared_norm(g.n_AB_W))) - 1.0)});
+    add<S>(g.distance, c.distance, point, vec_diff(g.n_AB_W, c.n_AB_W), inconsistency);
   }
   bool pass() const {
-    return n > 0 && bad_distance == 0 && double(witness_mismatch) <= (1 - kWitnessAgreement) * double(n);
+    return n > 0 && bad_distance == 0 && inconsistent == 0 && double(normal_mismatch) <= (1 - kAgreement) * double(n);
   }
 };
 
-void report(const std::string& name, const Comparison& c, double tol_d, double tol_p) {
+template <class S>
+void report(const std::string& name, const Comparison& c) {
   const bool ok = c.pass();
   g_all_pass = g_all_pass && ok;
-  std::printf("%-34s %10zu  %9.2e %9.2e  %9.2e %9.2e  %8zu %8zu  (tol d %.0e, p %.0e)  %s\n", name.c_str(), c.n,
-              c.max_abs_d, c.max_rel_d, c.max_point, c.max_normal, c.bad_distance, c.witness_mismatch, tol_d, tol_p,
-              ok ? "PASS" : "FAIL");
+  std::printf("%-34s %9zu %8.1e %8.1e %8.1e %8.1e %8.1e %6zu %6zu %7zu %7zu  %s\n", name.c_str(), c.n, c.max_abs_d,
+              c.max_rel_d, c.max_inconsistency, c.max_normal, c.max_point, c.bad_distance, c.inconsistent,
+              c.normal_mismatch, c.point_mismatch, ok ? "PASS" : "FAIL");
   std::fflush(stdout);
 }
 
 void header(const char* what) {
-  std::printf("\n%s\n%-34s %10s  %9s %9s  %9s %9s  %8s %8s\n", what, "case", "n", "max|dd|", "max rel", "max|dp|",
-              "max|dn|", "bad d", "witn.");
+  std::printf("\n%s\n%-34s %9s %8s %8s %8s %8s %8s %6s %6s %7s %7s\n", what, "case", "n", "max|dd|", "max rel",
+              "max inc", "max|dn|", "max|dp|", "bad d", "inc", "n diff", "p diff");
 }
 
 template <class A, class B>
@@ -124,14 +144,12 @@ void check_flat(const char* name, std::size_t n, std::uint64_t seed) {
 
   Comparison full, dist;
   for (std::size_t i = 0; i < n; ++i) {
-    const double p = std::max(vec_diff(gpu[i].p_A_W, cpu[i].p_A_W), vec_diff(gpu[i].p_B_W, cpu[i].p_B_W));
-    full.add(gpu[i].distance, cpu[i].distance, p, vec_diff(gpu[i].n_AB_W, cpu[i].n_AB_W), Tol<S>::distance,
-             Tol<S>::point);
-    dist.add(gpu_d[i], cpu[i].distance, 0, 0, Tol<S>::distance, Tol<S>::point);
+    full.add_result(gpu[i], cpu[i]);
+    dist.add<S>(gpu_d[i], cpu[i].distance, 0, 0, 0);
   }
   const std::string prec = std::is_same_v<S, float> ? " float" : " double";
-  report(std::string(name) + prec, full, Tol<S>::distance, Tol<S>::point);
-  report(std::string(name) + prec + " (dist only)", dist, Tol<S>::distance, Tol<S>::point);
+  report<S>(std::string(name) + prec, full);
+  report<S>(std::string(name) + prec + " (dist only)", dist);
 }
 
 template <class S>
@@ -172,22 +190,26 @@ void check_trajectory(int n_frames) {
   Comparison full, dist, mins;
   std::size_t same_pair = 0;
   for (std::size_t i = 0; i < rc.size(); ++i) {
-    const double pt = std::max(vec_diff(rg[i].p_A_W, rc[i].p_A_W), vec_diff(rg[i].p_B_W, rc[i].p_B_W));
-    full.add(rg[i].distance, rc[i].distance, pt, vec_diff(rg[i].n_AB_W, rc[i].n_AB_W), Tol<S>::distance,
-             Tol<S>::point);
-    dist.add(dg[i], rc[i].distance, 0, 0, Tol<S>::distance, Tol<S>::point);
+    // The evaluator hands out doubles; round back to S (exact) so the
+    // consistency test runs at the computation's precision.
+    const auto to_s = [](const tc::DistanceResult<double>& r) {
+      const auto v = [](const tc::Vec3<double>& a) { return tc::Vec3<S>{S(a.x), S(a.y), S(a.z)}; };
+      return tc::DistanceResult<S>{S(r.distance), v(r.p_A_W), v(r.p_B_W), v(r.n_AB_W)};
+    };
+    full.add_result(to_s(rg[i]), to_s(rc[i]));
+    dist.add<S>(dg[i], rc[i].distance, 0, 0, 0);
   }
   for (int f = 0; f < n_frames; ++f) {
-    mins.add(mg[f].distance, mc[f].distance, 0, 0, Tol<S>::distance, Tol<S>::point);
+    mins.add<S>(mg[f].distance, mc[f].distance, 0, 0, 0);
     same_pair += mg[f].pair == mc[f].pair;
   }
   std::printf("trajectory model: %d bodies, %zu geometries, %zu pairs, %d frames (%s)\n", model.n_bodies,
               model.geometries.size(), model.pairs.size(), n_frames, gpu->device_name().c_str());
-  report("trajectory full" + p, full, Tol<S>::distance, Tol<S>::point);
-  report("trajectory distances" + p, dist, Tol<S>::distance, Tol<S>::point);
-  report("trajectory min per frame" + p, mins, Tol<S>::distance, Tol<S>::point);
+  report<S>("trajectory full" + p, full);
+  report<S>("trajectory distances" + p, dist);
+  report<S>("trajectory min per frame" + p, mins);
   // Which pair is closest may flip where two pairs are within rounding.
-  const bool pairs_ok = double(same_pair) >= kWitnessAgreement * n_frames;
+  const bool pairs_ok = double(same_pair) >= kAgreement * n_frames;
   g_all_pass = g_all_pass && pairs_ok;
   std::printf("trajectory min pair index agrees: %zu / %d frames  %s\n", same_pair, n_frames, pairs_ok ? "PASS" : "FAIL");
 
