@@ -5,7 +5,8 @@
 //    normals of the Minkowski difference, so the least overlap is the
 //    penetration depth and its axis the separating direction.
 //  * Separation: exact as the minimum over the 8 + 8 vertex-vs-box and the
-//    12 x 12 edge-edge distances (the closest pair of two convex polytopes
+//    12 x 12 edge-edge distances (of which only interior edge-edge points
+//    need computing, see closest_box_box_local) (the closest pair of two convex polytopes
 //    is vertex-face, edge-edge, or a parallel contact that contains one of
 //    those at the same distance).
 // Everything is computed in A's frame, where A is axis-aligned at the
@@ -31,14 +32,19 @@ TRAJLUT_HD ClosestPair<S> closest_box_box_local(Vec3<S> hA, Vec3<S> t, const Mat
     const Vec3<S> w_B = transpose_mul(R_AB, vA[i] - t);
     keep_closer(best, vA[i], t + R_AB * clamp_to_box(w_B, hB));
   }
+  // Edge pairs: only their interior stationary points.  Every boundary
+  // candidate of an edge pair is a box vertex against an edge of the other
+  // box, never closer than that vertex against the whole other box, which
+  // is already a candidate above.
   for (int i = 0; i < 12; ++i) {
     int a0, a1;
     box_edge_vertices(i, a0, a1);
     for (int j = 0; j < 12; ++j) {
       int b0, b1;
       box_edge_vertices(j, b0, b1);
-      const SegmentPair<S> cp = closest_segment_segment(vA[a0], vA[a1], vB[b0], vB[b1]);
-      if (cp.dist2 < best.dist2) best = {cp.a, cp.b, cp.dist2};
+      SegmentPair<S> cp;
+      if (interior_closest_segment_segment(vA[a0], vA[a1], vB[b0], vB[b1], cp) && cp.dist2 < best.dist2)
+        best = {cp.a, cp.b, cp.dist2};
     }
   }
   return best;

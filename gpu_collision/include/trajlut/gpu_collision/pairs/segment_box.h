@@ -26,11 +26,22 @@ TRAJLUT_HD ClosestPair<S> closest_segment_box_local(Vec3<S> q0, Vec3<S> q1, Vec3
   ClosestPair<S> best{q0, clamp_to_box(q0, h), S(0)};
   best.dist2 = squared_norm(best.b - best.a);
   keep_closer(best, q1, clamp_to_box(q1, h));
+  // Box vertices against the segment, then the 12 edges' interior
+  // stationary points: together with the endpoints above these are all the
+  // candidates of the segment-vs-edge distances (an edge's endpoints are box
+  // vertices; the segment's endpoints against an edge are never closer than
+  // against the whole box).
+  const Vec3<S> d = q1 - q0;
+  for (int i = 0; i < 8; ++i) {
+    const Vec3<S> v = box_vertex(h, i);
+    keep_closer(best, q0 + closest_param_on_segment(v, q0, q1) * d, v);
+  }
   for (int i = 0; i < 12; ++i) {
     Vec3<S> e0, e1;
     box_edge(h, i, e0, e1);
-    const SegmentPair<S> cp = closest_segment_segment(q0, q1, e0, e1);
-    if (cp.dist2 < best.dist2) best = {cp.a, cp.b, cp.dist2};
+    SegmentPair<S> cp;
+    if (interior_closest_segment_segment(q0, q1, e0, e1, cp) && cp.dist2 < best.dist2)
+      best = {cp.a, cp.b, cp.dist2};
   }
   return best;
 }
