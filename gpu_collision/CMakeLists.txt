@@ -13,6 +13,10 @@ target_include_directories(trajlut_gpu_collision
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(trajlut_gpu_collision PUBLIC Threads::Threads)
+# sqrt without errno: one sqrtsd instead of a library call on the error path,
+# and pure math the optimizer may move; nothing here reads errno.
+# (bench/collision sets the same for the flat_cpu instances it compiles.)
+target_compile_options(trajlut_gpu_collision PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno>)
 
 if(TRAJLUT_HAVE_CUDA)
   target_sources(trajlut_gpu_collision PRIVATE
