@@ -20,6 +20,7 @@
 #include "store.h"
 #include "trajlut/proto/convert.h"
 #include "trajlut/proto/curve_keys.h"
+#include "trajlut/proto/poll.h"
 #include "trajlut/proto/wire.h"
 
 namespace trajlut::coordinator {
@@ -235,7 +236,7 @@ struct Coordinator::Impl {
       std::vector<zmq::message_t> req;
       zmq::pollitem_t item{zap.handle(), 0, ZMQ_POLLIN, 0};
       // Bounded wait so a stop request is seen.
-      zmq::poll(&item, 1, std::chrono::milliseconds(100));
+      proto::poll_eintr_safe(&item, 1, std::chrono::milliseconds(100));
       if (!(item.revents & ZMQ_POLLIN)) continue;
       if (!zmq::recv_multipart(zap, std::back_inserter(req))) continue;
       // RFC 27: version, request id, domain, address, routing id, mechanism, credentials...
@@ -317,7 +318,7 @@ struct Coordinator::Impl {
         std::array<zmq::pollitem_t, 2> items{
             zmq::pollitem_t{router.handle(), 0, ZMQ_POLLIN, 0},
             zmq::pollitem_t{nullptr, wake_pipe[0], ZMQ_POLLIN, 0}};
-        zmq::poll(items.data(), items.size(), poll_timeout());
+        proto::poll_eintr_safe(items.data(), items.size(), poll_timeout());
         if (items[0].revents & ZMQ_POLLIN) {
           for (int i = 0; i < kMaxMessagesPerWake; ++i) {
             std::vector<zmq::message_t> frames;

@@ -102,7 +102,8 @@ TempDir::TempDir() {
 
 TempDir::~TempDir() {
   const auto* info = testing::UnitTest::GetInstance()->current_test_info();
-  if (info && info->result()->Failed()) {
+  // Kept for inspection when the test failed, or on request (TRAJLUT_FARM_KEEP=1).
+  if ((info && info->result()->Failed()) || std::getenv("TRAJLUT_FARM_KEEP")) {
     std::fprintf(stderr, "farm test files kept in %s\n", path_.c_str());
     return;
   }

@@ -45,7 +45,8 @@ class Process {
 // Polls `done` every 20 ms until it is true or `timeout` passes; returns `done()`'s last value.
 bool wait_until(const std::function<bool()>& done, std::chrono::milliseconds timeout);
 
-// A fresh directory under $TMPDIR (removed at destruction unless the test failed).
+// A fresh directory under $TMPDIR, removed at destruction unless the test
+// failed or TRAJLUT_FARM_KEEP is set.
 class TempDir {
  public:
   TempDir();

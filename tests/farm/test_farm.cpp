@@ -103,6 +103,9 @@ TEST(FarmEndToEnd, SmallJobCompletesWithTwoWorkersOneRowPerCell) {
   EXPECT_EQ(st.counters().results_stored(), 8u);
   EXPECT_EQ(st.counters().late_results_discarded() + st.counters().duplicate_results_discarded(),
             0u);
+  // Cells take longer than the 1 s liveness window here, so this also shows
+  // that heartbeats keep flowing while every solver thread is busy.
+  EXPECT_EQ(st.counters().worker_losses(), 0u);
   expect_complete_table(farm.db, sub.job_id(), 8);
 
   const Db db(farm.db);
@@ -117,6 +120,33 @@ TEST(FarmEndToEnd, SmallJobCompletesWithTwoWorkersOneRowPerCell) {
     EXPECT_EQ(std::stoi(row[3]), std::stoi(row[4]));
     EXPECT_EQ(std::stoi(row[3]) * std::stoi(row[0]), std::stoi(row[5]));
   }
+  // Seeds come only from converged axis neighbours, at most --max-seeds (4).
+  // On the 2x2x2 grid the neighbours of cell c are c xor 1, 2 and 4 (SQLite
+  // has no xor: a ^ b = (a | b) - (a & b)).
+  const auto seeds = db.rows(
+      "SELECT c.cell_id, c.n_seeds, (SELECT count(*) FROM cells n WHERE n.job_id=1 AND "
+      "n.status='converged' AND n.cell_id IN ((c.cell_id|1)-(c.cell_id&1), "
+      "(c.cell_id|2)-(c.cell_id&2), (c.cell_id|4)-(c.cell_id&4))) FROM cells c WHERE c.job_id=1");
+  for (const auto& row : seeds) {
+    EXPECT_LE(std::stoi(row[1]), std::stoi(row[2])) << "cell " << row[0];
+  }
+  RecordProperty("converged", static_cast<int>(js.converged()));
+  RecordProperty("infeasible", static_cast<int>(js.infeasible()));
+  // Submitting the same spec again with resume_existing returns the same job
+  // (how `trajlut run` resumes) and writes nothing.
+  proto::JobSpec again = spec;
+  again.set_resume_existing(true);
+  const proto::SubmitReply resumed = farm.client().submit(again);
+  EXPECT_TRUE(resumed.resumed());
+  EXPECT_EQ(resumed.job_id(), sub.job_id());
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM jobs"), 1);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM cells"), 8);
+  // SIGTERM stops the coordinator cleanly.
+  farm.coordinator->signal(SIGTERM);
+  const int exit_status = farm.coordinator->wait_for(5s);
+  EXPECT_TRUE(exit_status != -1 && WIFEXITED(exit_status) && WEXITSTATUS(exit_status) == 0)
+      << farm.coordinator->log();
+
   // The sqlite3 command-line tool reads the same table.
   const std::string cmd = "sqlite3 -readonly '" + farm.db + "' 'SELECT count(*) FROM cells'";
   if (FILE* p = popen(cmd.c_str(), "r")) {
@@ -183,6 +213,39 @@ TEST(FarmReliability, Kill9WorkerMidCellIsReissuedWithinLiveness) {
     EXPECT_EQ(db.text("SELECT worker" + where), "survivor");
     EXPECT_GT(db.scalar("SELECT attempt" + where), static_cast<std::int64_t>(c.attempt()));
     EXPECT_EQ(db.scalar("SELECT losses" + where), 1);
+  }
+}
+
+TEST(FarmReliability, SigtermWorkerHandsBackItsCells) {
+  TempDir dir;
+  Farm farm(dir);
+  farm.start_coordinator();
+  Process& leaving = farm.start_worker("leaving");
+  farm.start_worker("staying");
+  const proto::SubmitReply sub = farm.client().submit(small_catch_job(/*points_first_axis=*/1));
+  // Stopped while it holds a cell, so the cell cannot finish before SIGTERM
+  // is handled; on SIGCONT the pending SIGTERM is delivered first.
+  const std::vector<proto::CellRef> held = freeze_holding_worker(farm, leaving);
+  ASSERT_FALSE(held.empty());
+  leaving.signal(SIGTERM);
+  leaving.signal(SIGCONT);
+  // It exits promptly (without finishing its solve) and cleanly.
+  const int status = leaving.wait_for(5s);
+  ASSERT_NE(status, -1) << "worker did not exit on SIGTERM";
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << leaving.log();
+  // Handed back at once: re-queued without waiting for the liveness window and
+  // without counting a loss.
+  const proto::StatusReply st = farm.status();
+  EXPECT_EQ(st.counters().worker_losses(), 0u);
+  EXPECT_GE(st.counters().cells_reissued(), held.size());
+  EXPECT_TRUE(in_flight_of(st, leaving.pid()).empty());
+  ASSERT_TRUE(wait_until([&] { return job_finished(farm, sub.job_id()); }, kJobTimeout));
+  expect_complete_table(farm.db, sub.job_id(), sub.n_cells());
+  const Db db(farm.db);
+  for (const auto& c : held) {
+    const std::string where = " FROM cells WHERE cell_id=" + std::to_string(c.cell_id());
+    EXPECT_EQ(db.text("SELECT worker" + where), "staying");
+    EXPECT_EQ(db.scalar("SELECT losses" + where), 0);
   }
 }
 
@@ -323,7 +386,7 @@ struct RawPeer {
     proto::Envelope env;
     if (item.revents & ZMQ_POLLIN) {
       zmq::message_t m;
-      (void)s.recv(m);
+      [[maybe_unused]] const auto received = s.recv(m);
       env.ParseFromArray(m.data(), static_cast<int>(m.size()));
     }
     return env;
@@ -394,7 +457,30 @@ TEST(FarmRobustness, BadInputIsRejectedAndCountedWhileAJobRuns) {
   // The job kept running and finishes normally.
   ASSERT_TRUE(wait_until([&] { return job_finished(farm, sub.job_id()); }, kJobTimeout));
   expect_complete_table(farm.db, sub.job_id(), 8);
-  EXPECT_EQ(Db(farm.db).scalar("SELECT count(*) FROM jobs"), 1);
+  const Db db(farm.db);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM jobs"), 1);
+
+  // One single-thread worker: cells were solved strictly one after another in
+  // the coordinator's order (corner BFS: rank = sum of grid indices, which on
+  // the 2x2x2 grid is the popcount of the cell id; ties by id), so the seeds
+  // each cell got are exactly its converged neighbours (id xor 1, 2, 4) that
+  // come earlier in that order.
+  std::vector<std::string> status(8);
+  std::vector<int> n_seeds(8);
+  for (const auto& row : db.rows("SELECT cell_id, status, n_seeds FROM cells ORDER BY cell_id")) {
+    status[std::stoi(row[0])] = row[1];
+    n_seeds[std::stoi(row[0])] = std::stoi(row[2]);
+  }
+  const auto rank = [](int c) { return (c & 1) + ((c >> 1) & 1) + ((c >> 2) & 1); };
+  const auto before = [&](int a, int b) { return std::make_pair(rank(a), a) < std::make_pair(rank(b), b); };
+  for (int c = 0; c < 8; ++c) {
+    int expected = 0;
+    for (const int bit : {1, 2, 4}) {
+      const int n = c ^ bit;
+      if (before(n, c) && status[n] == "converged") ++expected;
+    }
+    EXPECT_EQ(n_seeds[c], expected) << "cell " << c;
+  }
 }
 
 TEST(FarmSecurity, CurveRefusesWorkerWithoutAllowedKey) {

@@ -23,6 +23,7 @@
 #include "trajlut/planner/cell_solver.h"
 #include "trajlut/proto/convert.h"
 #include "trajlut/proto/curve_keys.h"
+#include "trajlut/proto/poll.h"
 #include "trajlut/proto/wire.h"
 
 namespace trajlut::worker {
@@ -265,18 +266,20 @@ struct Worker::Impl {
     const bool watchdog = config.systemd_notify && sd_watchdog_enabled(0, &watchdog_usec) > 0;
     Clock::time_point next_watchdog = Clock::now();
     while (!fatal.load()) {
-      if (stop.load()) {
-        hand_back(s);
-        return;
-      }
       std::array<zmq::pollitem_t, 2> items{zmq::pollitem_t{s.socket.handle(), 0, ZMQ_POLLIN, 0},
                                            zmq::pollitem_t{nullptr, wake_pipe[0], ZMQ_POLLIN, 0}};
       const auto until = std::max(s.next_heartbeat - Clock::now(), Clock::duration::zero());
       // Never infinite: at most one heartbeat interval.
-      zmq::poll(items.data(), items.size(),
+      proto::poll_eintr_safe(items.data(), items.size(),
                 std::chrono::duration_cast<std::chrono::milliseconds>(until) +
                     std::chrono::milliseconds(1));
       if (items[1].revents & ZMQ_POLLIN) drain_pipe();
+      // Checked before results go out: from a stop request on, cells in flight
+      // are handed back, not reported.
+      if (stop.load()) {
+        hand_back(s);
+        return;
+      }
       if (items[0].revents & ZMQ_POLLIN) {
         zmq::message_t msg;
         while (s.socket.recv(msg, zmq::recv_flags::dontwait)) {
@@ -307,7 +310,10 @@ struct Worker::Impl {
                      backoff.count());
         s.socket.set(zmq::sockopt::linger, 0);
         s.socket.close();
-        if (!sleep_interruptibly(backoff)) continue;  // stop requested: hand back on a fresh socket below
+        if (!sleep_interruptibly(backoff)) {
+          hand_back(s);  // on a fresh socket: the coordinator may be back
+          return;
+        }
         backoff = std::min(backoff * 2, config.reconnect_max);
         s = connect();
       }
@@ -319,7 +325,7 @@ struct Worker::Impl {
     const Clock::time_point end = Clock::now() + d;
     while (!stop.load() && Clock::now() < end) {
       zmq::pollitem_t item{nullptr, wake_pipe[0], ZMQ_POLLIN, 0};
-      zmq::poll(&item, 1, std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now()) +
+      proto::poll_eintr_safe(&item, 1, std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now()) +
                               std::chrono::milliseconds(1));
       drain_pipe();
       send_results_discard();
@@ -348,7 +354,10 @@ struct Worker::Impl {
     }
     send(s, env);
     spdlog::info("stopping: handed back {} cells", in_flight.size());
-    s.socket.close();  // linger: the DISCONNECT is flushed first
+    s.socket.close();
+    // Terminating the context blocks until the DISCONNECT is on the wire (or
+    // the 1 s linger has passed): the daemon exits right after handed_back.
+    ctx.close();
     handed_back.store(true);
   }
 
