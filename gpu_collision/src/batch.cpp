@@ -1,5 +1,6 @@
 // Host API entry points: backend choice, and whether a GPU can be used.
 #include <stdexcept>
+#include <string>
 
 #include "batch_impl.h"
 #if defined(TRAJLUT_HAVE_CUDA)
@@ -13,6 +14,14 @@ bool cuda_available() {
   return cuda::usable_device_count() > 0;
 #else
   return false;
+#endif
+}
+
+std::string cuda_device_name() {
+#if defined(TRAJLUT_HAVE_CUDA)
+  return cuda::device_properties(cuda::init_device()).name;
+#else
+  throw std::runtime_error("cuda_device_name(): this trajlut build has no CUDA path (configured without nvcc)");
 #endif
 }
 

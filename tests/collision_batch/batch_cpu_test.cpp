@@ -340,6 +340,7 @@ TEST(BatchErrors, CudaWithoutGpuThrowsClearly) {
         << msg;
     EXPECT_NE(msg.find("kCpu"), std::string::npos) << msg;  // tells the caller what to do instead
   }
+  EXPECT_THROW(cuda_device_name(), std::runtime_error);
 }
 
 }  // namespace

@@ -90,5 +90,9 @@ std::unique_ptr<BatchEvaluator> make_evaluator(const CollisionModel& model, Back
                                                Precision precision, const EvaluatorOptions& options);
 // True when a CUDA device is present and this build has the CUDA path.
 bool cuda_available();
+// Name of the calling thread's current CUDA device (what a kCuda evaluator
+// reports as device_name()); throws std::runtime_error like
+// make_evaluator(kCuda) when no GPU is usable or the build has no CUDA.
+std::string cuda_device_name();
 
 }  // namespace trajlut::collision
