@@ -33,12 +33,14 @@ void compare(const std::string& what, const double* a, const double* fd, int n, 
   }
 }
 
-void check_example(const std::string& file, CollisionLayout layout, const std::vector<double>& params_frac) {
+void check_example(const std::string& file, CollisionLayout layout, TerminalForm terminal,
+                   const std::vector<double>& params_frac) {
   const auto sc = test::load_example(file);
   const ScenarioCollision col = sc->collision();
   auto evaluator = collision::make_evaluator(col.model, collision::Backend::kCpu, collision::Precision::kDouble);
   ProblemOptions options;
   options.layout = layout;
+  options.terminal = terminal;
   TrajectoryProblem problem(*sc, col, *evaluator, options);
   std::vector<double> params;
   for (size_t a = 0; a < sc->axes.size(); ++a) {
@@ -55,8 +57,10 @@ void check_example(const std::string& file, CollisionLayout layout, const std::v
     std::vector<double> x = guesses[trial % guesses.size()];
     // 0.15 rad around the guess: away from the guess's symmetric shape, still
     // mostly collision-free (penetrating configurations are valid inputs too).
+    // 1e-3 inside the bounds: the finite difference stays central (a
+    // one-sided one at a bound has an O(h) error).
     for (int i = 0; i + 1 < n; ++i) {
-      x[i] = std::clamp(x[i] + 0.15 * U(rng), problem.lower_bounds()[i], problem.upper_bounds()[i]);
+      x[i] = std::clamp(x[i] + 0.15 * U(rng), problem.lower_bounds()[i] + 1e-3, problem.upper_bounds()[i] - 1e-3);
     }
     x.back() = sc->T_min + (0.2 + 0.6 * (U(rng) + 1) / 2) * (sc->T_max - sc->T_min);
     problem.evaluate(x.data(), true, an);
@@ -66,7 +70,9 @@ void check_example(const std::string& file, CollisionLayout layout, const std::v
     Mismatch cost, vel, coll, term;
     compare("cost", an.cost_grad.data(), fd.cost_grad.data(), n, cost);
     for (int r = 0; r < problem.n_ineq(); ++r) {
-      Mismatch& m = r < problem.n_velocity_rows() ? vel : coll;
+      Mismatch& m = r < problem.n_velocity_rows()                          ? vel
+                    : r >= problem.n_ineq() - problem.n_terminal_rows() ? term
+                                                                        : coll;
       compare(problem.ineq_name(r), &an.ineq_jac[size_t(r) * n], &fd.ineq_jac[size_t(r) * n], n, m);
     }
     for (int r = 0; r < problem.n_eq(); ++r) {
@@ -74,21 +80,38 @@ void check_example(const std::string& file, CollisionLayout layout, const std::v
     }
     std::printf("%s trial %d: worst relative mismatch cost %.2e, velocity %.2e, collision %.2e, terminal %.2e\n",
                 file.c_str(), trial, cost.worst, vel.worst, coll.worst, term.worst);
-    // Tolerances (observed worst: ~1e-9 everywhere, the finite difference's
-    // own error).  Cost and velocity rows are polynomial in x: 1e-7.
-    // Terminal and collision rows go through the base integration, whose d/dq
-    // the model itself takes by central differences (~1e-9 relative), and
-    // the signed distance's witness points: 1e-6.  A wrong term (a missing
-    // chain-rule factor, a wrong sign) shows up at 1e-3 or more.
-    EXPECT_LT(cost.worst, 1e-7) << cost.where;
+    // Tolerances (observed worst: ~1e-9 for velocity and collision rows and
+    // the terminal errors themselves, up to ~2e-7 for the cost).  The cost
+    // (~1e3 at T ~ 0.5 s on catch) carries the finite difference's round-off
+    // eps |f| / h ~ 1e-7: 1e-6.  Velocity rows are linear: 1e-7.  Collision
+    // rows and terminal equalities go through the base integration, whose
+    // d/dq the model takes by central differences (~1e-9), and the witness
+    // points: 1e-6.  Norm-form terminal rows |e|^2 / tol^2 multiply e's
+    // gradient error by 2 |e| / tol^2 (~1e4 for |e| = 0.1 m, tol = 5 mm): 1e-4.
+    // A wrong term (a missing chain-rule factor, a wrong sign) shows up at
+    // 1e-2 or more.
+    const double term_tol = terminal == TerminalForm::kEquality ? 1e-6 : 1e-4;
+    EXPECT_LT(cost.worst, 1e-6) << cost.where;
     EXPECT_LT(vel.worst, 1e-7) << vel.where;
     EXPECT_LT(coll.worst, 1e-6) << coll.where;
-    EXPECT_LT(term.worst, 1e-6) << term.where;
+    EXPECT_LT(term.worst, term_tol) << term.where;
   }
 }
 
-TEST(PlannerGradients, CaptureSoftMin) { check_example("capture.yaml", CollisionLayout::kSoftMinPerPair, {0.1, 0.9, 0.3}); }
-TEST(PlannerGradients, CapturePerViaPoint) { check_example("capture.yaml", CollisionLayout::kPerViaPoint, {0.8, 0.2}); }
+// Free-floating base (base sensitivities in every row) and fixed base
+// (ballistic target), each collision layout and terminal form once.
+TEST(PlannerGradients, CaptureSoftMinNormTerminal) {
+  check_example("capture.yaml", CollisionLayout::kSoftMinPerPair, TerminalForm::kNormInequality, {0.1, 0.9, 0.3});
+}
+TEST(PlannerGradients, CapturePerViaPointEqualityTerminal) {
+  check_example("capture.yaml", CollisionLayout::kPerViaPoint, TerminalForm::kEquality, {0.8, 0.2});
+}
+TEST(PlannerGradients, CatchSoftMinEqualityTerminal) {
+  check_example("catch.yaml", CollisionLayout::kSoftMinPerPair, TerminalForm::kEquality, {0.0, 1.0, 0.5});
+}
+TEST(PlannerGradients, CatchPerViaPointNormTerminal) {
+  check_example("catch.yaml", CollisionLayout::kPerViaPoint, TerminalForm::kNormInequality, {0.7, 0.3});
+}
 
 }  // namespace
 }  // namespace trajlut::planner

@@ -43,6 +43,8 @@ struct TrajectoryProblem::Scratch {
   std::vector<Eigen::Matrix3Xd> dp_base, dth_base;  // per via: 3 x nz base sensitivities
   Matrix6Xd J, d_dq, d_dqdot;
   std::vector<double> row;               // one gradient row (n_x)
+  double e[9];                           // terminal errors e_p, e_R, e_v
+  std::vector<double> e_jac;             // 9 x n_x
   std::vector<double> pair_dmin, pair_wsum;  // soft-min per pair
   JointTrajectorySensitivityFn trajectory;
   std::vector<std::vector<char>> supports;  // supports[i][j]: joint i moves joint j's body
@@ -125,20 +127,33 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
       }
     }
   }
-  n_ineq_ = row;
+  const bool eq_form = options_.terminal == TerminalForm::kEquality;
+  n_ineq_ = row + (eq_form ? 0 : 3);
+  n_eq_ = eq_form ? 9 : 0;
 
-  // Tolerances.  Velocity rows are in seconds (|V|/vmax - T): 1e-9 s is far
-  // below anything physical.  Collision rows: 1e-6 m (a micrometre).  The
-  // terminal equalities: each component within tol / sqrt(3), so the norm is
-  // within the scenario's tolerance (orientation rows are sin(angle) * axis).
-  ineq_tol_.assign(n_ineq_, 1e-9);
-  for (int r = 2 * nj_ * nc_; r < n_ineq_; ++r) ineq_tol_[r] = 1e-6;
+  // Tolerances.  The terminal equalities: each component within tol / sqrt(3),
+  // so the norm is within the scenario's tolerance (orientation rows are
+  // sin(angle) * axis).
+  // Velocity rows (|V|/vmax - T, seconds): 1e-6 s lets qdot exceed its limit
+  // by 1e-6 / T relative (2 ppm at T = 0.5 s), SLSQP's usual constraint
+  // accuracy.  Collision rows: 1e-6 m.  Normalised terminal rows
+  // (|e|^2 / tol^2 - 1): 1e-6, half a ppm of the tolerance.
+  ineq_tol_.assign(n_ineq_, 1e-6);
   const double inv_sqrt3 = 1.0 / std::sqrt(3.0);
   const Tolerances& tol = scenario.tolerances;
-  eq_tol_ = {tol.position * inv_sqrt3, tol.position * inv_sqrt3, tol.position * inv_sqrt3,
-             std::sin(tol.orientation) * inv_sqrt3, std::sin(tol.orientation) * inv_sqrt3,
-             std::sin(tol.orientation) * inv_sqrt3, tol.velocity * inv_sqrt3,
-             tol.velocity * inv_sqrt3, tol.velocity * inv_sqrt3};
+  if (!(tol.orientation > 0 && tol.orientation < 1.5 && tol.position > 0 && tol.velocity > 0)) {
+    // sin(angle) is monotonic below pi/2: the orientation row needs tol < pi/2.
+    throw std::invalid_argument("TrajectoryProblem: tolerances must be > 0 and orientation < 1.5 rad");
+  }
+  terminal_scale_[0] = tol.position;
+  terminal_scale_[1] = std::sin(tol.orientation);
+  terminal_scale_[2] = tol.velocity;
+  if (eq_form) {
+    eq_tol_ = {tol.position * inv_sqrt3, tol.position * inv_sqrt3, tol.position * inv_sqrt3,
+               std::sin(tol.orientation) * inv_sqrt3, std::sin(tol.orientation) * inv_sqrt3,
+               std::sin(tol.orientation) * inv_sqrt3, tol.velocity * inv_sqrt3,
+               tol.velocity * inv_sqrt3, tol.velocity * inv_sqrt3};
+  }
 
   // Scratch, sized once.
   Scratch& S = *scratch_;
@@ -156,6 +171,7 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
   S.d_dq.resize(6, nj_);
   S.d_dqdot.resize(6, nj_);
   S.row.assign(n_x_, 0.0);
+  S.e_jac.assign(9 * static_cast<size_t>(n_x_), 0.0);
   S.qd.resize(nj_);
   S.vmax = scenario.robot.velocity_limits();
   S.Dq.resize(3, nj_);
@@ -228,6 +244,11 @@ std::string TrajectoryProblem::ineq_name(int r) const {
     const int side = r % 2, ji = r / 2;
     return "velocity " + sc_.robot.joints()[ji / nc_].name + " derivative control point " +
            std::to_string(ji % nc_ + 1) + (side == 0 ? " upper" : " lower");
+  }
+  if (options_.terminal == TerminalForm::kNormInequality && r >= n_ineq_ - 3) {
+    static const char* names[3] = {"terminal position |e|^2/tol^2 - 1", "terminal orientation |e|^2/sin(tol)^2 - 1",
+                                   "terminal velocity |e|^2/tol^2 - 1"};
+    return names[r - (n_ineq_ - 3)];
   }
   const int c = r - nvel;
   const auto& pr = col_.model.pairs[pair_of_row_[c]];
@@ -477,14 +498,48 @@ void TrajectoryProblem::evaluate_terminal(const double* x, bool with_gradient, E
   const Eigen::Matrix3d M = X_W_E.rotation() * ts.X_W_G.rotation().transpose();
   const Eigen::Vector3d e_p = p_E - p_G, e_R = half_vee_antisym(M), e_v = v_E - ts.v_W_G;
   for (int i = 0; i < 3; ++i) {
-    out.eq[i] = e_p[i];
-    out.eq[3 + i] = e_R[i];
-    out.eq[6 + i] = e_v[i];
+    S.e[i] = e_p[i];
+    S.e[3 + i] = e_R[i];
+    S.e[6 + i] = e_v[i];
   }
   terminal_position_ = e_p.norm();
   terminal_velocity_ = e_v.norm();
   terminal_angle_ = std::atan2(e_R.norm(), 0.5 * (M.trace() - 1.0));  // in [0, pi], no division
-  if (!with_gradient) return;
+  if (with_gradient) terminal_jacobian(T, ts, M, v_E, r_E, nu_local);
+  write_terminal_rows(with_gradient, out);
+}
+
+void TrajectoryProblem::write_terminal_rows(bool with_gradient, Evaluation& out) const {
+  const Scratch& S = *scratch_;
+  if (options_.terminal == TerminalForm::kEquality) {
+    std::copy(S.e, S.e + 9, out.eq.begin());
+    if (with_gradient) std::copy(S.e_jac.begin(), S.e_jac.end(), out.eq_jac.begin());
+    return;
+  }
+  const int r0 = n_ineq_ - 3;
+  for (int g = 0; g < 3; ++g) {
+    const double inv2 = 1.0 / (terminal_scale_[g] * terminal_scale_[g]);  // scales > 0 (checked)
+    double sq = 0;
+    for (int c = 0; c < 3; ++c) sq += S.e[3 * g + c] * S.e[3 * g + c];
+    out.ineq[r0 + g] = sq * inv2 - 1.0;
+    if (!with_gradient) continue;
+    double* row = &out.ineq_jac[static_cast<size_t>(r0 + g) * n_x_];
+    for (int i = 0; i < n_x_; ++i) {
+      double d = 0;
+      for (int c = 0; c < 3; ++c) d += S.e[3 * g + c] * S.e_jac[static_cast<size_t>(3 * g + c) * n_x_ + i];
+      row[i] = 2.0 * d * inv2;
+    }
+  }
+}
+
+void TrajectoryProblem::terminal_jacobian(double T, const TargetState& ts, const Eigen::Matrix3d& M,
+                                          const Eigen::Vector3d& v_E, const Eigen::Vector3d& r_E,
+                                          const Vector6d& nu_local) {
+  Scratch& S = *scratch_;
+  const int k = nv_ - 1;
+  const RobotData& data = S.data[k];
+  const Eigen::Matrix3d R_base = base_[k].q_W_Base.toRotationMatrix();
+  const Eigen::VectorXd& qd = S.qd;
 
   // Orientation rows: de = L_E w_E + L_G w_G for angular perturbations of the
   // gripper (dM = [w_E] M) and the grasp frame (dM = -M [w_G]); linear in w,
@@ -525,8 +580,8 @@ void TrajectoryProblem::evaluate_terminal(const double* x, bool with_gradient, E
     }
   }
 
-  std::fill(out.eq_jac.begin(), out.eq_jac.end(), 0.0);
-  auto jac = [&](int row, int col) -> double& { return out.eq_jac[static_cast<size_t>(row) * n_x_ + col]; };
+  std::fill(S.e_jac.begin(), S.e_jac.end(), 0.0);
+  auto jac = [&](int row, int col) -> double& { return S.e_jac[static_cast<size_t>(row) * n_x_ + col]; };
   for (int j = 0; j < nj_; ++j) {
     const Eigen::Vector3d Jv = S.J.block<3, 1>(0, j), Jw = S.J.block<3, 1>(3, j);
     const Eigen::Vector3d dR = L_E * Jw;

@@ -22,9 +22,11 @@
 //     it): margin - d <= 0, one row per (pair, via point) or one row per pair
 //     with a soft-min over its via points (CollisionLayout).  Pairs exempt
 //     after a fraction of T (gripper vs handle) are not enforced there.
-// Equalities h(x) = 0 at s = 1:
-//   p_gripper - p_grasp (3), 1/2 vee(M - M^T) with M = R_gripper R_grasp^T
-//   (= sin(angle) * axis, 3), v_gripper - v_grasp (3).
+// Terminal conditions at s = 1 on the errors
+//   e_p = p_gripper - p_grasp (3), e_R = 1/2 vee(M - M^T) with
+//   M = R_gripper R_grasp^T (= sin(angle) * axis, 3), e_v = v_gripper - v_grasp (3),
+//   as equalities or as norm inequalities (TerminalForm), the latter after
+//   the collision rows.
 //
 // The base of a free-floating robot follows from zero momentum.  The base
 // twist is linear in qdot, so the base path as a function of s does not
@@ -55,13 +57,25 @@ enum class CollisionLayout {
   kSoftMinPerPair,  // one row per pair: margin - softmin_k d_k (a lower bound of min_k d_k)
 };
 
+// How the terminal conditions enter the NLP.
+enum class TerminalForm {
+  // Nine equalities e = 0 (NLopt tolerance tol / sqrt(3) per component):
+  // drives the errors to zero, so a cell where only |e| <= tol is reachable
+  // (e.g. a velocity the arm cannot match exactly) ends infeasible.
+  kEquality,
+  // Three inequalities |e|^2 / tol^2 - 1 <= 0 (position, orientation with
+  // tol -> sin(tol), velocity): exactly the scenario's "within tolerance".
+  kNormInequality,
+};
+
 struct ProblemOptions {
   CollisionLayout layout = CollisionLayout::kSoftMinPerPair;
+  TerminalForm terminal = TerminalForm::kEquality;
   // Soft-min sharpness beta [1/m]: softmin = -1/beta log sum_k exp(-beta d_k)
   // lies in [min d - log(K)/beta, min d], so the row is conservative by at most
   // log(K)/beta (5 mm at K = 40, beta = 750).
   double softmin_beta = 750.0;
-  int base_substeps = 2;  // RK4 steps per via interval for the free-floating base
+  int base_substeps = 1;  // RK4 steps per via interval for the free-floating base
 };
 
 // Time spent inside evaluate(), by kind (accumulated until reset).
@@ -85,7 +99,7 @@ class TrajectoryProblem final : public SmoothProblem {
 
   int n_x() const override { return n_x_; }
   int n_ineq() const override { return n_ineq_; }
-  int n_eq() const override { return 9; }
+  int n_eq() const override { return n_eq_; }
   const std::vector<double>& lower_bounds() const override { return lb_; }
   const std::vector<double>& upper_bounds() const override { return ub_; }
   const std::vector<double>& ineq_tolerance() const override { return ineq_tol_; }
@@ -101,7 +115,8 @@ class TrajectoryProblem final : public SmoothProblem {
   const CubicBSplineBasis& basis() const { return basis_; }
   const std::vector<double>& s_via() const { return s_via_; }
   int n_velocity_rows() const { return 2 * nj_ * nc_; }
-  int n_collision_rows() const { return n_ineq_ - n_velocity_rows(); }
+  int n_terminal_rows() const { return options_.terminal == TerminalForm::kEquality ? 0 : 3; }
+  int n_collision_rows() const { return n_ineq_ - n_velocity_rows() - n_terminal_rows(); }
   const ProblemOptions& options() const { return options_; }
 
   // Results of the last evaluate(), for result assembly.
@@ -123,6 +138,9 @@ class TrajectoryProblem final : public SmoothProblem {
   struct Scratch;
   void evaluate_collision(bool with_gradient, Evaluation& out);
   void evaluate_terminal(const double* x, bool with_gradient, Evaluation& out);
+  void terminal_jacobian(double T, const TargetState& ts, const Eigen::Matrix3d& M, const Eigen::Vector3d& v_E,
+                         const Eigen::Vector3d& r_E, const Vector6d& nu_local);
+  void write_terminal_rows(bool with_gradient, Evaluation& out) const;
 
   const Scenario& sc_;
   const ScenarioCollision& col_;
@@ -130,7 +148,7 @@ class TrajectoryProblem final : public SmoothProblem {
   ProblemOptions options_;
   const TargetTrajectory* target_ = nullptr;
   CubicBSplineBasis basis_;
-  int nj_, nc_, np_, nv_, nz_, n_x_, n_ineq_;
+  int nj_, nc_, np_, nv_, nz_, n_x_, n_ineq_, n_eq_;
   bool free_base_;
   std::vector<double> lb_, ub_, ineq_tol_, eq_tol_;
   std::vector<double> s_via_;
@@ -144,6 +162,7 @@ class TrajectoryProblem final : public SmoothProblem {
   std::vector<BasePose> base_;
   std::vector<Eigen::MatrixXd> dbase_;   // 7 x nz per via point
   double min_distance_ = 0;
+  double terminal_scale_[3] = {1, 1, 1};  // position, sin(orientation), velocity tolerances
   double terminal_position_ = 0, terminal_angle_ = 0, terminal_velocity_ = 0;
   std::unique_ptr<Scratch> scratch_;
   ProblemTimers timers_;

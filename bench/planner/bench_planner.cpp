@@ -1,0 +1,214 @@
+// trajlut-bench-planner: seconds per cell and where they go, for a shipped
+// scenario, plus the layout comparison and the GPU-vs-CPU agreement check.
+//
+//   trajlut-bench-planner cells  SCENARIO [--cells N] [--fast] [--gpu] [--layout per-via|softmin] [--starts K]
+//   trajlut-bench-planner layout SCENARIO [--cells N]
+//   trajlut-bench-planner agree  SCENARIO [--cells N]        (needs a GPU)
+//
+// Cells: N cell ids spread evenly over the grid (id_i = round(i (n_cells - 1) / (N - 1))),
+// always the same ones.  baseline = CPU collision, cold starts (the thesis's serial planner);
+// fast = --gpu when given, and seeds: each cell gets the converged results of the two
+// already-solved cells nearest to it in grid-index space (L1), nearest first.
+// Every converged cell is re-checked on a grid ten times finer (check_trajectory).
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "trajlut/common/scenario.h"
+#include "trajlut/gpu_collision/batch.h"
+#include "trajlut/planner/cell_solver.h"
+#include "trajlut/planner/trajectory_check.h"
+
+namespace {
+
+using trajlut::CellResult;
+using trajlut::CellStatus;
+using trajlut::Scenario;
+namespace planner = trajlut::planner;
+
+std::vector<std::int64_t> spread_cells(const Scenario& sc, int n) {
+  std::vector<std::int64_t> ids;
+  const std::int64_t total = sc.n_cells();
+  n = static_cast<int>(std::min<std::int64_t>(n, total));
+  for (int i = 0; i < n; ++i) {
+    ids.push_back(n == 1 ? 0 : static_cast<std::int64_t>(std::llround(double(i) * (total - 1) / (n - 1))));
+  }
+  return ids;
+}
+
+std::string param_text(const Scenario& sc, const std::vector<double>& p) {
+  std::string s;
+  char buf[64];
+  for (size_t a = 0; a < p.size(); ++a) {
+    std::snprintf(buf, sizeof buf, "%s%s=%+.4f", a ? " " : "", sc.axes[a].name.c_str(), p[a]);
+    s += buf;
+  }
+  return s;
+}
+
+struct Totals {
+  int n = 0, converged = 0, infeasible = 0, failed = 0;
+  double wall = 0, collision = 0, gpu_wait = 0, dynamics = 0, solver = 0;
+  double worst_via = 1e300, worst_between = 1e300, worst_terminal_rel = 0, worst_limits = 0;
+  void add(const CellResult& r) {
+    ++n;
+    if (r.status == CellStatus::kConverged) ++converged;
+    if (r.status == CellStatus::kInfeasible) ++infeasible;
+    if (r.status == CellStatus::kFailed) ++failed;
+    wall += r.time.wall_s;
+    collision += r.time.collision_s;
+    gpu_wait += r.time.gpu_wait_s;
+    dynamics += r.time.dynamics_s;
+    solver += r.time.solver_s;
+  }
+};
+
+int run_cells(const std::string& path, int n_cells, bool fast, bool gpu, const std::string& layout, int starts) {
+  auto sc = std::make_shared<const Scenario>(trajlut::load_scenario(path));
+  planner::SolverConfig config;
+  config.use_seeds = fast;
+  config.max_starts = starts;
+  if (gpu) config.backend = trajlut::collision::Backend::kCuda;
+  planner::ProblemOptions options;
+  options.layout = layout == "per-via" ? planner::CollisionLayout::kPerViaPoint : planner::CollisionLayout::kSoftMinPerPair;
+  planner::CellSolver solver(sc, config, options);
+  const auto ids = spread_cells(*sc, n_cells);
+  std::printf("# %s: %s, %s collision (%s), %s layout, %d collision rows + %d velocity rows, %d pairs, %d via points\n",
+              path.c_str(), fast ? "fast (neighbour seeds)" : "baseline (cold starts)", gpu ? "GPU" : "CPU",
+              gpu ? "double" : "double", layout.c_str(), solver.problem().n_collision_rows(),
+              solver.problem().n_velocity_rows(), static_cast<int>(solver.collision_model().model.pairs.size()),
+              solver.problem().n_via());
+  std::printf("# check: min signed distance on a grid 10x finer, at the via points and between them (margin %.3f m)\n",
+              sc->safety_margin);
+  std::printf("%6s %-10s %9s %7s %7s | %7s %7s %7s %7s %7s | %5s %3s | %8s %8s %9s %9s %9s | %s\n", "cell", "status",
+              "cost", "T", "viol", "wall", "coll", "gpuw", "dyn", "solver", "iter", "st", "d_via", "d_betw", "dp",
+              "angle", "dv", "params");
+  Totals tot;
+  std::vector<std::vector<int>> solved_idx;
+  std::vector<CellResult> solved;
+  for (const auto id : ids) {
+    const auto params = sc->cell_params(id);
+    const auto idx = sc->cell_indices(id);
+    std::vector<trajlut::Seed> seeds;
+    if (fast) {
+      std::vector<std::pair<int, size_t>> near;
+      for (size_t s = 0; s < solved.size(); ++s) {
+        if (solved[s].status != CellStatus::kConverged) continue;
+        int d = 0;
+        for (size_t a = 0; a < idx.size(); ++a) d += std::abs(idx[a] - solved_idx[s][a]);
+        near.push_back({d, s});
+      }
+      std::sort(near.begin(), near.end());
+      for (size_t i = 0; i < near.size() && i < 2; ++i) {
+        seeds.push_back({solved[near[i].second].T, solved[near[i].second].coefficients});
+      }
+    }
+    const CellResult r = solver.solve(params, seeds);
+    tot.add(r);
+    planner::TrajectoryCheck c;
+    if (r.status != CellStatus::kFailed) c = planner::check_trajectory(*sc, params, r);
+    if (r.status == CellStatus::kConverged) {
+      tot.worst_via = std::min(tot.worst_via, c.min_distance_at_via);
+      tot.worst_between = std::min(tot.worst_between, c.min_distance_between);
+      tot.worst_terminal_rel = std::max({tot.worst_terminal_rel, c.terminal_position_error / sc->tolerances.position,
+                                         c.terminal_angle_error / sc->tolerances.orientation,
+                                         c.terminal_velocity_error / sc->tolerances.velocity});
+      tot.worst_limits = std::max({tot.worst_limits, c.position_limit_excess, c.velocity_limit_excess});
+    }
+    std::printf("%6lld %-10s %9.4g %7.3f %7.1e | %7.3f %7.3f %7.3f %7.3f %7.3f | %5d %3d | %8.4f %8.4f %9.2e %9.2e %9.2e | %s\n",
+                static_cast<long long>(id), trajlut::to_string(r.status), r.cost, r.T, r.max_violation, r.time.wall_s,
+                r.time.collision_s, r.time.gpu_wait_s, r.time.dynamics_s, r.time.solver_s, r.iterations, r.starts,
+                c.min_distance_at_via, c.min_distance_between, c.terminal_position_error, c.terminal_angle_error,
+                c.terminal_velocity_error, param_text(*sc, params).c_str());
+    if (r.status != CellStatus::kConverged) std::printf("#        reason: %s\n", r.reason.c_str());
+    std::fflush(stdout);
+    solved.push_back(r);
+    solved_idx.push_back(idx);
+  }
+  const double n = std::max(1, tot.n);
+  std::printf("# summary %s %s: %d cells, %d converged, %d infeasible, %d failed\n", path.c_str(),
+              fast ? "fast" : "baseline", tot.n, tot.converged, tot.infeasible, tot.failed);
+  std::printf("# seconds per cell: wall %.3f = collision %.3f (gpu wait %.3f) + dynamics %.3f + solver %.3f\n",
+              tot.wall / n, tot.collision / n, tot.gpu_wait / n, tot.dynamics / n, tot.solver / n);
+  std::printf("# converged cells, re-checked 10x finer: worst d at via %.5f m, worst d between via %.5f m "
+              "(margin %.3f), worst terminal error / tolerance %.3g, worst limit excess %.3g\n",
+              tot.worst_via, tot.worst_between, sc->safety_margin, tot.worst_terminal_rel, tot.worst_limits);
+  return 0;
+}
+
+int run_layout(const std::string& path, int n_cells) {
+  for (const char* layout : {"softmin", "per-via"}) run_cells(path, n_cells, false, false, layout, -1);
+  return 0;
+}
+
+int run_agree(const std::string& path, int n_cells) {
+  if (!trajlut::collision::cuda_available()) {
+    std::fprintf(stderr, "agree: no usable CUDA device in this build/host\n");
+    return 1;
+  }
+  auto sc = std::make_shared<const Scenario>(trajlut::load_scenario(path));
+  planner::SolverConfig cpu_cfg, gpu_cfg;
+  cpu_cfg.use_seeds = gpu_cfg.use_seeds = false;
+  gpu_cfg.backend = trajlut::collision::Backend::kCuda;
+  gpu_cfg.precision = trajlut::collision::Precision::kDouble;
+  planner::CellSolver cpu(sc, cpu_cfg), gpu(sc, gpu_cfg);
+  std::printf("# %s: the same cells, cold starts, CPU (double) vs GPU (double) collision\n", path.c_str());
+  std::printf("%6s %-10s %-10s %10s %10s %10s %10s %8s %8s\n", "cell", "cpu", "gpu", "cost_cpu", "rel_dcost",
+              "max_dq", "dT", "t_cpu", "t_gpu");
+  int same = 0, n = 0;
+  for (const auto id : spread_cells(*sc, n_cells)) {
+    const auto params = sc->cell_params(id);
+    const CellResult a = cpu.solve(params, {}), b = gpu.solve(params, {});
+    double dq = 0;
+    for (size_t i = 0; i < a.q_via.size() && i < b.q_via.size(); ++i) dq = std::max(dq, std::abs(a.q_via[i] - b.q_via[i]));
+    const double rel = std::abs(a.cost - b.cost) / std::max(1e-300, std::abs(a.cost));
+    // Same optimum: same status, cost within 1e-6 relative, joints within 1e-4 rad at every via point.
+    const bool agree = a.status == b.status && rel <= 1e-6 && dq <= 1e-4 && a.q_via.size() == b.q_via.size();
+    same += agree;
+    ++n;
+    std::printf("%6lld %-10s %-10s %10.5g %10.2e %10.2e %10.2e %8.3f %8.3f %s\n", static_cast<long long>(id),
+                trajlut::to_string(a.status), trajlut::to_string(b.status), a.cost, rel, dq, std::abs(a.T - b.T),
+                a.time.wall_s, b.time.wall_s, agree ? "same" : "DIFFERENT");
+    std::fflush(stdout);
+  }
+  std::printf("# agreement: %d of %d cells reach the same optimum (%.1f%%)\n", same, n, 100.0 * same / std::max(1, n));
+  return same == n ? 0 : 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"trajlut-bench-planner: seconds per cell and their split, layout comparison, GPU/CPU agreement"};
+  app.require_subcommand(1, 1);
+  std::string path, layout = "softmin";
+  int n_cells = 20, starts = -1;
+  bool fast = false, gpu = false;
+  auto* cells = app.add_subcommand("cells", "Solve N spread cells and print the time split per cell");
+  cells->add_option("scenario", path)->required();
+  cells->add_option("--cells", n_cells);
+  cells->add_flag("--fast", fast, "Seeds from solved neighbours");
+  cells->add_flag("--gpu", gpu, "GPU collision (double)");
+  cells->add_option("--layout", layout)->check(CLI::IsMember({"softmin", "per-via"}));
+  cells->add_option("--starts", starts);
+  auto* lay = app.add_subcommand("layout", "Both collision layouts on the same cells (baseline)");
+  lay->add_option("scenario", path)->required();
+  lay->add_option("--cells", n_cells);
+  auto* agree = app.add_subcommand("agree", "GPU (double) vs CPU collision: same optimum?");
+  agree->add_option("scenario", path)->required();
+  agree->add_option("--cells", n_cells);
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*cells) return run_cells(path, n_cells, fast, gpu, layout, starts);
+    if (*lay) return run_layout(path, n_cells);
+    return run_agree(path, n_cells);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "trajlut-bench-planner: %s\n", e.what());
+    return 1;
+  }
+}
