@@ -1,0 +1,528 @@
+// trajlut-compare-tables: do two tables hold the same local optima, and how fast were they made?
+//
+//   trajlut-compare-tables A.sqlite B.sqlite [--job-a ID] [--job-b ID] [--json | --summary] [--cells]
+//                          [--label-a TEXT] [--label-b TEXT]
+//
+// Reads both files read-only through the documented schema (PRAGMA user_version 1,
+// coordinator/include/trajlut/coordinator/store_schema.h).  Default job: the highest job_id in
+// each file.  Cells are matched by their parameter values (not by cell_id: the two tables may
+// use different grids, e.g. a sub-grid), which must agree within 1e-9 absolute per axis (the
+// values come from the same lo + (hi - lo) i / (n - 1) formula and are stored with 17
+// significant digits, so equal cells match exactly; 1e-9 only absorbs a grid written by hand).
+//
+// A common cell is one with a stored result (cells.status not NULL) in both tables.  Verdicts:
+//   same optimum     both converged, |cost_A - cost_B| <= 1e-6 max(|cost_A|, |cost_B|) (a zero
+//                    cost on both sides counts as equal), the same n_via and n_joints, and every
+//                    via-point joint position within 1e-4 rad (max over via points and joints);
+//                    1e-6 is the solver's ftol_rel, 1e-4 rad (0.006 deg) is far below anything a
+//                    controller tracks, so two results inside both are one optimum;
+//   other optimum    both converged, outside either tolerance;
+//   same status      both infeasible, or both failed (no optimum to compare);
+//   status differs   one converged and the other not, or infeasible vs failed.
+// Throughput per table: results / (last stored_at - jobs.created_at) x 3600 cells/hour; and
+// the mean per-cell time split (wall, collision, gpu wait, dynamics, solver) over its results.
+// Exit code: 0 when the comparison ran (whatever it found), 1 on bad input.
+#include <CLI/CLI.hpp>
+#include <sqlite3.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace {
+
+constexpr int kSchemaVersion = 1;     // the store's PRAGMA user_version this tool reads
+constexpr double kParamTol = 1e-9;    // see the header comment
+constexpr double kCostRelTol = 1e-6;  // the solver's ftol_rel
+constexpr double kJointTol = 1e-4;    // rad
+
+// '[1.5,-2,3e-4]' -> numbers; throws on anything else (a corrupt table is an error, not skipped).
+std::vector<double> parse_json_numbers(const char* text, const std::string& what) {
+  std::vector<double> v;
+  if (!text) return v;
+  const char* p = text;
+  auto skip = [&p] {
+    while (*p == ' ' || *p == '\n' || *p == '\t' || *p == '\r') ++p;
+  };
+  skip();
+  if (*p != '[') throw std::runtime_error(what + ": not a JSON array: " + std::string(text).substr(0, 40));
+  ++p;
+  skip();
+  if (*p == ']') return v;
+  while (true) {
+    char* end = nullptr;
+    errno = 0;
+    const double x = std::strtod(p, &end);
+    if (end == p) throw std::runtime_error(what + ": bad number in JSON array near '" + std::string(p).substr(0, 20) + "'");
+    v.push_back(x);
+    p = end;
+    skip();
+    if (*p == ',') {
+      ++p;
+      skip();
+      continue;
+    }
+    if (*p == ']') return v;
+    throw std::runtime_error(what + ": bad JSON array near '" + std::string(p).substr(0, 20) + "'");
+  }
+}
+
+struct Cell {
+  std::int64_t cell_id = 0;
+  std::vector<double> params;
+  std::string state;
+  bool has_result = false;
+  std::string status, reason, worker, backend;
+  double cost = 0, T = 0, max_violation = 0;
+  int n_joints = 0, n_via = 0, n_seeds = 0;
+  std::vector<double> q_via;
+  double wall = 0, collision = 0, gpu_wait = 0, dynamics = 0, solver = 0, stored_at = 0;
+};
+
+struct Table {
+  std::string path, job_name, scenario_name, gpu_name;
+  std::int64_t job_id = 0, n_cells = 0;
+  double created_at = 0;
+  std::vector<std::string> axes;
+  std::vector<Cell> cells;
+  // Derived.
+  std::map<std::string, int> status_counts, backend_counts;
+  int n_results = 0, n_seeded = 0, n_workers = 0;
+  double first_stored = 0, last_stored = 0, cells_per_hour = 0;
+  double mean_wall = 0, mean_collision = 0, mean_gpu_wait = 0, mean_dynamics = 0, mean_solver = 0;
+};
+
+struct DbClose {
+  void operator()(sqlite3* d) const { sqlite3_close(d); }
+};
+using DbPtr = std::unique_ptr<sqlite3, DbClose>;
+
+class Query {
+ public:
+  Query(sqlite3* db, const std::string& path, const char* sql) : db_(db), path_(path) {
+    if (sqlite3_prepare_v2(db, sql, -1, &s_, nullptr) != SQLITE_OK) {
+      throw std::runtime_error(path + ": " + sqlite3_errmsg(db) + " (is it a trajlut table?)");
+    }
+  }
+  ~Query() { sqlite3_finalize(s_); }
+  Query(const Query&) = delete;
+  Query& operator=(const Query&) = delete;
+  void bind(int i, std::int64_t v) { sqlite3_bind_int64(s_, i, v); }
+  bool step() {
+    const int rc = sqlite3_step(s_);
+    if (rc == SQLITE_ROW) return true;
+    if (rc == SQLITE_DONE) return false;
+    throw std::runtime_error(path_ + ": " + sqlite3_errmsg(db_));
+  }
+  bool null(int c) const { return sqlite3_column_type(s_, c) == SQLITE_NULL; }
+  std::int64_t i64(int c) const { return sqlite3_column_int64(s_, c); }
+  double real(int c) const { return sqlite3_column_double(s_, c); }
+  std::string text(int c) const {
+    const auto* t = sqlite3_column_text(s_, c);
+    return t ? reinterpret_cast<const char*>(t) : "";
+  }
+  const char* ctext(int c) const { return reinterpret_cast<const char*>(sqlite3_column_text(s_, c)); }
+
+ private:
+  sqlite3* db_;
+  std::string path_;
+  sqlite3_stmt* s_ = nullptr;
+};
+
+Table load(const std::string& path, std::int64_t job_id) {
+  sqlite3* raw = nullptr;
+  const int rc = sqlite3_open_v2(path.c_str(), &raw, SQLITE_OPEN_READONLY, nullptr);
+  DbPtr db(raw);
+  if (rc != SQLITE_OK) throw std::runtime_error(path + ": cannot open read-only: " + sqlite3_errstr(rc));
+  {
+    Query v(db.get(), path, "PRAGMA user_version");
+    const std::int64_t version = v.step() ? v.i64(0) : 0;
+    if (version != kSchemaVersion) {
+      throw std::runtime_error(path + ": schema version " + std::to_string(version) + ", this tool reads version " +
+                               std::to_string(kSchemaVersion));
+    }
+  }
+  Table t;
+  t.path = path;
+  if (job_id == 0) {
+    Query q(db.get(), path, "SELECT MAX(job_id) FROM jobs");
+    if (!q.step() || q.null(0)) throw std::runtime_error(path + ": holds no job");
+    job_id = q.i64(0);
+  }
+  {
+    Query q(db.get(), path, "SELECT name, scenario_name, n_cells, created_at FROM jobs WHERE job_id = ?1");
+    q.bind(1, job_id);
+    if (!q.step()) throw std::runtime_error(path + ": no job " + std::to_string(job_id));
+    t.job_id = job_id;
+    t.job_name = q.text(0);
+    t.scenario_name = q.text(1);
+    t.n_cells = q.i64(2);
+    t.created_at = q.real(3);
+  }
+  {
+    Query q(db.get(), path, "SELECT name FROM axes WHERE job_id = ?1 ORDER BY axis_index");
+    q.bind(1, job_id);
+    while (q.step()) t.axes.push_back(q.text(0));
+  }
+  Query q(db.get(), path,
+          "SELECT cell_id, params, state, status, reason, cost, T, max_violation, n_joints, n_via, q_via, wall_s, "
+          "collision_s, gpu_wait_s, dynamics_s, solver_s, worker, backend, gpu_name, n_seeds, stored_at "
+          "FROM cells WHERE job_id = ?1 ORDER BY cell_id");
+  q.bind(1, job_id);
+  std::map<std::string, int> workers;
+  while (q.step()) {
+    Cell c;
+    c.cell_id = q.i64(0);
+    const std::string where = path + ": cell " + std::to_string(c.cell_id);
+    c.params = parse_json_numbers(q.ctext(1), where + " params");
+    if (c.params.size() != t.axes.size()) throw std::runtime_error(where + ": params size differs from the axes");
+    c.state = q.text(2);
+    c.has_result = !q.null(3);
+    if (c.has_result) {
+      c.status = q.text(3);
+      c.reason = q.text(4);
+      c.cost = q.real(5);
+      c.T = q.real(6);
+      c.max_violation = q.real(7);
+      c.n_joints = static_cast<int>(q.i64(8));
+      c.n_via = static_cast<int>(q.i64(9));
+      c.q_via = parse_json_numbers(q.ctext(10), where + " q_via");
+      c.wall = q.real(11);
+      c.collision = q.real(12);
+      c.gpu_wait = q.real(13);
+      c.dynamics = q.real(14);
+      c.solver = q.real(15);
+      c.worker = q.text(16);
+      c.backend = q.text(17);
+      if (!q.null(18) && !q.text(18).empty()) t.gpu_name = q.text(18);
+      c.n_seeds = q.null(19) ? 0 : static_cast<int>(q.i64(19));
+      c.stored_at = q.real(20);
+      if (c.status == "converged" && c.q_via.size() != static_cast<std::size_t>(c.n_via) * c.n_joints) {
+        throw std::runtime_error(where + ": q_via holds " + std::to_string(c.q_via.size()) + " values, not n_via x n_joints");
+      }
+      ++t.n_results;
+      ++t.status_counts[c.status];
+      ++t.backend_counts[c.backend.empty() ? "?" : c.backend];
+      ++workers[c.worker];
+      if (c.n_seeds > 0) ++t.n_seeded;
+      t.first_stored = t.n_results == 1 ? c.stored_at : std::min(t.first_stored, c.stored_at);
+      t.last_stored = std::max(t.last_stored, c.stored_at);
+      t.mean_wall += c.wall;
+      t.mean_collision += c.collision;
+      t.mean_gpu_wait += c.gpu_wait;
+      t.mean_dynamics += c.dynamics;
+      t.mean_solver += c.solver;
+    } else {
+      ++t.status_counts["(no result)"];
+    }
+    t.cells.push_back(std::move(c));
+  }
+  t.n_workers = static_cast<int>(workers.size());
+  if (t.n_results > 0) {
+    const double n = t.n_results;
+    t.mean_wall /= n;
+    t.mean_collision /= n;
+    t.mean_gpu_wait /= n;
+    t.mean_dynamics /= n;
+    t.mean_solver /= n;
+    const double span = t.last_stored - t.created_at;
+    t.cells_per_hour = span > 0 ? 3600.0 * n / span : 0;  // 0: no measurable span (never a division by 0)
+  }
+  return t;
+}
+
+enum class Verdict { kSame, kOther, kSameStatus, kStatusDiffers };
+const char* to_string(Verdict v) {
+  switch (v) {
+    case Verdict::kSame: return "same";
+    case Verdict::kOther: return "OTHER-OPTIMUM";
+    case Verdict::kSameStatus: return "same-status";
+    case Verdict::kStatusDiffers: return "STATUS-DIFFERS";
+  }
+  return "?";
+}
+
+struct Pair {
+  const Cell* a;
+  const Cell* b;
+  Verdict verdict;
+  double rel_cost = 0, max_dq = 0, dT = 0;  // only meaningful when both converged
+};
+
+Pair judge(const Cell& a, const Cell& b) {
+  Pair p{&a, &b, Verdict::kStatusDiffers};
+  if (a.status == "converged" && b.status == "converged") {
+    const double scale = std::max(std::abs(a.cost), std::abs(b.cost));
+    // Both zero: equal.  Otherwise relative to the larger magnitude (never a division by zero).
+    p.rel_cost = scale > 0 ? std::abs(a.cost - b.cost) / scale : 0;
+    p.dT = std::abs(a.T - b.T);
+    const bool same_shape = a.n_via == b.n_via && a.n_joints == b.n_joints;
+    if (same_shape) {
+      for (std::size_t i = 0; i < a.q_via.size(); ++i) p.max_dq = std::max(p.max_dq, std::abs(a.q_via[i] - b.q_via[i]));
+    } else {
+      p.max_dq = INFINITY;  // different sampling: not comparable, so not the same optimum
+    }
+    p.verdict = same_shape && p.rel_cost <= kCostRelTol && p.max_dq <= kJointTol ? Verdict::kSame : Verdict::kOther;
+  } else if (a.status == b.status) {
+    p.verdict = Verdict::kSameStatus;
+  }
+  return p;
+}
+
+bool same_params(const std::vector<double>& x, const std::vector<double>& y) {
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    if (std::abs(x[k] - y[k]) > kParamTol) return false;
+  }
+  return true;
+}
+
+std::string params_text(const Table& t, const std::vector<double>& p) {
+  std::string s;
+  char buf[64];
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    std::snprintf(buf, sizeof buf, "%s%s=%+.4f", k ? " " : "", t.axes[k].c_str(), p[k]);
+    s += buf;
+  }
+  return s;
+}
+
+std::string counts_text(const std::map<std::string, int>& m) {
+  std::string s;
+  for (const auto& [k, v] : m) s += (s.empty() ? "" : ", ") + k + " " + std::to_string(v);
+  return s.empty() ? "none" : s;
+}
+
+std::string json_escape(const std::string& s) {
+  std::string o;
+  for (const char c : s) {
+    if (c == '"' || c == '\\') {
+      o += '\\';
+      o += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      o += buf;
+    } else {
+      o += c;
+    }
+  }
+  return o;
+}
+
+// JSON numbers: non-finite values (max_dq of differently sampled cells) become null.
+std::string jnum(double x) {
+  if (!std::isfinite(x)) return "null";
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.9g", x);
+  return buf;
+}
+
+struct Summary {
+  int common = 0, same = 0, other = 0, same_status = 0, status_differs = 0, a_converged = 0;
+  double worst_rel_cost = 0, worst_dq = 0, worst_dT = 0;
+  const Pair* worst_rel_cost_at = nullptr;
+  const Pair* worst_dq_at = nullptr;
+};
+
+Summary summarize(const std::vector<Pair>& pairs) {
+  Summary s;
+  for (const Pair& p : pairs) {
+    ++s.common;
+    if (p.a->status == "converged") ++s.a_converged;
+    switch (p.verdict) {
+      case Verdict::kSame: ++s.same; break;
+      case Verdict::kOther: ++s.other; break;
+      case Verdict::kSameStatus: ++s.same_status; break;
+      case Verdict::kStatusDiffers: ++s.status_differs; break;
+    }
+    if (p.a->status == "converged" && p.b->status == "converged") {
+      if (!s.worst_rel_cost_at || p.rel_cost > s.worst_rel_cost) {
+        s.worst_rel_cost = p.rel_cost;
+        s.worst_rel_cost_at = &p;
+      }
+      if (!s.worst_dq_at || p.max_dq > s.worst_dq) {
+        s.worst_dq = p.max_dq;
+        s.worst_dq_at = &p;
+      }
+      s.worst_dT = std::max(s.worst_dT, p.dT);
+    }
+  }
+  return s;
+}
+
+double pct(int n, int d) { return d > 0 ? 100.0 * n / d : 0.0; }
+
+void print_table_text(const char* label, const Table& t) {
+  std::printf("table %s: %s (job %lld '%s', scenario %s): %d of %lld grid cells with a result\n", label,
+              t.path.c_str(), static_cast<long long>(t.job_id), t.job_name.c_str(), t.scenario_name.c_str(),
+              t.n_results, static_cast<long long>(t.n_cells));
+  std::printf("  cells per status: %s\n", counts_text(t.status_counts).c_str());
+  std::printf("  backend: %s%s%s; %d worker(s); %d result(s) solved with neighbour seeds\n",
+              counts_text(t.backend_counts).c_str(), t.gpu_name.empty() ? "" : "; gpu ", t.gpu_name.c_str(),
+              t.n_workers, t.n_seeded);
+  std::printf("  throughput: %d results in %.1f s from job creation to the last result = %.0f cells/hour\n",
+              t.n_results, t.n_results ? t.last_stored - t.created_at : 0.0, t.cells_per_hour);
+  std::printf("  per cell (mean s): wall %.3f = collision %.3f (of it gpu wait %.3f) + dynamics %.3f + solver %.3f "
+              "+ other %.3f\n",
+              t.mean_wall, t.mean_collision, t.mean_gpu_wait, t.mean_dynamics, t.mean_solver,
+              t.mean_wall - t.mean_collision - t.mean_dynamics - t.mean_solver);
+}
+
+void print_table_json(const Table& t) {
+  std::printf("{\"path\":\"%s\",\"job_id\":%lld,\"job_name\":\"%s\",\"scenario\":\"%s\",\"n_cells\":%lld,"
+              "\"results\":%d,\"status\":{",
+              json_escape(t.path).c_str(), static_cast<long long>(t.job_id), json_escape(t.job_name).c_str(),
+              json_escape(t.scenario_name).c_str(), static_cast<long long>(t.n_cells), t.n_results);
+  bool first = true;
+  for (const auto& [k, v] : t.status_counts) {
+    std::printf("%s\"%s\":%d", first ? "" : ",", json_escape(k).c_str(), v);
+    first = false;
+  }
+  std::printf("},\"backend\":{");
+  first = true;
+  for (const auto& [k, v] : t.backend_counts) {
+    std::printf("%s\"%s\":%d", first ? "" : ",", json_escape(k).c_str(), v);
+    first = false;
+  }
+  std::printf("},\"gpu_name\":\"%s\",\"workers\":%d,\"seeded\":%d,\"span_s\":%s,\"cells_per_hour\":%s,"
+              "\"mean_s\":{\"wall\":%s,\"collision\":%s,\"gpu_wait\":%s,\"dynamics\":%s,\"solver\":%s}}",
+              json_escape(t.gpu_name).c_str(), t.n_workers, t.n_seeded,
+              jnum(t.n_results ? t.last_stored - t.created_at : 0.0).c_str(), jnum(t.cells_per_hour).c_str(),
+              jnum(t.mean_wall).c_str(), jnum(t.mean_collision).c_str(), jnum(t.mean_gpu_wait).c_str(),
+              jnum(t.mean_dynamics).c_str(), jnum(t.mean_solver).c_str());
+}
+
+// The few lines of the node benchmark's final table: one row per table, then the ratio and agreement.
+void print_summary(const Table& a, const Table& b, const Summary& s, double ratio, const std::string& label_a,
+                   const std::string& label_b) {
+  std::printf("%-40s %7s %10s | %8s %8s %8s %8s %8s | %s\n", "", "results", "cells/h", "wall/c", "coll/c", "gpuw/c",
+              "dyn/c", "solver/c", "status; collision backend");
+  for (const auto& [label, t] : {std::pair<const std::string&, const Table&>{label_a, a}, {label_b, b}}) {
+    std::printf("%-40.40s %7d %10.0f | %8.3f %8.3f %8.3f %8.3f %8.3f | %s; %s\n", label.c_str(), t.n_results,
+                t.cells_per_hour, t.mean_wall, t.mean_collision, t.mean_gpu_wait, t.mean_dynamics, t.mean_solver,
+                counts_text(t.status_counts).c_str(), counts_text(t.backend_counts).c_str());
+  }
+  std::printf("throughput ratio B/A: %.2fx\n", ratio);
+  std::printf("agreement on %d common cells: same local optimum %d (%.1f%%), other optimum %d, same non-converged %d, "
+              "status differs %d (%.1f%%)  [cost %.0e rel, q_via %.0e rad]\n",
+              s.common, s.same, pct(s.same, s.common), s.other, s.same_status, s.status_differs,
+              pct(s.status_differs, s.common), kCostRelTol, kJointTol);
+  if (s.worst_rel_cost_at) {
+    std::printf("worst among both converged: rel dcost %.2e, max |dq| %.2e rad, |dT| %.3g s\n", s.worst_rel_cost,
+                s.worst_dq, s.worst_dT);
+  }
+}
+
+int run(const std::string& path_a, const std::string& path_b, std::int64_t job_a, std::int64_t job_b, bool json,
+        bool summary, bool per_cell, const std::string& label_a, const std::string& label_b) {
+  const Table a = load(path_a, job_a), b = load(path_b, job_b);
+  if (a.axes != b.axes) {
+    std::string names_a, names_b;
+    for (const auto& n : a.axes) names_a += n + " ";
+    for (const auto& n : b.axes) names_b += n + " ";
+    throw std::runtime_error("the tables have different axes (" + names_a + "vs " + names_b + ")");
+  }
+  std::vector<Pair> pairs;
+  for (const Cell& ca : a.cells) {
+    if (!ca.has_result) continue;
+    for (const Cell& cb : b.cells) {
+      if (cb.has_result && same_params(ca.params, cb.params)) {
+        pairs.push_back(judge(ca, cb));
+        break;  // a grid holds each parameter point once
+      }
+    }
+  }
+  const Summary s = summarize(pairs);
+  const double ratio = a.cells_per_hour > 0 ? b.cells_per_hour / a.cells_per_hour : 0;
+  if (summary) {
+    print_summary(a, b, s, ratio, label_a, label_b);
+    return 0;
+  }
+  if (json) {
+    std::printf("{\"a\":");
+    print_table_json(a);
+    std::printf(",\"b\":");
+    print_table_json(b);
+    std::printf(",\"throughput_ratio_b_over_a\":%s,\"tolerances\":{\"cost_rel\":%g,\"joint_rad\":%g,\"param_abs\":%g},"
+                "\"agreement\":{\"common\":%d,\"same_optimum\":%d,\"other_optimum\":%d,\"same_status\":%d,"
+                "\"status_differs\":%d,\"a_converged\":%d,\"same_optimum_pct\":%s,\"status_differs_pct\":%s,"
+                "\"worst_rel_cost\":%s,\"worst_max_dq\":%s,\"worst_dT\":%s},\"cells\":[",
+                jnum(ratio).c_str(), kCostRelTol, kJointTol, kParamTol, s.common, s.same, s.other, s.same_status,
+                s.status_differs, s.a_converged, jnum(pct(s.same, s.common)).c_str(),
+                jnum(pct(s.status_differs, s.common)).c_str(), jnum(s.worst_rel_cost).c_str(),
+                jnum(s.worst_dq).c_str(), jnum(s.worst_dT).c_str());
+    for (std::size_t i = 0; i < pairs.size(); ++i) {
+      const Pair& p = pairs[i];
+      std::printf("%s{\"params\":[", i ? "," : "");
+      for (std::size_t k = 0; k < p.a->params.size(); ++k) std::printf("%s%s", k ? "," : "", jnum(p.a->params[k]).c_str());
+      std::printf("],\"cell_a\":%lld,\"cell_b\":%lld,\"status_a\":\"%s\",\"status_b\":\"%s\",\"cost_a\":%s,"
+                  "\"cost_b\":%s,\"rel_cost\":%s,\"max_dq\":%s,\"dT\":%s,\"verdict\":\"%s\"}",
+                  static_cast<long long>(p.a->cell_id), static_cast<long long>(p.b->cell_id), p.a->status.c_str(),
+                  p.b->status.c_str(), jnum(p.a->cost).c_str(), jnum(p.b->cost).c_str(), jnum(p.rel_cost).c_str(),
+                  jnum(p.max_dq).c_str(), jnum(p.dT).c_str(), to_string(p.verdict));
+    }
+    std::printf("]}\n");
+    return 0;
+  }
+  print_table_text("A", a);
+  print_table_text("B", b);
+  std::printf("throughput ratio B/A: %.2fx\n", ratio);
+  std::printf("agreement on %d common cells (a result in both; matched by parameter values):\n", s.common);
+  std::printf("  same local optimum   %4d  %5.1f%%   (both converged, |dcost| <= %.0e relative, max |dq_via| <= %.0e rad)\n",
+              s.same, pct(s.same, s.common), kCostRelTol, kJointTol);
+  std::printf("  other optimum        %4d  %5.1f%%   (both converged, outside a tolerance)\n", s.other,
+              pct(s.other, s.common));
+  std::printf("  same non-converged   %4d  %5.1f%%   (both infeasible or both failed)\n", s.same_status,
+              pct(s.same_status, s.common));
+  std::printf("  status differs       %4d  %5.1f%%\n", s.status_differs, pct(s.status_differs, s.common));
+  std::printf("  same optimum among the %d cells converged in A: %.1f%%\n", s.a_converged, pct(s.same, s.a_converged));
+  if (s.worst_rel_cost_at) {
+    std::printf("  worst among both converged: rel dcost %.2e (A cell %lld), max |dq| %.2e rad (A cell %lld), |dT| %.3g s\n",
+                s.worst_rel_cost, static_cast<long long>(s.worst_rel_cost_at->a->cell_id), s.worst_dq,
+                static_cast<long long>(s.worst_dq_at->a->cell_id), s.worst_dT);
+  }
+  // Always list the cells that are not the same optimum; every common cell with --cells.
+  std::printf("%7s %7s %-10s %-10s %11s %11s %9s %9s %8s %-14s %s\n", "cell_A", "cell_B", "status_A", "status_B", "cost_A",
+              "cost_B", "rel_dcost", "max_dq", "dT", "verdict", "params");
+  for (const Pair& p : pairs) {
+    if (!per_cell && p.verdict == Verdict::kSame) continue;
+    std::printf("%7lld %7lld %-10s %-10s %11.5g %11.5g %9.2e %9.2e %8.3g %-14s %s\n", static_cast<long long>(p.a->cell_id),
+                static_cast<long long>(p.b->cell_id), p.a->status.c_str(), p.b->status.c_str(), p.a->cost, p.b->cost,
+                p.rel_cost, p.max_dq, p.dT, to_string(p.verdict), params_text(a, p.a->params).c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"trajlut-compare-tables: agreement (same local optimum?) and throughput of two trajlut tables"};
+  std::string a, b;
+  std::int64_t job_a = 0, job_b = 0;
+  bool json = false, summary = false, per_cell = false;
+  std::string label_a = "A", label_b = "B";
+  app.add_option("table_a", a, "First table (SQLite, read-only), e.g. the serial baseline")->required()->check(CLI::ExistingFile);
+  app.add_option("table_b", b, "Second table (SQLite, read-only), e.g. the full system")->required()->check(CLI::ExistingFile);
+  app.add_option("--job-a", job_a, "Job id in A (default: the highest)")->check(CLI::PositiveNumber);
+  app.add_option("--job-b", job_b, "Job id in B (default: the highest)")->check(CLI::PositiveNumber);
+  auto* json_flag = app.add_flag("--json", json, "One JSON object instead of the text table");
+  app.add_flag("--summary", summary, "Only the short table: throughput, time split, agreement")->excludes(json_flag);
+  app.add_option("--label-a", label_a, "Row label of A in --summary");
+  app.add_option("--label-b", label_b, "Row label of B in --summary");
+  app.add_flag("--cells", per_cell, "List every common cell (default: only those that are not the same optimum)");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    return run(a, b, job_a, job_b, json, summary, per_cell, label_a, label_b);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "trajlut-compare-tables: error: %s\n", e.what());
+    return 1;
+  }
+}

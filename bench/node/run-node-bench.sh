@@ -1,0 +1,247 @@
+#!/usr/bin/env bash
+# bench/node/run-node-bench.sh — table throughput on one node (SPEC §5), one command.
+#
+#   bench/node/run-node-bench.sh [--smoke] [--bin DIR] [--out DIR] [--no-mps]
+#
+# Run from the repository root.  Programs come from --bin (default .devrun/bin, run through
+# .devrun/env when that exists: see /work/shared/GPU.md, `gpu-pack`); results go to --out
+# (default $OUT, else /tmp/node-bench).  What it does, in this order:
+#  (a) machine: nvidia-smi -L, CPU model, core count.
+#  The scenario is a sub-grid of examples/capture.yaml: the last axis (wz) fixed at its middle
+#  grid value (0), i.e. the 3^5 = 243 cells of the full 729-cell table that have wz = 0, written
+#  as a derived YAML under /tmp (its URDF reached through a symlink to examples/robots).
+#  Phase 1 (three single-thread processes side by side on separate cores; each measures itself):
+#  (b) serial baseline: trajlut-node-serial, one thread, CPU collision, cold starts, on
+#      $BASE_CELLS cells spread over the sub-grid, no new cell after $BASE_CAP_S s -> base.sqlite;
+#  (e) GPU vs CPU agreement on the same cells: trajlut-node-serial --gpu (GPU double, the same
+#      cold starts) -> serial-gpu.sqlite, compared with base.sqlite by trajlut-compare-tables;
+#      and the planner's own check, `trajlut-bench-planner agree` on $AGREE_CELLS of them
+#      (a subset: both tools spread cells with the same formula, 15 is a multiple of 5).
+#  Phase 2, alone on the machine:
+#  (c) full system: trajlut-coordinator + $WORKERS trajlut-worker processes x $THREADS solver
+#      threads (GPU collision when there is one, sharing it through CUDA MPS unless --no-mps;
+#      neighbour seeds from the coordinator), the whole sub-grid submitted with `trajlut submit`,
+#      stopped when the job is done or after $FULL_CAP_S s -> full.sqlite.  cells/hour from the
+#      table's timestamps (results / (last stored_at - job created_at)): worker start-up and the
+#      tail of the job (cores idle while the last cells finish) are inside the figure.
+#  (d) agreement of (b) vs (c) on their common cells: trajlut-compare-tables.
+#  (f) summary.txt: cells/hour of both, ratio, agreement, time split.
+# --smoke: the same on this CPU-only build machine in ~1-2 minutes: examples/catch.yaml's
+#  sub-grid (vz fixed: 9 cells), 5 baseline cells, 2 CPU workers x 1 thread, (e) skipped.
+set -euo pipefail
+
+SMOKE=0
+BIN=.devrun/bin
+OUTDIR=${OUT:-/tmp/node-bench}
+USE_MPS=1
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --smoke) SMOKE=1 ;;
+    --bin) BIN=$2; shift ;;
+    --out) OUTDIR=$2; shift ;;
+    --no-mps) USE_MPS=0 ;;
+    -h|--help) sed -n '2,32p' "$0"; exit 0 ;;
+    *) echo "run-node-bench.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
+  esac
+  shift
+done
+
+REPO=$(pwd)
+[[ -f examples/capture.yaml ]] || { echo "run-node-bench.sh: run from the repository root" >&2; exit 2; }
+# The packed programs need their carried libraries first on LD_LIBRARY_PATH (.devrun/env).
+RUNENV=()
+if [[ -x "$(dirname "$BIN")/env" && "$(basename "$BIN")" == bin ]]; then RUNENV=("$(dirname "$BIN")/env"); fi
+for prog in trajlut trajlut-coordinator trajlut-worker trajlut-node-serial trajlut-compare-tables trajlut-bench-planner; do
+  [[ -x "$BIN/$prog" ]] || { echo "run-node-bench.sh: $BIN/$prog missing (build it, or pack it with gpu-pack)" >&2; exit 2; }
+done
+# Foreground commands only: a backgrounded shell function is a subshell, whose $! is not the
+# program's pid (kill would miss the program).  Background programs are started directly; the
+# .devrun/env wrapper execs, so $! is the program itself.
+run() { "${RUNENV[@]}" "$@"; }
+
+NCORES=$(nproc)
+if [[ $SMOKE == 1 ]]; then
+  SCENARIO=examples/catch.yaml
+  BASE_CELLS=5; BASE_CAP_S=60; AGREE_CELLS=3
+  WORKERS=2; THREADS=1; FULL_CAP_S=120
+else
+  SCENARIO=examples/capture.yaml
+  BASE_CELLS=${BASE_CELLS:-16}; BASE_CAP_S=${BASE_CAP_S:-150}; AGREE_CELLS=${AGREE_CELLS:-6}
+  WORKERS=${WORKERS:-4}; THREADS=${THREADS:-$(( NCORES / ${WORKERS:-4} > 0 ? NCORES / ${WORKERS:-4} : 1 ))}
+  FULL_CAP_S=${FULL_CAP_S:-210}
+fi
+
+mkdir -p "$OUTDIR/logs"
+OUTDIR=$(cd "$OUTDIR" && pwd)
+WORK=$(mktemp -d /tmp/node-bench.XXXXXX)
+PIDS=()
+MPS_STARTED=0
+cleanup() {
+  for pid in "${PIDS[@]}"; do kill "$pid" 2>/dev/null || true; done
+  if [[ $MPS_STARTED == 1 ]]; then echo quit | nvidia-cuda-mps-control >/dev/null 2>&1 || true; fi
+}
+trap cleanup EXIT
+log() { echo "[$(date -u +%H:%M:%S)] $*" | tee -a "$OUTDIR/run.log"; }
+T_START=$(date +%s)
+
+# ---- (a) machine -------------------------------------------------------------------------
+{
+  echo "date: $(date -u '+%Y-%m-%d %H:%M:%S UTC')"
+  echo "command: bench/node/run-node-bench.sh $([[ $SMOKE == 1 ]] && echo --smoke) (bin $BIN)"
+  echo "git: $(git rev-parse --short HEAD 2>/dev/null || echo unknown)"
+  echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //'), $NCORES cores"
+  echo "gpu: $(nvidia-smi -L 2>/dev/null || echo none)"
+} > "$OUTDIR/machine.txt"
+cat "$OUTDIR/machine.txt" | tee -a "$OUTDIR/run.log"
+HAVE_GPU=0
+if [[ $SMOKE == 0 ]] && nvidia-smi -L >/dev/null 2>&1; then HAVE_GPU=1; fi
+
+# ---- the sub-grid scenario ----------------------------------------------------------------
+# Fix the last task-space axis at its middle grid point (n odd: index (n-1)/2, value lo + (hi-lo)/2)
+# so every sub-grid cell is a cell of the shipped table.
+mkdir -p "$WORK/scenario"
+ln -s "$REPO/examples/robots" "$WORK/scenario/robots"
+DERIVED="$WORK/scenario/$(basename "$SCENARIO" .yaml)-subgrid.yaml"
+awk '
+  /^task_space:/ { in_ts = 1 }
+  in_ts && /^  - \{param:/ { last = NR }
+  { lines[NR] = $0 }
+  END {
+    for (i = 1; i <= NR; ++i) {
+      line = lines[i]
+      if (i == last) {
+        match(line, /lo: *[-+0-9.eE]+/); lo = substr(line, RSTART + 3, RLENGTH - 3) + 0
+        match(line, /hi: *[-+0-9.eE]+/); hi = substr(line, RSTART + 3, RLENGTH - 3) + 0
+        match(line, /n: *[0-9]+/); n = substr(line, RSTART + 2, RLENGTH - 2) + 0
+        if (n % 2 != 1) { print "last axis needs an odd point count" > "/dev/stderr"; exit 1 }
+        mid = lo + (hi - lo) / 2
+        sub(/lo: *[-+0-9.eE]+/, sprintf("lo: %.17g", mid), line)
+        sub(/hi: *[-+0-9.eE]+/, sprintf("hi: %.17g", mid), line)
+        sub(/n: *[0-9]+/, "n: 1", line)
+        line = line "   # node bench: fixed at the middle grid point"
+      }
+      print line
+    }
+  }' "$SCENARIO" > "$DERIVED"
+cp "$DERIVED" "$OUTDIR/scenario-subgrid.yaml"
+log "scenario: $SCENARIO, sub-grid $(grep -c 'node bench: fixed' "$DERIVED") axis fixed -> $DERIVED"
+grep -A8 '^task_space:' "$DERIVED" | grep 'param:' | tee -a "$OUTDIR/run.log"
+
+# ---- phase 1: (b) serial baseline, (e) GPU vs CPU --------------------------------------------
+log "phase 1: serial baseline ($BASE_CELLS cells, cap ${BASE_CAP_S}s)$([[ $HAVE_GPU == 1 ]] && echo ", serial GPU (same cells) and planner agree ($AGREE_CELLS cells) beside it")"
+"${RUNENV[@]}" "$BIN/trajlut-node-serial" "$DERIVED" --db "$OUTDIR/base.sqlite" --cells "$BASE_CELLS" --time-cap "$BASE_CAP_S" \
+  > "$OUTDIR/base.txt" 2> "$OUTDIR/logs/base.err" &
+BASE_PID=$!; PIDS+=("$BASE_PID")
+GPU_SERIAL_PID=""; AGREE_PID=""
+if [[ $HAVE_GPU == 1 ]]; then
+  "${RUNENV[@]}" "$BIN/trajlut-node-serial" "$DERIVED" --db "$OUTDIR/serial-gpu.sqlite" --cells "$BASE_CELLS" --time-cap "$BASE_CAP_S" --gpu \
+    > "$OUTDIR/serial-gpu.txt" 2> "$OUTDIR/logs/serial-gpu.err" &
+  GPU_SERIAL_PID=$!; PIDS+=("$GPU_SERIAL_PID")
+  # The planner's agreement mode has no time cap of its own: bounded here.
+  timeout $(( BASE_CAP_S + 30 )) "${RUNENV[@]}" "$BIN/trajlut-bench-planner" agree "$DERIVED" --cells "$AGREE_CELLS" \
+    > "$OUTDIR/planner-agree.txt" 2> "$OUTDIR/logs/planner-agree.err" &
+  AGREE_PID=$!; PIDS+=("$AGREE_PID")
+fi
+wait "$BASE_PID" || { log "baseline failed:"; cat "$OUTDIR/logs/base.err"; exit 1; }
+log "baseline: $(tail -1 "$OUTDIR/base.txt")"
+if [[ -n $GPU_SERIAL_PID ]]; then
+  wait "$GPU_SERIAL_PID" && log "serial GPU: $(tail -1 "$OUTDIR/serial-gpu.txt")" || log "serial GPU failed (see logs/serial-gpu.err)"
+  # Exit 2 = some cell differs (the table says which); 124 = cut off by the bound above.
+  set +e; wait "$AGREE_PID"; rc=$?; set -e
+  log "planner agree (exit $rc): $(grep '^# agreement' "$OUTDIR/planner-agree.txt" || echo 'no summary line')"
+fi
+
+# ---- phase 2: (c) full system ---------------------------------------------------------------
+log "phase 2: full system, $WORKERS workers x $THREADS threads, $([[ $HAVE_GPU == 1 ]] && echo GPU || echo CPU) collision, cap ${FULL_CAP_S}s"
+"${RUNENV[@]}" "$BIN/trajlut-coordinator" --endpoint 'tcp://127.0.0.1:*' --db "$OUTDIR/full.sqlite" --log-level warn \
+  > "$WORK/coordinator.out" 2> "$OUTDIR/logs/coordinator.err" &
+COORD_PID=$!; PIDS+=("$COORD_PID")
+EP=""
+for _ in $(seq 100); do
+  EP=$(sed -n 's/^endpoint //p' "$WORK/coordinator.out" 2>/dev/null | head -1)
+  [[ -n $EP ]] && break
+  kill -0 "$COORD_PID" 2>/dev/null || break
+  sleep 0.1
+done
+[[ -n $EP ]] || { log "coordinator did not start:"; cat "$OUTDIR/logs/coordinator.err"; exit 1; }
+log "coordinator at $EP"
+run "$BIN/trajlut" submit "$DERIVED" --endpoint "$EP" --name node-bench-full | tee -a "$OUTDIR/run.log"
+WORKER_ENV=()
+if [[ $HAVE_GPU == 1 && $USE_MPS == 1 ]] && command -v nvidia-cuda-mps-control >/dev/null; then
+  # One MPS server lets the workers' kernels run concurrently instead of time-sliced contexts.
+  mkdir -p "$WORK/mps/pipe" "$WORK/mps/log"
+  WORKER_ENV=(env CUDA_MPS_PIPE_DIRECTORY="$WORK/mps/pipe" CUDA_MPS_LOG_DIRECTORY="$WORK/mps/log")
+  if "${WORKER_ENV[@]}" nvidia-cuda-mps-control -d; then
+    MPS_STARTED=1
+    export CUDA_MPS_PIPE_DIRECTORY="$WORK/mps/pipe"  # for the `quit` in cleanup
+    log "CUDA MPS control daemon started"
+  else
+    log "CUDA MPS did not start: workers share the GPU without it"; WORKER_ENV=()
+  fi
+fi
+WORKER_FLAGS=()
+[[ $HAVE_GPU == 0 ]] && WORKER_FLAGS=(--cpu)
+WORKER_PIDS=()
+for i in $(seq "$WORKERS"); do
+  "${WORKER_ENV[@]}" "${RUNENV[@]}" "$BIN/trajlut-worker" --endpoint "$EP" --threads "$THREADS" --name "w$i" \
+    "${WORKER_FLAGS[@]}" --log-level warn 2> "$OUTDIR/logs/worker-$i.err" &
+  WORKER_PIDS+=($!); PIDS+=($!)
+done
+T_FULL=$(date +%s)
+STATE=running
+while true; do
+  sleep 2
+  STATUS=$(run "$BIN/trajlut" status --job 1 --json --endpoint "$EP" 2>/dev/null | tr -d ' \n' || true)
+  if [[ $STATUS == *'"state":"done"'* ]]; then STATE=done; break; fi
+  if (( $(date +%s) - T_FULL >= FULL_CAP_S )); then STATE=capped; break; fi
+  for pid in "${WORKER_PIDS[@]}"; do
+    kill -0 "$pid" 2>/dev/null || { log "worker $pid exited early (see logs/worker-*.err)"; STATE=worker-died; break 2; }
+  done
+done
+run "$BIN/trajlut" status --job 1 --endpoint "$EP" > "$OUTDIR/full-status.txt" 2>&1 || true
+log "full system: $STATE after $(( $(date +%s) - T_FULL )) s; $(sed -n 3p "$OUTDIR/full-status.txt")"
+# SIGTERM: workers hand their cells back, the coordinator commits and closes the table.
+for pid in "${WORKER_PIDS[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
+for pid in "${WORKER_PIDS[@]}"; do wait "$pid" 2>/dev/null || true; done
+kill -TERM "$COORD_PID" 2>/dev/null || true
+for _ in $(seq 100); do kill -0 "$COORD_PID" 2>/dev/null || break; sleep 0.1; done
+if kill -0 "$COORD_PID" 2>/dev/null; then
+  log "coordinator still running 10 s after SIGTERM: killed (committed results are in the table)"
+  kill -KILL "$COORD_PID" 2>/dev/null || true
+fi
+wait "$COORD_PID" 2>/dev/null || true
+PIDS=()
+# A clean close checkpoints SQLite's WAL into the table file; say so if one is left (readers
+# then need the -wal file beside it, and write access to create the -shm).
+[[ -e $OUTDIR/full.sqlite-wal ]] && log "note: full.sqlite-wal left beside the table"
+
+# ---- (d), (e) agreement; (f) summary ----------------------------------------------------------
+run "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/full.sqlite" --cells > "$OUTDIR/compare-base-vs-full.txt"
+run "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/full.sqlite" --json > "$OUTDIR/compare-base-vs-full.json"
+if [[ -f $OUTDIR/serial-gpu.sqlite ]]; then
+  run "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/serial-gpu.sqlite" --cells > "$OUTDIR/compare-cpu-vs-gpu.txt"
+  run "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/serial-gpu.sqlite" --json > "$OUTDIR/compare-cpu-vs-gpu.json"
+fi
+{
+  echo "== trajlut node benchmark: table throughput on one node =="
+  cat "$OUTDIR/machine.txt"
+  echo "scenario: sub-grid of $SCENARIO ($(grep 'node bench: fixed' "$DERIVED" | sed 's/ *#.*//;s/^ *- //'))"
+  echo "full system: $WORKERS trajlut-worker x $THREADS threads, $([[ $HAVE_GPU == 1 ]] && echo "GPU collision$([[ $MPS_STARTED == 1 ]] && echo ' via MPS')" || echo 'CPU collision'), neighbour seeds; ended: $STATE"
+  echo
+  echo "-- (b) serial baseline (A) vs (c) full system (B)"
+  run "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/full.sqlite" --summary \
+    --label-a "serial baseline (1 thread, CPU, cold)" --label-b "full system ($WORKERS x $THREADS, seeds)"
+  if [[ -f $OUTDIR/compare-cpu-vs-gpu.txt ]]; then
+    echo
+    echo "-- (e) GPU vs CPU collision, same cold starts, same cells: CPU (A) vs GPU double (B)"
+    run "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/serial-gpu.sqlite" --summary \
+      --label-a "serial CPU collision" --label-b "serial GPU collision (double)"
+    echo "planner bench (trajlut-bench-planner agree, $AGREE_CELLS of the cells): $(grep '^# agreement' "$OUTDIR/planner-agree.txt" || echo 'no result (see planner-agree.txt)')"
+  else
+    echo "(e) GPU vs CPU: skipped (no GPU$([[ $SMOKE == 1 ]] && echo ', --smoke'))"
+  fi
+  echo
+  echo "wall time of this script: $(( $(date +%s) - T_START )) s"
+} > "$OUTDIR/summary.txt"
+cat "$OUTDIR/summary.txt"
+rm -rf "$WORK"

@@ -1,0 +1,317 @@
+// trajlut-node-serial: the serial baseline of the node benchmark, written as a table.
+//
+//   trajlut-node-serial SCENARIO --db OUT.sqlite [--cells N] [--time-cap S] [--gpu] [--starts K]
+//
+// One process, one thread, cold starts (planner::SolverConfig::use_seeds = false: the same as
+// `trajlut solve --baseline`, the thesis's "original serial planner"), CPU collision unless
+// --gpu (GPU double precision, same cold starts: the GPU-vs-CPU agreement run).  It solves N
+// cells spread evenly over the scenario's grid, id_i = round(i (n_cells - 1) / (N - 1)) — the
+// same formula as trajlut-bench-planner, so its `agree --cells M` cells are a subset whenever
+// (N - 1) is a multiple of (M - 1) — one after the other, and stores each result as soon as it
+// is solved, in a new SQLite file with the farm's documented schema
+// (coordinator/include/trajlut/coordinator/store_schema.h), so trajlut-compare-tables,
+// `trajlut export` and sqlite3 read it like a coordinator's table.
+//
+// The file holds one job with one row per grid cell (as the schema requires); cells outside
+// the sample stay 'pending' and the job is 'cancelled' at the end: a subset run never hands
+// them out, which is what 'cancelled' means in the farm.  Timestamps: jobs.created_at is taken
+// before the solver is built (so a GPU run pays its device set-up), cells.stored_at after each
+// commit; cells/hour = results / (last stored_at - created_at).
+//
+// --time-cap S: no new cell is started once S seconds have passed (the one in progress ends).
+#include <CLI/CLI.hpp>
+#include <sqlite3.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "trajlut/common/scenario.h"
+#include "trajlut/coordinator/store_schema.h"
+#include "trajlut/gpu_collision/batch.h"
+#include "trajlut/planner/cell_solver.h"
+
+namespace {
+
+using trajlut::CellResult;
+using trajlut::CellStatus;
+using trajlut::Scenario;
+namespace planner = trajlut::planner;
+namespace collision = trajlut::collision;
+
+double unix_now() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+// The store's convention: JSON arrays with 17 significant digits (exact round trip).
+std::string json_array(const std::vector<double>& v) {
+  std::string s = "[";
+  char buf[40];
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    std::snprintf(buf, sizeof buf, "%s%.17g", i ? "," : "", v[i]);
+    s += buf;
+  }
+  return s + "]";
+}
+
+// FNV-1a 64 over the scenario text and its files, as hex.  Only an identity for this file's
+// job (the coordinator also hashes the grid); nothing compares it across files.
+std::string fnv1a_hex(const trajlut::ScenarioSource& src) {
+  std::uint64_t h = 1469598103934665603ull;
+  auto feed = [&h](const std::string& s) {
+    for (const unsigned char c : s) {
+      h ^= c;
+      h *= 1099511628211ull;
+    }
+  };
+  feed(src.yaml);
+  for (const auto& [path, content] : src.files) {
+    feed(path);
+    feed(content);
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+class Db {
+ public:
+  explicit Db(const std::string& path) : path_(path) {
+    if (std::filesystem::exists(path)) {
+      throw std::runtime_error(path + ": exists; trajlut-node-serial writes a new table (remove it first)");
+    }
+    sqlite3* raw = nullptr;
+    const int rc = sqlite3_open_v2(path.c_str(), &raw, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr);
+    db_.reset(raw);
+    if (rc != SQLITE_OK) throw std::runtime_error(path + ": cannot create: " + sqlite3_errstr(rc));
+  }
+  void exec(const std::string& sql) {
+    char* err = nullptr;
+    if (sqlite3_exec(db_.get(), sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
+      const std::string msg = err ? err : "unknown error";
+      sqlite3_free(err);
+      throw std::runtime_error(path_ + ": " + msg);
+    }
+  }
+  // A prepared statement, finalized on scope exit.
+  struct Stmt {
+    Stmt(Db& db, const char* sql) : db_(db) {
+      if (sqlite3_prepare_v2(db.db_.get(), sql, -1, &s, nullptr) != SQLITE_OK) {
+        throw std::runtime_error(db.path_ + ": prepare: " + sqlite3_errmsg(db.db_.get()));
+      }
+    }
+    ~Stmt() { sqlite3_finalize(s); }
+    Stmt(const Stmt&) = delete;
+    Stmt& operator=(const Stmt&) = delete;
+    Stmt& text(int i, const std::string& v) {
+      sqlite3_bind_text(s, i, v.c_str(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
+      return *this;
+    }
+    Stmt& real(int i, double v) {
+      sqlite3_bind_double(s, i, v);
+      return *this;
+    }
+    Stmt& integer(int i, std::int64_t v) {
+      sqlite3_bind_int64(s, i, v);
+      return *this;
+    }
+    Stmt& blob(int i, const std::string& v) {
+      sqlite3_bind_blob(s, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
+      return *this;
+    }
+    void run() {
+      if (sqlite3_step(s) != SQLITE_DONE) throw std::runtime_error(db_.path_ + ": " + sqlite3_errmsg(db_.db_.get()));
+      sqlite3_reset(s);
+      sqlite3_clear_bindings(s);
+    }
+    Db& db_;
+    sqlite3_stmt* s = nullptr;
+  };
+
+ private:
+  struct Close {
+    void operator()(sqlite3* d) const { sqlite3_close(d); }
+  };
+  std::string path_;
+  std::unique_ptr<sqlite3, Close> db_;
+};
+
+std::vector<std::int64_t> spread_cells(std::int64_t total, int n) {
+  std::vector<std::int64_t> ids;
+  n = static_cast<int>(std::min<std::int64_t>(n, total));
+  for (int i = 0; i < n; ++i) {
+    ids.push_back(n == 1 ? 0 : static_cast<std::int64_t>(std::llround(double(i) * (total - 1) / (n - 1))));
+  }
+  return ids;
+}
+
+constexpr std::int64_t kJobId = 1;
+
+void write_job(Db& db, const trajlut::ScenarioSource& src, const Scenario& sc, const std::string& name,
+               double created_at) {
+  db.exec("PRAGMA application_id = 1414288724;");  // 0x544C5554 'TLUT', as the coordinator's store
+  db.exec("BEGIN IMMEDIATE;");
+  db.exec(trajlut::coordinator::kSchemaSql);
+  db.exec("PRAGMA user_version = " + std::to_string(trajlut::coordinator::kSchemaVersion) + ";");
+  Db::Stmt job(db,
+               "INSERT INTO jobs (job_id, name, state, spec_hash, scenario_name, scenario_yaml, n_axes, n_cells, "
+               "created_at) VALUES (?1, ?2, 'running', ?3, ?4, ?5, ?6, ?7, ?8)");
+  job.integer(1, kJobId)
+      .text(2, name)
+      .text(3, fnv1a_hex(src))
+      .text(4, sc.name)
+      .text(5, src.yaml)
+      .integer(6, static_cast<std::int64_t>(sc.axes.size()))
+      .integer(7, sc.n_cells())
+      .real(8, created_at)
+      .run();
+  Db::Stmt file(db, "INSERT INTO job_files (job_id, path, content) VALUES (?1, ?2, ?3)");
+  for (const auto& [path, content] : src.files) file.integer(1, kJobId).text(2, path).blob(3, content).run();
+  Db::Stmt axis(db, "INSERT INTO axes (job_id, axis_index, name, min, max, points) VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
+  for (std::size_t k = 0; k < sc.axes.size(); ++k) {
+    axis.integer(1, kJobId)
+        .integer(2, static_cast<std::int64_t>(k))
+        .text(3, sc.axes[k].name)
+        .real(4, sc.axes[k].lo)
+        .real(5, sc.axes[k].hi)
+        .integer(6, sc.axes[k].n)
+        .run();
+  }
+  Db::Stmt cell(db, "INSERT INTO cells (job_id, cell_id, params, state) VALUES (?1, ?2, ?3, 'pending')");
+  for (std::int64_t id = 0; id < sc.n_cells(); ++id) {
+    cell.integer(1, kJobId).integer(2, id).text(3, json_array(sc.cell_params(id))).run();
+  }
+  db.exec("COMMIT;");
+}
+
+void store_result(Db& db, std::int64_t cell_id, const CellResult& r, const std::string& worker,
+                  const std::string& backend, const std::string& gpu_name) {
+  Db::Stmt st(db,
+              "UPDATE cells SET state = 'done', attempts = 1, status = ?3, reason = ?4, cost = ?5, "
+              "max_violation = ?6, T = ?7, n_joints = ?8, n_ctrl = ?9, coefficients = ?10, n_via = ?11, "
+              "t_via = ?12, q_via = ?13, base_pose_via = ?14, min_signed_distance = ?15, iterations = ?16, "
+              "evaluations = ?17, starts = ?18, best_start = ?19, wall_s = ?20, collision_s = ?21, "
+              "gpu_wait_s = ?22, dynamics_s = ?23, solver_s = ?24, worker = ?25, backend = ?26, gpu_name = ?27, "
+              "attempt = 1, n_seeds = 0, stored_at = ?28 WHERE job_id = ?1 AND cell_id = ?2");
+  st.integer(1, kJobId)
+      .integer(2, cell_id)
+      .text(3, trajlut::to_string(r.status))
+      .text(4, r.reason)
+      .real(5, r.cost)
+      .real(6, r.max_violation)
+      .real(7, r.T)
+      .integer(8, r.n_joints)
+      .integer(9, r.n_ctrl)
+      .text(10, json_array(r.coefficients))
+      .integer(11, r.n_via)
+      .text(12, json_array(r.t_via))
+      .text(13, json_array(r.q_via))
+      .text(14, json_array(r.base_pose_via))
+      .real(15, r.min_signed_distance)
+      .integer(16, r.iterations)
+      .integer(17, r.evaluations)
+      .integer(18, r.starts)
+      .integer(19, r.best_start)
+      .real(20, r.time.wall_s)
+      .real(21, r.time.collision_s)
+      .real(22, r.time.gpu_wait_s)
+      .real(23, r.time.dynamics_s)
+      .real(24, r.time.solver_s)
+      .text(25, worker)
+      .text(26, backend)
+      .text(27, gpu_name)
+      .real(28, unix_now())
+      .run();
+}
+
+int run(const std::string& path, const std::string& db_path, int n_cells, double time_cap_s, bool gpu, int starts) {
+  const double created_at = unix_now();
+  const trajlut::ScenarioSource src = trajlut::read_scenario_source(path);
+  auto sc = std::make_shared<const Scenario>(trajlut::parse_scenario(src));
+  if (gpu && !collision::cuda_available()) {
+    std::fprintf(stderr, "trajlut-node-serial: --gpu: no usable CUDA device in this build/host\n");
+    return 1;
+  }
+  planner::SolverConfig config;
+  config.use_seeds = false;  // cold starts: the serial baseline
+  config.max_starts = starts;
+  config.backend = gpu ? collision::Backend::kCuda : collision::Backend::kCpu;
+  config.precision = collision::Precision::kDouble;
+  planner::CellSolver solver(sc, config);
+  const std::string backend = gpu ? "cuda" : "cpu";
+  // The device name through the public batch API (an evaluator of the same model).
+  const std::string gpu_name =
+      gpu ? collision::make_evaluator(solver.collision_model().model, collision::Backend::kCuda,
+                                      collision::Precision::kDouble)
+                ->device_name()
+          : "";
+  char host[256] = {};
+  ::gethostname(host, sizeof host - 1);
+  const std::string worker = std::string("serial:") + host + ":" + std::to_string(::getpid());
+
+  const auto ids = spread_cells(sc->n_cells(), n_cells);
+  Db db(db_path);
+  char name[128];
+  std::snprintf(name, sizeof name, "serial %s cold starts, %zu of %lld cells", backend.c_str(), ids.size(),
+                static_cast<long long>(sc->n_cells()));
+  write_job(db, src, *sc, name, created_at);
+
+  std::printf("# %s -> %s: %s, %zu cells spread over %lld, time cap %.0f s\n", path.c_str(), db_path.c_str(), name,
+              ids.size(), static_cast<long long>(sc->n_cells()), time_cap_s);
+  std::printf("%6s %-10s %10s %7s %8s %8s %8s %8s %8s\n", "cell", "status", "cost", "T", "wall", "coll", "gpuw", "dyn",
+              "solver");
+  const auto t0 = std::chrono::steady_clock::now();
+  int solved = 0;
+  for (const auto id : ids) {
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (time_cap_s > 0 && elapsed >= time_cap_s) {
+      std::printf("# time cap reached after %.1f s: %zu of %zu cells not started\n", elapsed, ids.size() - solved,
+                  ids.size());
+      break;
+    }
+    const CellResult r = solver.solve(sc->cell_params(id), {});
+    store_result(db, id, r, worker, backend, gpu_name);
+    ++solved;
+    std::printf("%6lld %-10s %10.5g %7.3f %8.3f %8.3f %8.3f %8.3f %8.3f\n", static_cast<long long>(id),
+                trajlut::to_string(r.status), r.cost, r.T, r.time.wall_s, r.time.collision_s, r.time.gpu_wait_s,
+                r.time.dynamics_s, r.time.solver_s);
+    std::fflush(stdout);
+  }
+  Db::Stmt fin(db, "UPDATE jobs SET state = 'cancelled', finished_at = ?2 WHERE job_id = ?1");
+  fin.integer(1, kJobId).real(2, unix_now()).run();
+  std::printf("# %d cells solved in %.1f s\n", solved,
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"trajlut-node-serial: the serial baseline (one thread, cold starts) written as a table"};
+  std::string path, db;
+  int n_cells = 16, starts = -1;
+  double time_cap_s = 0;
+  bool gpu = false;
+  app.add_option("scenario", path, "Scenario YAML")->required();
+  app.add_option("--db", db, "New SQLite file to write (must not exist)")->required();
+  app.add_option("--cells", n_cells, "Cells spread evenly over the grid")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--time-cap", time_cap_s, "Start no new cell after this many seconds (0: no cap)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("--gpu", gpu, "GPU collision (double), same cold starts");
+  app.add_option("--starts", starts, "Initial guesses per cell (default: the scenario's)")->check(CLI::PositiveNumber);
+  CLI11_PARSE(app, argc, argv);
+  try {
+    return run(path, db, n_cells, time_cap_s, gpu, starts);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "trajlut-node-serial: error: %s\n", e.what());
+    return 1;
+  }
+}
