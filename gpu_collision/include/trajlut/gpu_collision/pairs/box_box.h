@@ -5,10 +5,11 @@
 //    normals of the Minkowski difference, so the least overlap is the
 //    penetration depth and its axis the separating direction.
 //  * Separation: exact as the minimum over the 8 + 8 vertex-vs-box and the
-//    12 x 12 edge-edge distances (of which only interior edge-edge points
-//    need computing, see closest_box_box_local) (the closest pair of two convex polytopes
+//    12 x 12 edge-edge distances (the closest pair of two convex polytopes
 //    is vertex-face, edge-edge, or a parallel contact that contains one of
-//    those at the same distance).
+//    those at the same distance); of the edge pairs only interior
+//    stationary points need computing, and most pairs are skipped by a slab
+//    bound, see closest_box_box_local.
 // Everything is computed in A's frame, where A is axis-aligned at the
 // origin, so A's vertices, edges and axes are exact.
 #include "trajlut/gpu_collision/pairs/point_box.h"
@@ -19,8 +20,12 @@ namespace trajlut::collision::pairs {
 
 // Closest pair (unsigned: 0 when they intersect) of box A (centred at 0, half
 // hA, axis-aligned) and box B (x_A = t + R_AB x_B, half hB), in A's frame.
+// u: any unit vector pointing from A towards B (used only to skip edge
+// pairs that provably cannot improve the result; a poor u costs time, not
+// accuracy).
 template <class S>
-TRAJLUT_HD ClosestPair<S> closest_box_box_local(Vec3<S> hA, Vec3<S> t, const Mat3<S>& R_AB, Vec3<S> hB) {
+TRAJLUT_HD ClosestPair<S> closest_box_box_local(Vec3<S> hA, Vec3<S> t, const Mat3<S>& R_AB, Vec3<S> hB,
+                                                Vec3<S> u) {
   Vec3<S> vA[8], vB[8];  // vertices of A and of B, in A's frame
   for (int i = 0; i < 8; ++i) {
     vA[i] = box_vertex(hA, i);
@@ -35,16 +40,30 @@ TRAJLUT_HD ClosestPair<S> closest_box_box_local(Vec3<S> hA, Vec3<S> t, const Mat
   // Edge pairs: only their interior stationary points.  Every boundary
   // candidate of an edge pair is a box vertex against an edge of the other
   // box, never closer than that vertex against the whole other box, which
-  // is already a candidate above.
+  // is already a candidate above.  A pair is skipped when it provably cannot
+  // beat the best pair so far: for points x on edge a and y on edge b,
+  // |y - x| >= u.(y - x) >= min_b u.y - max_a u.x (the slab gap along u),
+  // so a gap >= the best distance means no improvement; the result is
+  // unchanged, only cheaper.
+  S uA[8], uB[8];
+  for (int i = 0; i < 8; ++i) {
+    uA[i] = dot(u, vA[i]);
+    uB[i] = dot(u, vB[i]);
+  }
+  S best_d = sqrt_s(best.dist2);
   for (int i = 0; i < 12; ++i) {
     int a0, a1;
     box_edge_vertices(i, a0, a1);
+    const S top_a = max_s(uA[a0], uA[a1]);
     for (int j = 0; j < 12; ++j) {
       int b0, b1;
       box_edge_vertices(j, b0, b1);
+      if (min_s(uB[b0], uB[b1]) - top_a >= best_d) continue;
       SegmentPair<S> cp;
-      if (interior_closest_segment_segment(vA[a0], vA[a1], vB[b0], vB[b1], cp) && cp.dist2 < best.dist2)
+      if (interior_closest_segment_segment(vA[a0], vA[a1], vB[b0], vB[b1], cp) && cp.dist2 < best.dist2) {
         best = {cp.a, cp.b, cp.dist2};
+        best_d = sqrt_s(best.dist2);
+      }
     }
   }
   return best;
@@ -76,14 +95,14 @@ TRAJLUT_HD DistanceResult<S> box_box_core(Vec3<S> cA, const Mat3<S>& RA, Vec3<S>
     for (int j = 0; j < 3; ++j) sat_consider(sat, cross(unit_axis<S>(i), b[j]), t, radius);
 
   if (sat.overlap < S(0)) {
-    const ClosestPair<S> cp = closest_box_box_local(hA, t, R_AB, hB);
+    const ClosestPair<S> cp = closest_box_box_local(hA, t, R_AB, hB, sat.n);
     const DistanceResult<S> r = point_point(cp.a, cp.b, sat.n);
     return {r.distance, cA + RA * r.p_A_W, cA + RA * r.p_B_W, RA * r.n_AB_W};
   }
   const S depth = sat.overlap;
   // B moved by +depth n touches A; its closest pair with A gives the contact.
   const Vec3<S> shift = depth * sat.n;
-  const ClosestPair<S> cp = closest_box_box_local(hA, t + shift, R_AB, hB);
+  const ClosestPair<S> cp = closest_box_box_local(hA, t + shift, R_AB, hB, sat.n);
   const Vec3<S> p_A = cp.a;          // on A
   const Vec3<S> p_B = p_A - shift;   // on B, up to rounding
   return {-depth, cA + RA * p_A, cA + RA * p_B, RA * sat.n};

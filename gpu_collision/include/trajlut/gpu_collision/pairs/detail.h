@@ -30,6 +30,7 @@ struct ScalarTraits<double> {
 template <class S> TRAJLUT_HD S min_s(S a, S b) { return a < b ? a : b; }
 template <class S> TRAJLUT_HD S max_s(S a, S b) { return a > b ? a : b; }
 template <class S> TRAJLUT_HD S abs_s(S a) { return a < S(0) ? -a : a; }
+template <class S> TRAJLUT_HD S sqrt_s(S a) { return std::sqrt(a); }
 template <class S> TRAJLUT_HD S clamp_s(S x, S lo, S hi) { return x < lo ? lo : (x > hi ? hi : x); }
 // Sign with sign(0) = +1 (the tie-break used for "which side" questions).
 template <class S> TRAJLUT_HD S sign_pos(S a) { return a < S(0) ? S(-1) : S(1); }
