@@ -435,8 +435,9 @@ void for_each_pair_type(F&& f) {
 
 int main(int argc, char** argv) {
   std::string json;
-  std::size_t gpu_pairs = 10'000'000, cpu_pairs = 1'000'000, fcl_pairs = 200'000;
-  int frames = 65'536;
+  std::size_t cpu_pairs = 1'000'000, fcl_pairs = 200'000;
+  [[maybe_unused]] std::size_t gpu_pairs = 10'000'000;  // GPU rows only in a CUDA build
+  [[maybe_unused]] int frames = 65'536;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     const bool has_value = i + 1 < argc;
