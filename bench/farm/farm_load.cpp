@@ -10,12 +10,13 @@
 // 30 via points; ~2.3 KB on the wire), so the coordinator also ships neighbour seeds.
 //
 //   trajlut-bench-farm [--workers 200] [--slots 2] [--cells 20000] [--client-threads 2]
-//                      [--scenario examples/catch.yaml] [--db-dir /tmp] [--heartbeat-ms 1000]
+//                      [--scenario SRC/examples/catch.yaml] [--db-dir /tmp] [--heartbeat-ms 1000]
 // A benchmark, not a test: it prints a table and asserts nothing about speed.  It fails
 // (exit 1) only if the run is wrong: not every cell stored exactly once, or errors.
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
 #include <zmq.hpp>
 
 #include <algorithm>
@@ -47,7 +48,7 @@ struct Config {
   long cells = 20000;
   int client_threads = 2;
   int heartbeat_ms = 1000;
-  std::string scenario = "examples/catch.yaml";
+  std::string scenario = TRAJLUT_SOURCE_DIR "/examples/catch.yaml";
   std::string db_dir = fs::temp_directory_path().string();
   std::vector<std::string> runs;  // "WORKERSxSLOTS" per table row
 };
@@ -55,6 +56,7 @@ struct Config {
 // Per-thread tallies, merged after the run.
 struct Tally {
   long cells_received = 0;
+  long re_registered = 0;  // ERROR_UNKNOWN_WORKER answered with READY again (protocol rule)
   long acks_stored = 0;
   long acks_discarded = 0;
   long errors = 0;
@@ -100,6 +102,21 @@ void send(zmq::socket_t& s, proto::Envelope& env) {
   s.send(zmq::buffer(bytes), zmq::send_flags::none);
 }
 
+// READY, then REQUEST{credits = slots}: a fresh session (cells held before are gone).
+void register_worker(SimWorker& w, int slots) {
+  w.in_flight.clear();
+  proto::Envelope ready;
+  ready.mutable_ready()->set_worker_name(w.name);
+  ready.mutable_ready()->set_hostname("bench");
+  ready.mutable_ready()->set_pid(::getpid());
+  ready.mutable_ready()->set_backend("cpu");
+  ready.mutable_ready()->set_solver_slots(slots);
+  send(w.socket, ready);
+  proto::Envelope request;
+  request.mutable_request()->set_credits(slots);
+  send(w.socket, request);
+}
+
 // Runs `count` simulated workers from one thread until `stop`.
 void client_thread(zmq::context_t& ctx, const std::string& endpoint, int first, int count,
                    const Config& config, const proto::CellResult& result_template,
@@ -112,16 +129,7 @@ void client_thread(zmq::context_t& ctx, const std::string& endpoint, int first, 
     w.socket.set(zmq::sockopt::linger, 0);
     w.socket.connect(endpoint);
     w.name = "sim-" + std::to_string(first + i);
-    proto::Envelope ready;
-    ready.mutable_ready()->set_worker_name(w.name);
-    ready.mutable_ready()->set_hostname("bench");
-    ready.mutable_ready()->set_pid(::getpid());
-    ready.mutable_ready()->set_backend("cpu");
-    ready.mutable_ready()->set_solver_slots(config.slots);
-    send(w.socket, ready);
-    proto::Envelope request;
-    request.mutable_request()->set_credits(config.slots);
-    send(w.socket, request);
+    register_worker(w, config.slots);
     w.next_heartbeat = Clock::now() + std::chrono::milliseconds(config.heartbeat_ms);
     items.push_back({w.socket.handle(), 0, ZMQ_POLLIN, 0});
   }
@@ -166,6 +174,11 @@ void client_thread(zmq::context_t& ctx, const std::string& endpoint, int first, 
                   std::chrono::duration<double, std::milli>(Clock::now() - it->second).count());
               w.in_flight.erase(it);
             }
+          } else if (env.has_error() && env.error().code() == proto::ERROR_UNKNOWN_WORKER) {
+            // The coordinator lost us (e.g. the host stalled past the liveness window):
+            // register again, as PROTOCOL.md asks.  Counted, and the row is flagged.
+            ++tally.re_registered;
+            register_worker(w, config.slots);
           } else if (env.has_error()) {
             ++tally.errors;
             std::fprintf(stderr, "%s: error from coordinator: %s\n", w.name.c_str(),
@@ -200,6 +213,7 @@ struct RowResult {
   double wall_s = 0;
   long stored = 0;
   double p50 = 0, p99 = 0;
+  long re_registered = 0;
   proto::Counters counters;
   bool ok = false;
 };
@@ -267,6 +281,7 @@ RowResult run_once(const Config& base, int workers, int slots) {
   for (const Tally& t : tallies) {
     latency.insert(latency.end(), t.latency_ms.begin(), t.latency_ms.end());
     errors += t.errors;
+    row.re_registered += t.re_registered;
   }
   row.p50 = percentile(latency, 0.50);
   row.p99 = percentile(latency, 0.99);
@@ -294,6 +309,8 @@ int main(int argc, char** argv) {
   app.add_option("--heartbeat-ms", config.heartbeat_ms, "heartbeat interval")->capture_default_str();
   app.add_option("--run", config.runs, "WORKERSxSLOTS per table row (default 200x1 200x2 400x2)");
   CLI11_PARSE(app, argc, argv);
+  // The coordinator logs every worker's READY/DISCONNECT at info: noise at 200+ workers.
+  spdlog::set_level(spdlog::level::warn);
   if (config.runs.empty()) config.runs = {"200x1", "200x2", "400x2"};
 
   char host[256] = {};
@@ -304,8 +321,9 @@ int main(int argc, char** argv) {
   std::printf("host %s, %u hardware threads, %d client threads, db in %s, scenario %s\n\n", host,
               std::thread::hardware_concurrency(), config.client_threads, config.db_dir.c_str(),
               config.scenario.c_str());
-  std::printf("%8s %6s %8s %8s %10s %12s %12s %6s %6s %8s %4s\n", "workers", "slots", "cells",
-              "wall_s", "cells/s", "ack_p50_ms", "ack_p99_ms", "late", "dup", "invalid", "ok");
+  std::printf("%8s %6s %8s %8s %10s %12s %12s %6s %6s %8s %6s %4s\n", "workers", "slots",
+              "cells", "wall_s", "cells/s", "ack_p50_ms", "ack_p99_ms", "late", "dup", "invalid",
+              "re-reg", "ok");
   bool all_ok = true;
   for (const std::string& run : config.runs) {
     int workers = 0, slots = 0;
@@ -313,16 +331,26 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "--run %s: expected WORKERSxSLOTS, e.g. 200x2\n", run.c_str());
       return 2;
     }
-    const RowResult r = run_once(config, workers, slots);
-    std::printf("%8d %6d %8ld %8.2f %10.0f %12.2f %12.2f %6llu %6llu %8llu %4s\n", r.workers,
-                r.slots, r.cells, r.wall_s, r.stored / r.wall_s, r.p50, r.p99,
+    RowResult r;
+    try {
+      r = run_once(config, workers, slots);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "trajlut-bench-farm: %s\n", e.what());
+      return 1;
+    }
+    std::printf("%8d %6d %8ld %8.2f %10.0f %12.2f %12.2f %6llu %6llu %8llu %6ld %4s\n",
+                r.workers, r.slots, r.cells, r.wall_s, r.stored / r.wall_s, r.p50, r.p99,
                 static_cast<unsigned long long>(r.counters.late_results_discarded()),
                 static_cast<unsigned long long>(r.counters.duplicate_results_discarded()),
-                static_cast<unsigned long long>(r.counters.invalid_results()), r.ok ? "yes" : "NO");
+                static_cast<unsigned long long>(r.counters.invalid_results()), r.re_registered,
+                r.ok ? "yes" : "NO");
     std::fflush(stdout);
     all_ok = all_ok && r.ok;
   }
   std::printf("\ncells/s: results stored (committed to SQLite, then acknowledged) per second of "
-              "wall time, from the first READY to the last commit.\n");
+              "wall time, from the first READY to the last commit.\nack_p50/p99: CELL received -> "
+              "its RESULT_ACK received, per cell.  re-reg: sessions re-registered after "
+              "ERROR_UNKNOWN_WORKER (a stalled host); ok: every cell stored exactly once, no "
+              "errors.\n");
   return all_ok ? 0 : 1;
 }
