@@ -3,6 +3,7 @@
 add_executable(test_planner
   test_bspline.cpp
   test_gradients.cpp
+  test_cells.cpp
 )
 target_link_libraries(test_planner PRIVATE trajlut::planner GTest::gtest_main)
 target_compile_definitions(test_planner PRIVATE TRAJLUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,0 +1,145 @@
+// Solved cells of the shipped examples, re-checked independently on a
+// via-point grid ten times finer; determinism; seeds; input errors.
+// (The full 20+ cells per example run in trajlut-bench-planner, saved to
+// bench/results/planner-cpu.txt: too slow for ctest.)
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstring>
+#include <stdexcept>
+
+#include "planner_test_util.h"
+#include "trajlut/planner/cell_solver.h"
+#include "trajlut/planner/trajectory_check.h"
+
+namespace trajlut::planner {
+namespace {
+
+// Every converged cell must pass the independent re-check; every infeasible
+// one must fail it somewhere (so "infeasible" is never a lost success and
+// "converged" never hides a violation).
+void solve_and_recheck(const std::string& file, const std::vector<std::int64_t>& cells, int min_converged) {
+  const auto sc = test::load_example(file);
+  CellSolver solver(sc, SolverConfig{});
+  int converged = 0;
+  for (const auto id : cells) {
+    const auto params = sc->cell_params(id);
+    const CellResult r = solver.solve(params, {});
+    ASSERT_NE(r.status, CellStatus::kFailed) << file << " cell " << id << ": " << r.reason;
+    const TrajectoryCheck c = check_trajectory(*sc, params, r);
+    std::printf("%s cell %lld: %s cost %.5g T %.3f | fine grid: d at via %.4f m, between via %.4f m (%s), "
+                "|dp| %.2e angle %.2e |dv| %.2e, limit excess q %.1e qdot %.1e\n",
+                file.c_str(), static_cast<long long>(id), to_string(r.status), r.cost, r.T, c.min_distance_at_via,
+                c.min_distance_between, c.closest_pair.c_str(), c.terminal_position_error, c.terminal_angle_error,
+                c.terminal_velocity_error, c.position_limit_excess, c.velocity_limit_excess);
+    // The re-evaluated spline reproduces the reported via points: same
+    // arithmetic on the same numbers up to summation order, 1e-12 rad.
+    EXPECT_LT(c.max_q_difference, 1e-12);
+    const Tolerances& tol = sc->tolerances;
+    // Collision rows are satisfied to 1e-6 m (their NLopt tolerance); the
+    // soft-min rows are conservative, so the via points themselves keep it.
+    const bool collision_ok = c.min_distance_at_via >= sc->safety_margin - 1e-6;
+    // Velocity rows allow |V| / vmax - T <= 1e-6 s: qdot over its limit by at
+    // most vmax * 1e-6 / T_min (< 1e-5 rad/s here); positions are bounds (exact).
+    const bool limits_ok = c.position_limit_excess <= 1e-12 && c.velocity_limit_excess <= 1e-5;
+    const bool terminal_ok = c.terminal_position_error <= tol.position && c.terminal_angle_error <= tol.orientation &&
+                             c.terminal_velocity_error <= tol.velocity;
+    if (r.status == CellStatus::kConverged) {
+      ++converged;
+      EXPECT_TRUE(collision_ok) << "cell " << id << " d at via " << c.min_distance_at_via;
+      EXPECT_TRUE(limits_ok) << "cell " << id;
+      EXPECT_TRUE(terminal_ok) << "cell " << id;
+      // Between via points the margin is the only guard: no penetration.
+      EXPECT_GT(c.min_distance_between, 0.0) << "cell " << id << " " << c.closest_pair;
+      EXPECT_LE(r.max_violation, std::max({tol.position, tol.orientation, tol.velocity}));
+      EXPECT_NEAR(r.min_signed_distance, c.min_distance_at_via, 1e-6) << "cell " << id;
+    } else {
+      EXPECT_FALSE(collision_ok && limits_ok && terminal_ok)
+          << "cell " << id << " reported infeasible but passes the re-check: " << r.reason;
+    }
+    EXPECT_GT(r.starts, 0);
+    EXPECT_GE(r.best_start, 0);
+    EXPECT_GT(r.time.wall_s, 0);
+    EXPECT_GE(r.time.wall_s + 1e-9, r.time.collision_s + r.time.dynamics_s);
+    EXPECT_EQ(static_cast<int>(r.q_via.size()), r.n_via * r.n_joints);
+    EXPECT_EQ(static_cast<int>(r.coefficients.size()), r.n_joints * r.n_ctrl);
+  }
+  EXPECT_GE(converged, min_converged) << file;
+}
+
+// Spread over the grid: corners, edges and the centre (27 cells: ids 0..26).
+TEST(PlannerCells, CatchConvergedCellsPassTheFineRecheck) {
+  solve_and_recheck("catch.yaml", {0, 4, 8, 13, 17, 22, 26}, 4);
+}
+
+// capture: the centre (no tumbling, no initial attitude) and two other cells.
+TEST(PlannerCells, CaptureConvergedCellsPassTheFineRecheck) {
+  const auto sc = test::load_example("capture.yaml");
+  solve_and_recheck("capture.yaml", {sc->n_cells() / 2, 121, 607}, 1);
+}
+
+bool bit_identical(const CellResult& a, const CellResult& b) {
+  auto same = [](const std::vector<double>& x, const std::vector<double>& y) {
+    return x.size() == y.size() && (x.empty() || std::memcmp(x.data(), y.data(), x.size() * sizeof(double)) == 0);
+  };
+  return a.status == b.status && std::memcmp(&a.cost, &b.cost, sizeof(double)) == 0 &&
+         std::memcmp(&a.T, &b.T, sizeof(double)) == 0 && same(a.coefficients, b.coefficients) &&
+         same(a.q_via, b.q_via) && same(a.base_pose_via, b.base_pose_via) && a.iterations == b.iterations &&
+         a.evaluations == b.evaluations && a.best_start == b.best_start;
+}
+
+TEST(PlannerCells, SameCellTwiceIsBitIdentical) {
+  for (const std::string file : {"catch.yaml", "capture.yaml"}) {
+    const auto sc = test::load_example(file);
+    const auto params = sc->cell_params(file == "catch.yaml" ? 13 : 607);
+    CellSolver one(sc, SolverConfig{}), other(sc, SolverConfig{});
+    const CellResult a = one.solve(params, {});
+    const CellResult b = one.solve(params, {});    // same solver, reused scratch
+    const CellResult c = other.solve(params, {});  // a fresh solver
+    EXPECT_TRUE(bit_identical(a, b)) << file;
+    EXPECT_TRUE(bit_identical(a, c)) << file;
+  }
+}
+
+TEST(PlannerCells, AnOptimalSeedIsKept) {
+  const auto sc = test::load_example("catch.yaml");
+  const auto params = sc->cell_params(13);
+  CellSolver solver(sc, SolverConfig{});
+  const CellResult cold = solver.solve(params, {});
+  ASSERT_EQ(cold.status, CellStatus::kConverged) << cold.reason;
+  SolverConfig one_start;
+  one_start.max_starts = 1;
+  CellSolver seeded_solver(sc, one_start);
+  const CellResult seeded = seeded_solver.solve(params, {Seed{cold.T, cold.coefficients}});
+  EXPECT_EQ(seeded.status, CellStatus::kConverged);
+  EXPECT_EQ(seeded.starts, 1);
+  EXPECT_EQ(seeded.best_start, 0);
+  // Started at a converged point, SLSQP keeps it feasible and can only lower
+  // the cost (the cold run stopped on ftol_rel, not at the exact optimum), in
+  // fewer evaluations than the cold solve's four starts.  1e-12 relative:
+  // rounding of the same cost.
+  EXPECT_LE(seeded.cost, cold.cost * (1 + 1e-12));
+  EXPECT_GT(seeded.cost, 0.9 * cold.cost);  // the same local optimum, not another one
+  EXPECT_LT(seeded.evaluations, cold.evaluations);
+
+  // Baseline (use_seeds = false) ignores the seed: the same result as cold.
+  SolverConfig baseline;
+  baseline.use_seeds = false;
+  CellSolver baseline_solver(sc, baseline);
+  EXPECT_TRUE(bit_identical(baseline_solver.solve(params, {Seed{cold.T, cold.coefficients}}), cold));
+}
+
+TEST(PlannerCells, BadInputIsAClearError) {
+  const auto sc = test::load_example("catch.yaml");
+  CellSolver solver(sc, SolverConfig{});
+  EXPECT_THROW(solver.solve({0.0}, {}), std::invalid_argument);  // 3 axes
+  EXPECT_THROW(solver.solve(sc->cell_params(0), {Seed{0.5, {1.0, 2.0}}}), std::invalid_argument);
+  SolverConfig gpu;
+  gpu.backend = collision::Backend::kCuda;
+  if (!collision::cuda_available()) {
+    EXPECT_THROW(CellSolver(sc, gpu), std::runtime_error);
+  }
+}
+
+}  // namespace
+}  // namespace trajlut::planner
