@@ -61,6 +61,21 @@ Store::Store(const std::string& path) : path_(path) {
   try {
     // Readers (trajlut query/export, sqlite3) may hold short read locks.
     sqlite3_busy_timeout(db_, 5000);
+    // Identify the file before changing anything in it (journal mode included).
+    const int version = pragma_int(db_, "PRAGMA user_version");
+    const int app_id = pragma_int(db_, "PRAGMA application_id");
+    if (version == 0 && pragma_int(db_, "SELECT count(*) FROM sqlite_master") != 0) {
+      throw std::runtime_error("has tables but no trajlut schema version: not a trajlut table");
+    }
+    if (version != 0 && app_id != kApplicationId) {
+      throw std::runtime_error("application_id " + std::to_string(app_id) +
+                               " is not trajlut's: not a trajlut table");
+    }
+    if (version > kSchemaVersion) {
+      throw std::runtime_error("schema version " + std::to_string(version) +
+                               " is newer than this build's (" + std::to_string(kSchemaVersion) +
+                               "); use a newer trajlut");
+    }
     {
       Statement wal(db_, "PRAGMA journal_mode=WAL");
       if (!wal.step() || wal.text(0) != "wal") {
@@ -68,27 +83,14 @@ Store::Store(const std::string& path) : path_(path) {
       }
     }
     exec(db_, "PRAGMA synchronous=FULL; PRAGMA foreign_keys=ON;");
-    const int version = pragma_int(db_, "PRAGMA user_version");
-    const int app_id = pragma_int(db_, "PRAGMA application_id");
     if (version == 0) {
-      const int n_tables = pragma_int(db_, "SELECT count(*) FROM sqlite_master");
-      if (n_tables != 0) {
-        throw std::runtime_error("has tables but no trajlut schema version: not a trajlut table");
-      }
       Transaction tx(*this);
       exec(db_, kSchemaSql);
       exec(db_, ("PRAGMA user_version=" + std::to_string(kSchemaVersion)).c_str());
       exec(db_, ("PRAGMA application_id=" + std::to_string(kApplicationId)).c_str());
       tx.commit();
-    } else if (app_id != kApplicationId) {
-      throw std::runtime_error("application_id " + std::to_string(app_id) +
-                               " is not trajlut's: not a trajlut table");
-    } else if (version > kSchemaVersion) {
-      throw std::runtime_error("schema version " + std::to_string(version) +
-                               " is newer than this build's (" + std::to_string(kSchemaVersion) +
-                               "); use a newer trajlut");
     }
-    // version < kSchemaVersion: no older versions exist yet (1 is the first).
+    // 0 < version < kSchemaVersion cannot occur yet: 1 is the first schema.
   } catch (const std::exception& e) {
     sqlite3_close(db_);
     db_ = nullptr;

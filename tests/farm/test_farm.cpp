@@ -3,6 +3,7 @@
 // examples/catch.yaml (8 cells).  Timing: farm_harness.h (heartbeat 250 ms x liveness 4).
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sqlite3.h>
 #include <sys/wait.h>
 
 #include <cmath>
@@ -532,6 +533,39 @@ TEST(FarmSecurity, NonLoopbackBindWithoutCurveRefusesToStart) {
   ASSERT_NE(status, -1);
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) != 0);
   EXPECT_NE(p.log().find("without CURVE"), std::string::npos) << p.log();
+}
+
+// The coordinator refuses a file that is not a trajlut table, or one written by
+// a newer schema, with a clear message, and leaves it untouched.
+TEST(FarmStore, RefusesForeignOrNewerDatabase) {
+  TempDir dir;
+  const auto refuses = [&](const std::string& db, const std::string& expect) {
+    Process p(coordinator_bin(), {"--endpoint", "tcp://127.0.0.1:*", "--db", db},
+              db + ".log");
+    const int status = p.wait_for(10s);
+    ASSERT_NE(status, -1) << "coordinator started on " << db;
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) != 0);
+    EXPECT_NE(p.log().find(expect), std::string::npos) << p.log();
+  };
+  const auto make = [&](const std::string& name, const char* sql) {
+    sqlite3* db = nullptr;
+    const std::string path = dir.file(name);
+    sqlite3_open(path.c_str(), &db);
+    sqlite3_exec(db, sql, nullptr, nullptr, nullptr);
+    sqlite3_close(db);
+    return path;
+  };
+  const std::string foreign = make("foreign.sqlite", "CREATE TABLE notes (x TEXT);");
+  refuses(foreign, "not a trajlut table");
+  EXPECT_EQ(Db(foreign).scalar("SELECT count(*) FROM sqlite_master"), 1);  // untouched
+  // application_id 'TLUT' = 1414288724 with a future schema version.
+  const std::string newer = make("newer.sqlite",
+                                 "PRAGMA application_id=1414288724; PRAGMA user_version=99; "
+                                 "CREATE TABLE jobs (x);");
+  refuses(newer, "newer than this build");
+  EXPECT_EQ(Db(newer).scalar("PRAGMA user_version"), 99);
+  EXPECT_EQ(Db(foreign).text("PRAGMA journal_mode"), "delete");  // not even switched to WAL
+  EXPECT_EQ(Db(newer).text("PRAGMA journal_mode"), "delete");
 }
 
 }  // namespace
