@@ -42,8 +42,6 @@ struct Expected {
   }
 };
 
-inline double max_abs(V v) { return std::max({std::fabs(v.x), std::fabs(v.y), std::fabs(v.z)}); }
-
 // Invariants every result must satisfy: finite, |n| = 1, p_B - p_A = d n,
 // and both witnesses on the surfaces of their primitives.
 template <class T, class A, class B>

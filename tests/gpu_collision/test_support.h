@@ -1,9 +1,9 @@
 #pragma once
 // Shared helpers of the gpu_collision math tests: random primitives and poses
 // (fixed seeds), rigid transforms of primitives, scalar casts, and
-// brute-force references written independently of the pair code (support
-// functions, projections, golden-section searches) so that the checks do
-// not reuse the code under test.
+// brute-force references written independently of the pair code (textbook
+// point-to-primitive distances, support functions, hull facet and triangle
+// enumeration) so that the checks do not reuse the code under test.
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -27,12 +27,6 @@ inline M rotation_axis_angle(V axis, double angle) {
   const double n = norm(axis);
   const double s = std::sin(angle / 2) / n;
   return rotation_from_quaternion(std::cos(angle / 2), axis.x * s, axis.y * s, axis.z * s);
-}
-inline M transpose(const M& R) {
-  M T;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) T.m[i][j] = R.m[j][i];
-  return T;
 }
 
 // A fixed, arbitrary (non-identity) rigid transform for the named configurations.
@@ -61,7 +55,6 @@ inline Aabb<double> transformed(const Pose<double>& X, const Aabb<double>& b) {
 }
 
 inline Obb<double> as_obb(const Aabb<double>& b) { return {b.center, M::identity(), b.half}; }
-inline Sphere<double> as_sphere(const Capsule<double>& c) { return {c.p0, c.radius}; }
 
 // Scalar casts of the primitives (double -> float for the float-vs-double tests).
 template <class T> Vec3<T> cast(V v) { return {T(v.x), T(v.y), T(v.z)}; }
@@ -145,26 +138,6 @@ inline double box_sdf_local(V q, V h) {  // the standard box SDF: |max(q,0)| + m
 inline double point_sd(const Obb<double>& b, V p) { return box_sdf_local(transpose_mul(b.R, p - b.center), b.half); }
 inline double point_sd(const Aabb<double>& b, V p) { return box_sdf_local(p - b.center, b.half); }
 
-// Euclidean projection onto each (solid) primitive.
-inline V project(const Sphere<double>& s, V p) {
-  const V d = p - s.center;
-  const double n = norm(d);
-  return n <= s.radius ? p : s.center + (s.radius / n) * d;
-}
-inline V project(const Capsule<double>& c, V p) {
-  const V q = closest_on_segment(c.p0, c.p1, p);
-  const V d = p - q;
-  const double n = norm(d);
-  return n <= c.radius ? p : q + (c.radius / n) * d;
-}
-inline V project(const Obb<double>& b, V p) {
-  const V q = transpose_mul(b.R, p - b.center);
-  const V c{std::clamp(q.x, -b.half.x, b.half.x), std::clamp(q.y, -b.half.y, b.half.y),
-            std::clamp(q.z, -b.half.z, b.half.z)};
-  return b.center + b.R * c;
-}
-inline V project(const Aabb<double>& b, V p) { return project(as_obb(b), p); }
-
 // Support functions h(u) = max over the shape of u.x.
 inline double support(const Sphere<double>& s, V u) { return dot(u, s.center) + s.radius; }
 inline double support(const Capsule<double>& c, V u) { return std::max(dot(u, c.p0), dot(u, c.p1)) + c.radius; }
@@ -181,7 +154,7 @@ double overlap_along(const A& a, const B& b, V u) {
   return support(a, u) + support(b, -1.0 * u);
 }
 
-inline double max_abs_t(V v) { return std::max({std::fabs(v.x), std::fabs(v.y), std::fabs(v.z)}); }
+inline double max_abs(V v) { return std::max({std::fabs(v.x), std::fabs(v.y), std::fabs(v.z)}); }
 
 // ------------------------------------------------ brute-force signed distance
 // Each primitive is a core (point, segment or box) inflated by a radius.
@@ -208,7 +181,7 @@ inline double radius_of(const Aabb<double>&) { return 0; }
 // strictly inside (or the hull is flat).  Exact up to rounding, O(n^4).
 inline double hull_depth_of_origin(const V* pts, int n) {
   double scale = 1e-300;
-  for (int i = 0; i < n; ++i) scale = std::max(scale, max_abs_t(pts[i]));
+  for (int i = 0; i < n; ++i) scale = std::max(scale, max_abs(pts[i]));
   const double tol = 1e-12 * scale;
   double depth = 1e300;
   bool any = false;
@@ -292,31 +265,6 @@ double brute_signed_distance(const A& a, const B& b) {
   const double depth = hull_depth_of_origin(diff, n);
   const double core_sd = depth > 0 ? -depth : hull_distance_of_origin(diff, n);
   return core_sd - radius_of(a) - radius_of(b);
-}
-
-// Minimum over s in [0, 1] of a convex function by golden-section search.
-template <class F>
-double golden_min(const F& f) {
-  double lo = 0, hi = 1;
-  const double g = (std::sqrt(5.0) - 1) / 2;
-  double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
-  double f1 = f(x1), f2 = f(x2);
-  for (int i = 0; i < 120; ++i) {
-    if (f1 < f2) {
-      hi = x2, x2 = x1, f2 = f1, x1 = hi - g * (hi - lo), f1 = f(x1);
-    } else {
-      lo = x1, x1 = x2, f1 = f2, x2 = lo + g * (hi - lo), f2 = f(x2);
-    }
-  }
-  return std::min({f(0.0), f(1.0), f1, f2});
-}
-// Segment-segment distance by golden section over the first segment of the
-// (convex) point-segment distance.
-inline double brute_segment_distance(V p0, V p1, V q0, V q1) {
-  return golden_min([&](double s) {
-    const V p = p0 + s * (p1 - p0);
-    return norm(p - closest_on_segment(q0, q1, p));
-  });
 }
 
 }  // namespace trajlut::collision::test
