@@ -3,7 +3,7 @@
 find_package(SQLite3 REQUIRED)
 pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
 
-add_executable(test_farm test_farm.cpp farm_harness.cpp)
+add_executable(test_farm test_farm.cpp test_wire.cpp farm_harness.cpp)
 target_link_libraries(test_farm PRIVATE
   trajlut::coordinator trajlut::proto trajlut::planner trajlut::common
   PkgConfig::ZMQ SQLite::SQLite3 GTest::gtest_main)
