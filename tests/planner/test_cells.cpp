@@ -107,9 +107,9 @@ TEST(PlannerCells, AnOptimalSeedIsKept) {
   CellSolver solver(sc, SolverConfig{});
   const CellResult cold = solver.solve(params, {});
   ASSERT_EQ(cold.status, CellStatus::kConverged) << cold.reason;
-  SolverConfig one_start;
-  one_start.max_starts = 1;
-  CellSolver seeded_solver(sc, one_start);
+  // Default config: seeds first, and the heuristic starts are skipped once
+  // the seed converged (stop_at_converged_seed).
+  CellSolver seeded_solver(sc, SolverConfig{});
   const CellResult seeded = seeded_solver.solve(params, {Seed{cold.T, cold.coefficients}});
   EXPECT_EQ(seeded.status, CellStatus::kConverged);
   EXPECT_EQ(seeded.starts, 1);

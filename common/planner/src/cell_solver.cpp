@@ -105,7 +105,8 @@ CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::
         starts.push_back(std::move(x));
       }
     }
-    const int n_heuristic = max_starts - static_cast<int>(starts.size());
+    const size_t n_seeds = starts.size();
+    const int n_heuristic = max_starts - static_cast<int>(n_seeds);
     for (auto& x : heuristic_guesses(sc, target, problem, n_heuristic)) starts.push_back(std::move(x));
 
     SlsqpSettings settings;
@@ -122,7 +123,10 @@ CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::
     std::string best_reason;
     int n_errors = 0;
     std::string last_error;
+    size_t n_run = 0;
     for (size_t s = 0; s < starts.size(); ++s) {
+      if (s >= n_seeds && best_feasible && impl_->config.stop_at_converged_seed) break;
+      ++n_run;
       const SlsqpRun run = run_slsqp(problem, starts[s], settings);
       result.evaluations += run.evaluations;
       result.iterations += run.gradient_evaluations;
@@ -149,7 +153,7 @@ CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::
         result.best_start = static_cast<int>(s);
       }
     }
-    result.starts = static_cast<int>(starts.size());
+    result.starts = static_cast<int>(n_run);
     if (best_x.empty()) {
       result.status = CellStatus::kFailed;
       result.reason = starts.empty() ? "no initial guess" : "every start failed in NLopt: " + last_error;
