@@ -12,13 +12,6 @@ target_include_directories(trajlut_lookup PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc
 target_include_directories(trajlut_lookup PRIVATE ${PROJECT_SOURCE_DIR}/coordinator/include)
 target_link_libraries(trajlut_lookup PUBLIC trajlut::common PRIVATE SQLite::SQLite3)
 
-# Integration guard while H5's solve_command.cpp and H4's worker library land; removed once
-# both are in (the CLI is not built at all without them, never built without `solve`).
-if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/solve_command.cpp OR NOT TARGET trajlut::worker)
-  message(STATUS "trajlut CLI: not built yet (needs coordinator/cli/solve_command.cpp and trajlut::worker)")
-  return()
-endif()
-
 set(_trajlut_cli_sources
   main.cpp
   control_commands.cpp

@@ -24,6 +24,7 @@ using google::protobuf::Struct;
 using google::protobuf::Value;
 
 const std::string kTrajlut = TRAJLUT_BIN;
+const std::string kCoordinator = TRAJLUT_COORDINATOR_BIN;
 const std::string kCatch = std::string(TRAJLUT_SOURCE_DIR) + "/examples/catch.yaml";
 
 // One row of `cells` as SQLite holds it, read independently of trajlut::lookup.
@@ -238,6 +239,79 @@ TEST_F(CliEndToEnd, RunResumeExportQuery) {
     EXPECT_EQ(cell.at("T").number_value(), r.T);
   }
   EXPECT_EQ(read_file(db_), db_bytes) << "query modified the table";
+
+  // --reoptimize: the planner runs at a point between cells, warm-started from the nearest
+  // stored trajectory, with the scenario rebuilt from the table alone; nothing is written.
+  const Row& r0 = rows.at(0);
+  const ChildResult re = trajlut({"query", "--db", db_, "--any-status", "--json", "--reoptimize",
+                                  "--backend", "cpu", "--param", format_param("y", r0.params[0] + 0.05),
+                                  "--param", format_param("vx", r0.params[1])});
+  ASSERT_EQ(re.exit_code, 0) << re.err;
+  const Struct answer = parse_json_object(re.out);
+  const auto& reopt = answer.fields().at("reoptimized").struct_value().fields();
+  EXPECT_GT(reopt.at("T").number_value(), 0);
+  EXPECT_EQ(reopt.at("coefficients").list_value().values_size(),
+            static_cast<int>(r0.coefficients.size()));
+  EXPECT_EQ(answer.fields().at("reoptimize_backend").string_value(), "cpu");
+  EXPECT_EQ(read_file(db_), db_bytes) << "query --reoptimize modified the table";
+}
+
+// submit / status / cancel against a trajlut-coordinator daemon (no workers: the job stays
+// pending, which is what status should then say).
+TEST_F(CliEndToEnd, SubmitStatusCancelAgainstTheDaemon) {
+  const std::string daemon_db = (dir_ / "farm.sqlite").string();
+  const fs::path daemon_dir = dir_ / "daemon";
+  fs::create_directories(daemon_dir);
+  const pid_t daemon = start_child({kCoordinator, "--endpoint", "tcp://127.0.0.1:*", "--db",
+                                    daemon_db, "--log-level", "warn"},
+                                   daemon_dir.string());
+  // The daemon prints "endpoint <resolved>" once bound.
+  std::string endpoint;
+  for (int i = 0; i < 200 && endpoint.empty(); ++i) {
+    const std::string out = read_file((daemon_dir / "child.stdout").string());
+    const std::size_t at = out.find("endpoint ");
+    const std::size_t eol = out.find('\n', at);
+    if (at != std::string::npos && eol != std::string::npos) endpoint = out.substr(at + 9, eol - at - 9);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_FALSE(endpoint.empty()) << "trajlut-coordinator did not report its endpoint";
+
+  const ChildResult submitted =
+      trajlut({"submit", kCatch, "--grid-points", "2,1,3", "--name", "tiny", "--endpoint", endpoint});
+  ASSERT_EQ(submitted.exit_code, 0) << submitted.err;
+  EXPECT_NE(submitted.out.find("job 1 submitted: 6 cells"), std::string::npos) << submitted.out;
+  const ChildResult again = trajlut(
+      {"submit", kCatch, "--grid-points", "2,1,3", "--resume", "--endpoint", endpoint});
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_NE(again.out.find("job 1 resumed: 6 cells"), std::string::npos) << again.out;
+
+  const ChildResult status = trajlut({"status", "--json", "--endpoint", endpoint});
+  ASSERT_EQ(status.exit_code, 0) << status.err;
+  const Struct reply = parse_json_object(status.out);
+  const auto& jobs = reply.fields().at("jobs").list_value().values();
+  ASSERT_EQ(jobs.size(), 1);
+  const auto& job = jobs[0].struct_value().fields();
+  EXPECT_EQ(job.at("name").string_value(), "tiny");
+  EXPECT_EQ(job.at("state").string_value(), "running");
+  // uint64 fields are JSON strings in proto3's JSON mapping.
+  EXPECT_EQ(job.at("n_cells").string_value(), "6");
+  EXPECT_EQ(job.at("pending").string_value(), "6");
+  EXPECT_EQ(job.at("axes").list_value().values_size(), 3);
+
+  const ChildResult table = trajlut({"status", "--endpoint", endpoint});
+  ASSERT_EQ(table.exit_code, 0) << table.err;
+  EXPECT_NE(table.out.find("tiny"), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("0/6 (0.0%)"), std::string::npos) << table.out;
+
+  const ChildResult cancelled = trajlut({"cancel", "1", "--endpoint", endpoint});
+  ASSERT_EQ(cancelled.exit_code, 0) << cancelled.err;
+  EXPECT_NE(cancelled.out.find("job 1: cancelled"), std::string::npos) << cancelled.out;
+  const ChildResult missing = trajlut({"cancel", "99", "--endpoint", endpoint});
+  EXPECT_EQ(missing.exit_code, 3) << missing.err;
+
+  ::kill(daemon, SIGTERM);
+  const ChildResult stopped = finish_child(daemon, daemon_dir.string());
+  EXPECT_EQ(stopped.exit_code, 0) << stopped.err;
 }
 
 TEST_F(CliEndToEnd, InterruptedRunResumesWithoutRecomputing) {
