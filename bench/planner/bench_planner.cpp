@@ -1,12 +1,13 @@
 // trajlut-bench-planner: seconds per cell and where they go, for a shipped
 // scenario, plus the layout comparison and the GPU-vs-CPU agreement check.
 //
-//   trajlut-bench-planner cells  SCENARIO [--cells N] [--fast] [--gpu] [--layout per-via|softmin] [--starts K]
+//   trajlut-bench-planner cells  SCENARIO [--cells N] [--first F] [--fast] [--gpu] [--layout per-via|softmin] [--starts K]
 //   trajlut-bench-planner layout SCENARIO [--cells N]
 //   trajlut-bench-planner agree  SCENARIO [--cells N]        (needs a GPU)
 //
 // Cells: N cell ids spread evenly over the grid (id_i = round(i (n_cells - 1) / (N - 1))),
-// always the same ones.  baseline = CPU collision, cold starts (the thesis's serial planner);
+// always the same ones; or with --first F the consecutive ids F..F+N-1 (grid neighbours along
+// the last axes, as a table run meets them).  baseline = CPU collision, cold starts (the thesis's serial planner);
 // fast = --gpu when given, and seeds: each cell gets the converged results of the two
 // already-solved cells nearest to it in grid-index space (L1), nearest first.
 // Every converged cell is re-checked on a grid ten times finer (check_trajectory).
@@ -69,7 +70,8 @@ struct Totals {
   }
 };
 
-int run_cells(const std::string& path, int n_cells, bool fast, bool gpu, const std::string& layout, int starts) {
+int run_cells(const std::string& path, int n_cells, bool fast, bool gpu, const std::string& layout, int starts,
+              long long first) {
   auto sc = std::make_shared<const Scenario>(trajlut::load_scenario(path));
   planner::SolverConfig config;
   config.use_seeds = fast;
@@ -78,7 +80,12 @@ int run_cells(const std::string& path, int n_cells, bool fast, bool gpu, const s
   planner::ProblemOptions options;
   options.layout = layout == "per-via" ? planner::CollisionLayout::kPerViaPoint : planner::CollisionLayout::kSoftMinPerPair;
   planner::CellSolver solver(sc, config, options);
-  const auto ids = spread_cells(*sc, n_cells);
+  std::vector<std::int64_t> ids;
+  if (first >= 0) {
+    for (std::int64_t id = first; id < std::min<std::int64_t>(first + n_cells, sc->n_cells()); ++id) ids.push_back(id);
+  } else {
+    ids = spread_cells(*sc, n_cells);
+  }
   std::printf("# %s: %s, %s collision (%s), %s layout, %d collision rows + %d velocity rows, %d pairs, %d via points\n",
               path.c_str(), fast ? "fast (neighbour seeds)" : "baseline (cold starts)", gpu ? "GPU" : "CPU",
               gpu ? "double" : "double", layout.c_str(), solver.problem().n_collision_rows(),
@@ -143,7 +150,7 @@ int run_cells(const std::string& path, int n_cells, bool fast, bool gpu, const s
 }
 
 int run_layout(const std::string& path, int n_cells) {
-  for (const char* layout : {"softmin", "per-via"}) run_cells(path, n_cells, false, false, layout, -1);
+  for (const char* layout : {"softmin", "per-via"}) run_cells(path, n_cells, false, false, layout, -1, -1);
   return 0;
 }
 
@@ -188,6 +195,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1, 1);
   std::string path, layout = "softmin";
   int n_cells = 20, starts = -1;
+  long long first = -1;
   bool fast = false, gpu = false;
   auto* cells = app.add_subcommand("cells", "Solve N spread cells and print the time split per cell");
   cells->add_option("scenario", path)->required();
@@ -196,6 +204,7 @@ int main(int argc, char** argv) {
   cells->add_flag("--gpu", gpu, "GPU collision (double)");
   cells->add_option("--layout", layout)->check(CLI::IsMember({"softmin", "per-via"}));
   cells->add_option("--starts", starts);
+  cells->add_option("--first", first, "Cells first..first+N-1 (grid neighbours) instead of N spread cells");
   auto* lay = app.add_subcommand("layout", "Both collision layouts on the same cells (baseline)");
   lay->add_option("scenario", path)->required();
   lay->add_option("--cells", n_cells);
@@ -204,7 +213,7 @@ int main(int argc, char** argv) {
   agree->add_option("--cells", n_cells);
   CLI11_PARSE(app, argc, argv);
   try {
-    if (*cells) return run_cells(path, n_cells, fast, gpu, layout, starts);
+    if (*cells) return run_cells(path, n_cells, fast, gpu, layout, starts, first);
     if (*lay) return run_layout(path, n_cells);
     return run_agree(path, n_cells);
   } catch (const std::exception& e) {

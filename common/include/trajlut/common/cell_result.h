@@ -1,7 +1,7 @@
 #pragma once
 // What solving one table cell produces, and what seeds it.
 //
-// CONTRACT between the planner (common/ocp) and the farm (proto, coordinator,
+// CONTRACT between the planner (common/planner) and the farm (proto, coordinator,
 // worker, store).  Owner: planner.  The farm serializes these fields; adding a
 // field needs a matching change in proto/ and the SQLite schema.
 #include <cstdint>
@@ -24,8 +24,10 @@ struct TimeSplit {
   double wall_s = 0;       // whole solve, all starts
   double collision_s = 0;  // signed distances and their gradients (incl. waiting for the GPU)
   double gpu_wait_s = 0;   // part of collision_s spent waiting on the device/batcher
+                           // (planner: the whole CUDA evaluate() call: copies, kernel, sync)
   double dynamics_s = 0;   // kinematics, base and target propagation, Jacobians
-  double solver_s = 0;     // inside NLopt itself (wall - callbacks)
+  double solver_s = 0;     // wall - collision - dynamics: NLopt itself, plus the initial
+                           // guesses (IK) and result assembly
 };
 
 struct CellResult {
@@ -41,9 +43,10 @@ struct CellResult {
   std::vector<double> t_via;          // n_via sample times
   std::vector<double> q_via;          // n_via * n_joints, via-point-major
   std::vector<double> base_pose_via;  // n_via * 7: x y z qw qx qy qz (world), empty for fixed base
-  double min_signed_distance = 0;     // over all pairs and via points of the kept solution
-  int iterations = 0;
-  int evaluations = 0;
+  double min_signed_distance = 0;     // over all enforced (pair, via point) of the kept solution
+                                      // (exempt pairs near T excluded; t = 0 included)
+  int iterations = 0;                 // SLSQP iterations (gradient evaluations), summed over starts
+  int evaluations = 0;                // distinct points evaluated, summed over starts
   int starts = 0;                     // initial guesses tried
   int best_start = -1;                // which one was kept (seeds come first)
   TimeSplit time;
