@@ -170,7 +170,8 @@ void add_run_command(CLI::App& app) {
   sub->add_option("--grid-points", o->job.grid_points,
                   "Override the grid: N (every multi-point axis) or N1,N2,... (per axis)");
   sub->add_option("--name", o->job.name, "Job name (default: the scenario's name)");
-  sub->add_option("--workers", o->workers, "Local worker processes' worth of workers")
+  sub->add_option("--workers", o->workers,
+                  "In-process workers, each with --threads solver threads (they share the GPU)")
       ->check(CLI::Range(1, 1024))
       ->capture_default_str();
   sub->add_option("--threads", o->threads,
@@ -192,7 +193,9 @@ void add_run_command(CLI::App& app) {
       "Progress (done / failed / rate / ETA) goes to stderr: one updating line on a\n"
       "terminal, a log line every --log-interval seconds otherwise; the summary goes to\n"
       "stdout.  Interrupted (Ctrl-C, exit 130) and re-run with the same scenario, grid and\n"
-      "database, it resumes: stored cells are not recomputed.\n\n"
+      "database, it resumes: stored cells are not recomputed.  In-process workers all use\n"
+      "the first visible GPU; for one worker per GPU of a multi-GPU node run\n"
+      "trajlut-coordinator with trajlut-worker@GPU units or Slurm (deploy/, README).\n\n"
       "Examples:\n"
       "  trajlut run examples/capture.yaml --db capture.sqlite\n"
       "  trajlut run examples/catch.yaml --db catch.sqlite --grid-points 3 --threads 2\n"
