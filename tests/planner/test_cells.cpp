@@ -121,6 +121,8 @@ TEST(PlannerCells, AnOptimalSeedIsKept) {
   EXPECT_LE(seeded.cost, cold.cost * (1 + 1e-12));
   EXPECT_GT(seeded.cost, 0.9 * cold.cost);  // the same local optimum, not another one
   EXPECT_LT(seeded.evaluations, cold.evaluations);
+  // Cold starts all run (the scenario's solver.starts).
+  EXPECT_EQ(cold.starts, sc->solver.starts);
 
   // Baseline (use_seeds = false) ignores the seed: the same result as cold.
   SolverConfig baseline;

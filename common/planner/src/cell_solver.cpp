@@ -124,8 +124,9 @@ CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::
     int n_errors = 0;
     std::string last_error;
     size_t n_run = 0;
+    bool seed_converged = false;
     for (size_t s = 0; s < starts.size(); ++s) {
-      if (s >= n_seeds && best_feasible && impl_->config.stop_at_converged_seed) break;
+      if (seed_converged && impl_->config.stop_at_converged_seed) break;
       ++n_run;
       const SlsqpRun run = run_slsqp(problem, starts[s], settings);
       result.evaluations += run.evaluations;
@@ -152,6 +153,7 @@ CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::
         best_reason = feasible ? run.reason : run.reason + "; worst: " + worst_violation(problem, eval);
         result.best_start = static_cast<int>(s);
       }
+      if (feasible && s < n_seeds) seed_converged = true;
     }
     result.starts = static_cast<int>(n_run);
     if (best_x.empty()) {

@@ -19,9 +19,10 @@ struct SolverConfig {
   collision::Precision precision = collision::Precision::kDouble;
   bool use_seeds = true;     // false: cold starts only (the thesis's serial baseline)
   int max_starts = -1;       // -1: the scenario's setting
-  // Warm starts: once a seed converges, the heuristic starts after it are
-  // skipped (a solved neighbour is the thesis's warm start; the heuristics
-  // exist for cells without one).  false: every start runs.
+  // Warm starts: once a seed converges, the remaining starts (further seeds,
+  // heuristics) are skipped (a solved neighbour is the thesis's warm start;
+  // the heuristics exist for cells without one).  Cold starts always run
+  // all.  false: every start runs.
   bool stop_at_converged_seed = true;
 };
 
@@ -44,7 +45,7 @@ class CellSolver {
   // Starts: the seeds (when config.use_seeds), then heuristic guesses, max_starts
   // in all; each runs to completion and the feasible one of lowest cost is
   // kept (ties: the earlier start).  With stop_at_converged_seed, the
-  // heuristics are skipped once a seed converged.  CellResult.starts counts
+  // starts after the first converged seed are skipped.  CellResult.starts counts
   // the starts run; iterations / evaluations are summed over them.
   CellResult solve(const std::vector<double>& cell_params, const std::vector<Seed>& seeds);
 
