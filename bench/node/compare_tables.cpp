@@ -19,8 +19,11 @@
 //   other optimum    both converged, outside either tolerance;
 //   same status      both infeasible, or both failed (no optimum to compare);
 //   status differs   one converged and the other not, or infeasible vs failed.
-// Throughput per table: results / (last stored_at - jobs.created_at) x 3600 cells/hour; and
-// the mean per-cell time split (wall, collision, gpu wait, dynamics, solver) over its results.
+// Throughput per table: results / (last stored_at - jobs.created_at) x 3600 cells/hour (start-up
+// and the job's tail included); "steady": the results stored strictly after the 10th and up to
+// the 90th percentile of stored_at, over that span (start-up and tail excluded; needs >= 10
+// results, else reported as 0); and the mean per-cell time split (wall, collision, gpu wait,
+// dynamics, solver) over its results.
 // Exit code: 0 when the comparison ran (whatever it found), 1 on bad input.
 #include <CLI/CLI.hpp>
 #include <sqlite3.h>
@@ -96,7 +99,7 @@ struct Table {
   // Derived.
   std::map<std::string, int> status_counts, backend_counts;
   int n_results = 0, n_seeded = 0, n_workers = 0;
-  double first_stored = 0, last_stored = 0, cells_per_hour = 0;
+  double first_stored = 0, last_stored = 0, cells_per_hour = 0, steady_cells_per_hour = 0;
   double mean_wall = 0, mean_collision = 0, mean_gpu_wait = 0, mean_dynamics = 0, mean_solver = 0;
 };
 
@@ -235,6 +238,16 @@ Table load(const std::string& path, std::int64_t job_id) {
     t.mean_solver /= n;
     const double span = t.last_stored - t.created_at;
     t.cells_per_hour = span > 0 ? 3600.0 * n / span : 0;  // 0: no measurable span (never a division by 0)
+    std::vector<double> stored;
+    for (const Cell& c : t.cells) {
+      if (c.has_result) stored.push_back(c.stored_at);
+    }
+    std::sort(stored.begin(), stored.end());
+    if (stored.size() >= 10) {
+      const std::size_t i10 = stored.size() / 10, i90 = stored.size() - 1 - stored.size() / 10;
+      const double steady_span = stored[i90] - stored[i10];
+      t.steady_cells_per_hour = steady_span > 0 ? 3600.0 * static_cast<double>(i90 - i10) / steady_span : 0;
+    }
   }
   return t;
 }
@@ -368,8 +381,9 @@ void print_table_text(const char* label, const Table& t) {
   std::printf("  backend: %s%s%s; %d worker(s); %d result(s) solved with neighbour seeds\n",
               counts_text(t.backend_counts).c_str(), t.gpu_name.empty() ? "" : "; gpu ", t.gpu_name.c_str(),
               t.n_workers, t.n_seeded);
-  std::printf("  throughput: %d results in %.1f s from job creation to the last result = %.0f cells/hour\n",
-              t.n_results, t.n_results ? t.last_stored - t.created_at : 0.0, t.cells_per_hour);
+  std::printf("  throughput: %d results in %.1f s from job creation to the last result = %.0f cells/hour "
+              "(steady, middle 80%% of results: %.0f cells/hour)\n",
+              t.n_results, t.n_results ? t.last_stored - t.created_at : 0.0, t.cells_per_hour, t.steady_cells_per_hour);
   std::printf("  per cell (mean s): wall %.3f = collision %.3f (of it gpu wait %.3f) + dynamics %.3f + solver %.3f "
               "+ other %.3f\n",
               t.mean_wall, t.mean_collision, t.mean_gpu_wait, t.mean_dynamics, t.mean_solver,
@@ -378,9 +392,10 @@ void print_table_text(const char* label, const Table& t) {
 
 void print_table_json(const Table& t) {
   std::printf("{\"path\":\"%s\",\"job_id\":%lld,\"job_name\":\"%s\",\"scenario\":\"%s\",\"n_cells\":%lld,"
-              "\"results\":%d,\"status\":{",
+              "\"results\":%d,\"steady_cells_per_hour\":%s,\"status\":{",
               json_escape(t.path).c_str(), static_cast<long long>(t.job_id), json_escape(t.job_name).c_str(),
-              json_escape(t.scenario_name).c_str(), static_cast<long long>(t.n_cells), t.n_results);
+              json_escape(t.scenario_name).c_str(), static_cast<long long>(t.n_cells), t.n_results,
+              jnum(t.steady_cells_per_hour).c_str());
   bool first = true;
   for (const auto& [k, v] : t.status_counts) {
     std::printf("%s\"%s\":%d", first ? "" : ",", json_escape(k).c_str(), v);
@@ -403,14 +418,15 @@ void print_table_json(const Table& t) {
 // The few lines of the node benchmark's final table: one row per table, then the ratio and agreement.
 void print_summary(const Table& a, const Table& b, const Summary& s, double ratio, const std::string& label_a,
                    const std::string& label_b) {
-  std::printf("%-40s %7s %10s | %8s %8s %8s %8s %8s | %s\n", "", "results", "cells/h", "wall/c", "coll/c", "gpuw/c",
+  std::printf("%-40s %7s %10s %10s | %8s %8s %8s %8s %8s | %s\n", "", "results", "cells/h", "steady/h", "wall/c", "coll/c", "gpuw/c",
               "dyn/c", "solver/c", "status; collision backend");
   for (const auto& [label, t] : {std::pair<const std::string&, const Table&>{label_a, a}, {label_b, b}}) {
-    std::printf("%-40.40s %7d %10.0f | %8.3f %8.3f %8.3f %8.3f %8.3f | %s; %s\n", label.c_str(), t.n_results,
-                t.cells_per_hour, t.mean_wall, t.mean_collision, t.mean_gpu_wait, t.mean_dynamics, t.mean_solver,
+    std::printf("%-40.40s %7d %10.0f %10.0f | %8.3f %8.3f %8.3f %8.3f %8.3f | %s; %s\n", label.c_str(), t.n_results,
+                t.cells_per_hour, t.steady_cells_per_hour, t.mean_wall, t.mean_collision, t.mean_gpu_wait, t.mean_dynamics, t.mean_solver,
                 counts_text(t.status_counts).c_str(), counts_text(t.backend_counts).c_str());
   }
-  std::printf("throughput ratio B/A: %.2fx\n", ratio);
+  const double steady_ratio = a.steady_cells_per_hour > 0 ? b.steady_cells_per_hour / a.steady_cells_per_hour : 0;
+  std::printf("throughput ratio B/A: %.2fx (steady: %.2fx)\n", ratio, steady_ratio);
   std::printf("agreement on %d common cells: same local optimum %d (%.1f%%), other optimum %d, same non-converged %d, "
               "status differs %d (%.1f%%)  [cost %.0e rel, q_via %.0e rad]\n",
               s.common, s.same, pct(s.same, s.common), s.other, s.same_status, s.status_differs,

@@ -7,27 +7,27 @@
 # .devrun/env when that exists: see /work/shared/GPU.md, `gpu-pack`); results go to --out
 # (default $OUT, else /tmp/node-bench).  What it does, in this order:
 #  (a) machine: nvidia-smi -L, CPU model, core count.
-#  The scenario is a sub-grid of examples/capture.yaml: the last axis (wz) fixed at its middle
-#  grid value (0), i.e. the 3^5 = 243 cells of the full 729-cell table that have wz = 0, written
-#  as a derived YAML under /tmp (its URDF reached through a symlink to examples/robots).
+#  The scenario is examples/capture.yaml as shipped (729 cells; about 0.4-5 s per cell on one
+#  core with the current planner, so the whole table keeps 16 cores busy for about a minute).
 #  Phase 1 (three single-thread processes side by side on separate cores; each measures itself):
 #  (b) serial baseline: trajlut-node-serial, one thread, CPU collision, cold starts, on
-#      $BASE_CELLS cells spread over the sub-grid, no new cell after $BASE_CAP_S s -> base.sqlite;
+#      $BASE_CELLS cells spread over the grid, no new cell after $BASE_CAP_S s -> base.sqlite;
 #  (e) GPU vs CPU agreement on the same cells: trajlut-node-serial --gpu (GPU double, the same
 #      cold starts) -> serial-gpu.sqlite, compared with base.sqlite by trajlut-compare-tables;
 #      and the planner's own check, `trajlut-bench-planner agree` on $AGREE_CELLS of them
-#      (a subset: both tools spread cells with the same formula, 15 is a multiple of 5).
+#      (a subset: both tools spread cells with the same formula, 48 is a multiple of 6).
 #  Phase 2, alone on the machine:
 #  (c) full system: trajlut-coordinator + $WORKERS trajlut-worker processes x $THREADS solver
 #      threads (GPU collision when there is one, sharing it through CUDA MPS unless --no-mps;
-#      neighbour seeds from the coordinator), the whole sub-grid submitted with `trajlut submit`,
+#      neighbour seeds from the coordinator), the whole table submitted with `trajlut submit`,
 #      stopped when the job is done or after $FULL_CAP_S s -> full.sqlite.  cells/hour from the
 #      table's timestamps (results / (last stored_at - job created_at)): worker start-up and the
-#      tail of the job (cores idle while the last cells finish) are inside the figure.
+#      tail of the job (cores idle while the last cells finish) are inside the figure; the
+#      "steady" figure counts only the middle 80 % of the results (see trajlut-compare-tables).
 #  (d) agreement of (b) vs (c) on their common cells: trajlut-compare-tables.
 #  (f) summary.txt: cells/hour of both, ratio, agreement, time split.
-# --smoke: the same on this CPU-only build machine in ~1-2 minutes: examples/catch.yaml's
-#  sub-grid (vz fixed: 9 cells), 5 baseline cells, 2 CPU workers x 1 thread, (e) skipped.
+# --smoke: the same on a CPU-only build machine in well under a minute: examples/catch.yaml
+#  (27 cells), 7 baseline cells, 2 CPU workers x 1 thread, (e) skipped.
 set -euo pipefail
 
 SMOKE=0
@@ -62,11 +62,11 @@ run() { "${RUNENV[@]}" "$@"; }
 NCORES=$(nproc)
 if [[ $SMOKE == 1 ]]; then
   SCENARIO=examples/catch.yaml
-  BASE_CELLS=5; BASE_CAP_S=60; AGREE_CELLS=3
+  BASE_CELLS=7; BASE_CAP_S=60; AGREE_CELLS=3
   WORKERS=2; THREADS=1; FULL_CAP_S=120
 else
   SCENARIO=examples/capture.yaml
-  BASE_CELLS=${BASE_CELLS:-16}; BASE_CAP_S=${BASE_CAP_S:-150}; AGREE_CELLS=${AGREE_CELLS:-6}
+  BASE_CELLS=${BASE_CELLS:-49}; BASE_CAP_S=${BASE_CAP_S:-150}; AGREE_CELLS=${AGREE_CELLS:-7}
   WORKERS=${WORKERS:-4}; THREADS=${THREADS:-$(( NCORES / ${WORKERS:-4} > 0 ? NCORES / ${WORKERS:-4} : 1 ))}
   FULL_CAP_S=${FULL_CAP_S:-210}
 fi
@@ -96,49 +96,22 @@ cat "$OUTDIR/machine.txt" | tee -a "$OUTDIR/run.log"
 HAVE_GPU=0
 if [[ $SMOKE == 0 ]] && nvidia-smi -L >/dev/null 2>&1; then HAVE_GPU=1; fi
 
-# ---- the sub-grid scenario ----------------------------------------------------------------
-# Fix the last task-space axis at its middle grid point (n odd: index (n-1)/2, value lo + (hi-lo)/2)
-# so every sub-grid cell is a cell of the shipped table.
-mkdir -p "$WORK/scenario"
-ln -s "$REPO/examples/robots" "$WORK/scenario/robots"
-DERIVED="$WORK/scenario/$(basename "$SCENARIO" .yaml)-subgrid.yaml"
-awk '
-  /^task_space:/ { in_ts = 1 }
-  in_ts && /^  - \{param:/ { last = NR }
-  { lines[NR] = $0 }
-  END {
-    for (i = 1; i <= NR; ++i) {
-      line = lines[i]
-      if (i == last) {
-        match(line, /lo: *[-+0-9.eE]+/); lo = substr(line, RSTART + 3, RLENGTH - 3) + 0
-        match(line, /hi: *[-+0-9.eE]+/); hi = substr(line, RSTART + 3, RLENGTH - 3) + 0
-        match(line, /n: *[0-9]+/); n = substr(line, RSTART + 2, RLENGTH - 2) + 0
-        if (n % 2 != 1) { print "last axis needs an odd point count" > "/dev/stderr"; exit 1 }
-        mid = lo + (hi - lo) / 2
-        sub(/lo: *[-+0-9.eE]+/, sprintf("lo: %.17g", mid), line)
-        sub(/hi: *[-+0-9.eE]+/, sprintf("hi: %.17g", mid), line)
-        sub(/n: *[0-9]+/, "n: 1", line)
-        line = line "   # node bench: fixed at the middle grid point"
-      }
-      print line
-    }
-  }' "$SCENARIO" > "$DERIVED"
-cp "$DERIVED" "$OUTDIR/scenario-subgrid.yaml"
-log "scenario: $SCENARIO, sub-grid $(grep -c 'node bench: fixed' "$DERIVED") axis fixed -> $DERIVED"
-grep -A8 '^task_space:' "$DERIVED" | grep 'param:' | tee -a "$OUTDIR/run.log"
+# The scenario as shipped, its whole grid: both tools enumerate its cells the same way.
+log "scenario: $SCENARIO"
+grep -A8 '^task_space:' "$SCENARIO" | grep 'param:' | tee -a "$OUTDIR/run.log"
 
 # ---- phase 1: (b) serial baseline, (e) GPU vs CPU --------------------------------------------
 log "phase 1: serial baseline ($BASE_CELLS cells, cap ${BASE_CAP_S}s)$([[ $HAVE_GPU == 1 ]] && echo ", serial GPU (same cells) and planner agree ($AGREE_CELLS cells) beside it")"
-"${RUNENV[@]}" "$BIN/trajlut-node-serial" "$DERIVED" --db "$OUTDIR/base.sqlite" --cells "$BASE_CELLS" --time-cap "$BASE_CAP_S" \
+"${RUNENV[@]}" "$BIN/trajlut-node-serial" "$SCENARIO" --db "$OUTDIR/base.sqlite" --cells "$BASE_CELLS" --time-cap "$BASE_CAP_S" \
   > "$OUTDIR/base.txt" 2> "$OUTDIR/logs/base.err" &
 BASE_PID=$!; PIDS+=("$BASE_PID")
 GPU_SERIAL_PID=""; AGREE_PID=""
 if [[ $HAVE_GPU == 1 ]]; then
-  "${RUNENV[@]}" "$BIN/trajlut-node-serial" "$DERIVED" --db "$OUTDIR/serial-gpu.sqlite" --cells "$BASE_CELLS" --time-cap "$BASE_CAP_S" --gpu \
+  "${RUNENV[@]}" "$BIN/trajlut-node-serial" "$SCENARIO" --db "$OUTDIR/serial-gpu.sqlite" --cells "$BASE_CELLS" --time-cap "$BASE_CAP_S" --gpu \
     > "$OUTDIR/serial-gpu.txt" 2> "$OUTDIR/logs/serial-gpu.err" &
   GPU_SERIAL_PID=$!; PIDS+=("$GPU_SERIAL_PID")
   # The planner's agreement mode has no time cap of its own: bounded here.
-  timeout $(( BASE_CAP_S + 30 )) "${RUNENV[@]}" "$BIN/trajlut-bench-planner" agree "$DERIVED" --cells "$AGREE_CELLS" \
+  timeout $(( BASE_CAP_S + 30 )) "${RUNENV[@]}" "$BIN/trajlut-bench-planner" agree "$SCENARIO" --cells "$AGREE_CELLS" \
     > "$OUTDIR/planner-agree.txt" 2> "$OUTDIR/logs/planner-agree.err" &
   AGREE_PID=$!; PIDS+=("$AGREE_PID")
 fi
@@ -165,7 +138,7 @@ for _ in $(seq 100); do
 done
 [[ -n $EP ]] || { log "coordinator did not start:"; cat "$OUTDIR/logs/coordinator.err"; exit 1; }
 log "coordinator at $EP"
-run "$BIN/trajlut" submit "$DERIVED" --endpoint "$EP" --name node-bench-full | tee -a "$OUTDIR/run.log"
+run "$BIN/trajlut" submit "$SCENARIO" --endpoint "$EP" --name node-bench-full | tee -a "$OUTDIR/run.log"
 WORKER_ENV=()
 if [[ $HAVE_GPU == 1 && $USE_MPS == 1 ]] && command -v nvidia-cuda-mps-control >/dev/null; then
   # One MPS server lets the workers' kernels run concurrently instead of time-sliced contexts.
@@ -225,7 +198,7 @@ fi
 {
   echo "== trajlut node benchmark: table throughput on one node =="
   cat "$OUTDIR/machine.txt"
-  echo "scenario: sub-grid of $SCENARIO ($(grep 'node bench: fixed' "$DERIVED" | sed 's/ *#.*//;s/^ *- //'))"
+  echo "scenario: $SCENARIO"
   echo "full system: $WORKERS trajlut-worker x $THREADS threads, $([[ $HAVE_GPU == 1 ]] && echo "GPU collision$([[ $MPS_STARTED == 1 ]] && echo ' via MPS')" || echo 'CPU collision'), neighbour seeds; ended: $STATE"
   echo
   echo "-- (b) serial baseline (A) vs (c) full system (B)"
@@ -244,4 +217,8 @@ fi
   echo "wall time of this script: $(( $(date +%s) - T_START )) s"
 } > "$OUTDIR/summary.txt"
 cat "$OUTDIR/summary.txt"
+# Read-only readers leave an empty -wal and its -shm beside a WAL table: nothing in them.
+for db in "$OUTDIR"/*.sqlite; do
+  if [[ -e $db-wal && ! -s $db-wal ]]; then rm -f "$db-wal" "$db-shm"; fi
+done
 rm -rf "$WORK"
