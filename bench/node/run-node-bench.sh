@@ -46,7 +46,6 @@ while [[ $# -gt 0 ]]; do
   shift
 done
 
-REPO=$(pwd)
 [[ -f examples/capture.yaml ]] || { echo "run-node-bench.sh: run from the repository root" >&2; exit 2; }
 # The packed programs need their carried libraries first on LD_LIBRARY_PATH (.devrun/env).
 RUNENV=()
