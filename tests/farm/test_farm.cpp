@@ -69,18 +69,38 @@ std::vector<proto::CellRef> in_flight_of(const proto::StatusReply& s, pid_t pid)
   return {};
 }
 
-// Freezes a worker that holds a lease: SIGSTOP, then confirm in the status that
-// it holds cells (a stopped worker cannot report them done any more).  Retries
-// while the worker happens to be between cells.
+// Freezes a worker in the middle of a cell: waits until it has held the same
+// lease for 300 ms (an idle worker reads a CELL within milliseconds, so by
+// then it is solving it rather than having it unread in a socket buffer),
+// SIGSTOPs it, and confirms in the status that it still holds that cell (a
+// stopped worker cannot report it done any more).  Retries when the cell
+// finished just before the stop.
 std::vector<proto::CellRef> freeze_holding_worker(Farm& farm, Process& worker) {
-  for (int tries = 0; tries < 200; ++tries) {
-    worker.signal(SIGSTOP);
-    // Let anything it sent before the stop reach the coordinator.
-    std::this_thread::sleep_for(50ms);
-    const auto cells = in_flight_of(farm.status(), worker.pid());
-    if (!cells.empty()) return cells;
-    worker.signal(SIGCONT);
-    std::this_thread::sleep_for(30ms);
+  constexpr auto kLeaseAge = 300ms;
+  std::string seen;  // "job/cell/attempt" of the lease being timed
+  auto seen_since = std::chrono::steady_clock::now();
+  const auto key = [](const std::vector<proto::CellRef>& cells) {
+    return cells.empty() ? std::string()
+                         : std::to_string(cells[0].job_id()) + "/" +
+                               std::to_string(cells[0].cell_id()) + "/" +
+                               std::to_string(cells[0].attempt());
+  };
+  const auto deadline = std::chrono::steady_clock::now() + kJobTimeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    const std::string now_key = key(in_flight_of(farm.status(), worker.pid()));
+    if (now_key != seen) {
+      seen = now_key;
+      seen_since = std::chrono::steady_clock::now();
+    } else if (!seen.empty() && std::chrono::steady_clock::now() - seen_since >= kLeaseAge) {
+      worker.signal(SIGSTOP);
+      // Let anything it sent before the stop reach the coordinator.
+      std::this_thread::sleep_for(50ms);
+      const auto cells = in_flight_of(farm.status(), worker.pid());
+      if (key(cells) == seen) return cells;
+      worker.signal(SIGCONT);
+      seen.clear();
+    }
+    std::this_thread::sleep_for(20ms);
   }
   return {};
 }

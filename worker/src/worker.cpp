@@ -204,7 +204,6 @@ struct Worker::Impl {
     zmq::socket_t socket;
     Clock::time_point last_received;
     Clock::time_point next_heartbeat;
-    bool heard = false;  // anything received since connecting
   };
 
   // Cells handed to us and not yet reported, keyed by (job, cell).
@@ -222,7 +221,7 @@ struct Worker::Impl {
   }
 
   Session connect() {
-    Session s{zmq::socket_t(ctx, zmq::socket_type::dealer), Clock::now(), Clock::now(), false};
+    Session s{zmq::socket_t(ctx, zmq::socket_type::dealer), Clock::now(), Clock::now()};
     s.socket.set(zmq::sockopt::linger, 1000);  // DISCONNECT gets out on close
     s.socket.set(zmq::sockopt::maxmsgsize,
                  static_cast<std::int64_t>(config.max_message_bytes) * 4);
@@ -280,18 +279,8 @@ struct Worker::Impl {
         hand_back(s);
         return;
       }
-      if (items[0].revents & ZMQ_POLLIN) {
-        zmq::message_t msg;
-        while (s.socket.recv(msg, zmq::recv_flags::dontwait)) {
-          s.last_received = Clock::now();
-          if (!s.heard) {
-            s.heard = true;
-            backoff = config.reconnect_initial;
-          }
-          handle(s, msg);
-          if (fatal.load()) break;
-        }
-      }
+      // The backoff starts afresh once a session hears from the coordinator.
+      if (items[0].revents & ZMQ_POLLIN && receive_all(s)) backoff = config.reconnect_initial;
       send_results(s);
       const Clock::time_point now = Clock::now();
       if (now >= s.next_heartbeat) {
@@ -304,7 +293,9 @@ struct Worker::Impl {
         sd_notify(0, "WATCHDOG=1");
         next_watchdog = now + std::chrono::microseconds(watchdog_usec / 2);
       }
-      if (now - s.last_received > lifetime) {
+      // Messages may be waiting that this pass did not read (e.g. the process
+      // was stopped between the poll and here): silence only if there are none.
+      if (now - s.last_received > lifetime && !receive_all(s)) {
         spdlog::warn("coordinator at {} silent for {} ms: reconnecting in {} ms", config.endpoint,
                      std::chrono::duration_cast<std::chrono::milliseconds>(lifetime).count(),
                      backoff.count());
@@ -320,6 +311,18 @@ struct Worker::Impl {
     }
   }
 
+  // Handles every message waiting on the socket; true if there was any.
+  bool receive_all(Session& s) {
+    bool any = false;
+    zmq::message_t msg;
+    while (!fatal.load() && s.socket.recv(msg, zmq::recv_flags::dontwait)) {
+      any = true;
+      s.last_received = Clock::now();
+      handle(s, msg);
+    }
+    return any;
+  }
+
   // Sleeps, unless request_stop() comes first; returns false then.
   bool sleep_interruptibly(std::chrono::milliseconds d) {
     const Clock::time_point end = Clock::now() + d;
@@ -327,18 +330,9 @@ struct Worker::Impl {
       zmq::pollitem_t item{nullptr, wake_pipe[0], ZMQ_POLLIN, 0};
       proto::poll_eintr_safe(&item, 1, std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now()) +
                               std::chrono::milliseconds(1));
-      drain_pipe();
-      send_results_discard();
+      drain_pipe();  // results finished meanwhile wait in `done` for the next session
     }
     return !stop.load();
-  }
-
-  // While no coordinator is connected, finished cells have nowhere to go; the
-  // coordinator re-issues them after the lease expires.
-  void send_results_discard() {
-    std::lock_guard<std::mutex> lock(mutex);
-    for (const Done& d : done) in_flight.erase({d.job_id, d.cell_id});
-    done.clear();
   }
 
   void hand_back(Session& s) {
@@ -362,7 +356,7 @@ struct Worker::Impl {
   }
 
   Session connect_for_goodbye() {
-    Session s{zmq::socket_t(ctx, zmq::socket_type::dealer), Clock::now(), Clock::now(), false};
+    Session s{zmq::socket_t(ctx, zmq::socket_type::dealer), Clock::now(), Clock::now()};
     s.socket.set(zmq::sockopt::linger, 1000);
     if (!curve_server_key.empty()) {
       s.socket.set(zmq::sockopt::curve_serverkey, curve_server_key);
