@@ -69,7 +69,64 @@ TRAJLUT_HD ClosestPair<S> closest_box_box_local(Vec3<S> hA, Vec3<S> t, const Mat
   return best;
 }
 
+// Certified fast path (both regimes).  Box B placed at x_A = t + R_AB x_B
+// (the caller passes the touching placement when penetrating); n is the SAT
+// axis `id` (0-2: A's faces, 3-5: B's, 6-14: a_i x b_j, i-major), unit,
+// from A towards B.  A candidate pair is built from the support features
+// of the axis (B's support point along -n against A's face, A's along +n
+// against B's face, or the closest points of the two support edges), then
+// improved by one alternating projection (a = closest point of A to b,
+// b = closest point of B to a: never farther, and it settles the choice
+// among tied support points).  Coordinates whose support sign is undecided
+// (|n.b_j| <= eps) take the value nearest the other box's centre line.
+template <class S>
+TRAJLUT_HD ClosestPair<S> box_box_support_pair(int id, Vec3<S> n, Vec3<S> hA, Vec3<S> t, const Mat3<S>& R_AB,
+                                               Vec3<S> hB) {
+  const S eps = ScalarTraits<S>::kEps;
+  const Vec3<S> nB = transpose_mul(R_AB, n);  // n in B's frame
+  const Vec3<S> tB = transpose_mul(R_AB, -t);  // A's centre in B's frame
+  // B's support point along -n, in B's frame.
+  const Vec3<S> cB{abs_s(nB.x) > eps ? -sign_pos(nB.x) * hB.x : clamp_s(tB.x, -hB.x, hB.x),
+                   abs_s(nB.y) > eps ? -sign_pos(nB.y) * hB.y : clamp_s(tB.y, -hB.y, hB.y),
+                   abs_s(nB.z) > eps ? -sign_pos(nB.z) * hB.z : clamp_s(tB.z, -hB.z, hB.z)};
+  Vec3<S> b;
+  if (id < 3) {
+    b = t + R_AB * cB;
+  } else {
+    // A's support point along +n (free coordinates nearest B's centre).
+    const Vec3<S> cA{abs_s(n.x) > eps ? sign_pos(n.x) * hA.x : clamp_s(t.x, -hA.x, hA.x),
+                     abs_s(n.y) > eps ? sign_pos(n.y) * hA.y : clamp_s(t.y, -hA.y, hA.y),
+                     abs_s(n.z) > eps ? sign_pos(n.z) * hA.z : clamp_s(t.z, -hA.z, hA.z)};
+    if (id < 6) {
+      b = t + R_AB * clamp_to_box(transpose_mul(R_AB, cA - t), hB);
+    } else {
+      // Support edges: A's along axis i through cA, B's along axis j through cB.
+      const int i = (id - 6) / 3, j = (id - 6) % 3;
+      Vec3<S> a0 = cA, a1 = cA, b0 = cB, b1 = cB;
+      a0[i] = -hA[i];
+      a1[i] = hA[i];
+      b0[j] = -hB[j];
+      b1[j] = hB[j];
+      b = closest_segment_segment(a0, a1, t + R_AB * b0, t + R_AB * b1).b;
+    }
+  }
+  const Vec3<S> a = clamp_to_box(b, hA);
+  b = t + R_AB * clamp_to_box(transpose_mul(R_AB, a - t), hB);
+  return {a, b, squared_norm(b - a)};
+}
+
 // Core result of box A against box B, in W.
+// Fast path: the candidate pair of box_box_support_pair, accepted when it is
+// certified exact to certificate_tol:
+//  * separated: every unit direction m gives the lower bound
+//    gap(m) = m.t - rA(m) - rB(m) <= distance, and any pair is an upper
+//    bound; the pair is accepted when its length exceeds the larger of the
+//    SAT gap and its own direction's gap by at most the tolerance;
+//  * penetrating: B moved by +depth n touches A; a pair of that placement
+//    at distance <= tolerance is a contact (p_A on A, p_B = p_A - depth n).
+// Otherwise (edge/vertex-edge contacts whose direction is no SAT axis,
+// rounding) the full search closest_box_box_local decides, so the result
+// is the exact one either way.
 // Degenerate cases: at penetration, and when SAT proves separation but the
 // closest pair rounds to distance 0, n is the SAT axis of least overlap
 // (ties: A's axes x, y, z, then B's, then the cross products a_i x b_j in
@@ -83,26 +140,34 @@ TRAJLUT_HD DistanceResult<S> box_box_core(Vec3<S> cA, const Mat3<S>& RA, Vec3<S>
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) R_AB.m[i][j] = dot(RA.col(i), RB.col(j));
   const Vec3<S> t = transpose_mul(RA, cB - cA);
-  const Vec3<S> b[3] = {R_AB.col(0), R_AB.col(1), R_AB.col(2)};
   const auto radius = [&](Vec3<S> u) {
-    return hA.x * abs_s(u.x) + hA.y * abs_s(u.y) + hA.z * abs_s(u.z) + hB.x * abs_s(dot(u, b[0])) +
-           hB.y * abs_s(dot(u, b[1])) + hB.z * abs_s(dot(u, b[2]));
+    const Vec3<S> uB = transpose_mul(R_AB, u);
+    return hA.x * abs_s(u.x) + hA.y * abs_s(u.y) + hA.z * abs_s(u.z) + hB.x * abs_s(uB.x) +
+           hB.y * abs_s(uB.y) + hB.z * abs_s(uB.z);
   };
-  SatBest<S> sat{ScalarTraits<S>::kMax, Vec3<S>{1, 0, 0}};  // replaced by the first axis
-  for (int i = 0; i < 3; ++i) sat_consider(sat, unit_axis<S>(i), t, radius);
-  for (int j = 0; j < 3; ++j) sat_consider(sat, b[j], t, radius);
+  SatBest<S> sat{ScalarTraits<S>::kMax, Vec3<S>{1, 0, 0}, -1};  // replaced by the first axis
+  for (int i = 0; i < 3; ++i) sat_consider(sat, unit_axis<S>(i), i, t, radius);
+  for (int j = 0; j < 3; ++j) sat_consider(sat, R_AB.col(j), 3 + j, t, radius);
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) sat_consider(sat, cross(unit_axis<S>(i), b[j]), t, radius);
+    for (int j = 0; j < 3; ++j) sat_consider(sat, cross(unit_axis<S>(i), R_AB.col(j)), 6 + 3 * i + j, t, radius);
+  const S tol = certificate_tol(max_abs(t) + hA.x + hA.y + hA.z + hB.x + hB.y + hB.z);
 
   if (sat.overlap < S(0)) {
-    const ClosestPair<S> cp = closest_box_box_local(hA, t, R_AB, hB, sat.n);
+    ClosestPair<S> cp = box_box_support_pair(sat.id, sat.n, hA, t, R_AB, hB);
+    S lower = -sat.overlap;
+    if (normalizable(cp.b - cp.a)) {
+      const Vec3<S> m = normalized(cp.b - cp.a);
+      lower = max_s(lower, dot(m, t) - radius(m));
+    }
+    if (!(sqrt_s(cp.dist2) - lower <= tol)) cp = closest_box_box_local(hA, t, R_AB, hB, sat.n);
     const DistanceResult<S> r = point_point(cp.a, cp.b, sat.n);
     return {r.distance, cA + RA * r.p_A_W, cA + RA * r.p_B_W, RA * r.n_AB_W};
   }
   const S depth = sat.overlap;
-  // B moved by +depth n touches A; its closest pair with A gives the contact.
+  // B moved by +depth n touches A; a contact of that placement gives the witnesses.
   const Vec3<S> shift = depth * sat.n;
-  const ClosestPair<S> cp = closest_box_box_local(hA, t + shift, R_AB, hB, sat.n);
+  ClosestPair<S> cp = box_box_support_pair(sat.id, sat.n, hA, t + shift, R_AB, hB);
+  if (!(cp.dist2 <= tol * tol)) cp = closest_box_box_local(hA, t + shift, R_AB, hB, sat.n);
   const Vec3<S> p_A = cp.a;          // on A
   const Vec3<S> p_B = p_A - shift;   // on B, up to rounding
   return {-depth, cA + RA * p_A, cA + RA * p_B, RA * sat.n};

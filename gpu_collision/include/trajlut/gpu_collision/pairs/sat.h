@@ -8,11 +8,13 @@ namespace trajlut::collision::pairs {
 // unit axis u, where s is the projection of (centre of B - centre of A) and
 // rA, rB the projection radii: positive = how far B must move along n to
 // separate, negative = a proven separation of that size.  n = sign(s) u
-// (sign(0) = +1) points from A to B.
+// (sign(0) = +1) points from A to B.  id: the caller's index of that axis
+// (which features it belongs to), -1 before the first axis.
 template <class S>
 struct SatBest {
   S overlap;
   Vec3<S> n;
+  int id;
 };
 
 // Considers axis `axis` (any length).  Axes whose |axis|^2 is not a normal
@@ -35,12 +37,23 @@ struct SatBest {
 // tests/gpu_collision NearlyParallelEdges checks angles down to 1e-7 and 0.
 // proj_radius(u) must return rA(u) + rB(u).
 template <class S, class ProjRadius>
-TRAJLUT_HD void sat_consider(SatBest<S>& best, Vec3<S> axis, Vec3<S> t_AB, const ProjRadius& proj_radius) {
+TRAJLUT_HD void sat_consider(SatBest<S>& best, Vec3<S> axis, int id, Vec3<S> t_AB, const ProjRadius& proj_radius) {
   if (!normalizable(axis)) return;
   const Vec3<S> u = normalized(axis);
   const S s = dot(u, t_AB);
   const S overlap = proj_radius(u) - abs_s(s);
-  if (overlap < best.overlap) best = {overlap, sign_pos(s) * u};
+  if (overlap < best.overlap) best = {overlap, sign_pos(s) * u, id};
+}
+
+// Tolerance of the certified fast paths (box_box.h, segment_box.h): a
+// candidate pair is accepted as the closest pair when its distance exceeds a
+// proven lower bound by at most this.  Both numbers carry a few eps * scale
+// of rounding (scale = size of the coordinates involved), so 16 eps * scale
+// keeps rounding from rejecting exact pairs while the accepted error stays
+// at rounding level (double, scale ~4: 1.4e-14).
+template <class S>
+TRAJLUT_HD S certificate_tol(S scale) {
+  return S(16) * ScalarTraits<S>::kEps * scale;
 }
 
 }  // namespace trajlut::collision::pairs

@@ -46,7 +46,43 @@ TRAJLUT_HD ClosestPair<S> closest_segment_box_local(Vec3<S> q0, Vec3<S> q1, Vec3
   return best;
 }
 
+// Certified fast path, see box_box_support_pair: candidate pair (a on the
+// segment [q0, q1], b on the box centred at 0 with half extents h) for SAT
+// axis `id` (0-2: box faces, 3-5: d x e_k) with unit n from the segment
+// towards the box: the segment's support point along +n against the box
+// (the endpoint, or for |n.d| <= eps * |d| the point nearest the box
+// centre), or the closest points of the segment and the box's support edge
+// along -n; then one alternating projection.
+template <class S>
+TRAJLUT_HD ClosestPair<S> segment_box_support_pair(int id, Vec3<S> n, Vec3<S> q0, Vec3<S> q1, Vec3<S> h) {
+  const S eps = ScalarTraits<S>::kEps;
+  const Vec3<S> d = q1 - q0;
+  Vec3<S> b;
+  if (id < 3) {
+    const S nd = dot(n, d);
+    const Vec3<S> a0 = abs_s(nd) > eps * max_abs(d)
+                           ? (nd > S(0) ? q1 : q0)
+                           : q0 + closest_param_on_segment(Vec3<S>{0, 0, 0}, q0, q1) * d;
+    b = clamp_to_box(a0, h);
+  } else {
+    const int k = id - 3;
+    Vec3<S> e0{n.x > S(0) ? -h.x : h.x, n.y > S(0) ? -h.y : h.y, n.z > S(0) ? -h.z : h.z};
+    Vec3<S> e1 = e0;
+    e0[k] = -h[k];
+    e1[k] = h[k];
+    b = closest_segment_segment(q0, q1, e0, e1).b;
+  }
+  const Vec3<S> a = q0 + closest_param_on_segment(b, q0, q1) * d;
+  b = clamp_to_box(a, h);
+  return {a, b, squared_norm(b - a)};
+}
+
 // Core result of segment [p0, p1] (A) against box (center, R, half) (B).
+// Fast path as in box_box_core: the candidate of segment_box_support_pair
+// is accepted when certified (separated: its length exceeds the larger of
+// the SAT gap and its own direction's gap by at most certificate_tol;
+// penetrating: it touches within certificate_tol after the shift), else the
+// full search closest_segment_box_local decides.
 // Degenerate cases: a zero-length segment is the point p0 (point_box_core,
 // whose tie-breaks apply); when SAT proves separation but the closest pair
 // rounds to distance 0, or at penetration, n is the SAT axis (ties between
@@ -63,20 +99,28 @@ TRAJLUT_HD DistanceResult<S> segment_box_core(Vec3<S> p0, Vec3<S> p1, Vec3<S> ce
   const auto radius = [&](Vec3<S> u) {
     return S(0.5) * abs_s(dot(u, d)) + half.x * abs_s(u.x) + half.y * abs_s(u.y) + half.z * abs_s(u.z);
   };
-  SatBest<S> sat{ScalarTraits<S>::kMax, Vec3<S>{0, 0, 1}};  // replaced by the first axis
+  SatBest<S> sat{ScalarTraits<S>::kMax, Vec3<S>{0, 0, 1}, -1};  // replaced by the first axis
   const Vec3<S> t_AB = -mid;
-  for (int k = 0; k < 3; ++k) sat_consider(sat, unit_axis<S>(k), t_AB, radius);
-  for (int k = 0; k < 3; ++k) sat_consider(sat, cross(d, unit_axis<S>(k)), t_AB, radius);
+  for (int k = 0; k < 3; ++k) sat_consider(sat, unit_axis<S>(k), k, t_AB, radius);
+  for (int k = 0; k < 3; ++k) sat_consider(sat, cross(d, unit_axis<S>(k)), 3 + k, t_AB, radius);
+  const S tol = certificate_tol(max_abs(q0) + max_abs(q1) + half.x + half.y + half.z);
 
   if (sat.overlap < S(0)) {
-    const ClosestPair<S> cp = closest_segment_box_local(q0, q1, half);
+    ClosestPair<S> cp = segment_box_support_pair(sat.id, sat.n, q0, q1, half);
+    S lower = -sat.overlap;
+    if (normalizable(cp.b - cp.a)) {
+      const Vec3<S> m = normalized(cp.b - cp.a);
+      lower = max_s(lower, dot(m, t_AB) - radius(m));
+    }
+    if (!(sqrt_s(cp.dist2) - lower <= tol)) cp = closest_segment_box_local(q0, q1, half);
     const DistanceResult<S> r = point_point(cp.a, cp.b, sat.n);
     return {r.distance, center + R * r.p_A_W, center + R * r.p_B_W, R * r.n_AB_W};
   }
   const S depth = sat.overlap;
   // Moving the box by +depth n touches: in the box frame the segment moves by -depth n.
   const Vec3<S> shift = depth * sat.n;
-  const ClosestPair<S> cp = closest_segment_box_local(q0 - shift, q1 - shift, half);
+  ClosestPair<S> cp = segment_box_support_pair(sat.id, sat.n, q0 - shift, q1 - shift, half);
+  if (!(cp.dist2 <= tol * tol)) cp = closest_segment_box_local(q0 - shift, q1 - shift, half);
   const Vec3<S> p_B = cp.b;           // on the box
   const Vec3<S> p_A = p_B + shift;    // on the segment, up to rounding
   return {-depth, center + R * p_A, center + R * p_B, R * sat.n};
