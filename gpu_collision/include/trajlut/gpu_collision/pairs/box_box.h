@@ -145,11 +145,44 @@ TRAJLUT_HD DistanceResult<S> box_box_core(Vec3<S> cA, const Mat3<S>& RA, Vec3<S>
     return hA.x * abs_s(u.x) + hA.y * abs_s(u.y) + hA.z * abs_s(u.z) + hB.x * abs_s(uB.x) +
            hB.y * abs_s(uB.y) + hB.z * abs_s(uB.z);
   };
-  SatBest<S> sat{ScalarTraits<S>::kMax, Vec3<S>{1, 0, 0}, -1};  // replaced by the first axis
-  for (int i = 0; i < 3; ++i) sat_consider(sat, unit_axis<S>(i), i, t, radius);
-  for (int j = 0; j < 3; ++j) sat_consider(sat, R_AB.col(j), 3 + j, t, radius);
+  // SAT, unrolled with constant indices (no run-time indexed arrays), the
+  // axis kept as an id and rebuilt once after the search.  Face axes are
+  // unit (B's to rounding), so their projections need no normalisation;
+  // a cross axis c = a_i x b_j is projected unnormalised and compared as
+  // (r - |s|) < best * |c|, dividing by |c| only when it is kept.  Skipping
+  // and projections as in sat_consider (sat.h): cross axes with |c|^2 not a
+  // normal number are skipped, B's box is projected explicitly (no
+  // orthonormality shortcut for cross axes).
+  Mat3<S> absR;
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) sat_consider(sat, cross(unit_axis<S>(i), R_AB.col(j)), 6 + 3 * i + j, t, radius);
+    for (int j = 0; j < 3; ++j) absR.m[i][j] = abs_s(R_AB.m[i][j]);
+  S best = ScalarTraits<S>::kMax, best_s = S(1), best_len = S(1);
+  int best_id = -1;
+  for (int i = 0; i < 3; ++i) {
+    const S s = t[i];
+    const S overlap = hA[i] + (hB.x * absR.m[i][0] + hB.y * absR.m[i][1] + hB.z * absR.m[i][2]) - abs_s(s);
+    if (overlap < best) best = overlap, best_s = s, best_id = i;
+  }
+  for (int j = 0; j < 3; ++j) {
+    const S s = dot(R_AB.col(j), t);
+    const S overlap = (hA.x * absR.m[0][j] + hA.y * absR.m[1][j] + hA.z * absR.m[2][j]) + hB[j] - abs_s(s);
+    if (overlap < best) best = overlap, best_s = s, best_id = 3 + j;
+  }
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const Vec3<S> c = cross_unit_axis(i, R_AB.col(j));
+      const S len2 = squared_norm(c);
+      if (!(len2 > ScalarTraits<S>::kMinNormal)) continue;
+      const S len = sqrt_s(len2);
+      const S s = dot(c, t);
+      const S r = radius(c) - abs_s(s);  // = overlap * |c|
+      if (r < best * len) best = r / len, best_s = s, best_len = len, best_id = 6 + 3 * i + j;
+    }
+  Vec3<S> n_axis;
+  if (best_id < 3) n_axis = unit_axis<S>(best_id);
+  else if (best_id < 6) n_axis = R_AB.col(best_id - 3);
+  else n_axis = (S(1) / best_len) * cross_unit_axis((best_id - 6) / 3, R_AB.col((best_id - 6) % 3));
+  const SatBest<S> sat{best, sign_pos(best_s) * n_axis, best_id};
   const S tol = certificate_tol(max_abs(t) + hA.x + hA.y + hA.z + hB.x + hB.y + hB.z);
 
   if (sat.overlap < S(0)) {

@@ -45,6 +45,15 @@ TRAJLUT_HD void sat_consider(SatBest<S>& best, Vec3<S> axis, int id, Vec3<S> t_A
   if (overlap < best.overlap) best = {overlap, sign_pos(s) * u, id};
 }
 
+// e_i x v for a constant i, written out so that no product with a zero
+// component is evaluated.
+template <class S>
+TRAJLUT_HD Vec3<S> cross_unit_axis(int i, Vec3<S> v) {
+  if (i == 0) return {S(0), -v.z, v.y};
+  if (i == 1) return {v.z, S(0), -v.x};
+  return {-v.y, v.x, S(0)};
+}
+
 // Tolerance of the certified fast paths (box_box.h, segment_box.h): a
 // candidate pair is accepted as the closest pair when its distance exceeds a
 // proven lower bound by at most this.  Both numbers carry a few eps * scale

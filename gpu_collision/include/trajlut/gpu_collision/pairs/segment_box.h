@@ -99,10 +99,30 @@ TRAJLUT_HD DistanceResult<S> segment_box_core(Vec3<S> p0, Vec3<S> p1, Vec3<S> ce
   const auto radius = [&](Vec3<S> u) {
     return S(0.5) * abs_s(dot(u, d)) + half.x * abs_s(u.x) + half.y * abs_s(u.y) + half.z * abs_s(u.z);
   };
-  SatBest<S> sat{ScalarTraits<S>::kMax, Vec3<S>{0, 0, 1}, -1};  // replaced by the first axis
+  // SAT as sat_consider (sat.h) with constant indices: the box axes are
+  // unit, so no normalisation; a cross axis c = d x e_k is projected
+  // unnormalised and compared as (r - |s|) < best * |c|, dividing by |c|
+  // only when it is kept.
   const Vec3<S> t_AB = -mid;
-  for (int k = 0; k < 3; ++k) sat_consider(sat, unit_axis<S>(k), k, t_AB, radius);
-  for (int k = 0; k < 3; ++k) sat_consider(sat, cross(d, unit_axis<S>(k)), 3 + k, t_AB, radius);
+  S best = ScalarTraits<S>::kMax, best_s = S(1), best_len = S(1);
+  int best_id = -1;
+  for (int k = 0; k < 3; ++k) {
+    const S s = t_AB[k];
+    const S overlap = S(0.5) * abs_s(d[k]) + half[k] - abs_s(s);
+    if (overlap < best) best = overlap, best_s = s, best_id = k;
+  }
+  for (int k = 0; k < 3; ++k) {
+    const Vec3<S> c = -cross_unit_axis(k, d);  // = d x e_k
+    const S len2 = squared_norm(c);
+    if (!(len2 > ScalarTraits<S>::kMinNormal)) continue;
+    const S len = sqrt_s(len2);
+    const S s = dot(c, t_AB);
+    const S r = radius(c) - abs_s(s);  // = overlap * |c|
+    if (r < best * len) best = r / len, best_s = s, best_len = len, best_id = 3 + k;
+  }
+  const Vec3<S> n_axis =
+      best_id < 3 ? unit_axis<S>(best_id) : (S(1) / best_len) * -cross_unit_axis(best_id - 3, d);
+  const SatBest<S> sat{best, sign_pos(best_s) * n_axis, best_id};
   const S tol = certificate_tol(max_abs(q0) + max_abs(q1) + half.x + half.y + half.z);
 
   if (sat.overlap < S(0)) {
