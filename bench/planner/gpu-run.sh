@@ -7,6 +7,10 @@
 #   cmake -S . -B build-gpu -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CUDA_ARCHITECTURES=90
 #   cmake --build build-gpu --target trajlut-bench-planner -j2
 #   /work/shared/tools/gpu-pack .devrun-planner build-gpu/bin/trajlut-bench-planner
+#   strip .devrun-planner/bin/trajlut-bench-planner   # 78 MB with debug info -> 11 MB (15 MB packed; limit 64 MiB)
+#   echo /.devrun-planner/ >> .git/info/exclude
+# (checked 2026-12-14 18:18 UTC: builds with CUDA for sm_90, packs to 15 MB; without a GPU `agree` says
+#  "no usable CUDA device" and exits 1.)
 # On the GPU machine, from the repo root (examples/ are tracked files; .devrun-planner carried):
 #   bash bench/planner/gpu-run.sh .devrun-planner "$OUT"
 # Writes OUT/planner-gpu-agree.txt and OUT/planner-gpu.txt (copy them to bench/results/).
