@@ -42,10 +42,8 @@ struct TrajectoryProblem::Scratch {
   std::vector<double> Ns, dNs, ddNs;     // basis at an arbitrary s (integration callback)
   std::vector<Eigen::Matrix3Xd> dp_base, dth_base;  // per via: 3 x nz base sensitivities
   Matrix6Xd J, d_dq, d_dqdot;
-  std::vector<double> row;               // one gradient row (n_x)
   double e[9];                           // terminal errors e_p, e_R, e_v
   std::vector<double> e_jac;             // 9 x n_x
-  std::vector<double> pair_dmin, pair_wsum;  // soft-min per pair
   JointTrajectorySensitivityFn trajectory;
   std::vector<std::vector<char>> supports;  // supports[i][j]: joint i moves joint j's body
   Eigen::VectorXd qd, vmax;
@@ -170,14 +168,11 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
   S.J.resize(6, nj_);
   S.d_dq.resize(6, nj_);
   S.d_dqdot.resize(6, nj_);
-  S.row.assign(n_x_, 0.0);
   S.e_jac.assign(9 * static_cast<size_t>(n_x_), 0.0);
   S.qd.resize(nj_);
   S.vmax = scenario.robot.velocity_limits();
   S.Dq.resize(3, nj_);
   S.Dqd.resize(3, nj_);
-  S.pair_dmin.assign(n_pairs, 0.0);
-  S.pair_wsum.assign(n_pairs, 0.0);
   q_.assign(nv_, Eigen::VectorXd::Zero(nj_));
   qs_.assign(nv_, Eigen::VectorXd::Zero(nj_));
   base_.assign(nv_, scenario.base_pose);
