@@ -67,7 +67,8 @@ enum class TerminalForm {
   // tol -> sin(tol), velocity): exactly the scenario's "within tolerance".
   // Measured on the same 6 spread capture cells (2026-12-14): 0 converged
   // (13.6 s/cell) against the equality form's 4 (3.9 s/cell): SLSQP ends on
-  // the tolerance boundary, ~1e-5 outside.  Not the default; kept for
+  // the tolerance boundary, ~1e-5 outside (that run predates the 1e-6 s
+  // velocity-row tolerance; its misses were terminal rows).  Not the default; kept for
   // scenarios whose exact match is unreachable but |e| <= tol is not.
   kNormInequality,
 };
