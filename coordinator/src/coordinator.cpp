@@ -11,6 +11,7 @@
 #include <cstring>
 #include <exception>
 #include <map>
+#include <optional>
 #include <set>
 #include <thread>
 #include <zmq.hpp>
@@ -47,7 +48,9 @@ std::string hex(const std::string& bytes) {
 
 // The ZAP handler's inproc endpoint is fixed by RFC 27.
 constexpr const char* kZapEndpoint = "inproc://zeromq.zap.01";
-// Most messages handled per poll wake-up before housekeeping (expiry, heartbeats).
+// Most messages handled per poll wake-up before housekeeping (expiry,
+// heartbeats) and the group commit: bounds one transaction and the delay of
+// the acknowledgements waiting for it.
 constexpr int kMaxMessagesPerWake = 1000;
 // Hard cap handed to libzmq: payloads up to 4x max_message_bytes still reach
 // us and are counted as oversized; beyond that libzmq drops the connection.
@@ -129,6 +132,7 @@ struct Coordinator::Impl {
 
   std::map<std::int64_t, JobState> jobs;
   std::map<std::string, WorkerState> workers;
+  std::set<std::string> hungry;  // registered workers with credits > 0 (dispatch order)
   std::set<std::pair<Clock::time_point, std::string>> by_expiry;
   std::map<CellKey, Lease> leases;
   proto::Counters counters;
@@ -136,6 +140,14 @@ struct Coordinator::Impl {
   Clock::time_point next_heartbeat;
   Clock::time_point next_watchdog;
   std::chrono::microseconds watchdog_period{0};
+  // Group commit.  Every write of one poll iteration (results, leases, losses,
+  // job states) goes into one BEGIN IMMEDIATE transaction, and every outgoing
+  // message of the iteration waits in `outbox` until that transaction has
+  // committed: a RESULT_ACK is never sent before its result is durable, nor a
+  // CELL before its lease (and attempt number) is.  One fsync per iteration
+  // instead of one per result and one per dispatch.
+  std::optional<Store::Transaction> batch;
+  std::vector<std::pair<std::string, std::string>> outbox;  // (identity, encoded envelope)
 
   explicit Impl(const CoordinatorConfig& c) : config(c) {}
 
@@ -286,12 +298,32 @@ struct Coordinator::Impl {
 
   // ---- sending --------------------------------------------------------------
 
+  // Queues; flush() sends after the iteration's commit.  All replies wait,
+  // not only acknowledgements, so each peer sees its replies in order.
   void send_to(const std::string& identity, proto::Envelope& env) {
-    const std::string bytes = proto::encode(env);
-    std::array<zmq::const_buffer, 2> parts{zmq::buffer(identity), zmq::buffer(bytes)};
-    // ROUTER without ROUTER_MANDATORY drops messages to vanished peers: fine,
-    // a vanished worker is found by its expiry.
-    zmq::send_multipart(router, parts, zmq::send_flags::dontwait);
+    outbox.emplace_back(identity, proto::encode(env));
+  }
+
+  // The iteration's transaction, opened on its first write.
+  void write_batch() {
+    if (!batch) batch.emplace(*store);
+  }
+
+  void commit_batch() {
+    if (!batch) return;
+    batch->commit();
+    batch.reset();
+  }
+
+  void flush() {
+    commit_batch();  // durable first, then acknowledged
+    for (const auto& [identity, bytes] : outbox) {
+      std::array<zmq::const_buffer, 2> parts{zmq::buffer(identity), zmq::buffer(bytes)};
+      // ROUTER without ROUTER_MANDATORY drops messages to vanished peers: fine,
+      // a vanished worker is found by its expiry.
+      zmq::send_multipart(router, parts, zmq::send_flags::dontwait);
+    }
+    outbox.clear();
   }
 
   void send_error(const std::string& identity, proto::ErrorCode code, const std::string& reason) {
@@ -339,6 +371,7 @@ struct Coordinator::Impl {
           next_watchdog = now + watchdog_period;
         }
         dispatch();
+        flush();
       }
       if (config.systemd_notify) sd_notify(0, "STOPPING=1");
       spdlog::info("coordinator stopped");
@@ -453,6 +486,7 @@ struct Coordinator::Impl {
     // A READY resets the credit count (the worker follows with a REQUEST for its
     // free slots); leases it still holds stay, it is still solving them.
     w.credits = 0;
+    hungry.erase(identity);
     refresh(w);
     spdlog::info("worker {} {} ({}, backend {}{}{}, {} slots)", w.ready.worker_name(),
                  fresh ? "ready" : "ready again", hex(identity), ready.backend(),
@@ -470,6 +504,7 @@ struct Coordinator::Impl {
       return;
     }
     w->credits += request.credits();
+    hungry.insert(identity);
   }
 
   void on_result(const std::string& identity, const proto::Result& msg) {
@@ -509,9 +544,8 @@ struct Coordinator::Impl {
       counters.set_invalid_results(counters.invalid_results() + 1);
       spdlog::warn("invalid result job {} cell {} from {}: {}", key.first, key.second,
                    w->ready.worker_name(), invalid);
-      Store::Transaction tx(*store);
+      write_batch();
       store->return_to_pending(key.first, key.second);
-      tx.commit();
       release(*w, job, key, CellState::kPending);
       counters.set_cells_reissued(counters.cells_reissued() + 1);
       send_error(identity, proto::ERROR_INVALID_RESULT, "result." + invalid);
@@ -519,13 +553,10 @@ struct Coordinator::Impl {
     }
     ResultMeta meta{w->ready.worker_name(), w->ready.backend(), w->ready.gpu_name(),
                     lease->second.n_seeds};
-    bool stored = false;
-    {
-      Store::Transaction tx(*store);
-      stored = store->store_result(key.first, key.second, static_cast<int>(msg.attempt()),
-                                   msg.result(), meta, unix_now());
-      tx.commit();  // committed before the acknowledgement below
-    }
+    write_batch();
+    // Committed before the acknowledgement below is sent (flush()).
+    const bool stored = store->store_result(key.first, key.second, static_cast<int>(msg.attempt()),
+                                            msg.result(), meta, unix_now());
     if (!stored) {
       throw std::runtime_error("store: cell " + std::to_string(key.second) + " of job " +
                                std::to_string(key.first) + " is leased in memory but not on disk");
@@ -557,9 +588,8 @@ struct Coordinator::Impl {
     if (job.state != "running" || !job.pending.empty() || job.n_leased != 0) return;
     job.state = "done";
     job.finished_at = unix_now();
-    Store::Transaction tx(*store);
+    write_batch();
     store->set_job_state(job.id, job.state, job.finished_at);
-    tx.commit();
     spdlog::info("job {} '{}' done: {} results ({} converged, {} infeasible, {} solver failed), "
                  "{} cells failed",
                  job.id, job.name, job.n_done, job.n_converged, job.n_infeasible,
@@ -580,7 +610,7 @@ struct Coordinator::Impl {
     WorkerState& w = it->second;
     const std::vector<CellKey> cells(w.in_flight.begin(), w.in_flight.end());
     if (!cells.empty()) {
-      Store::Transaction tx(*store);
+      write_batch();
       std::vector<std::pair<CellKey, CellState>> outcome;
       for (const CellKey& key : cells) {
         if (!lost) {
@@ -595,7 +625,6 @@ struct Coordinator::Impl {
                                                reason, unix_now());
         outcome.emplace_back(key, failed ? CellState::kFailed : CellState::kPending);
       }
-      tx.commit();
       for (const auto& [key, to] : outcome) {
         JobState& job = jobs.at(key.first);
         if (lost) ++job.cells[key.second].losses;
@@ -611,6 +640,7 @@ struct Coordinator::Impl {
       }
     }
     by_expiry.erase({w.expiry, w.identity});
+    hungry.erase(w.identity);
     workers.erase(it);
   }
 
@@ -667,21 +697,19 @@ struct Coordinator::Impl {
       proto::Envelope env;
     };
     std::vector<Issue> issues;
-    bool any = true;
-    // Round-robin, one cell per worker per pass, so credits are spread evenly.
-    while (any) {
-      any = false;
-      for (auto& [identity, w] : workers) {
-        if (w.credits <= 0) continue;
-        JobState* job = next_job();
-        if (!job) break;
+    // Round-robin over the workers with credits, one cell per worker per pass,
+    // so credits are spread evenly; a worker leaves `hungry` at zero credits.
+    JobState* job = next_job();
+    while (job && !hungry.empty()) {
+      for (auto it = hungry.begin(); it != hungry.end() && job;) {
+        const std::string& identity = *it;
+        WorkerState& w = workers.at(identity);
         const std::int64_t cell_id = job->pending.begin()->second;
         job->pending.erase(job->pending.begin());
         CellRow& cell = job->cells[cell_id];
         cell.state = CellState::kLeased;
         cell.attempts += 1;
         ++job->n_leased;
-        --w.credits;
         const CellKey key{job->id, cell_id};
         w.in_flight.insert(key);
         Issue issue{identity, {}};
@@ -694,18 +722,24 @@ struct Coordinator::Impl {
         if (w.jobs_sent.insert(job->id).second) *msg->mutable_scenario() = job->scenario;
         leases[key] = Lease{identity, cell.attempts, n_seeds};
         issues.push_back(std::move(issue));
-        any = true;
+        if (job->pending.empty()) job = next_job();
+        if (--w.credits == 0) {
+          it = hungry.erase(it);
+        } else {
+          ++it;
+        }
       }
     }
     if (issues.empty()) return;
-    {
-      Store::Transaction tx(*store);
-      for (const Issue& i : issues) {
-        store->mark_leased(static_cast<std::int64_t>(i.env.cell().job_id()),
-                           static_cast<std::int64_t>(i.env.cell().cell_id()),
-                           static_cast<int>(i.env.cell().attempt()));
-      }
-      tx.commit();
+    // Leases are written, not only kept in memory: the attempt number must
+    // survive a restart so that an attempt issued before a crash can never be
+    // issued again (its late result would then match a new lease).  Inside the
+    // group transaction this is one UPDATE, no fsync of its own.
+    write_batch();
+    for (const Issue& i : issues) {
+      store->mark_leased(static_cast<std::int64_t>(i.env.cell().job_id()),
+                         static_cast<std::int64_t>(i.env.cell().cell_id()),
+                         static_cast<int>(i.env.cell().attempt()));
     }
     for (Issue& i : issues) send_to(i.identity, i.env);
   }
@@ -753,6 +787,9 @@ struct Coordinator::Impl {
       }
     }
     const double now = unix_now();
+    // create_job is its own transaction: end the iteration's first (its
+    // messages still wait for flush(), after a commit either way).
+    commit_batch();
     const std::int64_t id = store->create_job(job, now);
     JobState state;
     state.id = id;
@@ -853,9 +890,8 @@ struct Coordinator::Impl {
       // cells already in flight are still stored when they arrive.
       job.state = "cancelled";
       job.finished_at = unix_now();
-      Store::Transaction tx(*store);
+      write_batch();
       store->set_job_state(job.id, job.state, job.finished_at);
-      tx.commit();
       spdlog::info("job {} '{}' cancelled ({} cells pending)", job.id, job.name, job.pending.size());
     }
     proto::Envelope env;

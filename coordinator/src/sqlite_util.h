@@ -12,7 +12,9 @@ namespace trajlut::coordinator {
 
 class Statement {
  public:
-  Statement(sqlite3* db, const char* sql);
+  // persistent: the statement is kept for the connection's lifetime (a
+  // cached hot-path statement), so SQLite allocates it outside its lookaside.
+  Statement(sqlite3* db, const char* sql, bool persistent = false);
   ~Statement();
   Statement(const Statement&) = delete;
   Statement& operator=(const Statement&) = delete;
@@ -42,7 +44,8 @@ class Statement {
 
 void exec(sqlite3* db, const char* sql);
 
-// JSON number arrays as stored in the schema: "[1.5,2,...]" with %.17g.
+// JSON number arrays as stored in the schema: "[1.5,2,...]", each number the
+// shortest decimal that parses back to the same double (std::to_chars).
 std::string to_json_array(const double* values, std::size_t n);
 // Throws std::runtime_error for anything but a flat array of numbers.
 std::vector<double> parse_json_array(const std::string& json);

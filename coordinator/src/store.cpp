@@ -40,6 +40,50 @@ int pragma_int(sqlite3* db, const char* sql) {
 
 }  // namespace
 
+struct Store::Cached {
+  explicit Cached(sqlite3* db)
+      : begin(db, "BEGIN IMMEDIATE", true),
+        commit(db, "COMMIT", true),
+        rollback(db, "ROLLBACK", true),
+        mark_leased(db, "UPDATE cells SET state='leased', attempts=?3 WHERE job_id=?1 AND cell_id=?2",
+                    true),
+        return_to_pending(
+            db, "UPDATE cells SET state='pending' WHERE job_id=?1 AND cell_id=?2 AND state='leased'",
+            true),
+        record_loss(db,
+                    "UPDATE cells SET losses=losses+1, "
+                    "state=CASE WHEN losses+1>=?3 THEN 'failed' ELSE 'pending' END, "
+                    "status=CASE WHEN losses+1>=?3 THEN 'failed' ELSE status END, "
+                    "reason=CASE WHEN losses+1>=?3 THEN ?4 ELSE reason END, "
+                    "stored_at=CASE WHEN losses+1>=?3 THEN ?5 ELSE stored_at END "
+                    "WHERE job_id=?1 AND cell_id=?2 AND state='leased' RETURNING state",
+                    true),
+        store_result(
+            db,
+            "UPDATE cells SET state='done', status=?4, reason=?5, cost=?6, max_violation=?7, "
+            "T=?8, n_joints=?9, n_ctrl=?10, coefficients=?11, n_via=?12, t_via=?13, q_via=?14, "
+            "base_pose_via=?15, min_signed_distance=?16, iterations=?17, evaluations=?18, "
+            "starts=?19, best_start=?20, wall_s=?21, collision_s=?22, gpu_wait_s=?23, "
+            "dynamics_s=?24, solver_s=?25, worker=?26, backend=?27, gpu_name=?28, attempt=?3, "
+            "n_seeds=?29, stored_at=?30 "
+            "WHERE job_id=?1 AND cell_id=?2 AND state='leased' AND attempts=?3",
+            true),
+        set_job_state(db, "UPDATE jobs SET state=?2, finished_at=?3 WHERE job_id=?1", true),
+        converged_spline(db,
+                         "SELECT T, coefficients FROM cells WHERE job_id=?1 AND cell_id=?2 "
+                         "AND state='done' AND status='converged'",
+                         true) {}
+  Statement begin, commit, rollback;
+  Statement mark_leased, return_to_pending, record_loss, store_result, set_job_state;
+  Statement converged_spline;
+};
+
+Store::Cached& Store::hot() {
+  // Prepared after the schema exists (the constructor creates it first).
+  if (!hot_) hot_ = std::make_unique<Cached>(db_);
+  return *hot_;
+}
+
 const char* to_string(CellState s) {
   switch (s) {
     case CellState::kPending: return "pending";
@@ -84,11 +128,13 @@ Store::Store(const std::string& path) : path_(path) {
     }
     exec(db_, "PRAGMA synchronous=FULL; PRAGMA foreign_keys=ON;");
     if (version == 0) {
-      Transaction tx(*this);
+      // Not a Transaction: its cached statements need the schema.  On a throw
+      // the catch below closes the connection, which rolls this back.
+      exec(db_, "BEGIN IMMEDIATE");
       exec(db_, kSchemaSql);
       exec(db_, ("PRAGMA user_version=" + std::to_string(kSchemaVersion)).c_str());
       exec(db_, ("PRAGMA application_id=" + std::to_string(kApplicationId)).c_str());
-      tx.commit();
+      exec(db_, "COMMIT");
     }
     // 0 < version < kSchemaVersion cannot occur yet: 1 is the first schema.
   } catch (const std::exception& e) {
@@ -98,16 +144,23 @@ Store::Store(const std::string& path) : path_(path) {
   }
 }
 
-Store::~Store() { sqlite3_close(db_); }
-
-Store::Transaction::Transaction(Store& store) : store_(store) {
-  exec(store_.db_, "BEGIN IMMEDIATE");
+Store::~Store() {
+  hot_.reset();  // sqlite3_close refuses while statements are unfinalized
+  sqlite3_close(db_);
 }
+
+Store::Transaction::Transaction(Store& store) : store_(store) { store_.hot().begin.run(); }
 Store::Transaction::~Transaction() {
-  if (!done_) sqlite3_exec(store_.db_, "ROLLBACK", nullptr, nullptr, nullptr);
+  if (done_) return;
+  try {
+    store_.hot().rollback.run();
+  } catch (const std::exception&) {
+    // Nothing to roll back (SQLite already did, e.g. after a full disk): the
+    // transaction is gone either way, and a destructor must not throw.
+  }
 }
 void Store::Transaction::commit() {
-  exec(store_.db_, "COMMIT");
+  store_.hot().commit.run();
   done_ = true;
 }
 
@@ -214,26 +267,19 @@ std::int64_t Store::create_job(const NewJob& job, double now) {
 }
 
 void Store::mark_leased(std::int64_t job, std::int64_t cell, int attempt) {
-  Statement s(db_, "UPDATE cells SET state='leased', attempts=?3 WHERE job_id=?1 AND cell_id=?2");
+  Statement& s = hot().mark_leased;
   s.bind(1, job).bind(2, cell).bind(3, attempt);
   if (s.run() != 1) throw std::runtime_error("store: no cell " + std::to_string(cell));
 }
 
 void Store::return_to_pending(std::int64_t job, std::int64_t cell) {
-  Statement s(db_,
-              "UPDATE cells SET state='pending' WHERE job_id=?1 AND cell_id=?2 AND state='leased'");
+  Statement& s = hot().return_to_pending;
   s.bind(1, job).bind(2, cell).run();
 }
 
 bool Store::record_loss(std::int64_t job, std::int64_t cell, int max_losses,
                         const std::string& reason, double now) {
-  Statement s(db_,
-              "UPDATE cells SET losses=losses+1, "
-              "state=CASE WHEN losses+1>=?3 THEN 'failed' ELSE 'pending' END, "
-              "status=CASE WHEN losses+1>=?3 THEN 'failed' ELSE status END, "
-              "reason=CASE WHEN losses+1>=?3 THEN ?4 ELSE reason END, "
-              "stored_at=CASE WHEN losses+1>=?3 THEN ?5 ELSE stored_at END "
-              "WHERE job_id=?1 AND cell_id=?2 AND state='leased' RETURNING state");
+  Statement& s = hot().record_loss;
   s.bind(1, job).bind(2, cell).bind(3, max_losses).bind(4, reason).bind(5, now);
   bool failed = false;
   if (s.step()) failed = s.text(0) == "failed";
@@ -243,14 +289,7 @@ bool Store::record_loss(std::int64_t job, std::int64_t cell, int max_losses,
 
 bool Store::store_result(std::int64_t job, std::int64_t cell, int attempt,
                          const proto::CellResult& r, const ResultMeta& meta, double now) {
-  Statement s(db_,
-              "UPDATE cells SET state='done', status=?4, reason=?5, cost=?6, max_violation=?7, "
-              "T=?8, n_joints=?9, n_ctrl=?10, coefficients=?11, n_via=?12, t_via=?13, q_via=?14, "
-              "base_pose_via=?15, min_signed_distance=?16, iterations=?17, evaluations=?18, "
-              "starts=?19, best_start=?20, wall_s=?21, collision_s=?22, gpu_wait_s=?23, "
-              "dynamics_s=?24, solver_s=?25, worker=?26, backend=?27, gpu_name=?28, attempt=?3, "
-              "n_seeds=?29, stored_at=?30 "
-              "WHERE job_id=?1 AND cell_id=?2 AND state='leased' AND attempts=?3");
+  Statement& s = hot().store_result;
   s.bind(1, job).bind(2, cell).bind(3, attempt)
       .bind(4, std::string(proto::status_name(r.status())))
       .bind(5, r.reason())
@@ -283,7 +322,7 @@ bool Store::store_result(std::int64_t job, std::int64_t cell, int attempt,
 }
 
 void Store::set_job_state(std::int64_t job, const std::string& state, double finished_at) {
-  Statement s(db_, "UPDATE jobs SET state=?2, finished_at=?3 WHERE job_id=?1");
+  Statement& s = hot().set_job_state;
   s.bind(1, job).bind(2, state);
   if (finished_at > 0) {
     s.bind(3, finished_at);
@@ -296,9 +335,7 @@ void Store::set_job_state(std::int64_t job, const std::string& state, double fin
 std::vector<std::pair<std::int64_t, trajlut::Seed>> Store::converged_splines(
     std::int64_t job, const std::vector<std::int64_t>& cells) {
   std::vector<std::pair<std::int64_t, trajlut::Seed>> out;
-  Statement s(db_,
-              "SELECT T, coefficients FROM cells WHERE job_id=?1 AND cell_id=?2 "
-              "AND state='done' AND status='converged'");
+  Statement& s = hot().converged_spline;
   for (const std::int64_t c : cells) {
     s.bind(1, job).bind(2, c);
     if (s.step()) {

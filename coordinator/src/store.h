@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -64,7 +65,9 @@ class Store {
   Store(const Store&) = delete;
   Store& operator=(const Store&) = delete;
 
-  // RAII BEGIN IMMEDIATE; rolls back unless commit() was called.
+  // RAII BEGIN IMMEDIATE; rolls back unless commit() was called.  The
+  // coordinator opens one per poll iteration (group commit) and sends the
+  // acknowledgements of everything in it only after commit().
   class Transaction {
    public:
     explicit Transaction(Store& store);
@@ -103,8 +106,14 @@ class Store {
   const std::string& path() const { return path_; }
 
  private:
+  // The hot-path statements, prepared once (SQLITE_PREPARE_PERSISTENT) and
+  // reset/rebound on each use; finalized before the connection closes.
+  struct Cached;
+  Cached& hot();
+
   sqlite3* db_ = nullptr;
   std::string path_;
+  std::unique_ptr<Cached> hot_;
 };
 
 }  // namespace trajlut::coordinator
