@@ -3,7 +3,9 @@
 find_package(SQLite3 REQUIRED)
 pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
 
-add_executable(test_farm test_farm.cpp test_wire.cpp farm_harness.cpp)
+add_executable(test_farm test_farm.cpp test_wire.cpp test_spec_hash.cpp farm_harness.cpp)
+# test_spec_hash.cpp tests the coordinator's private job_grid.h (spec_hash).
+target_include_directories(test_farm PRIVATE ${PROJECT_SOURCE_DIR}/coordinator/src)
 target_link_libraries(test_farm PRIVATE
   trajlut::coordinator trajlut::proto trajlut::planner trajlut::common
   PkgConfig::ZMQ SQLite::SQLite3 GTest::gtest_main)
