@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <type_traits>
 
 #include "check.h"
 #include "pair_list.h"
@@ -212,6 +213,19 @@ TEST(Properties, GradientMatchesFiniteDifferences) {
 // 2.4e-7..4.8e-7) and the measured worst is 4e-7..7e-7, i.e. one to three
 // ulps: the box code works in a box frame where the box is exact, and the
 // closest-point forms avoid cancellation (see segment_segment.h).
+// Two boxes: the box-box fast path (box_box.h) accepts a candidate closest
+// pair once its length is within certificate_tol = 16 eps x scale of a proven
+// lower bound (sat.h), so in float the distance may be off by up to that:
+// 16 x 1.19e-7 x ~6 (coordinates plus half extents) = 1.1e-5.  Measured
+// 6e-6..9e-6 for obb-obb and aabb-obb; aabb-aabb is a closed form.
+template <class A, class B>
+double box_pair_float_bound() {
+  constexpr bool a_box = std::is_same_v<A, Obb<double>> || std::is_same_v<A, Aabb<double>>;
+  constexpr bool b_box = std::is_same_v<B, Obb<double>> || std::is_same_v<B, Aabb<double>>;
+  constexpr bool both_aabb = std::is_same_v<A, Aabb<double>> && std::is_same_v<B, Aabb<double>>;
+  return a_box && b_box && !both_aabb ? 1.2e-5 : 2e-6;
+}
+
 TEST(Properties, FloatAgreesWithDouble) {
   for_each_ordered_pair([](auto ta, auto tb) {
     using A = typename decltype(ta)::type;
@@ -225,7 +239,7 @@ TEST(Properties, FloatAgreesWithDouble) {
       const auto rd = signed_distance(widen(af), widen(bf));
       worst = std::max(worst, std::fabs(double(rf.distance) - rd.distance));
     }
-    const double bound = 2e-6;
+    const double bound = box_pair_float_bound<A, B>();
     std::printf("float vs double %-16s worst |d_f - d_d| %.2e (bound %.0e)\n", pair_name<A, B>().c_str(), worst,
                 bound);
     EXPECT_LE(worst, bound) << pair_name<A, B>();
@@ -238,7 +252,7 @@ TEST(Properties, FloatAgreesWithDouble) {
 // angles from 1e-2 rad down to 1e-7 rad and exactly 0.  Double against the
 // brute force (1e-9, as in brute_force_test.cc; the brute force has no
 // iteration that slows down near parallel), float against double on the
-// same float-rounded input (2e-6, as in FloatAgreesWithDouble): skipping or
+// same float-rounded input (as in FloatAgreesWithDouble): skipping or
 // keeping near-degenerate axes must cost no accuracy.
 TEST(Properties, NearlyParallelEdges) {
   Rng rng(9000);
@@ -268,7 +282,7 @@ TEST(Properties, NearlyParallelEdges) {
               worst_box, worst_capsule, worst_box_f, worst_capsule_f);
   EXPECT_LE(worst_box, 1e-9);
   EXPECT_LE(worst_capsule, 1e-9);
-  EXPECT_LE(worst_box_f, 2e-6);
+  EXPECT_LE(worst_box_f, (box_pair_float_bound<Obb<double>, Obb<double>>()));
   EXPECT_LE(worst_capsule_f, 2e-6);
 }
 
