@@ -126,7 +126,9 @@ Store::Store(const std::string& path) : path_(path) {
         throw std::runtime_error("cannot switch to WAL mode");
       }
     }
-    exec(db_, "PRAGMA synchronous=FULL; PRAGMA foreign_keys=ON;");
+    // cache_size: 64 MiB of page cache (default 2 MiB); under load the profile
+    // was dominated by pread() of cells pages evicted between iterations.
+    exec(db_, "PRAGMA synchronous=FULL; PRAGMA foreign_keys=ON; PRAGMA cache_size=-65536;");
     if (version == 0) {
       // Not a Transaction: its cached statements need the schema.  On a throw
       // the catch below closes the connection, which rolls this back.
