@@ -70,13 +70,15 @@ std::vector<proto::CellRef> in_flight_of(const proto::StatusReply& s, pid_t pid)
 }
 
 // Freezes a worker in the middle of a cell: waits until it has held the same
-// lease for 300 ms (an idle worker reads a CELL within milliseconds, so by
-// then it is solving it rather than having it unread in a socket buffer),
+// lease for 40 ms (an idle worker reads a CELL within milliseconds, so by
+// then it is solving it rather than having it unread in a socket buffer; and
+// catch.yaml cells take only ~0.1-0.3 s on an idle machine, so a longer wait
+// could outlast every cell of the job and never fire),
 // SIGSTOPs it, and confirms in the status that it still holds that cell (a
 // stopped worker cannot report it done any more).  Retries when the cell
 // finished just before the stop.
 std::vector<proto::CellRef> freeze_holding_worker(Farm& farm, Process& worker) {
-  constexpr auto kLeaseAge = 300ms;
+  constexpr auto kLeaseAge = 40ms;
   std::string seen;  // "job/cell/attempt" of the lease being timed
   auto seen_since = std::chrono::steady_clock::now();
   const auto key = [](const std::vector<proto::CellRef>& cells) {
