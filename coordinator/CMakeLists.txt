@@ -21,7 +21,7 @@ target_link_libraries(trajlut_coordinator
   PRIVATE PkgConfig::ZMQ PkgConfig::SYSTEMD SQLite::SQLite3 spdlog::spdlog Threads::Threads)
 
 add_executable(trajlut-coordinator src/main.cpp)
-target_link_libraries(trajlut-coordinator PRIVATE trajlut::coordinator CLI11::CLI11 spdlog::spdlog)
+target_link_libraries(trajlut-coordinator PRIVATE trajlut::coordinator trajlut::proto CLI11::CLI11 spdlog::spdlog)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/CMakeLists.txt)
   add_subdirectory(cli)

@@ -13,4 +13,4 @@ target_link_libraries(trajlut_worker
           spdlog::spdlog Threads::Threads)
 
 add_executable(trajlut-worker src/main.cpp)
-target_link_libraries(trajlut-worker PRIVATE trajlut::worker CLI11::CLI11 spdlog::spdlog)
+target_link_libraries(trajlut-worker PRIVATE trajlut::worker trajlut::proto CLI11::CLI11 spdlog::spdlog)

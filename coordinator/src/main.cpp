@@ -8,22 +8,12 @@
 #include <cstdlib>
 
 #include "trajlut/coordinator/coordinator.h"
+#include "trajlut/proto/stop_signals.h"
 #include "trajlut/proto/curve_keys.h"
 
 namespace {
 
 trajlut::coordinator::Coordinator* g_coordinator = nullptr;
-
-// Blocks (block=true) or unblocks SIGTERM and SIGINT in the calling thread.
-// Blocked while the daemon's threads are created, so they inherit the mask and
-// only the main thread ever runs the handler.
-void mask_stop_signals(bool block) {
-  sigset_t set;
-  sigemptyset(&set);
-  sigaddset(&set, SIGTERM);
-  sigaddset(&set, SIGINT);
-  pthread_sigmask(block ? SIG_BLOCK : SIG_UNBLOCK, &set, nullptr);
-}
 
 extern "C" void on_signal(int) {
   if (g_coordinator) g_coordinator->request_stop();
@@ -78,12 +68,12 @@ int main(int argc, char** argv) {
     }
     config.heartbeat_interval = std::chrono::milliseconds(heartbeat_ms);
     config.systemd_notify = true;  // no-op without NOTIFY_SOCKET
-    mask_stop_signals(true);
+    trajlut::proto::mask_stop_signals(true);
     trajlut::coordinator::Coordinator coordinator(config);
     g_coordinator = &coordinator;
     std::signal(SIGTERM, on_signal);
     std::signal(SIGINT, on_signal);
-    mask_stop_signals(false);
+    trajlut::proto::mask_stop_signals(false);
     // Tests and scripts read the resolved endpoint from this line on stdout.
     std::printf("endpoint %s\n", coordinator.endpoint().c_str());
     std::fflush(stdout);

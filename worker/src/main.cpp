@@ -10,21 +10,11 @@
 #include <thread>
 
 #include "trajlut/worker/worker.h"
+#include "trajlut/proto/stop_signals.h"
 
 namespace {
 
 trajlut::worker::Worker* g_worker = nullptr;
-
-// Blocks (block=true) or unblocks SIGTERM and SIGINT in the calling thread.
-// Blocked while the daemon's threads are created, so they inherit the mask and
-// only the main thread ever runs the handler.
-void mask_stop_signals(bool block) {
-  sigset_t set;
-  sigemptyset(&set);
-  sigaddset(&set, SIGTERM);
-  sigaddset(&set, SIGINT);
-  pthread_sigmask(block ? SIG_BLOCK : SIG_UNBLOCK, &set, nullptr);
-}
 
 extern "C" void on_signal(int) {
   if (g_worker) g_worker->request_stop();
@@ -78,12 +68,12 @@ int main(int argc, char** argv) {
     // Created before the handlers are installed and never destroyed: on
     // SIGTERM the daemon exits once its cells are handed back, without waiting
     // for solves in progress (their results would be discarded anyway).
-    mask_stop_signals(true);
+    trajlut::proto::mask_stop_signals(true);
     auto* worker = new trajlut::worker::Worker(config);
     g_worker = worker;
     std::signal(SIGTERM, on_signal);
     std::signal(SIGINT, on_signal);
-    mask_stop_signals(false);
+    trajlut::proto::mask_stop_signals(false);
     while (!worker->handed_back()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
     code = worker->failed() ? EXIT_FAILURE : EXIT_SUCCESS;
   } catch (const std::exception& e) {
