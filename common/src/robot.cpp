@@ -169,6 +169,38 @@ struct Builder {
   }
 };
 
+// Spatial algebra at one reference point, in the order of the base twist:
+// twists [v at the point; w], momenta [P; L about the point].
+//
+// Spatial inertia of a rigid body (mass m, COM at c from the point, I_W about
+// the COM in the same axes): [P; L] = M [v; w] with P = m (v + w x c),
+// L = c x P + I_W w.
+Matrix6d spatial_inertia(double m, const Eigen::Vector3d& c, const Eigen::Matrix3d& I_W) {
+  const Eigen::Matrix3d S = skew(c);
+  Matrix6d M;
+  M.block<3, 3>(0, 0) = m * Eigen::Matrix3d::Identity();
+  M.block<3, 3>(0, 3) = -(m * S);
+  M.block<3, 3>(3, 0) = m * S;
+  M.block<3, 3>(3, 3) = I_W - m * S * S;
+  return M;
+}
+// Rate of change of a twist b carried by a body moving with twist a
+// (Featherstone's a x b, in [linear; angular] order).
+Vector6d cross_motion(const Vector6d& a, const Vector6d& b) {
+  Vector6d r;
+  r.head<3>() = a.tail<3>().cross(b.head<3>()) + a.head<3>().cross(b.tail<3>());
+  r.tail<3>() = a.tail<3>().cross(b.tail<3>());
+  return r;
+}
+// Rate of change of a momentum h carried by a body moving with twist a
+// (Featherstone's a x* h).
+Vector6d cross_force(const Vector6d& a, const Vector6d& h) {
+  Vector6d r;
+  r.head<3>() = a.tail<3>().cross(h.head<3>());
+  r.tail<3>() = a.tail<3>().cross(h.tail<3>()) + a.head<3>().cross(h.head<3>());
+  return r;
+}
+
 void check_size(const char* what, Eigen::Index got, Eigen::Index want) {
   if (got != want) {
     std::ostringstream os;
@@ -193,20 +225,32 @@ BasePose BasePose::from_isometry(const Eigen::Isometry3d& X_W_Base) {
   return p;
 }
 
-RobotData::RobotData(const RobotModel& model)
+void BaseIntegrationScratch::resize(int n_joints, int m_new) {
+  if (m_new < 0) throw std::invalid_argument("BaseIntegrationScratch: m < 0");
+  m = m_new;
+  q = Eigen::VectorXd::Zero(n_joints);
+  qdot = Eigen::VectorXd::Zero(n_joints);
+  dq_dz = Eigen::MatrixXd::Zero(n_joints, m);
+  dqdot_dz = Eigen::MatrixXd::Zero(n_joints, m);
+  nu_dq = Matrix6Xd::Zero(6, n_joints);
+  nu_dqdot = Matrix6Xd::Zero(6, n_joints);
+  for (Eigen::MatrixXd* U : {&U_a, &U_mid, &U_b}) *U = Eigen::MatrixXd::Zero(6, m);
+  for (Eigen::MatrixXd* K : {&S, &S_stage, &K1, &K2, &K3, &K4}) *K = Eigen::MatrixXd::Zero(7, m);
+}
+
+RobotData::RobotData(const RobotModel& model, int n_sensitivity)
     : X_W_B(model.n_bodies(), Eigen::Isometry3d::Identity()),
-      axis_W(3, model.n_joints()),
-      p_W_J(3, model.n_joints()),
-      H_bm(6, model.n_joints()),
-      H_m(model.n_joints(), model.n_joints()),
-      J_scratch(6, model.n_joints()),
-      q_scratch(model.n_joints()) {
-  axis_W.setZero();
-  p_W_J.setZero();
-  H_bm.setZero();
-  H_m.setZero();
-  J_scratch.setZero();
-  q_scratch.setZero();
+      axis_W(Matrix3Xd::Zero(3, model.n_joints())),
+      p_W_J(Matrix3Xd::Zero(3, model.n_joints())),
+      H_bm(Matrix6Xd::Zero(6, model.n_joints())),
+      H_m(Eigen::MatrixXd::Zero(model.n_joints(), model.n_joints())),
+      M_B(model.n_bodies(), Matrix6d::Zero()),
+      V_B(Matrix6Xd::Zero(6, model.n_bodies())),
+      S_J(Matrix6Xd::Zero(6, model.n_joints())),
+      M_sub(model.n_bodies(), Matrix6d::Zero()),
+      h_sub(Matrix6Xd::Zero(6, model.n_bodies())),
+      J_scratch(Matrix6Xd::Zero(6, model.n_joints())) {
+  integration.resize(model.n_joints(), n_sensitivity);
 }
 
 RobotModel RobotModel::from_urdf(const std::string& urdf_text, const std::string& source_name,
@@ -346,28 +390,24 @@ Matrix6d RobotModel::base_point_jacobian(const Eigen::Vector3d& p_W, const Eigen
 
 void RobotModel::system_inertia(RobotData& data) const {
   const Eigen::Vector3d p_b = data.X_W_Base.translation();
-  data.H_b.setZero();
   data.H_bm.setZero();
   data.H_m.setZero();
-  // Adds one rigid body's contribution to H_b (the part every body has).
-  auto add_rigid = [&data, &p_b](double m, const Eigen::Vector3d& c_W, const Eigen::Matrix3d& I_W) {
-    const Eigen::Matrix3d S = skew(c_W - p_b);
-    data.H_b.block<3, 3>(0, 0) += m * Eigen::Matrix3d::Identity();
-    data.H_b.block<3, 3>(0, 3) -= m * S;
-    data.H_b.block<3, 3>(3, 0) += m * S;
-    data.H_b.block<3, 3>(3, 3) += I_W - m * S * S;
-  };
   {
     const Eigen::Matrix3d R = data.X_W_Base.linear();
-    add_rigid(base_.inertia.mass, data.X_W_Base * base_.inertia.p_B_com, R * base_.inertia.I_com * R.transpose());
+    data.H_b = spatial_inertia(base_.inertia.mass, data.X_W_Base * base_.inertia.p_B_com - p_b,
+                               R * base_.inertia.I_com * R.transpose());
   }
   for (int k = 0; k < n_bodies(); ++k) {
     const RigidInertia& in = bodies_[k].inertia;
-    if (in.mass <= 0 && in.I_com.isZero(0)) continue;  // massless link: contributes nothing
+    if (in.mass <= 0 && in.I_com.isZero(0)) {  // massless link: contributes nothing
+      data.M_B[k].setZero();
+      continue;
+    }
     const Eigen::Matrix3d R = data.X_W_B[k].linear();
     const Eigen::Vector3d c_W = data.X_W_B[k] * in.p_B_com;
     const Eigen::Matrix3d I_W = R * in.I_com * R.transpose();
-    add_rigid(in.mass, c_W, I_W);
+    data.M_B[k] = spatial_inertia(in.mass, c_W - p_b, I_W);
+    data.H_b += data.M_B[k];
     if (k == 0) continue;  // the root body is rigid with the base: no joint columns
     point_jacobian(k, c_W, data, data.J_scratch);
     const auto Jv = data.J_scratch.topRows<3>();
@@ -415,22 +455,55 @@ Vector6d RobotModel::base_twist_local_derivatives(const Eigen::Ref<const Eigen::
     d_dqdot.setZero();
     return Vector6d::Zero();
   }
-  // Central differences: step 1e-6 rad balances truncation (h^2 ~ 1e-12) and
-  // round-off (eps/h ~ 1e-10) relative errors.
-  constexpr double h = 1e-6;
-  for (int j = 0; j < n_joints(); ++j) {
-    data.q_scratch = q;
-    data.q_scratch[j] = q[j] + h;
-    const Vector6d plus = base_twist_local(data.q_scratch, qdot, data);
-    data.q_scratch[j] = q[j] - h;
-    const Vector6d minus = base_twist_local(data.q_scratch, qdot, data);
-    d_dq.col(j) = (plus - minus) / (2 * h);
-  }
-  // Nominal last, so `data` ends holding the kinematics and inertia at q.
   const Vector6d nu = base_twist_local(q, qdot, data);
   d_dqdot = data.H_bm;
   data.H_b_ldlt.solveInPlace(d_dqdot);
   d_dqdot = -d_dqdot;
+
+  // d/dq.  Total momentum about the Base origin, h = sum_i M_i V_i over all
+  // bodies (base and root included), is H_b nu + H_bm qdot = 0.  Differentiate
+  // at fixed nu and qdot: turning joint j by dq moves the bodies of its
+  // subtree rigidly with the twist S_j dq, so (Featherstone's rates of carried
+  // quantities) dM_i = (S_j x* M_i - M_i S_j x) dq and
+  // dV_i = S_j x (V_i - V_p) dq, p = the parent body of joint j (the twists
+  // of joints below j turn with the subtree; S_j x S_j = 0).  Summing over the
+  // subtree, the M_i S_j x V_i terms cancel:
+  //   dh/dq_j = S_j x* h_sub(j) - M_sub(j) (S_j x V_p),
+  // with h_sub, M_sub the subtree's momentum and inertia; S_j itself does not
+  // depend on q_j.  Then H_b dnu/dq_j = -dh/dq_j.  O(n_bodies) after the
+  // nominal twist, instead of 2 n_joints more twist evaluations.
+  const Eigen::Vector3d p_b = data.X_W_Base.translation();
+  data.V_B.col(0) = nu;  // the root body is rigid with the base
+  for (int k = 1; k < n_bodies(); ++k) {
+    const RobotBody& b = bodies_[k];
+    const Eigen::Vector3d a = data.axis_W.col(b.joint);
+    Vector6d S_j;
+    if (joints_[b.joint].type == JointType::kRevolute) {
+      // A point at the Base origin turning about the axis through p_W_J: v = (p_W_J - p_b) x a.
+      S_j << (data.p_W_J.col(b.joint) - p_b).cross(a), a;
+    } else {
+      S_j << a, Eigen::Vector3d::Zero();
+    }
+    data.S_J.col(b.joint) = S_j;
+    data.V_B.col(k) = data.V_B.col(b.parent) + S_j * qdot[b.joint];
+    data.M_sub[k] = data.M_B[k];
+    data.h_sub.col(k) = data.M_B[k] * data.V_B.col(k);
+  }
+  // Children come after their parents: accumulate the subtrees leaves first.
+  for (int k = n_bodies() - 1; k >= 1; --k) {
+    const int p = bodies_[k].parent;
+    if (p < 1) continue;  // the root's subtree (the whole arm) is not needed
+    data.M_sub[p] += data.M_sub[k];
+    data.h_sub.col(p) += data.h_sub.col(k);
+  }
+  for (int k = 1; k < n_bodies(); ++k) {
+    const RobotBody& b = bodies_[k];
+    const Vector6d S_j = data.S_J.col(b.joint);
+    d_dq.col(b.joint) = cross_force(S_j, data.h_sub.col(k)) -
+                        data.M_sub[k] * cross_motion(S_j, data.V_B.col(b.parent));
+  }
+  data.H_b_ldlt.solveInPlace(d_dq);
+  d_dq = -d_dq;
   return nu;
 }
 
@@ -489,9 +562,9 @@ struct BaseOde {
     d.tail<4>() = 0.5 * quat_rate_matrix(nu.tail<3>()) * q4;
     return d;
   }
-  // d/dt of S = f_x S + f_nu U, U = dnu/dz (6 x m).
-  static Eigen::MatrixXd sens_rate(const Vector7d& x, const Vector6d& nu, const Eigen::MatrixXd& S,
-                                   const Eigen::MatrixXd& U) {
+  // K = d/dt of S = f_x S + f_nu U, U = dnu/dz (6 x m); K is presized (7 x m).
+  static void sens_rate(const Vector7d& x, const Vector6d& nu, const Eigen::MatrixXd& S,
+                        const Eigen::MatrixXd& U, Eigen::MatrixXd& K) {
     const Eigen::Vector4d q4 = x.tail<4>();
     const double n = q4.norm();
     const Eigen::Vector4d qh = q4 / n;
@@ -513,38 +586,45 @@ struct BaseOde {
     // d(L(w) q4)/dw = [-qv^T; qw I + [qv]x] (unnormalised q4, as in rate()).
     fu.block<1, 3>(3, 3) = -0.5 * q4.tail<3>().transpose();
     fu.block<3, 3>(4, 3) = 0.5 * (q4[0] * Eigen::Matrix3d::Identity() + skew(q4.tail<3>()));
-    return fx * S + fu * U;
+    // f_x's first three columns are zero (the rate does not depend on p).
+    K.noalias() = fx.rightCols<4>() * S.bottomRows<4>();
+    K.noalias() += fu * U;
   }
 };
 
-// Twist provider: nu at t and (if U != nullptr) dnu/dz.
-using TwistAt = std::function<Vector6d(double t, Eigen::MatrixXd* U)>;
-
-void integrate_core(const BasePose& initial, const TwistAt& twist_at, int m, const std::vector<double>& t_via,
-                    int substeps, std::vector<BasePose>& out, std::vector<Eigen::MatrixXd>* d_out) {
+// twist_at(t, U): nu at t and, if U != nullptr, dnu/dz into *U (6 x m).  A
+// template parameter rather than a std::function, whose captures could allocate.
+// w: the sensitivity workspace, sized for m (nullptr for the plain integration).
+template <class TwistAt>
+void integrate_core(const BasePose& initial, const TwistAt& twist_at, BaseIntegrationScratch* w,
+                    const std::vector<double>& t_via, int substeps, std::vector<BasePose>& out,
+                    std::vector<Eigen::MatrixXd>* d_out) {
   if (substeps < 1) throw std::invalid_argument("integrate_base: substeps must be >= 1");
   if (t_via.empty()) throw std::invalid_argument("integrate_base: t_via is empty");
   for (std::size_t k = 1; k < t_via.size(); ++k)
     if (!(t_via[k] >= t_via[k - 1])) throw std::invalid_argument("integrate_base: t_via must be non-decreasing");
-  const bool sens = d_out != nullptr;
+  const bool sens = w != nullptr;
   out.resize(t_via.size());
-  if (sens) d_out->assign(t_via.size(), Eigen::MatrixXd::Zero(7, m));
+  if (sens) {
+    d_out->resize(t_via.size());
+    for (Eigen::MatrixXd& D : *d_out) D.resize(7, w->m);  // no-op when already 7 x m
+    (*d_out)[0].setZero();
+    w->S.setZero();
+  }
   Vector7d x;
   const Eigen::Quaterniond q0 = initial.q_W_Base.normalized();
   x << initial.p_W, q0.w(), q0.x(), q0.y(), q0.z();
-  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(7, m);
   out[0] = initial;
   out[0].q_W_Base = q0;
-  Eigen::MatrixXd U_a(6, m), U_mid(6, m), U_b(6, m);
-  Vector6d nu_a = twist_at(t_via[0], sens ? &U_a : nullptr);
+  Vector6d nu_a = twist_at(t_via[0], sens ? &w->U_a : nullptr);
   for (std::size_t k = 0; k + 1 < t_via.size(); ++k) {
     const double h = (t_via[k + 1] - t_via[k]) / substeps;
     for (int s = 0; s < substeps; ++s) {
       const double t = t_via[k] + s * h;
       // nu depends on t only (not on the base state): the two middle RK4
       // stages share one evaluation and each step's end starts the next.
-      const Vector6d nu_mid = twist_at(t + 0.5 * h, sens ? &U_mid : nullptr);
-      const Vector6d nu_b = twist_at(s + 1 == substeps ? t_via[k + 1] : t + h, sens ? &U_b : nullptr);
+      const Vector6d nu_mid = twist_at(t + 0.5 * h, sens ? &w->U_mid : nullptr);
+      const Vector6d nu_b = twist_at(s + 1 == substeps ? t_via[k + 1] : t + h, sens ? &w->U_b : nullptr);
       const Vector7d k1 = BaseOde::rate(x, nu_a);
       const Vector7d x2 = x + 0.5 * h * k1;
       const Vector7d k2 = BaseOde::rate(x2, nu_mid);
@@ -553,11 +633,14 @@ void integrate_core(const BasePose& initial, const TwistAt& twist_at, int m, con
       const Vector7d x4 = x + h * k3;
       const Vector7d k4 = BaseOde::rate(x4, nu_b);
       if (sens) {
-        const Eigen::MatrixXd K1 = BaseOde::sens_rate(x, nu_a, S, U_a);
-        const Eigen::MatrixXd K2 = BaseOde::sens_rate(x2, nu_mid, S + 0.5 * h * K1, U_mid);
-        const Eigen::MatrixXd K3 = BaseOde::sens_rate(x3, nu_mid, S + 0.5 * h * K2, U_mid);
-        const Eigen::MatrixXd K4 = BaseOde::sens_rate(x4, nu_b, S + h * K3, U_b);
-        S += (h / 6) * (K1 + 2 * K2 + 2 * K3 + K4);
+        BaseOde::sens_rate(x, nu_a, w->S, w->U_a, w->K1);
+        w->S_stage = w->S + 0.5 * h * w->K1;
+        BaseOde::sens_rate(x2, nu_mid, w->S_stage, w->U_mid, w->K2);
+        w->S_stage = w->S + 0.5 * h * w->K2;
+        BaseOde::sens_rate(x3, nu_mid, w->S_stage, w->U_mid, w->K3);
+        w->S_stage = w->S + h * w->K3;
+        BaseOde::sens_rate(x4, nu_b, w->S_stage, w->U_b, w->K4);
+        w->S += (h / 6) * (w->K1 + 2 * w->K2 + 2 * w->K3 + w->K4);
       }
       x += (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4);
       // Renormalise the quaternion (and project its sensitivity the same way,
@@ -565,14 +648,19 @@ void integrate_core(const BasePose& initial, const TwistAt& twist_at, int m, con
       const Eigen::Vector4d q4 = x.tail<4>();
       const double n = q4.norm();
       const Eigen::Vector4d qh = q4 / n;
-      if (sens) S.bottomRows<4>() = ((Eigen::Matrix4d::Identity() - qh * qh.transpose()) / n) * S.bottomRows<4>();
+      if (sens) {
+        const Eigen::Matrix4d P = (Eigen::Matrix4d::Identity() - qh * qh.transpose()) / n;
+        // Through S_stage: the product must not alias S.
+        w->S_stage.bottomRows<4>().noalias() = P * w->S.bottomRows<4>();
+        w->S.bottomRows<4>() = w->S_stage.bottomRows<4>();
+      }
       x.tail<4>() = qh;
       nu_a = nu_b;
-      if (sens) U_a = U_b;
+      if (sens) w->U_a.swap(w->U_b);  // U_b is overwritten by the next step's end
     }
     out[k + 1].p_W = x.head<3>();
     out[k + 1].q_W_Base = Eigen::Quaterniond(x[3], x[4], x[5], x[6]);
-    if (sens) (*d_out)[k + 1] = S;
+    if (sens) (*d_out)[k + 1] = w->S;
   }
 }
 
@@ -588,15 +676,15 @@ Eigen::Matrix<double, 7, 1> base_pose_rate(const BasePose& pose, const Vector6d&
 void integrate_base(const RobotModel& model, RobotData& data, const BasePose& initial,
                     const JointTrajectoryFn& trajectory, const std::vector<double>& t_via, int substeps,
                     std::vector<BasePose>& out) {
-  const int n = model.n_joints();
-  Eigen::VectorXd q(n), qdot(n);
+  BaseIntegrationScratch& w = data.integration;
+  check_size("integrate_base data", w.q.size(), model.n_joints());
   const bool fixed = model.base_type() == BaseType::kFixed;
-  const TwistAt twist_at = [&](double t, Eigen::MatrixXd*) -> Vector6d {
+  const auto twist_at = [&](double t, Eigen::MatrixXd*) -> Vector6d {
     if (fixed) return Vector6d::Zero();
-    trajectory(t, q, qdot);
-    return model.base_twist_local(q, qdot, data);
+    trajectory(t, w.q, w.qdot);
+    return model.base_twist_local(w.q, w.qdot, data);
   };
-  integrate_core(initial, twist_at, 0, t_via, substeps, out, nullptr);
+  integrate_core(initial, twist_at, nullptr, t_via, substeps, out, nullptr);
 }
 
 void integrate_base_with_sensitivity(const RobotModel& model, RobotData& data, const BasePose& initial,
@@ -604,23 +692,22 @@ void integrate_base_with_sensitivity(const RobotModel& model, RobotData& data, c
                                      const std::vector<double>& t_via, int substeps, std::vector<BasePose>& out,
                                      std::vector<Eigen::MatrixXd>& d_out) {
   if (m < 0) throw std::invalid_argument("integrate_base_with_sensitivity: m < 0");
-  const int n = model.n_joints();
-  Eigen::VectorXd q(n), qdot(n);
-  Eigen::MatrixXd dq_dz(n, m), dqdot_dz(n, m);
-  Matrix6Xd nu_q(6, n), nu_qdot(6, n);
+  BaseIntegrationScratch& w = data.integration;
+  check_size("integrate_base_with_sensitivity data", w.q.size(), model.n_joints());
+  if (w.m != m) w.resize(model.n_joints(), m);  // allocates once per new m (see robot.h)
   const bool fixed = model.base_type() == BaseType::kFixed;
-  const TwistAt twist_at = [&](double t, Eigen::MatrixXd* U) -> Vector6d {
+  const auto twist_at = [&](double t, Eigen::MatrixXd* U) -> Vector6d {
     if (fixed) {
       U->setZero();
       return Vector6d::Zero();
     }
-    trajectory(t, q, qdot, dq_dz, dqdot_dz);
-    const Vector6d nu = model.base_twist_local_derivatives(q, qdot, data, nu_q, nu_qdot);
-    U->noalias() = nu_q * dq_dz;
-    U->noalias() += nu_qdot * dqdot_dz;
+    trajectory(t, w.q, w.qdot, w.dq_dz, w.dqdot_dz);
+    const Vector6d nu = model.base_twist_local_derivatives(w.q, w.qdot, data, w.nu_dq, w.nu_dqdot);
+    U->noalias() = w.nu_dq * w.dq_dz;
+    U->noalias() += w.nu_dqdot * w.dqdot_dz;
     return nu;
   };
-  integrate_core(initial, twist_at, m, t_via, substeps, out, &d_out);
+  integrate_core(initial, twist_at, &w, t_via, substeps, out, &d_out);
 }
 
 }  // namespace trajlut

@@ -1,6 +1,7 @@
 // Free-floating base: the integrated base motion conserves the system's
 // (zero) linear and angular momentum and keeps its centre of mass fixed, the
-// twist derivatives and pose sensitivities match finite differences.
+// analytic twist derivatives match their finite-difference twin and the pose
+// sensitivities match finite differences of the integrator.
 #include <cmath>
 #include <fstream>
 #include <random>
@@ -151,35 +152,141 @@ TEST(FreeFloating, IntegratedBaseConservesMomentumAndCentreOfMass) {
   }
 }
 
-TEST(FreeFloating, TwistDerivativesMatchFiniteDifferences) {
-  const RobotModel m = light_servicer();
+// A branched tree with a prismatic joint, tilted axes and a massless link, so
+// the subtree sums of the analytic d(twist)/dq meet every case the iiwa chain
+// does not: two children on one body, a prismatic joint with revolute joints
+// below it, a body contributing nothing.
+const char* kTreeUrdf = R"(<?xml version="1.0"?>
+<robot name="tree">
+  <link name="root"><inertial><origin xyz="0 0 0.05"/><mass value="3"/><inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.03"/></inertial></link>
+  <link name="a"><inertial><origin xyz="0.1 0.02 0.2" rpy="0.3 0 0.2"/><mass value="4"/><inertia ixx="0.05" ixy="0.001" ixz="0" iyy="0.04" iyz="0.002" izz="0.02"/></inertial></link>
+  <link name="b1"><inertial><origin xyz="0.2 0 0"/><mass value="2"/><inertia ixx="0.004" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial></link>
+  <link name="b2"><inertial><origin xyz="0 0.05 0.1"/><mass value="1.5"/><inertia ixx="0.01" ixy="0" ixz="0.001" iyy="0.01" iyz="0" izz="0.003"/></inertial></link>
+  <link name="massless"/>
+  <link name="c"><inertial><origin xyz="0 0 0.15"/><mass value="0.8"/><inertia ixx="0.003" ixy="0" ixz="0" iyy="0.003" iyz="0" izz="0.001"/></inertial></link>
+  <link name="d"><inertial><origin xyz="0.05 0 0"/><mass value="0.5"/><inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="root"/><child link="a"/>
+    <origin xyz="0 0 0.1"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" velocity="2" effort="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="a"/><child link="b1"/>
+    <origin xyz="0.1 0 0.3" rpy="0.4 -0.2 0.1"/><axis xyz="0 1 0.3"/><limit lower="-2" upper="2" velocity="2" effort="1"/></joint>
+  <joint name="j3" type="prismatic"><parent link="a"/><child link="massless"/>
+    <origin xyz="-0.1 0.05 0.25" rpy="0 0.5 0"/><axis xyz="0.2 0 1"/><limit lower="0" upper="0.3" velocity="0.5" effort="1"/></joint>
+  <joint name="j4" type="revolute"><parent link="massless"/><child link="b2"/>
+    <origin xyz="0 0 0.05"/><axis xyz="1 0 0"/><limit lower="-2" upper="2" velocity="2" effort="1"/></joint>
+  <joint name="j5" type="revolute"><parent link="b1"/><child link="c"/>
+    <origin xyz="0.4 0 0" rpy="0 0 0.7"/><axis xyz="0 0.6 0.8"/><limit lower="-2" upper="2" velocity="2" effort="1"/></joint>
+  <joint name="j6" type="prismatic"><parent link="c"/><child link="d"/>
+    <origin xyz="0 0 0.3"/><axis xyz="1 1 0"/><limit lower="-0.1" upper="0.1" velocity="0.3" effort="1"/></joint>
+</robot>)";
+
+RobotModel light_tree() {
+  BaseModel base;
+  base.type = BaseType::kFreeFloating;
+  base.inertia.mass = 15;
+  base.inertia.p_B_com = {-0.05, 0.03, 0.02};
+  base.inertia.I_com << 0.6, 0.02, 0.0, 0.02, 0.8, -0.05, 0.0, -0.05, 0.7;
+  Eigen::Isometry3d mount = Eigen::Isometry3d::Identity();
+  mount.translation() = Eigen::Vector3d(0.2, -0.1, 0.3);
+  mount.linear() = Eigen::AngleAxisd(-0.3, Eigen::Vector3d(0.3, 1, 0.2).normalized()).toRotationMatrix();
+  return RobotModel::from_urdf(kTreeUrdf, "tree.urdf", mount, base);
+}
+
+// The 500 kg servicer of examples/capture.yaml (its base and mount).
+RobotModel capture_servicer() {
+  BaseModel base;
+  base.type = BaseType::kFreeFloating;
+  base.inertia.mass = 500;
+  base.inertia.I_com = 187.5 * Eigen::Matrix3d::Identity();
+  Eigen::Isometry3d mount = Eigen::Isometry3d::Identity();
+  mount.translation() = Eigen::Vector3d(0.45, 0, 0.75);
+  return RobotModel::from_urdf(read_text(std::string(TRAJLUT_EXAMPLES_DIR) + "/robots/servicer_iiwa.urdf"),
+                               "servicer_iiwa.urdf", mount, base);
+}
+
+// The finite-difference twin of the analytic d(twist)/dq: central differences
+// of base_twist_local with steps h and h/2, Richardson-extrapolated
+// (4 D(h/2) - D(h)) / 3, which cancels the h^2 term and leaves O(h^4).
+Matrix6Xd twist_dq_fd(const RobotModel& m, const Eigen::VectorXd& q, const Eigen::VectorXd& qdot, RobotData& d,
+                      double h) {
+  const auto central = [&](int j, double step) {
+    Eigen::VectorXd qp = q, qm = q;
+    qp[j] += step;
+    qm[j] -= step;
+    return Vector6d((m.base_twist_local(qp, qdot, d) - m.base_twist_local(qm, qdot, d)) / (2 * step));
+  };
+  Matrix6Xd D(6, m.n_joints());
+  for (int j = 0; j < m.n_joints(); ++j) D.col(j) = (4 * central(j, h / 2) - central(j, h)) / 3;
+  return D;
+}
+
+// Worst errors of base_twist_local_derivatives against the twins over `trials`
+// fixed-seed configurations within the joint limits and joint rates within
+// the velocity limits, each relative to the Frobenius norm of the twin.
+struct TwistDerivativeErrors {
+  double dq = 0, dqdot = 0, min_scale = 1e300;
+};
+TwistDerivativeErrors twist_derivative_errors(const RobotModel& m, int trials, unsigned seed) {
   RobotData d(m);
   const int n = m.n_joints();
-  Eigen::VectorXd q(n), qdot(n);
-  SineTrajectory(n, 9)(0.7, q, qdot);
-  Matrix6Xd d_dq(6, n), d_dqdot(6, n);
-  const Vector6d nu = m.base_twist_local_derivatives(q, qdot, d, d_dq, d_dqdot);
-  EXPECT_LT((nu - m.base_twist_local(q, qdot, d)).norm(), 1e-15);
-  const double scale = nu.norm();
-  ASSERT_GT(scale, 1e-3);
-  for (int j = 0; j < n; ++j) {
-    // Different step than the implementation's 1e-6, so this is not the same computation.
-    const double h = 1e-5;
-    Eigen::VectorXd qp = q, qm = q, vp = qdot, vm = qdot;
-    qp[j] += h;
-    qm[j] -= h;
-    vp[j] += h;
-    vm[j] -= h;
-    const Vector6d fd_q = (m.base_twist_local(qp, qdot, d) - m.base_twist_local(qm, qdot, d)) / (2 * h);
-    const Vector6d fd_v = (m.base_twist_local(q, vp, d) - m.base_twist_local(q, vm, d)) / (2 * h);
-    // d/dq: truncation (h^2 ~ 1e-10) dominates; d/dqdot: the twist is linear in qdot, round-off only.
-    EXPECT_LT((d_dq.col(j) - fd_q).norm(), 1e-7 * scale) << "joint " << j;
-    EXPECT_LT((d_dqdot.col(j) - fd_v).norm(), 1e-10 * scale) << "joint " << j;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  const Eigen::VectorXd lo = m.lower_limits(), hi = m.upper_limits(), vmax = m.velocity_limits();
+  TwistDerivativeErrors worst;
+  for (int t = 0; t < trials; ++t) {
+    Eigen::VectorXd q(n), qdot(n);
+    for (int j = 0; j < n; ++j) {
+      q[j] = lo[j] + (hi[j] - lo[j]) * u(rng);
+      qdot[j] = vmax[j] * (2 * u(rng) - 1);
+    }
+    Matrix6Xd d_dq(6, n), d_dqdot(6, n);
+    const Vector6d nu = m.base_twist_local_derivatives(q, qdot, d, d_dq, d_dqdot);
+    EXPECT_EQ(nu, m.base_twist_local(q, qdot, d));  // the same computation, bit for bit
+    const Matrix6Xd fd_q = twist_dq_fd(m, q, qdot, d, 1e-3);
+    // d/dqdot: the twist is linear in qdot, so a plain central difference is exact but for round-off.
+    Matrix6Xd fd_v(6, n);
+    for (int j = 0; j < n; ++j) {
+      Eigen::VectorXd vp = qdot, vm = qdot;
+      vp[j] += 1e-3;
+      vm[j] -= 1e-3;
+      fd_v.col(j) = (m.base_twist_local(q, vp, d) - m.base_twist_local(q, vm, d)) / 2e-3;
+    }
+    worst.min_scale = std::min(worst.min_scale, fd_q.norm());
+    worst.dq = std::max(worst.dq, (d_dq - fd_q).norm() / fd_q.norm());
+    worst.dqdot = std::max(worst.dqdot, (d_dqdot - fd_v).norm() / fd_v.norm());
+  }
+  return worst;
+}
+
+// Tolerances: the twin's error is truncation O(h^4) (h = 1e-3 rad: ~1e-12
+// relative for derivatives of order one) plus round-off of the twist,
+// ~eps / h ~ 1e-13 relative, amplified a few times by the extrapolation; the
+// analytic derivative itself is exact up to round-off (~1e-15).  Observed worst
+// over 20 configurations each: d/dq 3.4e-12 (light servicer), 1.3e-12 (capture
+// servicer), 2.1e-12 (tree); d/dqdot <= 6.7e-13.  Bounds 1e-10 and 1e-11, ~30x
+// above: a wrong sign or a missing term is an O(1) relative error.
+TEST(FreeFloating, AnalyticTwistDerivativesMatchFiniteDifferenceTwin) {
+  struct Case {
+    const char* name;
+    RobotModel model;
+  };
+  const Case cases[] = {{"light servicer", light_servicer()}, {"capture servicer", capture_servicer()},
+                        {"tree", light_tree()}};
+  for (const Case& c : cases) {
+    const TwistDerivativeErrors e = twist_derivative_errors(c.model, 20, 29);
+    EXPECT_GT(e.min_scale, 1e-4) << c.name;  // the twins are not trivially zero
+    EXPECT_LT(e.dq, 1e-10) << c.name;
+    EXPECT_LT(e.dqdot, 1e-11) << c.name;
   }
   // World twist = local twist rotated into W.
+  const RobotModel m = light_servicer();
+  RobotData d(m);
+  Eigen::VectorXd q(m.n_joints()), qdot(m.n_joints());
+  SineTrajectory(m.n_joints(), 9)(0.7, q, qdot);
+  const Vector6d nu = m.base_twist_local(q, qdot, d);
   const BasePose p = initial_pose();
   const Vector6d nu_W = m.base_twist(p.isometry(), q, qdot, d);
   EXPECT_LT((nu_W.head<3>() - p.isometry().linear() * nu.head<3>()).norm(), 1e-15);
+  EXPECT_LT((nu_W.tail<3>() - p.isometry().linear() * nu.tail<3>()).norm(), 1e-15);
 }
 
 TEST(FreeFloating, PoseSensitivityMatchesFiniteDifferences) {
@@ -233,9 +340,11 @@ TEST(FreeFloating, PoseSensitivityMatchesFiniteDifferences) {
     integrate_base(m, d, initial_pose(), traj_with(am), t_via, 3, pm);
     for (std::size_t k = 0; k < t_via.size(); ++k) {
       const Eigen::Matrix<double, 7, 1> fd = (flat(pp[k]) - flat(pm[k])) / (2 * h);
-      // Exact derivative of the discrete integrator except the inner 1e-6 central difference
-      // of the twist in q (~1e-10 relative) and this outer one (~1e-10): bound 1e-7 of the scale.
-      EXPECT_LT((dposes[k].col(j) - fd).norm(), 1e-7 * max_abs) << "z " << j << " via " << k;
+      // The sensitivity is the exact derivative of the discrete integrator (analytic twist
+      // derivatives), so the residual is this central difference's: round-off eps |x| / h
+      // ~ 2e-10 on poses of order 1 m, truncation h^2 ~ 1e-12.  Observed worst 1.2e-9 of
+      // the scale; bound 1e-8 (was 1e-7 while the twist's d/dq was itself differenced).
+      EXPECT_LT((dposes[k].col(j) - fd).norm(), 1e-8 * max_abs) << "z " << j << " via " << k;
     }
   }
   // Rate at a via point agrees with the twist.

@@ -220,6 +220,59 @@ TEST(RobotModel, HotPathsDoNotAllocate) {
   EXPECT_LT((nu - nu2).norm(), 1e-15);
 }
 
+// The base integrators allocate nothing once RobotData is sized for m and the
+// outputs hold the previous call's entries: the planner calls them in every
+// NLopt evaluation.  Also when RobotData was made without m: only the first
+// call with a new m sizes the workspace.
+TEST(RobotModel, BaseIntegratorsDoNotAllocatePerCall) {
+  const RobotModel m = chain(BaseType::kFreeFloating);
+  constexpr int kVars = 5;
+  // q_j(t) = z_j sin(t) + z_{j+3} t^2 / 2 (j < 3; z_5 unused): decision variables z.
+  const JointTrajectorySensitivityFn sens = [](double t, Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> qdot,
+                                               Eigen::Ref<Eigen::MatrixXd> dq_dz, Eigen::Ref<Eigen::MatrixXd> dqdot_dz) {
+    dq_dz.setZero();
+    dqdot_dz.setZero();
+    for (int j = 0; j < 3; ++j) {
+      const double z_sin = 0.3 + 0.1 * j, z_sq = j < 2 ? 0.2 - 0.1 * j : 0.0;
+      q[j] = z_sin * std::sin(t) + z_sq * t * t / 2;
+      qdot[j] = z_sin * std::cos(t) + z_sq * t;
+      dq_dz(j, j) = std::sin(t);
+      dqdot_dz(j, j) = std::cos(t);
+      if (j < 2) {
+        dq_dz(j, 3 + j) = t * t / 2;
+        dqdot_dz(j, 3 + j) = t;
+      }
+    }
+  };
+  const JointTrajectoryFn plain = [&sens](double t, Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> qdot) {
+    Eigen::Matrix<double, 3, kVars> a, b;  // fixed size: no heap
+    sens(t, q, qdot, a, b);
+  };
+  std::vector<double> t_via;
+  for (int k = 0; k < 40; ++k) t_via.push_back(0.05 * k);
+  BasePose initial;
+  initial.p_W = {0.5, 0.1, -0.2};
+  for (const int presized : {kVars, 0}) {
+    RobotData d(m, presized);
+    std::vector<BasePose> out, out_plain;
+    std::vector<Eigen::MatrixXd> d_out;
+    integrate_base_with_sensitivity(m, d, initial, sens, kVars, t_via, 2, out, d_out);  // sizes out, d_out
+    integrate_base(m, d, initial, plain, t_via, 2, out_plain);
+    const std::vector<BasePose> first = out;
+    g_allocs = 0;
+    g_count_allocs = true;
+    integrate_base_with_sensitivity(m, d, initial, sens, kVars, t_via, 2, out, d_out);
+    integrate_base(m, d, initial, plain, t_via, 2, out_plain);
+    g_count_allocs = false;
+    EXPECT_EQ(g_allocs.load(), 0) << "RobotData presized for m = " << presized;
+    // Same inputs, same results (the reused buffers carry nothing over), and the base moved.
+    EXPECT_EQ(out.back().p_W, first.back().p_W);
+    EXPECT_EQ(out_plain.back().p_W, out.back().p_W);
+    EXPECT_GT((out.back().p_W - initial.p_W).norm(), 1e-3);
+    EXPECT_GT(d_out.back().cwiseAbs().maxCoeff(), 1e-3);
+  }
+}
+
 TEST(RobotModel, RejectsUnsupportedUrdf) {
   auto expect_error = [](const std::string& urdf, const std::string& needle) {
     try {

@@ -4,9 +4,10 @@
 //
 // Model / Data split (as in Pinocchio): RobotModel is the constant description,
 // RobotData holds every buffer the computations need, sized once by its
-// constructor.  forward_kinematics, point_jacobian, system_inertia and the base
-// twist functions never allocate, so the planner can call them inside NLopt
-// callbacks with one RobotData per solver thread.  Argument sizes are checked
+// constructor.  forward_kinematics, point_jacobian, system_inertia, the base
+// twist functions and (under the conditions they state) the base integrators
+// never allocate, so the planner can call them inside NLopt callbacks with one
+// RobotData per solver thread.  Argument sizes are checked
 // at entry (std::invalid_argument).
 //
 // Frames
@@ -118,9 +119,25 @@ struct BasePose {
 
 class RobotModel;
 
+// Workspace of integrate_base / integrate_base_with_sensitivity (inside
+// RobotData).  Sized for the model and for m decision variables by RobotData's
+// constructor (n_sensitivity); a sensitivity call with another m re-sizes it
+// once (that call allocates, later calls with the same m do not).
+struct BaseIntegrationScratch {
+  void resize(int n_joints, int m);
+  int m = 0;
+  Eigen::VectorXd q, qdot;                       // joint state at a stage time
+  Eigen::MatrixXd dq_dz, dqdot_dz;               // n_joints x m, filled by the trajectory
+  Matrix6Xd nu_dq, nu_dqdot;                     // 6 x n_joints: base twist derivatives
+  Eigen::MatrixXd U_a, U_mid, U_b;               // 6 x m: d nu/dz at a step's start, middle, end
+  Eigen::MatrixXd S, S_stage, K1, K2, K3, K4;    // 7 x m: pose sensitivity, RK4 stage and slopes
+};
+
 // Scratch and results of the computations below; create one per thread.
+// n_sensitivity: the number of decision variables integrate_base_with_sensitivity
+// will be called with (0 if unknown or unused; see BaseIntegrationScratch).
 struct RobotData {
-  explicit RobotData(const RobotModel& model);
+  explicit RobotData(const RobotModel& model, int n_sensitivity = 0);
 
   // forward_kinematics results.
   Eigen::Isometry3d X_W_Base = Eigen::Isometry3d::Identity();
@@ -133,11 +150,20 @@ struct RobotData {
   Matrix6d H_b = Matrix6d::Zero();
   Matrix6Xd H_bm;
   Eigen::MatrixXd H_m;
+  // Per body: its spatial inertia at the Base origin, world axes: maps a twist
+  // [v at the Base origin; w] of the body to its momentum [P; L about the Base origin].
+  std::vector<Matrix6d> M_B;
+
+  // base_twist_local_derivatives results (base at the identity, so W = Base):
+  Matrix6Xd V_B;                 // per body: twist [v at the Base origin; w]
+  Matrix6Xd S_J;                 // per joint: the unit twist its motion gives its child body
+  std::vector<Matrix6d> M_sub;   // per body: spatial inertia of the subtree rooted at it
+  Matrix6Xd h_sub;               // per body: momentum of that subtree
 
   // Scratch (not part of the interface).
   Matrix6Xd J_scratch;
-  Eigen::VectorXd q_scratch;
   Eigen::LDLT<Matrix6d> H_b_ldlt;
+  BaseIntegrationScratch integration;
 };
 
 // Callable describing a joint trajectory: fills q(t) and qdot(t) (n_joints each).
@@ -219,10 +245,11 @@ class RobotModel {
   // The same twist in W: [R_W_Base v; R_W_Base w], at Base's origin.
   Vector6d base_twist(const Eigen::Isometry3d& X_W_Base, const Eigen::Ref<const Eigen::VectorXd>& q,
                       const Eigen::Ref<const Eigen::VectorXd>& qdot, RobotData& data) const;
-  // Derivatives of base_twist_local: d_dqdot = -H_b^-1 H_bm (analytic, exact);
-  // d_dq by central finite differences of the twist with step 1e-6 rad
-  // (truncation error ~1e-12 relative, round-off ~1e-10 relative).  Both
-  // 6 x n_joints; zero for a fixed base.  Returns the twist itself.
+  // Derivatives of base_twist_local, both analytic, 6 x n_joints, zero for a
+  // fixed base: d_dqdot = -H_b^-1 H_bm; d_dq from differentiating zero momentum
+  // H_b nu + H_bm qdot = 0 with the spatial algebra (see robot.cpp).  Returns
+  // the twist itself; data ends holding the kinematics and inertia at q (base
+  // at the identity) and V_B, S_J, M_sub, h_sub.
   Vector6d base_twist_local_derivatives(const Eigen::Ref<const Eigen::VectorXd>& q,
                                         const Eigen::Ref<const Eigen::VectorXd>& qdot, RobotData& data,
                                         Eigen::Ref<Matrix6Xd> d_dq, Eigen::Ref<Matrix6Xd> d_dqdot) const;
@@ -262,11 +289,13 @@ void integrate_base(const RobotModel& model, RobotData& data, const BasePose& in
 
 // The same, also propagating the sensitivity of the base pose to m decision
 // variables z (forward sensitivity of the ODE with the same RK4 steps, exact
-// for the discretised integrator up to the finite-difference d/dq above):
+// for the discretised integrator):
 // d_out[k] is 7 x m, rows d[p_x p_y p_z qw qx qy qz]/dz at t_via[k]
 // (d_out[0] = 0).  The via times are treated as fixed: if they depend on a
 // variable (e.g. t_k = s_k T), add d(pose)/dt * dt_k/dz yourself, using
-// base_pose_rate below.
+// base_pose_rate below.  Allocation-free when data was sized for m (see
+// BaseIntegrationScratch) and out, d_out already hold t_via.size() entries of
+// the right sizes (the previous call's); integrate_base likewise when out does.
 void integrate_base_with_sensitivity(const RobotModel& model, RobotData& data,
                                      const BasePose& initial,
                                      const JointTrajectorySensitivityFn& trajectory, int m,
