@@ -32,9 +32,9 @@ Eigen::Vector3d rotation_perturbation(const Eigen::Quaterniond& q, const Eigen::
 }  // namespace
 
 struct TrajectoryProblem::Scratch {
-  explicit Scratch(const RobotModel& model) : data_term(model) {}
+  Scratch(const RobotModel& model, int nz) : data_term(model, nz) {}
   std::vector<RobotData> data;           // per via point: kinematics at (base_k, q_k)
-  RobotData data_term;                   // base-twist derivatives (overwritten by the model)
+  RobotData data_term;                   // base integration (sized for nz) and twist derivatives
   std::vector<TargetState> target;       // per via point
   std::vector<collision::Pose<double>> poses;
   std::vector<collision::DistanceResult<double>> results;
@@ -66,7 +66,7 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
       nz_(nj_ * nc_),
       n_x_(nz_ + 1),
       free_base_(scenario.robot.base_type() == BaseType::kFreeFloating),
-      scratch_(std::make_unique<Scratch>(scenario.robot)) {
+      scratch_(std::make_unique<Scratch>(scenario.robot, nz_)) {
   if (nv_ < 2) throw std::invalid_argument("TrajectoryProblem: n_via must be >= 2");
   if (scenario.q0.size() != nj_) throw std::invalid_argument("TrajectoryProblem: q0 size != n_joints");
   if (options_.softmin_beta <= 0) throw std::invalid_argument("TrajectoryProblem: softmin_beta must be > 0");

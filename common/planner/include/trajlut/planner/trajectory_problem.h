@@ -33,8 +33,8 @@
 // depend on T: it is integrated in s (H3's integrate_base_with_sensitivity),
 // and d(base)/dT = 0 exactly.
 //
-// Gradients are exact for the discretised problem except where the model
-// itself differences (RobotModel::base_twist_local_derivatives' d/dq).  A
+// Gradients are exact for the discretised problem (the base twist's
+// derivatives are analytic: RobotModel::base_twist_local_derivatives).  A
 // collision row's gradient is n . (v_B - v_A) of the witness points as
 // material points of their bodies, chained through the link point
 // Jacobians, the base pose sensitivity and (for the target) t_k = s_k T.
