@@ -29,7 +29,7 @@ struct RunOptions {
   JobFileOptions job;
   std::string db;
   std::string endpoint = "tcp://127.0.0.1:*";
-  int workers = 1;
+  int workers = 0;  // 0: one per GPU, or one CPU worker when there is no GPU
   int threads = 0;  // 0: all cores, split over the workers
   bool cpu = false;
   double log_interval_s = 10;
@@ -63,9 +63,13 @@ void run_embedded(const RunOptions& o) {
   const proto::JobSpec spec = make_job_spec(o.job, /*resume_existing=*/true);
   const lookup::TableFile existing = lookup::inspect_table_file(o.db);
 
-  const bool use_cuda = !o.cpu && collision::cuda_available();
+  // One worker per GPU (worker i on GPU i mod n_gpus when --workers is given);
+  // without a usable GPU, CPU workers, said so on stderr.
+  const int n_gpus = o.cpu ? 0 : collision::cuda_device_count();
+  const bool use_cuda = n_gpus > 0;
+  const int n_workers = o.workers > 0 ? o.workers : std::max(1, n_gpus);
   const int cores = std::max(1u, std::thread::hardware_concurrency());
-  const int threads = o.threads > 0 ? o.threads : std::max(1, cores / o.workers);
+  const int threads = o.threads > 0 ? o.threads : std::max(1, cores / n_workers);
 
   // The daemons' info lines would break the progress line on a terminal: warnings only,
   // unless asked.
@@ -107,18 +111,28 @@ void run_embedded(const RunOptions& o) {
   // 3. Local workers, unless there is nothing left to compute.
   std::vector<std::unique_ptr<worker::Worker>> workers;
   if (!finished(status)) {
-    for (int i = 0; i < o.workers; ++i) {
+    std::string placement;
+    for (int i = 0; i < n_workers; ++i) {
       worker::WorkerConfig wc;
       wc.endpoint = endpoint;
       wc.threads = threads;
       wc.force_cpu = !use_cuda;
+      if (use_cuda) wc.gpu = i % n_gpus;
       wc.heartbeat_interval = cc.heartbeat_interval;
       wc.name = "run-" + std::to_string(::getpid()) + "/" + std::to_string(i);
       workers.push_back(std::make_unique<worker::Worker>(wc));
+      if (use_cuda) {
+        placement += (i ? ", " : "") + std::string("worker ") + std::to_string(i) + " on GPU " +
+                     std::to_string(wc.gpu) + " (" + workers.back()->gpu_name() + ")";
+      }
     }
-    std::fprintf(stderr, "trajlut run: %d worker(s) x %d solver thread(s), %s collision\n",
-                 o.workers, threads,
-                 use_cuda ? ("CUDA (" + workers.front()->gpu_name() + ")").c_str() : "CPU");
+    if (use_cuda) {
+      std::fprintf(stderr, "trajlut run: %d GPU(s); %d worker(s) x %d solver thread(s), CUDA collision: %s\n",
+                   n_gpus, n_workers, threads, placement.c_str());
+    } else {
+      std::fprintf(stderr, "trajlut run: %s: %d CPU worker(s) x %d solver thread(s), CPU collision\n",
+                   o.cpu ? "--cpu" : "no usable CUDA device", n_workers, threads);
+    }
   }
 
   // 4. Progress until the table is complete or we are told to stop.
@@ -171,9 +185,9 @@ void add_run_command(CLI::App& app) {
                   "Override the grid: N (every multi-point axis) or N1,N2,... (per axis)");
   sub->add_option("--name", o->job.name, "Job name (default: the scenario's name)");
   sub->add_option("--workers", o->workers,
-                  "In-process workers, each with --threads solver threads (they share the GPU)")
-      ->check(CLI::Range(1, 1024))
-      ->capture_default_str();
+                  "In-process workers, each with --threads solver threads (default: one per GPU, "
+                  "worker i on GPU i mod the GPU count; one CPU worker when there is no GPU)")
+      ->check(CLI::Range(1, 1024));
   sub->add_option("--threads", o->threads,
                   "Solver threads per worker (default: all cores split over the workers)")
       ->check(CLI::Range(0, 4096));
@@ -193,9 +207,9 @@ void add_run_command(CLI::App& app) {
       "Progress (done / failed / rate / ETA) goes to stderr: one updating line on a\n"
       "terminal, a log line every --log-interval seconds otherwise; the summary goes to\n"
       "stdout.  Interrupted (Ctrl-C, exit 130) and re-run with the same scenario, grid and\n"
-      "database, it resumes: stored cells are not recomputed.  In-process workers all use\n"
-      "the first visible GPU; for one worker per GPU of a multi-GPU node run\n"
-      "trajlut-coordinator with trajlut-worker@GPU units or Slurm (deploy/, README).\n\n"
+      "database, it resumes: stored cells are not recomputed.  GPUs: one in-process worker\n"
+      "per CUDA device (CUDA_VISIBLE_DEVICES selects them); without a usable GPU the run\n"
+      "says so on stderr and uses CPU workers.\n\n"
       "Examples:\n"
       "  trajlut run examples/capture.yaml --db capture.sqlite\n"
       "  trajlut run examples/catch.yaml --db catch.sqlite --grid-points 3 --threads 2\n"

@@ -32,9 +32,10 @@ trap on_term TERM INT
 IFS=, read -r -a gpus <<< "${CUDA_VISIBLE_DEVICES:-cpu}"
 for gpu in "${gpus[@]}"; do
   for ((slot = 0; slot < slots; ++slot)); do
-    if [[ "$gpu" == cpu ]]; then dev=; else dev=$gpu; fi
+    # --gpu 0: the one device made visible, or an error (never a silent CPU fallback).
+    if [[ "$gpu" == cpu ]]; then dev=; backend=(--cpu); else dev=$gpu; backend=(--gpu 0); fi
     # shellcheck disable=SC2086  # TRAJLUT_WORKER_ARGS is a list of options
-    CUDA_VISIBLE_DEVICES=$dev "$worker_bin" --name "$host-$gpu-$slot" \
+    CUDA_VISIBLE_DEVICES=$dev "$worker_bin" --name "$host-$gpu-$slot" "${backend[@]}" \
       --endpoint "$TRAJLUT_ENDPOINT" ${TRAJLUT_WORKER_ARGS:-} &
     pids+=($!)
   done

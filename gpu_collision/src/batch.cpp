@@ -17,6 +17,29 @@ bool cuda_available() {
 #endif
 }
 
+int cuda_device_count() {
+#if defined(TRAJLUT_HAVE_CUDA)
+  return cuda::usable_device_count();
+#else
+  return 0;
+#endif
+}
+
+void set_cuda_device(int device) {
+#if defined(TRAJLUT_HAVE_CUDA)
+  const int count = cuda::usable_device_count();
+  if (device < 0 || device >= count) {
+    throw std::runtime_error("CUDA device " + std::to_string(device) + " requested, but " +
+                             std::to_string(count) + " usable device(s) are present" +
+                             (count > 0 ? " (valid: 0.." + std::to_string(count - 1) + ")" : ""));
+  }
+  TRAJLUT_CUDA_CHECK(cudaSetDevice(device));
+#else
+  throw std::runtime_error("CUDA device " + std::to_string(device) +
+                           " requested, but this trajlut build has no CUDA path (configured without nvcc)");
+#endif
+}
+
 std::string cuda_device_name() {
 #if defined(TRAJLUT_HAVE_CUDA)
   return cuda::device_properties(cuda::init_device()).name;

@@ -33,7 +33,12 @@ int main(int argc, char** argv) {
   app.add_option("--endpoint", config.endpoint, "coordinator endpoint")->capture_default_str();
   app.add_option("--threads", config.threads, "solver threads (cells solved at once)")
       ->capture_default_str()->check(CLI::Range(1, 1024));
-  app.add_flag("--cpu", config.force_cpu, "CPU collision backend even when a GPU is available");
+  CLI::Option* cpu = app.add_flag("--cpu", config.force_cpu, "CPU collision backend even when a GPU is available");
+  app.add_option("--gpu", config.gpu,
+                 "CUDA device index of this worker (one worker per GPU); an error when that GPU "
+                 "is not usable. Default: GPU 0 when one is usable, else CPU (logged)")
+      ->check(CLI::Range(0, 1023))
+      ->excludes(cpu);
   app.add_option("--name", config.name, "worker name in status and the table (default host:pid)");
   app.add_option("--heartbeat-ms", heartbeat_ms, "heartbeat interval [ms]")
       ->capture_default_str()->check(CLI::Range(1, 600000));

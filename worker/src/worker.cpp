@@ -11,6 +11,7 @@
 #include <csignal>
 #include <cstdlib>
 #include <deque>
+#include <exception>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -54,19 +55,22 @@ std::string hostname() {
   return buf.data();
 }
 
-// A device name through the public batch API: a one-pair model is the
-// smallest thing make_evaluator accepts.
-std::string cuda_device_name() {
-  collision::CollisionModel model;
-  model.n_bodies = 1;
-  collision::GeometrySpec sphere{};
-  sphere.type = collision::ShapeType::kSphere;
-  sphere.body = 0;
-  sphere.radius = 0.1;
-  model.geometries = {sphere, sphere};
-  model.pairs = {{0, 1}};
-  return collision::make_evaluator(model, collision::Backend::kCuda, collision::Precision::kDouble)
-      ->device_name();
+// The name of CUDA device `device`, queried on a thread of its own: the
+// current device is per thread, and the constructing thread (e.g. `trajlut
+// run`'s main thread, which makes one worker per GPU) keeps its own.
+std::string cuda_device_name(int device) {
+  std::string name;
+  std::exception_ptr error;
+  std::thread([&] {
+    try {
+      collision::set_cuda_device(device);
+      name = collision::cuda_device_name();
+    } catch (...) {
+      error = std::current_exception();
+    }
+  }).join();
+  if (error) std::rethrow_exception(error);
+  return name;
 }
 
 std::optional<std::uint64_t> crash_cell_from_env() {
@@ -88,6 +92,7 @@ struct Worker::Impl {
   WorkerConfig config;
   std::string name;
   collision::Backend backend = collision::Backend::kCpu;
+  int device = -1;  // CUDA device of every solver thread (kCuda only)
   std::string gpu;
   std::optional<std::uint64_t> crash_on_cell;
   std::string curve_server_key, curve_secret_key;
@@ -122,9 +127,25 @@ struct Worker::Impl {
       curve_secret_key = proto::read_curve_key_file(config.curve_secret_key_file);
     }
     name = config.name.empty() ? hostname() + ":" + std::to_string(getpid()) : config.name;
-    if (!config.force_cpu && collision::cuda_available()) {
+    if (config.gpu >= 0 && config.force_cpu) {
+      throw std::runtime_error("worker: --gpu " + std::to_string(config.gpu) +
+                               " and --cpu contradict each other (choose one backend)");
+    }
+    if (config.gpu >= 0) {
+      // An explicit device is that device or an error: set_cuda_device names
+      // the device count (0 on a machine or build without CUDA).
+      device = config.gpu;
       backend = collision::Backend::kCuda;
-      gpu = cuda_device_name();
+      gpu = cuda_device_name(device);
+    } else if (!config.force_cpu) {
+      if (collision::cuda_available()) {
+        device = 0;
+        backend = collision::Backend::kCuda;
+        gpu = cuda_device_name(device);
+      } else {
+        spdlog::warn("worker: no usable CUDA device ({} found): CPU collision backend",
+                     collision::cuda_device_count());
+      }
     }
     crash_on_cell = crash_cell_from_env();
     if (pipe2(wake_pipe.data(), O_NONBLOCK | O_CLOEXEC) != 0) {
@@ -153,6 +174,17 @@ struct Worker::Impl {
   void solver_loop(int index) {
     std::uint64_t solver_job = 0;
     std::unique_ptr<planner::CellSolver> solver;
+    if (backend == collision::Backend::kCuda) {
+      try {
+        collision::set_cuda_device(device);
+      } catch (const std::exception& e) {
+        // The constructor already used this device on another thread: only a
+        // broken driver gets here; the worker stops (no silent CPU fallback).
+        fatal_error(std::string("solver thread: ") + e.what());
+        wake();
+        return;
+      }
+    }
     while (true) {
       Task task;
       {
@@ -503,9 +535,13 @@ struct Worker::Impl {
 
 Worker::Worker(const WorkerConfig& config) : impl_(std::make_unique<Impl>(config)) {
   Impl& m = *impl_;
-  spdlog::info("worker {} -> {}: {} solver threads, backend {}{}{}", m.name, config.endpoint,
-               config.threads, m.backend == collision::Backend::kCuda ? "cuda" : "cpu",
-               m.gpu.empty() ? "" : " on ", m.gpu);
+  if (m.backend == collision::Backend::kCuda) {
+    spdlog::info("worker {} -> {}: {} solver threads, backend cuda on GPU {} ({})", m.name,
+                 config.endpoint, config.threads, m.device, m.gpu);
+  } else {
+    spdlog::info("worker {} -> {}: {} solver threads, backend cpu{}", m.name, config.endpoint,
+                 config.threads, config.force_cpu ? " (--cpu)" : "");
+  }
   if (config.bench_fake_solver_ms > 0) {
     spdlog::warn("LOAD BENCHMARK MODE: cells are not solved, each sleeps {} ms",
                  config.bench_fake_solver_ms);

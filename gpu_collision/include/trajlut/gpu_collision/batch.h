@@ -90,6 +90,15 @@ std::unique_ptr<BatchEvaluator> make_evaluator(const CollisionModel& model, Back
                                                Precision precision, const EvaluatorOptions& options);
 // True when a CUDA device is present and this build has the CUDA path.
 bool cuda_available();
+// Number of CUDA devices this process can use: 0 without a GPU or driver, or
+// in a build without the CUDA path.
+int cuda_device_count();
+// Makes `device` the calling thread's current CUDA device, so that evaluators
+// made afterwards on this thread (make_evaluator(kCuda)) and
+// cuda_device_name() use it (one worker per GPU).  Throws std::runtime_error
+// naming the device and the count when it is not in [0, cuda_device_count()),
+// or when the build has no CUDA path.
+void set_cuda_device(int device);
 // Name of the calling thread's current CUDA device (what a kCuda evaluator
 // reports as device_name()); throws std::runtime_error like
 // make_evaluator(kCuda) when no GPU is usable or the build has no CUDA.

@@ -16,6 +16,12 @@ struct WorkerConfig {
   std::string endpoint = "tcp://127.0.0.1:5555";
   int threads = 1;          // solver threads = credits this worker offers
   bool force_cpu = false;   // CPU collision backend even when CUDA is available
+  // CUDA device index of this worker (one worker per GPU): every solver thread
+  // makes it its current device before creating its evaluator.  -1: device 0
+  // when a GPU is usable, else the CPU backend (logged as such).  >= 0: that
+  // GPU or a construction error (never a silent CPU fallback); not with
+  // force_cpu.
+  int gpu = -1;
   std::string name;         // "" -> hostname:pid
 
   std::chrono::milliseconds heartbeat_interval{1000};
