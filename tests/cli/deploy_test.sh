@@ -36,11 +36,11 @@ chmod +x "$fake"
 instance=$src/deploy/trajlut-worker-instance
 host=$(hostname -s)
 out=$(TRAJLUT_WORKER_BIN=$fake TRAJLUT_WORKER_ARGS="--threads 3" "$instance" 1-2)
-[[ "$out" == "CUDA_VISIBLE_DEVICES=[1] --name $host-1-2 --threads 3" ]] || fail "instance 1-2: $out"
+[[ "$out" == "CUDA_VISIBLE_DEVICES=[1] --name $host-1-2 --gpu 0 --threads 3" ]] || fail "instance 1-2: $out"
 out=$(TRAJLUT_WORKER_BIN=$fake "$instance" 0)
-[[ "$out" == "CUDA_VISIBLE_DEVICES=[0] --name $host-0" ]] || fail "instance 0: $out"
+[[ "$out" == "CUDA_VISIBLE_DEVICES=[0] --name $host-0 --gpu 0" ]] || fail "instance 0: $out"
 out=$(TRAJLUT_WORKER_BIN=$fake "$instance" cpu-1)
-[[ "$out" == "CUDA_VISIBLE_DEVICES=[] --name $host-cpu-1" ]] || fail "instance cpu-1: $out"
+[[ "$out" == "CUDA_VISIBLE_DEVICES=[] --name $host-cpu-1 --cpu" ]] || fail "instance cpu-1: $out"
 if TRAJLUT_WORKER_BIN=$fake "$instance" gpu0 2> "$tmp/err"; then fail "instance gpu0 accepted"; fi
 grep -q "not a number" "$tmp/err" || fail "instance gpu0: message $(cat "$tmp/err")"
 
@@ -50,7 +50,7 @@ out=$(PATH=/usr/bin:/bin CUDA_VISIBLE_DEVICES=0,1 TRAJLUT_SLOTS_PER_GPU=2 TRAJLU
       TRAJLUT_ENDPOINT=tcp://head:5555 SLURM_JOB_ID=42 TMPDIR=$tmp bash "$src/deploy/slurm/trajlut-node.sh")
 for name in 0-0 0-1 1-0 1-1; do
   gpu=${name%-*}
-  echo "$out" | grep -qx "CUDA_VISIBLE_DEVICES=\[$gpu\] --name $host-$name --endpoint tcp://head:5555" ||
+  echo "$out" | grep -qx "CUDA_VISIBLE_DEVICES=\[$gpu\] --name $host-$name --gpu 0 --endpoint tcp://head:5555" ||
     fail "slurm node script: no worker $name in: $out"
 done
 [[ $(echo "$out" | grep -c -- "--name") == 4 ]] || fail "slurm node script: not 4 workers: $out"
