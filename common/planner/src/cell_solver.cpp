@@ -93,17 +93,46 @@ CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::
     const int max_starts = impl_->config.max_starts > 0 ? impl_->config.max_starts : sc.solver.starts;
     std::vector<std::vector<double>> starts;
     const int n_z = problem.n_joints() * problem.n_ctrl();
-    if (impl_->config.use_seeds) {
-      for (const Seed& s : seeds) {
-        if (static_cast<int>(starts.size()) >= max_starts) break;
+    if (impl_->config.use_seeds && !seeds.empty()) {
+      // Best seed first, judged at this cell: every seed is evaluated once
+      // (no gradient) and they run in order of raw constraint violation,
+      // then cost.  All axis neighbours are one grid step away, so distance
+      // cannot rank them; the seed that already nearly satisfies this cell's
+      // terminal and collision rows is the one that converges in the fewest
+      // iterations.  Ties keep the caller's order.
+      struct Ranked {
+        double violation, cost;
+        size_t index;
+        std::vector<double> x;
+      };
+      std::vector<Ranked> ranked;
+      const auto& lb = problem.lower_bounds();
+      const auto& ub = problem.upper_bounds();
+      for (size_t i = 0; i < seeds.size(); ++i) {
+        const Seed& s = seeds[i];
         if (static_cast<int>(s.coefficients.size()) != n_z) {
           throw std::invalid_argument("CellSolver::solve: seed has " + std::to_string(s.coefficients.size()) +
                                       " coefficients, expected " + std::to_string(n_z));
         }
         std::vector<double> x = s.coefficients;
         x.push_back(s.T);
-        starts.push_back(std::move(x));
+        for (size_t k = 0; k < x.size(); ++k) x[k] = std::clamp(x[k], lb[k], ub[k]);  // as run_slsqp does
+        problem.evaluate(x.data(), false, eval);
+        ++result.evaluations;
+        const double v = max_violation(problem, x, eval);
+        // A non-finite row or cost ranks last (NaN would break the ordering).
+        const double inf = std::numeric_limits<double>::infinity();
+        ranked.push_back({std::isfinite(v) ? v : inf, std::isfinite(eval.cost) ? eval.cost : inf, i, std::move(x)});
       }
+      std::stable_sort(ranked.begin(), ranked.end(), [](const Ranked& a, const Ranked& b) {
+        return a.violation != b.violation ? a.violation < b.violation : a.cost < b.cost;
+      });
+      // One start of the budget stays heuristic (when the budget has more
+      // than one): a cell whose seeds all fail (an infeasible region, a
+      // neighbour in another basin) still gets a cold guess, as a cell
+      // without neighbours would.
+      const size_t max_seeds = static_cast<size_t>(std::max(1, max_starts - 1));
+      for (size_t i = 0; i < ranked.size() && i < max_seeds; ++i) starts.push_back(std::move(ranked[i].x));
     }
     const size_t n_seeds = starts.size();
     const int n_heuristic = max_starts - static_cast<int>(n_seeds);

@@ -44,9 +44,13 @@ class CellSolver {
   //
   // Starts: the seeds (when config.use_seeds), then heuristic guesses, max_starts
   // in all; each runs to completion and the feasible one of lowest cost is
-  // kept (ties: the earlier start).  With stop_at_converged_seed, the
-  // starts after the first converged seed are skipped.  CellResult.starts counts
-  // the starts run; iterations / evaluations are summed over them.
+  // kept (ties: the earlier start).  Seeds are ranked at this cell first (one
+  // evaluation each: smallest constraint violation, then lowest cost) and at
+  // most max_starts - 1 of them run (at least one when max_starts is 1), so a
+  // cell whose seeds all fail still gets a heuristic guess.  With
+  // stop_at_converged_seed, the starts after the first converged seed are
+  // skipped.  CellResult.starts counts the starts run; iterations /
+  // evaluations are summed over them (evaluations include the ranking's).
   CellResult solve(const std::vector<double>& cell_params, const std::vector<Seed>& seeds);
 
   // The problem and collision model behind solve() (for tests and benches).
