@@ -22,8 +22,15 @@
 // Throughput per table: results / (last stored_at - jobs.created_at) x 3600 cells/hour (start-up
 // and the job's tail included); "steady": the results stored strictly after the 10th and up to
 // the 90th percentile of stored_at, over that span (start-up and tail excluded; needs >= 10
-// results, else reported as 0); and the mean per-cell time split (wall, collision, gpu wait,
-// dynamics, solver) over its results.
+// results, else reported as 0); the mean per-cell time split (wall, collision, gpu wait,
+// dynamics, solver) over its results; and the per-cell work: starts, iterations (gradient
+// evaluations), evaluations and ms of wall time per iteration, for all results and separately
+// for the cells solved with neighbour seeds (n_seeds > 0) and without (cold): seconds per cell
+// rise either with more work per cell (starts, iterations) or with slower iterations (busy
+// cores, hyperthreads), and these columns tell which.
+// Cost of B against A among cells converged in both: how often B's cost is lower / higher than
+// A's by more than the 1e-6 relative tolerance (a seeded table may settle in another local
+// optimum, better or worse).
 // Exit code: 0 when the comparison ran (whatever it found), 1 on bad input.
 #include <CLI/CLI.hpp>
 #include <sqlite3.h>
@@ -86,6 +93,7 @@ struct Cell {
   std::string status, reason, worker, backend;
   double cost = 0, T = 0, max_violation = 0;
   int n_joints = 0, n_via = 0, n_seeds = 0;
+  int starts = 0, iterations = 0, evaluations = 0;
   std::vector<double> q_via;
   double wall = 0, collision = 0, gpu_wait = 0, dynamics = 0, solver = 0, stored_at = 0;
 };
@@ -101,6 +109,27 @@ struct Table {
   int n_results = 0, n_seeded = 0, n_workers = 0;
   double first_stored = 0, last_stored = 0, cells_per_hour = 0, steady_cells_per_hour = 0;
   double mean_wall = 0, mean_collision = 0, mean_gpu_wait = 0, mean_dynamics = 0, mean_solver = 0;
+  struct Work {
+    int n = 0;
+    double starts = 0, iterations = 0, evaluations = 0, wall = 0;  // sums, then means
+    double ms_per_iteration = 0;  // total wall / total iterations
+    void add(const Cell& c) {
+      ++n;
+      starts += c.starts;
+      iterations += c.iterations;
+      evaluations += c.evaluations;
+      wall += c.wall;
+    }
+    void finish() {
+      ms_per_iteration = iterations > 0 ? 1000.0 * wall / iterations : 0;
+      if (n == 0) return;
+      starts /= n;
+      iterations /= n;
+      evaluations /= n;
+      wall /= n;
+    }
+  };
+  Work work_all, work_seeded, work_cold;
 };
 
 struct DbClose {
@@ -177,8 +206,8 @@ Table load(const std::string& path, std::int64_t job_id) {
   }
   Query q(db.get(), path,
           "SELECT cell_id, params, state, status, reason, cost, T, max_violation, n_joints, n_via, q_via, wall_s, "
-          "collision_s, gpu_wait_s, dynamics_s, solver_s, worker, backend, gpu_name, n_seeds, stored_at "
-          "FROM cells WHERE job_id = ?1 ORDER BY cell_id");
+          "collision_s, gpu_wait_s, dynamics_s, solver_s, worker, backend, gpu_name, n_seeds, stored_at, "
+          "starts, iterations, evaluations FROM cells WHERE job_id = ?1 ORDER BY cell_id");
   q.bind(1, job_id);
   std::map<std::string, int> workers;
   while (q.step()) {
@@ -208,6 +237,9 @@ Table load(const std::string& path, std::int64_t job_id) {
       if (!q.null(18) && !q.text(18).empty()) t.gpu_name = q.text(18);
       c.n_seeds = q.null(19) ? 0 : static_cast<int>(q.i64(19));
       c.stored_at = q.real(20);
+      c.starts = static_cast<int>(q.i64(21));
+      c.iterations = static_cast<int>(q.i64(22));
+      c.evaluations = static_cast<int>(q.i64(23));
       if (c.status == "converged" && c.q_via.size() != static_cast<std::size_t>(c.n_via) * c.n_joints) {
         throw std::runtime_error(where + ": q_via holds " + std::to_string(c.q_via.size()) + " values, not n_via x n_joints");
       }
@@ -216,6 +248,8 @@ Table load(const std::string& path, std::int64_t job_id) {
       ++t.backend_counts[c.backend.empty() ? "?" : c.backend];
       ++workers[c.worker];
       if (c.n_seeds > 0) ++t.n_seeded;
+      t.work_all.add(c);
+      (c.n_seeds > 0 ? t.work_seeded : t.work_cold).add(c);
       t.first_stored = t.n_results == 1 ? c.stored_at : std::min(t.first_stored, c.stored_at);
       t.last_stored = std::max(t.last_stored, c.stored_at);
       t.mean_wall += c.wall;
@@ -229,6 +263,9 @@ Table load(const std::string& path, std::int64_t job_id) {
     t.cells.push_back(std::move(c));
   }
   t.n_workers = static_cast<int>(workers.size());
+  t.work_all.finish();
+  t.work_seeded.finish();
+  t.work_cold.finish();
   if (t.n_results > 0) {
     const double n = t.n_results;
     t.mean_wall /= n;
@@ -340,6 +377,7 @@ std::string jnum(double x) {
 
 struct Summary {
   int common = 0, same = 0, other = 0, same_status = 0, status_differs = 0, a_converged = 0;
+  int b_lower = 0, b_higher = 0;  // both converged, cost outside the tolerance
   double worst_rel_cost = 0, worst_dq = 0, worst_dT = 0;
   const Pair* worst_rel_cost_at = nullptr;
   const Pair* worst_dq_at = nullptr;
@@ -366,6 +404,7 @@ Summary summarize(const std::vector<Pair>& pairs) {
         s.worst_dq_at = &p;
       }
       s.worst_dT = std::max(s.worst_dT, p.dT);
+      if (p.rel_cost > kCostRelTol) ++(p.b->cost < p.a->cost ? s.b_lower : s.b_higher);
     }
   }
   return s;
@@ -388,6 +427,14 @@ void print_table_text(const char* label, const Table& t) {
               "+ other %.3f\n",
               t.mean_wall, t.mean_collision, t.mean_gpu_wait, t.mean_dynamics, t.mean_solver,
               t.mean_wall - t.mean_collision - t.mean_dynamics - t.mean_solver);
+  for (const auto& [name, w] : {std::pair<const char*, const Table::Work&>{"all", t.work_all},
+                                {"seeded", t.work_seeded},
+                                {"cold", t.work_cold}}) {
+    if (w.n == 0) continue;
+    std::printf("  work per cell, %-6s %4d cells: starts %.2f, iterations %.1f, evaluations %.1f, wall %.3f s, "
+                "%.2f ms per iteration\n",
+                name, w.n, w.starts, w.iterations, w.evaluations, w.wall, w.ms_per_iteration);
+  }
 }
 
 void print_table_json(const Table& t) {
@@ -405,6 +452,17 @@ void print_table_json(const Table& t) {
   first = true;
   for (const auto& [k, v] : t.backend_counts) {
     std::printf("%s\"%s\":%d", first ? "" : ",", json_escape(k).c_str(), v);
+    first = false;
+  }
+  std::printf("},\"work\":{");
+  first = true;
+  for (const auto& [name, w] : {std::pair<const char*, const Table::Work&>{"all", t.work_all},
+                                {"seeded", t.work_seeded},
+                                {"cold", t.work_cold}}) {
+    std::printf("%s\"%s\":{\"cells\":%d,\"starts\":%s,\"iterations\":%s,\"evaluations\":%s,\"wall_s\":%s,"
+                "\"ms_per_iteration\":%s}",
+                first ? "" : ",", name, w.n, jnum(w.starts).c_str(), jnum(w.iterations).c_str(),
+                jnum(w.evaluations).c_str(), jnum(w.wall).c_str(), jnum(w.ms_per_iteration).c_str());
     first = false;
   }
   std::printf("},\"gpu_name\":\"%s\",\"workers\":%d,\"seeded\":%d,\"span_s\":%s,\"cells_per_hour\":%s,"
@@ -425,6 +483,14 @@ void print_summary(const Table& a, const Table& b, const Summary& s, double rati
                 t.cells_per_hour, t.steady_cells_per_hour, t.mean_wall, t.mean_collision, t.mean_gpu_wait, t.mean_dynamics, t.mean_solver,
                 counts_text(t.status_counts).c_str(), counts_text(t.backend_counts).c_str());
   }
+  std::printf("%-40s %7s %7s %8s %8s %8s | %s\n", "work per cell", "cells", "starts", "iters", "evals", "ms/iter",
+              "seeded cells: starts iters ms/iter | cold cells: starts iters ms/iter");
+  for (const auto& [label, t] : {std::pair<const std::string&, const Table&>{label_a, a}, {label_b, b}}) {
+    const Table::Work &w = t.work_all, &ws = t.work_seeded, &wc = t.work_cold;
+    std::printf("%-40.40s %7d %7.2f %8.1f %8.1f %8.2f | %4d: %5.2f %6.1f %6.2f | %4d: %5.2f %6.1f %6.2f\n",
+                label.c_str(), w.n, w.starts, w.iterations, w.evaluations, w.ms_per_iteration, ws.n, ws.starts,
+                ws.iterations, ws.ms_per_iteration, wc.n, wc.starts, wc.iterations, wc.ms_per_iteration);
+  }
   const double steady_ratio = a.steady_cells_per_hour > 0 ? b.steady_cells_per_hour / a.steady_cells_per_hour : 0;
   std::printf("throughput ratio B/A: %.2fx (steady: %.2fx)\n", ratio, steady_ratio);
   std::printf("agreement on %d common cells: same local optimum %d (%.1f%%), other optimum %d, same non-converged %d, "
@@ -432,8 +498,9 @@ void print_summary(const Table& a, const Table& b, const Summary& s, double rati
               s.common, s.same, pct(s.same, s.common), s.other, s.same_status, s.status_differs,
               pct(s.status_differs, s.common), kCostRelTol, kJointTol);
   if (s.worst_rel_cost_at) {
-    std::printf("worst among both converged: rel dcost %.2e, max |dq| %.2e rad, |dT| %.3g s\n", s.worst_rel_cost,
-                s.worst_dq, s.worst_dT);
+    std::printf("worst among both converged: rel dcost %.2e, max |dq| %.2e rad, |dT| %.3g s; cost of B lower than A "
+                "in %d cells, higher in %d\n",
+                s.worst_rel_cost, s.worst_dq, s.worst_dT, s.b_lower, s.b_higher);
   }
 }
 
@@ -469,10 +536,11 @@ int run(const std::string& path_a, const std::string& path_b, std::int64_t job_a
     print_table_json(b);
     std::printf(",\"throughput_ratio_b_over_a\":%s,\"tolerances\":{\"cost_rel\":%g,\"joint_rad\":%g,\"param_abs\":%g},"
                 "\"agreement\":{\"common\":%d,\"same_optimum\":%d,\"other_optimum\":%d,\"same_status\":%d,"
-                "\"status_differs\":%d,\"a_converged\":%d,\"same_optimum_pct\":%s,\"status_differs_pct\":%s,"
+                "\"status_differs\":%d,\"a_converged\":%d,\"b_cost_lower\":%d,\"b_cost_higher\":%d,"
+                "\"same_optimum_pct\":%s,\"status_differs_pct\":%s,"
                 "\"worst_rel_cost\":%s,\"worst_max_dq\":%s,\"worst_dT\":%s},\"cells\":[",
                 jnum(ratio).c_str(), kCostRelTol, kJointTol, kParamTol, s.common, s.same, s.other, s.same_status,
-                s.status_differs, s.a_converged, jnum(pct(s.same, s.common)).c_str(),
+                s.status_differs, s.a_converged, s.b_lower, s.b_higher, jnum(pct(s.same, s.common)).c_str(),
                 jnum(pct(s.status_differs, s.common)).c_str(), jnum(s.worst_rel_cost).c_str(),
                 jnum(s.worst_dq).c_str(), jnum(s.worst_dT).c_str());
     for (std::size_t i = 0; i < pairs.size(); ++i) {
@@ -500,6 +568,8 @@ int run(const std::string& path_a, const std::string& path_b, std::int64_t job_a
               pct(s.same_status, s.common));
   std::printf("  status differs       %4d  %5.1f%%\n", s.status_differs, pct(s.status_differs, s.common));
   std::printf("  same optimum among the %d cells converged in A: %.1f%%\n", s.a_converged, pct(s.same, s.a_converged));
+  std::printf("  both converged, cost outside the tolerance: B lower than A in %d cells, higher in %d\n", s.b_lower,
+              s.b_higher);
   if (s.worst_rel_cost_at) {
     std::printf("  worst among both converged: rel dcost %.2e (A cell %lld), max |dq| %.2e rad (A cell %lld), |dT| %.3g s\n",
                 s.worst_rel_cost, static_cast<long long>(s.worst_rel_cost_at->a->cell_id), s.worst_dq,

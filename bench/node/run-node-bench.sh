@@ -1,12 +1,18 @@
 #!/usr/bin/env bash
 # bench/node/run-node-bench.sh — table throughput on one node (SPEC §5), one command.
 #
-#   bench/node/run-node-bench.sh [--smoke] [--bin DIR] [--out DIR] [--no-mps]
+#   bench/node/run-node-bench.sh [--smoke] [--bin DIR] [--out DIR] [--no-mps] [--pack]
 #
 # Run from the repository root.  Programs come from --bin (default .devrun/bin, run through
 # .devrun/env when that exists: see /work/shared/GPU.md, `gpu-pack`); results go to --out
 # (default $OUT, else /tmp/node-bench).  What it does, in this order:
-#  (a) machine: nvidia-smi -L, CPU model, core count.
+#  (a) machine: nvidia-smi -L, CPU model, core count, lscpu's threads per core / cores per
+#      socket (are the cores hyperthreads?), the cgroup CPU quota (cpu.max).
+#  (p) parallel capacity probe, before anything else: trajlut-node-serial (one thread, CPU, cold
+#      starts) on the first cells of the baseline's spread for $PROBE_S s, once alone and then as
+#      $NCORES processes at once (the same cells each): the ms per SLSQP iteration of a process
+#      with every core busy against alone is what the machine itself (hyperthreads, a CPU quota,
+#      all-core clocks) does to a solver thread, with nothing shared between processes.
 #  The scenario is examples/capture.yaml as shipped (729 cells; about 0.4-5 s per cell on one
 #  core with the current planner, so the whole table keeps 16 cores busy for about a minute).
 #  Phase 1 (three single-thread processes side by side on separate cores; each measures itself):
@@ -17,30 +23,38 @@
 #      and the planner's own check, `trajlut-bench-planner agree` on $AGREE_CELLS of them
 #      (a subset: both tools spread cells with the same formula, 48 is a multiple of 6).
 #  Phase 2, alone on the machine:
-#  (c) full system: trajlut-coordinator + $WORKERS trajlut-worker processes x $THREADS solver
-#      threads (GPU collision when there is one, sharing it through CUDA MPS unless --no-mps;
-#      neighbour seeds from the coordinator), the whole table submitted with `trajlut submit`,
-#      stopped when the job is done or after $FULL_CAP_S s -> full.sqlite.  cells/hour from the
+#  (c) full system, for each WORKERSxTHREADS of $FULL_CONFIGS (default "4x4 16x1": one process
+#      of 4 solver threads per 4 cores, and one single-thread process per core, which tells what
+#      threads sharing one process cost): trajlut-coordinator + WORKERS trajlut-worker processes
+#      x THREADS solver threads (GPU collision when there is one, sharing it through CUDA MPS
+#      unless --no-mps; neighbour seeds from the coordinator), the whole table submitted with
+#      `trajlut submit`, stopped when the job is done or after $FULL_CAP_S s ->
+#      full-WxT.sqlite (the first config is the headline B).  cells/hour from the
 #      table's timestamps (results / (last stored_at - job created_at)): worker start-up and the
 #      tail of the job (cores idle while the last cells finish) are inside the figure; the
 #      "steady" figure counts only the middle 80 % of the results (see trajlut-compare-tables).
 #  (d) agreement of (b) vs (c) on their common cells: trajlut-compare-tables.
-#  (f) summary.txt: cells/hour of both, ratio, agreement, time split.
-# --smoke: the same on a CPU-only build machine in well under a minute: examples/catch.yaml
-#  (27 cells), 7 baseline cells, 2 CPU workers x 1 thread, (e) skipped.
+#  (f) summary.txt: cells/hour of both, ratio, agreement, time split, work per cell (starts,
+#      iterations, ms per iteration; seeded and cold cells apart).
+# --pack: leave only summary.txt, run.log and node-bench.tar.gz (every table, text and log) in
+# the output folder, for the GPU machine, which returns at most 8 files.
+# --smoke: the same on a CPU-only build machine in about a minute: examples/catch.yaml
+#  (27 cells), 7 baseline cells, probe 3 s, full configs "2x1 1x2" (CPU), (e) skipped.
 set -euo pipefail
 
 SMOKE=0
 BIN=.devrun/bin
 OUTDIR=${OUT:-/tmp/node-bench}
 USE_MPS=1
+PACK=0
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --smoke) SMOKE=1 ;;
     --bin) BIN=$2; shift ;;
     --out) OUTDIR=$2; shift ;;
     --no-mps) USE_MPS=0 ;;
-    -h|--help) sed -n '2,32p' "$0"; exit 0 ;;
+    --pack) PACK=1 ;;
+    -h|--help) sed -n '2,42p' "$0"; exit 0 ;;
     *) echo "run-node-bench.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
   shift
@@ -61,14 +75,18 @@ run() { "${RUNENV[@]}" "$@"; }
 NCORES=$(nproc)
 if [[ $SMOKE == 1 ]]; then
   SCENARIO=examples/catch.yaml
-  BASE_CELLS=7; BASE_CAP_S=60; AGREE_CELLS=3
-  WORKERS=2; THREADS=1; FULL_CAP_S=120
+  BASE_CELLS=7; BASE_CAP_S=60; AGREE_CELLS=3; PROBE_S=3
+  FULL_CONFIGS="2x1 1x2"; FULL_CAP_S=120
 else
   SCENARIO=examples/capture.yaml
   BASE_CELLS=${BASE_CELLS:-49}; BASE_CAP_S=${BASE_CAP_S:-150}; AGREE_CELLS=${AGREE_CELLS:-7}
-  WORKERS=${WORKERS:-4}; THREADS=${THREADS:-$(( NCORES / ${WORKERS:-4} > 0 ? NCORES / ${WORKERS:-4} : 1 ))}
-  FULL_CAP_S=${FULL_CAP_S:-210}
+  PROBE_S=${PROBE_S:-8}
+  FULL_CONFIGS=${FULL_CONFIGS:-"$(( NCORES / 4 > 0 ? 4 : 1 ))x$(( NCORES / 4 > 0 ? NCORES / 4 : NCORES )) ${NCORES}x1"}
+  FULL_CAP_S=${FULL_CAP_S:-120}
 fi
+for cfg in $FULL_CONFIGS; do
+  [[ $cfg =~ ^[1-9][0-9]*x[1-9][0-9]*$ ]] || { echo "run-node-bench.sh: FULL_CONFIGS entry '$cfg' is not WORKERSxTHREADS" >&2; exit 2; }
+done
 
 mkdir -p "$OUTDIR/logs"
 OUTDIR=$(cd "$OUTDIR" && pwd)
@@ -88,7 +106,9 @@ T_START=$(date +%s)
   echo "date: $(date -u '+%Y-%m-%d %H:%M:%S UTC')"
   echo "command: bench/node/run-node-bench.sh $([[ $SMOKE == 1 ]] && echo --smoke) (bin $BIN)"
   echo "git: $(git rev-parse --short HEAD 2>/dev/null || echo unknown)"
-  echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //'), $NCORES cores"
+  echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //'), $NCORES cores (nproc)"
+  echo "lscpu: $(lscpu 2>/dev/null | grep -E '^(Thread\(s\) per core|Core\(s\) per socket|Socket\(s\)|NUMA node\(s\)|CPU max MHz):' | tr -s ' ' | paste -sd ';' - || echo unavailable)"
+  echo "cgroup cpu.max: $(cat /sys/fs/cgroup/cpu.max 2>/dev/null || cat /sys/fs/cgroup/cpu/cpu.cfs_quota_us 2>/dev/null || echo unavailable) (quota period, or 'max')"
   echo "gpu: $(nvidia-smi -L 2>/dev/null || echo none)"
 } > "$OUTDIR/machine.txt"
 cat "$OUTDIR/machine.txt" | tee -a "$OUTDIR/run.log"
@@ -98,6 +118,23 @@ if [[ $SMOKE == 0 ]] && nvidia-smi -L >/dev/null 2>&1; then HAVE_GPU=1; fi
 # The scenario as shipped, its whole grid: both tools enumerate its cells the same way.
 log "scenario: $SCENARIO"
 grep -A8 '^task_space:' "$SCENARIO" | grep 'param:' | tee -a "$OUTDIR/run.log"
+
+# ---- (p) parallel capacity probe ------------------------------------------------------------
+log "probe: trajlut-node-serial for ${PROBE_S}s alone, then $NCORES at once (same cells, cold, CPU)"
+mkdir -p "$OUTDIR/probe"
+"${RUNENV[@]}" "$BIN/trajlut-node-serial" "$SCENARIO" --db "$OUTDIR/probe/alone.sqlite" --cells "$BASE_CELLS" \
+  --time-cap "$PROBE_S" > "$OUTDIR/probe/alone.txt" 2> "$OUTDIR/logs/probe-alone.err"
+PROBE_PIDS=()
+for i in $(seq "$NCORES"); do
+  "${RUNENV[@]}" "$BIN/trajlut-node-serial" "$SCENARIO" --db "$OUTDIR/probe/busy-$i.sqlite" --cells "$BASE_CELLS" \
+    --time-cap "$PROBE_S" > "$OUTDIR/probe/busy-$i.txt" 2> "$OUTDIR/logs/probe-busy-$i.err" &
+  PROBE_PIDS+=($!); PIDS+=($!)
+done
+for pid in "${PROBE_PIDS[@]}"; do wait "$pid" || log "probe process $pid failed (see logs/probe-busy-*.err)"; done
+PIDS=()
+run "$BIN/trajlut-compare-tables" "$OUTDIR/probe/alone.sqlite" "$OUTDIR/probe/busy-1.sqlite" --summary \
+  --label-a "1 process alone" --label-b "1 of $NCORES processes at once" > "$OUTDIR/probe/probe.txt"
+grep -A3 '^work per cell' "$OUTDIR/probe/probe.txt" | tee -a "$OUTDIR/run.log"
 
 # ---- phase 1: (b) serial baseline, (e) GPU vs CPU --------------------------------------------
 log "phase 1: serial baseline ($BASE_CELLS cells, cap ${BASE_CAP_S}s)$([[ $HAVE_GPU == 1 ]] && echo ", serial GPU (same cells) and planner agree ($AGREE_CELLS cells) beside it")"
@@ -123,21 +160,7 @@ if [[ -n $GPU_SERIAL_PID ]]; then
   log "planner agree (exit $rc): $(grep '^# agreement' "$OUTDIR/planner-agree.txt" || echo 'no summary line')"
 fi
 
-# ---- phase 2: (c) full system ---------------------------------------------------------------
-log "phase 2: full system, $WORKERS workers x $THREADS threads, $([[ $HAVE_GPU == 1 ]] && echo GPU || echo CPU) collision, cap ${FULL_CAP_S}s"
-"${RUNENV[@]}" "$BIN/trajlut-coordinator" --endpoint 'tcp://127.0.0.1:*' --db "$OUTDIR/full.sqlite" --log-level warn \
-  > "$WORK/coordinator.out" 2> "$OUTDIR/logs/coordinator.err" &
-COORD_PID=$!; PIDS+=("$COORD_PID")
-EP=""
-for _ in $(seq 100); do
-  EP=$(sed -n 's/^endpoint //p' "$WORK/coordinator.out" 2>/dev/null | head -1)
-  [[ -n $EP ]] && break
-  kill -0 "$COORD_PID" 2>/dev/null || break
-  sleep 0.1
-done
-[[ -n $EP ]] || { log "coordinator did not start:"; cat "$OUTDIR/logs/coordinator.err"; exit 1; }
-log "coordinator at $EP"
-run "$BIN/trajlut" submit "$SCENARIO" --endpoint "$EP" --name node-bench-full | tee -a "$OUTDIR/run.log"
+# ---- phase 2: (c) full system, one run per entry of $FULL_CONFIGS ------------------------------
 WORKER_ENV=()
 if [[ $HAVE_GPU == 1 && $USE_MPS == 1 ]] && command -v nvidia-cuda-mps-control >/dev/null; then
   # One MPS server lets the workers' kernels run concurrently instead of time-sliced contexts.
@@ -153,56 +176,91 @@ if [[ $HAVE_GPU == 1 && $USE_MPS == 1 ]] && command -v nvidia-cuda-mps-control >
 fi
 WORKER_FLAGS=()
 [[ $HAVE_GPU == 0 ]] && WORKER_FLAGS=(--cpu)
-WORKER_PIDS=()
-for i in $(seq "$WORKERS"); do
-  "${WORKER_ENV[@]}" "${RUNENV[@]}" "$BIN/trajlut-worker" --endpoint "$EP" --threads "$THREADS" --name "w$i" \
-    "${WORKER_FLAGS[@]}" --log-level warn 2> "$OUTDIR/logs/worker-$i.err" &
-  WORKER_PIDS+=($!); PIDS+=($!)
-done
-T_FULL=$(date +%s)
-STATE=running
-while true; do
-  sleep 2
-  STATUS=$(run "$BIN/trajlut" status --job 1 --json --endpoint "$EP" 2>/dev/null | tr -d ' \n' || true)
-  if [[ $STATUS == *'"state":"done"'* ]]; then STATE=done; break; fi
-  if (( $(date +%s) - T_FULL >= FULL_CAP_S )); then STATE=capped; break; fi
-  for pid in "${WORKER_PIDS[@]}"; do
-    kill -0 "$pid" 2>/dev/null || { log "worker $pid exited early (see logs/worker-*.err)"; STATE=worker-died; break 2; }
+[[ $HAVE_GPU == 1 ]] && WORKER_FLAGS=(--gpu 0)
+declare -A FULL_STATE
+
+# run_full WORKERS THREADS: the whole table through the daemons -> $OUTDIR/full-WxT.sqlite.
+run_full() {
+  local workers=$1 threads=$2 tag="$1x$2"
+  log "phase 2 ($tag): full system, $workers workers x $threads threads, $([[ $HAVE_GPU == 1 ]] && echo GPU || echo CPU) collision, cap ${FULL_CAP_S}s"
+  rm -f "$WORK/coordinator.out"
+  "${RUNENV[@]}" "$BIN/trajlut-coordinator" --endpoint 'tcp://127.0.0.1:*' --db "$OUTDIR/full-$tag.sqlite" --log-level warn \
+    > "$WORK/coordinator.out" 2> "$OUTDIR/logs/coordinator-$tag.err" &
+  local coord_pid=$!; PIDS+=("$coord_pid")
+  local ep=""
+  for _ in $(seq 100); do
+    ep=$(sed -n 's/^endpoint //p' "$WORK/coordinator.out" 2>/dev/null | head -1)
+    [[ -n $ep ]] && break
+    kill -0 "$coord_pid" 2>/dev/null || break
+    sleep 0.1
   done
-done
-run "$BIN/trajlut" status --job 1 --endpoint "$EP" > "$OUTDIR/full-status.txt" 2>&1 || true
-log "full system: $STATE after $(( $(date +%s) - T_FULL )) s; $(sed -n 3p "$OUTDIR/full-status.txt")"
-# SIGTERM: workers hand their cells back, the coordinator commits and closes the table.
-for pid in "${WORKER_PIDS[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
-for pid in "${WORKER_PIDS[@]}"; do wait "$pid" 2>/dev/null || true; done
-kill -TERM "$COORD_PID" 2>/dev/null || true
-for _ in $(seq 100); do kill -0 "$COORD_PID" 2>/dev/null || break; sleep 0.1; done
-if kill -0 "$COORD_PID" 2>/dev/null; then
-  log "coordinator still running 10 s after SIGTERM: killed (committed results are in the table)"
-  kill -KILL "$COORD_PID" 2>/dev/null || true
-fi
-wait "$COORD_PID" 2>/dev/null || true
-PIDS=()
-# A clean close checkpoints SQLite's WAL into the table file; say so if one is left (readers
-# then need the -wal file beside it, and write access to create the -shm).
-[[ -e $OUTDIR/full.sqlite-wal ]] && log "note: full.sqlite-wal left beside the table"
+  [[ -n $ep ]] || { log "coordinator did not start:"; cat "$OUTDIR/logs/coordinator-$tag.err"; exit 1; }
+  log "coordinator at $ep"
+  run "$BIN/trajlut" submit "$SCENARIO" --endpoint "$ep" --name "node-bench-full-$tag" | tee -a "$OUTDIR/run.log"
+  local worker_pids=()
+  for i in $(seq "$workers"); do
+    "${WORKER_ENV[@]}" "${RUNENV[@]}" "$BIN/trajlut-worker" --endpoint "$ep" --threads "$threads" --name "w$i" \
+      "${WORKER_FLAGS[@]}" --log-level warn 2> "$OUTDIR/logs/worker-$tag-$i.err" &
+    worker_pids+=($!); PIDS+=($!)
+  done
+  local t_full state=running status
+  t_full=$(date +%s)
+  while true; do
+    sleep 2
+    status=$(run "$BIN/trajlut" status --job 1 --json --endpoint "$ep" 2>/dev/null | tr -d ' \n' || true)
+    if [[ $status == *'"state":"done"'* ]]; then state=done; break; fi
+    if (( $(date +%s) - t_full >= FULL_CAP_S )); then state=capped; break; fi
+    for pid in "${worker_pids[@]}"; do
+      kill -0 "$pid" 2>/dev/null || { log "worker $pid exited early (see logs/worker-$tag-*.err)"; state=worker-died; break 2; }
+    done
+  done
+  run "$BIN/trajlut" status --job 1 --endpoint "$ep" > "$OUTDIR/full-$tag-status.txt" 2>&1 || true
+  log "full system ($tag): $state after $(( $(date +%s) - t_full )) s; $(sed -n 3p "$OUTDIR/full-$tag-status.txt")"
+  FULL_STATE[$tag]=$state
+  # SIGTERM: workers hand their cells back, the coordinator commits and closes the table.
+  for pid in "${worker_pids[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
+  for pid in "${worker_pids[@]}"; do wait "$pid" 2>/dev/null || true; done
+  kill -TERM "$coord_pid" 2>/dev/null || true
+  for _ in $(seq 100); do kill -0 "$coord_pid" 2>/dev/null || break; sleep 0.1; done
+  if kill -0 "$coord_pid" 2>/dev/null; then
+    log "coordinator still running 10 s after SIGTERM: killed (committed results are in the table)"
+    kill -KILL "$coord_pid" 2>/dev/null || true
+  fi
+  wait "$coord_pid" 2>/dev/null || true
+  PIDS=()
+  # A clean close checkpoints SQLite's WAL into the table file; say so if one is left (readers
+  # then need the -wal file beside it, and write access to create the -shm).
+  [[ -e $OUTDIR/full-$tag.sqlite-wal ]] && log "note: full-$tag.sqlite-wal left beside the table"
+  return 0
+}
+for cfg in $FULL_CONFIGS; do run_full "${cfg%x*}" "${cfg#*x}"; done
+HEAD_CFG=${FULL_CONFIGS%% *}
 
 # ---- (d), (e) agreement; (f) summary ----------------------------------------------------------
-run "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/full.sqlite" --cells > "$OUTDIR/compare-base-vs-full.txt"
-run "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/full.sqlite" --json > "$OUTDIR/compare-base-vs-full.json"
+run "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/full-$HEAD_CFG.sqlite" --cells > "$OUTDIR/compare-base-vs-full.txt"
+run "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/full-$HEAD_CFG.sqlite" --json > "$OUTDIR/compare-base-vs-full.json"
 if [[ -f $OUTDIR/serial-gpu.sqlite ]]; then
   run "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/serial-gpu.sqlite" --cells > "$OUTDIR/compare-cpu-vs-gpu.txt"
   run "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/serial-gpu.sqlite" --json > "$OUTDIR/compare-cpu-vs-gpu.json"
 fi
+COLLISION=$([[ $HAVE_GPU == 1 ]] && echo "GPU collision$([[ $MPS_STARTED == 1 ]] && echo ' via MPS')" || echo 'CPU collision')
 {
   echo "== trajlut node benchmark: table throughput on one node =="
   cat "$OUTDIR/machine.txt"
   echo "scenario: $SCENARIO"
-  echo "full system: $WORKERS trajlut-worker x $THREADS threads, $([[ $HAVE_GPU == 1 ]] && echo "GPU collision$([[ $MPS_STARTED == 1 ]] && echo ' via MPS')" || echo 'CPU collision'), neighbour seeds; ended: $STATE"
+  for cfg in $FULL_CONFIGS; do
+    echo "full system $cfg: ${cfg%x*} trajlut-worker x ${cfg#*x} threads, $COLLISION, neighbour seeds; ended: ${FULL_STATE[$cfg]}"
+  done
   echo
-  echo "-- (b) serial baseline (A) vs (c) full system (B)"
-  run "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/full.sqlite" --summary \
-    --label-a "serial baseline (1 thread, CPU, cold)" --label-b "full system ($WORKERS x $THREADS, seeds)"
+  echo "-- (p) parallel capacity: one single-thread process alone (A) vs one of $NCORES at once (B), ${PROBE_S}s each, cold, CPU"
+  echo "   (ms/iter B / A = what a busy machine does to one solver thread; the threads share nothing)"
+  cat "$OUTDIR/probe/probe.txt"
+  for cfg in $FULL_CONFIGS; do
+    echo
+    echo "-- (b) serial baseline (A) vs (c) full system $cfg (B)$([[ $cfg == "$HEAD_CFG" ]] && echo ' [headline]')"
+    run "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/full-$cfg.sqlite" --summary \
+      --label-a "serial baseline (1 thread, CPU, cold)" --label-b "full system ($cfg, seeds)"
+  done
   if [[ -f $OUTDIR/compare-cpu-vs-gpu.txt ]]; then
     echo
     echo "-- (e) GPU vs CPU collision, same cold starts, same cells: CPU (A) vs GPU double (B)"
@@ -217,7 +275,17 @@ fi
 } > "$OUTDIR/summary.txt"
 cat "$OUTDIR/summary.txt"
 # Read-only readers leave an empty -wal and its -shm beside a WAL table: nothing in them.
-for db in "$OUTDIR"/*.sqlite; do
+for db in "$OUTDIR"/*.sqlite "$OUTDIR"/probe/*.sqlite; do
   if [[ -e $db-wal && ! -s $db-wal ]]; then rm -f "$db-wal" "$db-shm"; fi
 done
 rm -rf "$WORK"
+if [[ $PACK == 1 ]]; then
+  # Everything but summary.txt and run.log into one archive (the device returns at most 8 files).
+  # Written beside the folder first: tar refuses a folder that changes while it reads it.
+  PACKED=$(mktemp /tmp/node-bench-pack.XXXXXX)
+  (cd "$OUTDIR" && tar -czf "$PACKED" --exclude summary.txt --exclude run.log . \
+     && find . -mindepth 1 ! -name summary.txt ! -name run.log -delete)
+  mv "$PACKED" "$OUTDIR/node-bench.tar.gz"
+  chmod 644 "$OUTDIR/node-bench.tar.gz"
+  echo "packed: $OUTDIR/node-bench.tar.gz ($(du -h "$OUTDIR/node-bench.tar.gz" | cut -f1)), summary.txt, run.log"
+fi
