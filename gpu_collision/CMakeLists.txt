@@ -32,4 +32,11 @@ if(TRAJLUT_HAVE_CUDA)
   # -lineinfo keeps source lines for profiles at no run-time cost.
   target_compile_options(trajlut_gpu_collision PRIVATE
     $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr -lineinfo>)
+  # Double results must equal the CPU double path bit for bit (planner runs
+  # on GPU and CPU reach the same optimum): no a*b+c contracted into fused
+  # multiply-adds, which the CPU side never emits either (x86-64 baseline has
+  # no FMA; its AVX clones build with -ffp-contract=off).  sqrt and division
+  # are IEEE-rounded in double on both sides by default.  Float keeps FMA
+  # (speed; its GPU-vs-CPU tolerance allows the rounding difference).
+  set_source_files_properties(src/flat_double.cu src/trajectory_double.cu PROPERTIES COMPILE_OPTIONS --fmad=false)
 endif()

@@ -14,6 +14,7 @@ endif()
 if(TRAJLUT_HAVE_CUDA)
   add_executable(trajlut-gpu-check gpu_vs_cpu.cpp)
   target_include_directories(trajlut-gpu-check PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../../tests/collision_batch)
-  target_link_libraries(trajlut-gpu-check PRIVATE trajlut::gpu_collision)
+  # trajlut::common: the scenario loader and kinematics for the check on a real collision model.
+  target_link_libraries(trajlut-gpu-check PRIVATE trajlut::gpu_collision trajlut::common)
   target_compile_options(trajlut-gpu-check PRIVATE -fno-math-errno)
 endif()

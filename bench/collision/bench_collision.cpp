@@ -315,35 +315,41 @@ void bench_gpu_flat(const char* name, std::size_t n, cudaStream_t stream) {
     TRAJLUT_CUDA_CHECK(cudaMemcpy(d_b.data(), b.data(), n * sizeof(B), cudaMemcpyHostToDevice));
   }
   const std::string prec = prec_name(std::is_same_v<S, float>);
-  const double ms_full = gpu_ms(stream, [&] { cu::launch_flat(d_a.data(), d_b.data(), n, d_out.data(), stream); });
+  cu::DeferredList deferred;  // the box pairs' second pass
+  const double ms_full =
+      gpu_ms(stream, [&] { cu::launch_flat(d_a.data(), d_b.data(), n, d_out.data(), deferred, stream); });
   add_row({"gpu", name, prec, "flat, full result", n / (ms_full * 1e-3),
            double(sizeof(A) + sizeof(B) + sizeof(tc::DistanceResult<S>))});
   S* d_dist = reinterpret_cast<S*>(d_out.data());  // reuses the larger buffer
-  const double ms_dist = gpu_ms(stream, [&] { cu::launch_flat_distance(d_a.data(), d_b.data(), n, d_dist, stream); });
+  const double ms_dist =
+      gpu_ms(stream, [&] { cu::launch_flat_distance(d_a.data(), d_b.data(), n, d_dist, deferred, stream); });
   add_row({"gpu", name, prec, "flat, distance only", n / (ms_dist * 1e-3), double(sizeof(A) + sizeof(B) + sizeof(S))});
 }
 #endif
 
 // ---------------------------------------------------------------- trajectory models
-// Eight arm links (bodies 0-7) and a target (body 8).  Sphere-capsule: two
-// capsules per link against 64 target spheres (1024 pairs a frame).  Box-box:
-// one OBB per link against 32 target OBBs (256 pairs a frame).
-tc::CollisionModel arm_model(bool boxes) {
+// Eight arm links (bodies 0-7) and a target (body 8): per link two capsules,
+// or one box, against 64 target spheres or 32 target boxes (sphere-capsule:
+// 1024 pairs a frame, box-box: 256, capsule-box: 512).  The random draws do
+// not depend on the types, so every model has the same poses and sizes.
+tc::CollisionModel arm_model(tc::ShapeType link_type, tc::ShapeType target_type) {
   RandomScene scene(31);
   tc::CollisionModel m;
   m.n_bodies = 9;
+  const int per_link = link_type == tc::ShapeType::kCapsule ? 2 : 1;
+  const int n_targets = target_type == tc::ShapeType::kSphere ? 64 : 32;
   std::vector<int> link_geoms, target_geoms;
   for (int link = 0; link < 8; ++link)
-    for (int k = 0; k < (boxes ? 1 : 2); ++k) {
-      tc::GeometrySpec g{boxes ? tc::ShapeType::kObb : tc::ShapeType::kCapsule, link, scene.pose(0.1)};
+    for (int k = 0; k < per_link; ++k) {
+      tc::GeometrySpec g{link_type, link, scene.pose(0.1)};
       g.radius = 0.06;
       g.half_length = 0.15;
       g.half = {0.06, 0.06, 0.15};
       link_geoms.push_back(static_cast<int>(m.geometries.size()));
       m.geometries.push_back(g);
     }
-  for (int k = 0; k < (boxes ? 32 : 64); ++k) {
-    tc::GeometrySpec g{boxes ? tc::ShapeType::kObb : tc::ShapeType::kSphere, 8, scene.pose(0.8)};
+  for (int k = 0; k < n_targets; ++k) {
+    tc::GeometrySpec g{target_type, 8, scene.pose(0.8)};
     g.radius = scene.uniform(0.05, 0.2);
     g.half = {scene.uniform(0.05, 0.3), scene.uniform(0.05, 0.3), scene.uniform(0.05, 0.3)};
     target_geoms.push_back(static_cast<int>(m.geometries.size()));
@@ -468,11 +474,18 @@ int main(int argc, char** argv) {
       for_each_pair_type<double>([&](auto a, auto b, const char* name) {
         bench_gpu_flat<decltype(a), decltype(b)>(name, gpu_pairs, stream.get());
       });
-      const tc::CollisionModel sc = arm_model(false), bb = arm_model(true);
-      bench_gpu_trajectory<float>("sphere-capsule", sc, frames, stream.get());
-      bench_gpu_trajectory<double>("sphere-capsule", sc, frames, stream.get());
-      bench_gpu_trajectory<float>("obb-obb", bb, frames, stream.get());
-      bench_gpu_trajectory<double>("obb-obb", bb, frames, stream.get());
+      using T = tc::ShapeType;
+      const struct {
+        const char* name;
+        T link, target;
+      } models[] = {{"sphere-capsule", T::kCapsule, T::kSphere}, {"obb-obb", T::kObb, T::kObb},
+                    {"obb-aabb", T::kObb, T::kAabb},           {"aabb-aabb", T::kAabb, T::kAabb},
+                    {"capsule-obb", T::kCapsule, T::kObb},     {"capsule-aabb", T::kCapsule, T::kAabb}};
+      for (const auto& m : models) {
+        const tc::CollisionModel model = arm_model(m.link, m.target);
+        bench_gpu_trajectory<float>(m.name, model, frames, stream.get());
+        bench_gpu_trajectory<double>(m.name, model, frames, stream.get());
+      }
     } else {
       std::printf("GPU: none usable, GPU rows skipped\n");
     }
@@ -485,8 +498,8 @@ int main(int argc, char** argv) {
     for_each_pair_type<float>([&](auto a, auto b, const char* name) {
       bench_cpu_flat<decltype(a), decltype(b)>(name, cpu_pairs);
     });
-    bench_cpu_trajectory("sphere-capsule", arm_model(false), 256);
-    bench_cpu_trajectory("obb-obb", arm_model(true), 512);
+    bench_cpu_trajectory("sphere-capsule", arm_model(tc::ShapeType::kCapsule, tc::ShapeType::kSphere), 256);
+    bench_cpu_trajectory("obb-obb", arm_model(tc::ShapeType::kObb, tc::ShapeType::kObb), 512);
 #if defined(TRAJLUT_BENCH_HAVE_FCL)
     for_each_pair_type<double>([&](auto a, auto b, const char* name) {
       bench_fcl<decltype(a), decltype(b)>(name, fcl_pairs);

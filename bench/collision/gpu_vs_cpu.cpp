@@ -1,16 +1,24 @@
 // trajlut-gpu-check: the CUDA batch path against the CPU batch path on the
 // same inputs, on a machine with a GPU (not part of ctest: CI has no GPU).
 //
-//   trajlut-gpu-check [--pairs N] [--frames F]
+//   trajlut-gpu-check [--pairs N] [--frames F] [--scenario YAML]
 //
 // 1. Flat lists: N (default 10 M) random pairs per pair type, float and
 //    double; GPU output poisoned with NaN before each launch.
-// 2. Trajectory layout: a random 12-body, 48-geometry model over F frames,
-//    through the CUDA BatchEvaluator (full, distances, per-frame minimum),
-//    and four evaluators used at once from four threads.
+// 2. Trajectory layout through the CUDA BatchEvaluator (full, distances,
+//    per-frame minimum): a random 12-body, 48-geometry model over F frames,
+//    and the collision model of a scenario (default examples/capture.yaml)
+//    at F random joint configurations; four evaluators used at once from
+//    four threads.
+// Double must be bit-identical to the CPU (the planner's GPU and CPU runs
+// reach the same optimum only so): every field of every result, 0 ulp; the
+// mismatches are counted and any one fails the check.  Float keeps the
+// tolerances below (nvcc contracts into fused multiply-adds there).
 // Exit code 0 only when every check passes.
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -19,6 +27,8 @@
 #include <vector>
 
 #include "random_scene.h"
+#include "trajlut/common/robot.h"
+#include "trajlut/common/scenario.h"
 #include "trajlut/gpu_collision/batch.h"
 #include "trajlut/gpu_collision/batch_cuda.h"
 #include "trajlut/gpu_collision/batch_flat.h"
@@ -28,12 +38,12 @@ using tc::testing::RandomScene;
 
 namespace {
 
-// GPU vs CPU tolerances.  Both run the same source; nvcc contracts a*b+c
-// into fused multiply-adds and g++ (ISO mode, x86-64) does not, so results
-// differ by rounding of quantities of order 1 m.  Distance: tens of ulp
-// expected (float ulp at 1 m: 1.2e-7, double: 2.2e-16); the bounds leave
-// ~1000x margin for cancellation (penetration = difference of projections)
-// and are still far below any geometric bug (>= 1e-3 m).
+// Float GPU vs CPU tolerances.  Both run the same source; nvcc contracts
+// a*b+c into fused multiply-adds in float (not in double: --fmad=false) and
+// g++ (x86-64) does not, so float results differ by rounding of quantities
+// of order 1 m.  Distance: tens of ulp expected (float ulp at 1 m: 1.2e-7);
+// the bound leaves ~1000x margin for cancellation (penetration = difference
+// of projections) and is still far below any geometric bug (>= 1e-3 m).
 //   distance     every pair: |d_gpu - d_cpu| <= distance
 //   consistency  every GPU result: |p_B - p_A - d n| and ||n| - 1| <= consistency
 //                (about 100 ulp: a few roundings of O(1) coordinates)
@@ -44,16 +54,12 @@ namespace {
 // witness pairs is valid, and rounding picks another one of them.
 template <class S> struct Tol;
 template <> struct Tol<float> { static constexpr double distance = 1e-4, consistency = 1e-5, normal = 1e-3; };
-template <> struct Tol<double> { static constexpr double distance = 1e-10, consistency = 1e-12, normal = 1e-8; };
 constexpr double kAgreement = 0.999;
 
 bool g_all_pass = true;
 
 double vec_diff(const tc::Vec3<float>& a, const tc::Vec3<float>& b) {
   return std::max({std::abs(double(a.x) - b.x), std::abs(double(a.y) - b.y), std::abs(double(a.z) - b.z)});
-}
-double vec_diff(const tc::Vec3<double>& a, const tc::Vec3<double>& b) {
-  return std::max({std::abs(a.x - b.x), std::abs(a.y - b.y), std::abs(a.z - b.z)});
 }
 
 struct Comparison {
@@ -100,6 +106,59 @@ void report(const std::string& name, const Comparison& c) {
   std::fflush(stdout);
 }
 
+// Double: bit-identical or a mismatch.  Counts the results with any field
+// differing in any bit (NaN from a poisoned, unwritten slot differs from
+// every CPU value: the CPU never gives NaN), per field, and the largest
+// distance difference in ulp for the diagnosis.
+std::uint64_t ordered_bits(double x) {
+  std::uint64_t u;
+  std::memcpy(&u, &x, sizeof u);
+  return (u >> 63) ? ~u : (u | (std::uint64_t(1) << 63));
+}
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+bool same_bits(const tc::Vec3<double>& a, const tc::Vec3<double>& b) {
+  return same_bits(a.x, b.x) && same_bits(a.y, b.y) && same_bits(a.z, b.z);
+}
+
+struct BitCheck {
+  std::size_t n = 0, mismatched = 0, distance = 0, points = 0, normal = 0, pair_index = 0;
+  std::uint64_t max_ulp = 0;
+  void add_distance(double g, double c) {
+    ++n;
+    const bool d_ok = same_bits(g, c);
+    distance += !d_ok;
+    mismatched += !d_ok;
+    if (!d_ok) {
+      const std::uint64_t a = ordered_bits(g), b = ordered_bits(c);
+      max_ulp = std::isnan(g) ? UINT64_MAX : std::max(max_ulp, a > b ? a - b : b - a);
+    }
+  }
+  void add_result(const tc::DistanceResult<double>& g, const tc::DistanceResult<double>& c) {
+    add_distance(g.distance, c.distance);
+    const bool p_ok = same_bits(g.p_A_W, c.p_A_W) && same_bits(g.p_B_W, c.p_B_W);
+    const bool n_ok = same_bits(g.n_AB_W, c.n_AB_W);
+    points += !p_ok;
+    normal += !n_ok;
+    mismatched += same_bits(g.distance, c.distance) && !(p_ok && n_ok);
+  }
+  void add_minimum(const tc::FrameMinimum& g, const tc::FrameMinimum& c) {
+    add_distance(g.distance, c.distance);
+    const bool pair_ok = g.pair == c.pair;
+    pair_index += !pair_ok;
+    mismatched += same_bits(g.distance, c.distance) && !pair_ok;
+  }
+  bool pass() const { return n > 0 && mismatched == 0; }
+};
+
+void report_bits(const std::string& name, const BitCheck& c) {
+  const bool ok = c.pass();
+  g_all_pass = g_all_pass && ok;
+  std::printf("%-40s %9zu  mismatched %zu (distance %zu, witnesses %zu, normal %zu, pair %zu), max %llu ulp  %s\n",
+              name.c_str(), c.n, c.mismatched, c.distance, c.points, c.normal, c.pair_index,
+              static_cast<unsigned long long>(c.max_ulp), ok ? "PASS" : "FAIL");
+  std::fflush(stdout);
+}
+
 void header(const char* what) {
   std::printf("\n%s\n%-34s %9s %8s %8s %8s %8s %8s %6s %6s %7s %7s\n", what, "case", "n", "max|dd|", "max rel",
               "max inc", "max|dn|", "max|dp|", "bad d", "inc", "n diff", "p diff");
@@ -136,20 +195,30 @@ void check_flat(const char* name, std::size_t n, std::uint64_t seed) {
   // Poison: all-ones bytes are NaN in float and double.
   TRAJLUT_CUDA_CHECK(cudaMemset(d_out.data(), 0xff, n * sizeof(tc::DistanceResult<S>)));
   TRAJLUT_CUDA_CHECK(cudaMemset(d_dist.data(), 0xff, n * sizeof(S)));
-  cu::launch_flat(d_a.data(), d_b.data(), n, d_out.data(), stream.get());
-  cu::launch_flat_distance(d_a.data(), d_b.data(), n, d_dist.data(), stream.get());
+  cu::DeferredList deferred;
+  cu::launch_flat(d_a.data(), d_b.data(), n, d_out.data(), deferred, stream.get());
+  cu::launch_flat_distance(d_a.data(), d_b.data(), n, d_dist.data(), deferred, stream.get());
   stream.synchronize();
   TRAJLUT_CUDA_CHECK(cudaMemcpy(gpu.data(), d_out.data(), n * sizeof(gpu[0]), cudaMemcpyDeviceToHost));
   TRAJLUT_CUDA_CHECK(cudaMemcpy(gpu_d.data(), d_dist.data(), n * sizeof(S), cudaMemcpyDeviceToHost));
 
-  Comparison full, dist;
-  for (std::size_t i = 0; i < n; ++i) {
-    full.add_result(gpu[i], cpu[i]);
-    dist.add<S>(gpu_d[i], cpu[i].distance, 0, 0, 0);
+  if constexpr (std::is_same_v<S, double>) {
+    BitCheck full, dist;
+    for (std::size_t i = 0; i < n; ++i) {
+      full.add_result(gpu[i], cpu[i]);
+      dist.add_distance(gpu_d[i], cpu[i].distance);
+    }
+    report_bits(std::string(name) + " double bitwise", full);
+    report_bits(std::string(name) + " double bitwise (dist only)", dist);
+  } else {
+    Comparison full, dist;
+    for (std::size_t i = 0; i < n; ++i) {
+      full.add_result(gpu[i], cpu[i]);
+      dist.add<S>(gpu_d[i], cpu[i].distance, 0, 0, 0);
+    }
+    report<S>(std::string(name) + " float", full);
+    report<S>(std::string(name) + " float (dist only)", dist);
   }
-  const std::string prec = std::is_same_v<S, float> ? " float" : " double";
-  report<S>(std::string(name) + prec, full);
-  report<S>(std::string(name) + prec + " (dist only)", dist);
 }
 
 template <class S>
@@ -168,12 +237,10 @@ void check_all_flat(std::size_t n) {
 }
 
 template <class S>
-void check_trajectory(int n_frames) {
+void check_trajectory(const std::string& what, const tc::CollisionModel& model, const std::vector<tc::Pose<double>>& X,
+                      int n_frames) {
   const tc::Precision prec = std::is_same_v<S, float> ? tc::Precision::kFloat : tc::Precision::kDouble;
-  const std::string p = std::is_same_v<S, float> ? " float" : " double";
-  RandomScene scene(77);
-  const tc::CollisionModel model = scene.model(12, 48);
-  const std::vector<tc::Pose<double>> X = scene.frames(n_frames, model.n_bodies);
+  const std::string p = std::is_same_v<S, float> ? " float" : " double bitwise";
   auto cpu = tc::make_evaluator(model, tc::Backend::kCpu, prec, tc::EvaluatorOptions{0});
   auto gpu = tc::make_evaluator(model, tc::Backend::kCuda, prec);
   std::vector<tc::DistanceResult<double>> rc, rg;
@@ -187,31 +254,53 @@ void check_trajectory(int n_frames) {
     gpu->evaluate_distances(X, n_frames, dg);
     gpu->evaluate_min_per_frame(X, n_frames, mg);
   }
-  Comparison full, dist, mins;
-  std::size_t same_pair = 0;
-  for (std::size_t i = 0; i < rc.size(); ++i) {
-    // The evaluator hands out doubles; round back to S (exact) so the
-    // consistency test runs at the computation's precision.
-    const auto to_s = [](const tc::DistanceResult<double>& r) {
-      const auto v = [](const tc::Vec3<double>& a) { return tc::Vec3<S>{S(a.x), S(a.y), S(a.z)}; };
-      return tc::DistanceResult<S>{S(r.distance), v(r.p_A_W), v(r.p_B_W), v(r.n_AB_W)};
-    };
-    full.add_result(to_s(rg[i]), to_s(rc[i]));
-    dist.add<S>(dg[i], rc[i].distance, 0, 0, 0);
+  std::printf("trajectory model %s: %d bodies, %zu geometries, %zu pairs, %d frames (%s)\n", what.c_str(),
+              model.n_bodies, model.geometries.size(), model.pairs.size(), n_frames, gpu->device_name().c_str());
+  if constexpr (std::is_same_v<S, double>) {
+    BitCheck full, dist, mins;
+    for (std::size_t i = 0; i < rc.size(); ++i) {
+      full.add_result(rg[i], rc[i]);
+      dist.add_distance(dg[i], rc[i].distance);
+    }
+    for (int f = 0; f < n_frames; ++f) mins.add_minimum(mg[f], mc[f]);
+    report_bits("trajectory full" + p, full);
+    report_bits("trajectory distances" + p, dist);
+    report_bits("trajectory min per frame" + p, mins);
+  } else {
+    Comparison full, dist, mins;
+    std::size_t same_pair = 0;
+    for (std::size_t i = 0; i < rc.size(); ++i) {
+      // The evaluator hands out doubles; round back to S (exact) so the
+      // consistency test runs at the computation's precision.
+      const auto to_s = [](const tc::DistanceResult<double>& r) {
+        const auto v = [](const tc::Vec3<double>& a) { return tc::Vec3<S>{S(a.x), S(a.y), S(a.z)}; };
+        return tc::DistanceResult<S>{S(r.distance), v(r.p_A_W), v(r.p_B_W), v(r.n_AB_W)};
+      };
+      full.add_result(to_s(rg[i]), to_s(rc[i]));
+      dist.add<S>(dg[i], rc[i].distance, 0, 0, 0);
+    }
+    // Which pair is closest may flip where two pairs are within rounding
+    // (frequent in a symmetric model: capture.yaml's two solar panels): the
+    // GPU's pair must be a minimum to the distance tolerance by the CPU's
+    // own distances, in every frame.
+    std::size_t pair_is_minimum = 0;
+    const std::size_t n_pairs = model.pairs.size();
+    for (int f = 0; f < n_frames; ++f) {
+      mins.add<S>(mg[f].distance, mc[f].distance, 0, 0, 0);
+      same_pair += mg[f].pair == mc[f].pair;
+      const bool valid = mg[f].pair >= 0 && static_cast<std::size_t>(mg[f].pair) < n_pairs;
+      pair_is_minimum +=
+          valid && std::abs(rc[f * n_pairs + mg[f].pair].distance - mc[f].distance) <= Tol<S>::distance;
+    }
+    report<S>("trajectory full" + p, full);
+    report<S>("trajectory distances" + p, dist);
+    report<S>("trajectory min per frame" + p, mins);
+    const bool pairs_ok = pair_is_minimum == static_cast<std::size_t>(n_frames);
+    g_all_pass = g_all_pass && pairs_ok;
+    std::printf("trajectory min pair: same index %zu / %d frames; a minimum within %.0e by the CPU's distances "
+                "%zu / %d  %s\n",
+                same_pair, n_frames, Tol<S>::distance, pair_is_minimum, n_frames, pairs_ok ? "PASS" : "FAIL");
   }
-  for (int f = 0; f < n_frames; ++f) {
-    mins.add<S>(mg[f].distance, mc[f].distance, 0, 0, 0);
-    same_pair += mg[f].pair == mc[f].pair;
-  }
-  std::printf("trajectory model: %d bodies, %zu geometries, %zu pairs, %d frames (%s)\n", model.n_bodies,
-              model.geometries.size(), model.pairs.size(), n_frames, gpu->device_name().c_str());
-  report<S>("trajectory full" + p, full);
-  report<S>("trajectory distances" + p, dist);
-  report<S>("trajectory min per frame" + p, mins);
-  // Which pair is closest may flip where two pairs are within rounding.
-  const bool pairs_ok = double(same_pair) >= kAgreement * n_frames;
-  g_all_pass = g_all_pass && pairs_ok;
-  std::printf("trajectory min pair index agrees: %zu / %d frames  %s\n", same_pair, n_frames, pairs_ok ? "PASS" : "FAIL");
 
   // Four evaluators, four threads at once: each must equal the single one bitwise.
   std::vector<std::vector<double>> per_thread(4);
@@ -237,19 +326,56 @@ void check_trajectory(int n_frames) {
   std::printf("trajectory 4 evaluators on 4 threads bit-identical to one: %s\n", threads_ok ? "PASS" : "FAIL");
 }
 
+// The scenario's collision model at n_frames random states: joints uniform
+// within their limits, the base near its initial pose, the target at a
+// random attitude around its nominal place (so arm-target pairs come close).
+std::vector<tc::Pose<double>> scenario_frames(const trajlut::Scenario& sc, const trajlut::ScenarioCollision& col,
+                                              int n_frames) {
+  RandomScene rng(4242);
+  trajlut::RobotData data(sc.robot);
+  const Eigen::VectorXd lo = sc.robot.lower_limits(), hi = sc.robot.upper_limits();
+  const Eigen::Isometry3d X_W_Base0 = sc.base_pose.isometry();
+  const auto to_eigen = [](const tc::Pose<double>& X) {
+    Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) out.linear()(i, j) = X.R.m[i][j];
+      out.translation()[i] = X.p[i];
+    }
+    return out;
+  };
+  // Nominal target place: the arm mount's reach (examples/capture.yaml: COM
+  // 1.45 m ahead of and 0.5 m above the mount); a random pose around it.
+  const Eigen::Vector3d p_target_nominal = (X_W_Base0 * sc.robot.X_Base_Root()).translation() +
+                                           Eigen::Vector3d(1.45, 0, 0.5);
+  std::vector<tc::Pose<double>> X(static_cast<std::size_t>(n_frames) * col.model.n_bodies);
+  Eigen::VectorXd q(sc.robot.n_joints());
+  for (int f = 0; f < n_frames; ++f) {
+    for (int j = 0; j < q.size(); ++j) q[j] = rng.uniform(lo[j], hi[j]);
+    Eigen::Isometry3d X_W_Base = X_W_Base0 * to_eigen(rng.pose(0.05));
+    Eigen::Isometry3d X_W_Target = to_eigen(rng.pose(0.4));
+    X_W_Target.translation() += p_target_nominal;
+    sc.robot.forward_kinematics(X_W_Base, q, data);
+    sc.fill_collision_poses(data, data.X_W_Base, X_W_Target, X.data() + static_cast<std::size_t>(f) * col.model.n_bodies);
+  }
+  return X;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::size_t n = 10'000'000;
   int frames = 20'000;
+  std::string scenario = "examples/capture.yaml";
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--pairs" && i + 1 < argc) {
       n = std::stoull(argv[++i]);
     } else if (arg == "--frames" && i + 1 < argc) {
       frames = std::stoi(argv[++i]);
+    } else if (arg == "--scenario" && i + 1 < argc) {
+      scenario = argv[++i];
     } else {
-      std::fprintf(stderr, "usage: %s [--pairs N] [--frames F]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--pairs N] [--frames F] [--scenario YAML]\n", argv[0]);
       return 2;
     }
   }
@@ -262,8 +388,20 @@ int main(int argc, char** argv) {
     check_all_flat<float>(n);
     check_all_flat<double>(n);
     header("trajectory layout, CUDA evaluator vs CPU evaluator");
-    check_trajectory<float>(frames);
-    check_trajectory<double>(frames);
+    {
+      RandomScene scene(77);
+      const tc::CollisionModel model = scene.model(12, 48);
+      const std::vector<tc::Pose<double>> X = scene.frames(frames, model.n_bodies);
+      check_trajectory<float>("random", model, X, frames);
+      check_trajectory<double>("random", model, X, frames);
+    }
+    {
+      const trajlut::Scenario sc = trajlut::load_scenario(scenario);
+      const trajlut::ScenarioCollision col = sc.collision();
+      const std::vector<tc::Pose<double>> X = scenario_frames(sc, col, frames);
+      check_trajectory<float>(scenario, col.model, X, frames);
+      check_trajectory<double>(scenario, col.model, X, frames);
+    }
   } catch (const std::exception& e) {
     std::printf("ERROR: %s\n", e.what());
     return 1;

@@ -1,12 +1,17 @@
 #pragma once
 // Trajectory-layout kernels: a block takes a run of consecutive frames, reads
 // their body poses once into shared memory, places the pair group's geometries
-// in W there, and computes every pair of the group for those frames.
+// in W there, and computes every pair of the group for those frames.  Box
+// pairs run in two passes (fast_path.cuh): the first kernel runs the
+// certified fast path and defers the rare pairs it cannot certify, a second
+// kernel computes those with the whole pair function.
 #include <algorithm>
+#include <climits>
 #include <limits>
 #include <stdexcept>
 #include <string>
 
+#include "fast_path.cuh"
 #include "trajlut/gpu_collision/batch_cuda.h"
 
 namespace trajlut::collision::cuda {
@@ -38,7 +43,35 @@ struct TrajectoryArgs {
   int n_p;          // pairs in this group
   int n_pairs;      // pairs in the model (output row length)
   int group;        // group index (row of the per-group minima)
+  // Two-pass groups: the first pass appends what it defers at deferred[*n_deferred]
+  // (kModeMin: frames; else frame * n_p + k), the second reads them.
+  unsigned* n_deferred;
+  unsigned* deferred;
 };
+
+// Warp-wide minimum of (best, best_pair) in the order of detail::better
+// (a total order over distinct pairs, so the result does not depend on the
+// reduction order); lane 0 holds it.
+template <class S>
+__device__ __forceinline__ void warp_min(S& best, int& best_pair) {
+  for (int offset = 16; offset > 0; offset /= 2) {
+    const S other = __shfl_down_sync(0xffffffffu, best, offset);
+    const int other_pair = __shfl_down_sync(0xffffffffu, best_pair, offset);
+    if (detail::better(other, other_pair, best, best_pair)) {
+      best = other;
+      best_pair = other_pair;
+    }
+  }
+}
+
+template <int kMode, class S, class Out>
+__device__ __forceinline__ void store(Out* out, std::size_t slot, const PairRef& p, const DistanceResult<S>& r) {
+  if constexpr (kMode == kModeFull) {
+    out[slot] = p.swap ? swapped(r) : r;
+  } else {
+    out[slot] = r.distance;
+  }
+}
 
 template <class A, class B>
 std::size_t shared_bytes_per_frame(int n_bodies, int n_a, int n_b) {
@@ -80,28 +113,29 @@ __global__ void __launch_bounds__(kTrajBlock) trajectory_kernel(const Trajectory
 
   if constexpr (kMode == kModeMin) {
     // One warp per frame: lanes stride over the group's pairs, then a
-    // shuffle reduction in the order of detail::better (deterministic).
+    // shuffle reduction in the order of detail::better (deterministic).  A
+    // frame with a deferred pair is recomputed whole by the second pass.
     const int lane = threadIdx.x % 32;
     for (int f = threadIdx.x / 32; f < nf; f += blockDim.x / 32) {
       S best = std::numeric_limits<S>::infinity();
       int best_pair = std::numeric_limits<int>::max();
+      bool deferred = false;
       for (int k = lane; k < args.n_p; k += 32) {
         const PairRef p = args.pairs[k];
-        const S d = detail::pair_distance(placed_a[f * args.n_a + p.a], placed_b[f * args.n_b + p.b]).distance;
-        if (detail::better(d, p.pair, best, best_pair)) {
-          best = d;
+        DistanceResult<S> r;
+        if (!first_pass_distance(placed_a[f * args.n_a + p.a], placed_b[f * args.n_b + p.b], r)) {
+          deferred = true;
+        } else if (detail::better(r.distance, p.pair, best, best_pair)) {
+          best = r.distance;
           best_pair = p.pair;
         }
       }
-      for (int offset = 16; offset > 0; offset /= 2) {
-        const S other = __shfl_down_sync(0xffffffffu, best, offset);
-        const int other_pair = __shfl_down_sync(0xffffffffu, best_pair, offset);
-        if (detail::better(other, other_pair, best, best_pair)) {
-          best = other;
-          best_pair = other_pair;
-        }
-      }
+      warp_min(best, best_pair);
       if (lane == 0) out[static_cast<std::size_t>(args.group) * args.n_frames + f0 + f] = {best, best_pair};
+      if constexpr (kTwoPass<A, B>) {
+        if (__any_sync(0xffffffffu, deferred) && lane == 0)
+          args.deferred[atomicAdd(args.n_deferred, 1u)] = static_cast<unsigned>(f0 + f);
+      }
     }
   } else {
     // Walks i = f * n_p + k in steps of blockDim with (f, k) updated
@@ -118,13 +152,65 @@ __global__ void __launch_bounds__(kTrajBlock) trajectory_kernel(const Trajectory
         if (f >= nf) break;
       }
       const PairRef p = args.pairs[k];
-      const DistanceResult<S> r = detail::pair_distance(placed_a[f * args.n_a + p.a], placed_b[f * args.n_b + p.b]);
-      const std::size_t slot = static_cast<std::size_t>(f0 + f) * args.n_pairs + p.pair;
-      if constexpr (kMode == kModeFull) {
-        out[slot] = p.swap ? swapped(r) : r;
-      } else {
-        out[slot] = r.distance;
+      DistanceResult<S> r;
+      if (first_pass_distance(placed_a[f * args.n_a + p.a], placed_b[f * args.n_b + p.b], r)) {
+        store<kMode>(out, static_cast<std::size_t>(f0 + f) * args.n_pairs + p.pair, p, r);
+      } else if constexpr (kTwoPass<A, B>) {
+        // Rare (a few in 1e5 pairs): one atomic each is cheaper than a warp vote on every pair.
+        args.deferred[atomicAdd(args.n_deferred, 1u)] = static_cast<unsigned>(f0 + f) * args.n_p + k;
       }
+    }
+  }
+}
+
+// Second pass of a two-pass group: the deferred pairs (kModeMin: the
+// deferred frames, whole) with the whole pair function, geometries placed
+// from the poses in global memory by the same detail::place.  A grid-stride
+// loop over the count the first pass left on the device, so the host never
+// waits for it.
+template <class A, class B, int kMode, class Out>
+__global__ void __launch_bounds__(kTrajBlock) deferred_kernel(const TrajectoryArgs<detail::scalar_t<A>> args,
+                                                              Out* __restrict__ out) {
+  using S = detail::scalar_t<A>;
+  const unsigned n = *args.n_deferred;
+  const auto placed = [&](int f, const PairRef& p, A& a, B& b) {
+    const Pose<S>* X_W = args.X_W_bodies + static_cast<std::size_t>(f) * args.n_bodies;
+    const detail::GeometryRecord<S>& ga = args.geoms_a[p.a];
+    const detail::GeometryRecord<S>& gb = args.geoms_b[p.b];
+    a = detail::place<A>(ga, X_W[ga.body]);
+    b = detail::place<B>(gb, X_W[gb.body]);
+  };
+  if constexpr (kMode == kModeMin) {
+    const int lane = threadIdx.x % 32;
+    const unsigned warps = gridDim.x * (blockDim.x / 32);
+    for (unsigned e = blockIdx.x * (blockDim.x / 32) + threadIdx.x / 32; e < n; e += warps) {
+      const int f = static_cast<int>(args.deferred[e]);
+      S best = std::numeric_limits<S>::infinity();
+      int best_pair = std::numeric_limits<int>::max();
+      for (int k = lane; k < args.n_p; k += 32) {
+        const PairRef p = args.pairs[k];
+        A a;
+        B b;
+        placed(f, p, a, b);
+        const S d = detail::pair_distance(a, b).distance;
+        if (detail::better(d, p.pair, best, best_pair)) {
+          best = d;
+          best_pair = p.pair;
+        }
+      }
+      warp_min(best, best_pair);
+      if (lane == 0) out[static_cast<std::size_t>(args.group) * args.n_frames + f] = {best, best_pair};
+    }
+  } else {
+    const unsigned stride = gridDim.x * blockDim.x;
+    for (unsigned e = blockIdx.x * blockDim.x + threadIdx.x; e < n; e += stride) {
+      const unsigned i = args.deferred[e];
+      const int f = static_cast<int>(i / static_cast<unsigned>(args.n_p));
+      const PairRef p = args.pairs[i - static_cast<unsigned>(f) * args.n_p];
+      A a;
+      B b;
+      placed(f, p, a, b);
+      store<kMode>(out, static_cast<std::size_t>(f) * args.n_pairs + p.pair, p, detail::pair_distance(a, b));
     }
   }
 }
@@ -161,6 +247,23 @@ void DeviceModel<S>::launch(const Pose<S>* d_X_W_bodies, int n_frames, void* d_o
     throw std::invalid_argument("DeviceModel::launch: null device pointer");
   TRAJLUT_CUDA_CHECK(cudaSetDevice(device_));
   const cudaDeviceProp& props = device_properties(device_);
+  // Room for the worst case of every two-pass group (all pairs deferred), so
+  // nothing is dropped; the list is reused group after group on the stream.
+  std::size_t deferred_capacity = 0;
+  for (const Group& g : groups_)
+    visit_pair_type<S>(g.type_a, g.type_b, [&](auto pa, auto pb) {
+      if constexpr (kernels::kTwoPass<decltype(pa), decltype(pb)>) {
+        const std::size_t n = kMode == kernels::kModeMin ? static_cast<std::size_t>(n_frames)
+                                                         : static_cast<std::size_t>(n_frames) * g.n_p;
+        if (n > UINT_MAX)
+          throw std::invalid_argument("DeviceModel::launch: " + std::to_string(n_frames) + " frames x " +
+                                      std::to_string(g.n_p) + " pairs of a " + detail::shape_name(g.type_a) + "-" +
+                                      detail::shape_name(g.type_b) +
+                                      " group exceed 2^32 pair evaluations in one launch; split the frames");
+        deferred_capacity = std::max(deferred_capacity, n);
+      }
+    });
+  if (deferred_capacity > 0) deferred_.prepare(deferred_capacity, static_cast<int>(groups_.size()), stream);
   for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
     const Group& g = groups_[gi];
     visit_pair_type<S>(g.type_a, g.type_b, [&](auto pa, auto pb) {
@@ -188,13 +291,21 @@ void DeviceModel<S>::launch(const Pose<S>* d_X_W_bodies, int n_frames, void* d_o
       if (shared > kernels::kDefaultSharedBytes)
         TRAJLUT_CUDA_CHECK(
             cudaFuncSetAttribute(kernel, cudaFuncAttributeMaxDynamicSharedMemorySize, static_cast<int>(shared)));
-      const kernels::TrajectoryArgs<S> args{d_X_W_bodies,   n_frames,           tables_.n_bodies,
-                                            fpb,            g.geoms_a.data(),   g.n_a,
-                                            g.geoms_b.data(), g.n_b,            g.pairs.data(),
-                                            g.n_p,          tables_.n_pairs,    static_cast<int>(gi)};
+      const kernels::TrajectoryArgs<S> args{d_X_W_bodies,     n_frames,         tables_.n_bodies, fpb,
+                                            g.geoms_a.data(), g.n_a,            g.geoms_b.data(), g.n_b,
+                                            g.pairs.data(),   g.n_p,            tables_.n_pairs,  static_cast<int>(gi),
+                                            deferred_.counter(static_cast<int>(gi)), deferred_.items()};
       const unsigned grid = static_cast<unsigned>((n_frames + fpb - 1) / fpb);
       kernel<<<grid, kernels::kTrajBlock, shared, stream>>>(args, static_cast<Out*>(d_out));
       TRAJLUT_CUDA_CHECK(cudaGetLastError());
+      if constexpr (kernels::kTwoPass<A, B>) {
+        // Two blocks per SM: the deferred pairs are few (a few in 1e5), and
+        // the grid-stride loop covers any number.
+        const unsigned grid2 = static_cast<unsigned>(2 * props.multiProcessorCount);
+        kernels::deferred_kernel<A, B, kMode, Out><<<grid2, kernels::kTrajBlock, 0, stream>>>(args,
+                                                                                                static_cast<Out*>(d_out));
+        TRAJLUT_CUDA_CHECK(cudaGetLastError());
+      }
     });
   }
 }

@@ -11,7 +11,13 @@
 #include <gtest/gtest.h>
 
 #include "test_support.h"
+#include <cstring>
+
 #include "trajlut/gpu_collision/pairs/box_box.h"
+#include "trajlut/gpu_collision/pairs/capsule_aabb.h"
+#include "trajlut/gpu_collision/pairs/capsule_obb.h"
+#include "trajlut/gpu_collision/pairs/obb_aabb.h"
+#include "trajlut/gpu_collision/pairs/obb_obb.h"
 #include "trajlut/gpu_collision/pairs/segment_box.h"
 
 namespace trajlut::collision::test {
@@ -108,6 +114,45 @@ TEST(FastPath, SegmentBoxEqualsFullSearchOnNearlyParallelSegments) {
     }
   EXPECT_GT(n_sep, 2000);  // of 3000 draws
   EXPECT_LE(worst, 1e-12);
+}
+
+// The fast-path-only variants (the GPU's first pass, gpu_collision/src/
+// fast_path.cuh) must give, wherever they certify, the very bits of the whole
+// pair function: the GPU's two-pass result equals the CPU's one-function
+// result only so.  Exact comparison (memcmp), no tolerance.
+template <class A, class B, class Fast, class Full>
+void expect_fast_only_bitwise(const char* name, Rng& rng, const Fast& fast, const Full& full) {
+  int deferred = 0, mismatched = 0;
+  const int n = 50000;
+  for (int i = 0; i < n; ++i) {
+    const A a = random_shape<A>(rng);
+    const B b = random_shape<B>(rng);
+    DistanceResult<double> r_fast;
+    if (!fast(a, b, r_fast)) {
+      ++deferred;
+      continue;
+    }
+    const DistanceResult<double> r_full = full(a, b);
+    mismatched += std::memcmp(&r_fast, &r_full, sizeof r_full) != 0;
+  }
+  EXPECT_EQ(mismatched, 0) << name;
+  EXPECT_LT(deferred, n / 100) << name << ": the fast path should certify nearly every random pair";
+}
+
+TEST(FastPath, FastOnlyVariantsEqualTheWholeFunctionBitwise) {
+  Rng rng(9102);
+  expect_fast_only_bitwise<Obb<double>, Obb<double>>(
+      "obb-obb", rng, [](const auto& a, const auto& b, auto& r) { return pairs::obb_obb_fast(a, b, r); },
+      [](const auto& a, const auto& b) { return pairs::obb_obb(a, b); });
+  expect_fast_only_bitwise<Obb<double>, Aabb<double>>(
+      "obb-aabb", rng, [](const auto& a, const auto& b, auto& r) { return pairs::obb_aabb_fast(a, b, r); },
+      [](const auto& a, const auto& b) { return pairs::obb_aabb(a, b); });
+  expect_fast_only_bitwise<Capsule<double>, Obb<double>>(
+      "capsule-obb", rng, [](const auto& a, const auto& b, auto& r) { return pairs::capsule_obb_fast(a, b, r); },
+      [](const auto& a, const auto& b) { return pairs::capsule_obb(a, b); });
+  expect_fast_only_bitwise<Capsule<double>, Aabb<double>>(
+      "capsule-aabb", rng, [](const auto& a, const auto& b, auto& r) { return pairs::capsule_aabb_fast(a, b, r); },
+      [](const auto& a, const auto& b) { return pairs::capsule_aabb(a, b); });
 }
 
 }  // namespace

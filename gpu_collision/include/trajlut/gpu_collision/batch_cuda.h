@@ -15,14 +15,36 @@
 
 namespace trajlut::collision::cuda {
 
+// Work deferred by the two-pass box kernels (their first pass runs the
+// certified fast path, the second the whole pair function on the few pairs
+// it could not certify; src/fast_path.cuh): per-launch device counters and
+// one list, grown to the worst case (every pair deferred) so nothing is ever
+// dropped.  Launches sharing one must go to one stream at a time.
+class DeferredList {
+ public:
+  // Room for `items` entries and `counters` counters, zeroed on `stream`.
+  void prepare(std::size_t items, int counters, cudaStream_t stream) {
+    items_.reserve(items);
+    counters_.reserve(static_cast<std::size_t>(counters));
+    TRAJLUT_CUDA_CHECK(cudaMemsetAsync(counters_.data(), 0, counters * sizeof(unsigned), stream));
+  }
+  unsigned* counter(int i) const { return counters_.data() + i; }
+  unsigned* items() const { return items_.data(); }
+
+ private:
+  DeviceBuffer<unsigned> counters_;
+  DeviceBuffer<unsigned> items_;
+};
+
 // Flat lists: d_out[i] = signed_distance(d_a[i], d_b[i]) for i < n, for the
 // ten canonical pair types (A's type <= B's type) in float and double.
+// `deferred` is used by the box pairs (and by no other type).
 template <class A, class B>
 void launch_flat(const A* d_a, const B* d_b, std::size_t n, DistanceResult<detail::scalar_t<A>>* d_out,
-                 cudaStream_t stream);
+                 DeferredList& deferred, cudaStream_t stream);
 template <class A, class B>
 void launch_flat_distance(const A* d_a, const B* d_b, std::size_t n, detail::scalar_t<A>* d_out,
-                          cudaStream_t stream);
+                          DeferredList& deferred, cudaStream_t stream);
 
 // Host vectors in and out, synchronous, buffers allocated per call: for
 // checks and tests, not for speed (use the launchers with resident data).
@@ -34,6 +56,9 @@ void flat_gpu(const std::vector<A>& a, const std::vector<B>& b,
 // groups (geometry records, pair references).  The trajectory kernels read
 // each frame's body poses once into shared memory, place the group's
 // geometries there, and compute every pair of the group for those frames.
+// Box pairs run in two kernels (fast path, then the few pairs it defers) over
+// a device list the model owns: launches of one DeviceModel must go to one
+// stream at a time (one model per stream or thread).
 template <class S>
 class DeviceModel {
  public:
@@ -73,6 +98,8 @@ class DeviceModel {
   ModelTables tables_;
   std::vector<Group> groups_;
   int device_;
+  // Two-pass groups' deferred work: a counter per group, one list reused group after group.
+  mutable DeferredList deferred_;
 };
 
 // out[f] = the best of group_minima[g * n_frames + f] over groups g, in the

@@ -133,9 +133,14 @@ TRAJLUT_HD ClosestPair<S> box_box_support_pair(int id, Vec3<S> n, Vec3<S> hA, Ve
 // order i-major; along one axis equal centre projections give n = +axis,
 // so coincident congruent boxes give n = +x of A).  Cross axes of (nearly)
 // parallel edges are skipped as justified in sat.h.
-template <class S>
-TRAJLUT_HD DistanceResult<S> box_box_core(Vec3<S> cA, const Mat3<S>& RA, Vec3<S> hA, Vec3<S> cB,
-                                          const Mat3<S>& RB, Vec3<S> hB) {
+// kSearch = false is the fast path alone (the GPU's first pass,
+// gpu_collision/src/trajectory_kernels.cuh): it returns false, leaving out
+// unset, where the certificate fails and the full search would run; with
+// kSearch = true it always returns true.  Same operations in the same order
+// either way, so a pair the fast path certifies gets the same bits from both.
+template <bool kSearch, class S>
+TRAJLUT_HD bool box_box_core_impl(Vec3<S> cA, const Mat3<S>& RA, Vec3<S> hA, Vec3<S> cB, const Mat3<S>& RB,
+                                  Vec3<S> hB, DistanceResult<S>& out) {
   Mat3<S> R_AB;  // columns: B's axes in A's frame
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) R_AB.m[i][j] = dot(RA.col(i), RB.col(j));
@@ -192,18 +197,41 @@ TRAJLUT_HD DistanceResult<S> box_box_core(Vec3<S> cA, const Mat3<S>& RA, Vec3<S>
       const Vec3<S> m = normalized(cp.b - cp.a);
       lower = max_s(lower, dot(m, t) - radius(m));
     }
-    if (!(sqrt_s(cp.dist2) - lower <= tol)) cp = closest_box_box_local(hA, t, R_AB, hB, sat.n);
+    if (!(sqrt_s(cp.dist2) - lower <= tol)) {
+      if constexpr (!kSearch) return false;
+      else cp = closest_box_box_local(hA, t, R_AB, hB, sat.n);
+    }
     const DistanceResult<S> r = point_point(cp.a, cp.b, sat.n);
-    return {r.distance, cA + RA * r.p_A_W, cA + RA * r.p_B_W, RA * r.n_AB_W};
+    out = {r.distance, cA + RA * r.p_A_W, cA + RA * r.p_B_W, RA * r.n_AB_W};
+    return true;
   }
   const S depth = sat.overlap;
   // B moved by +depth n touches A; a contact of that placement gives the witnesses.
   const Vec3<S> shift = depth * sat.n;
   ClosestPair<S> cp = box_box_support_pair(sat.id, sat.n, hA, t + shift, R_AB, hB);
-  if (!(cp.dist2 <= tol * tol)) cp = closest_box_box_local(hA, t + shift, R_AB, hB, sat.n);
+  if (!(cp.dist2 <= tol * tol)) {
+    if constexpr (!kSearch) return false;
+    else cp = closest_box_box_local(hA, t + shift, R_AB, hB, sat.n);
+  }
   const Vec3<S> p_A = cp.a;          // on A
   const Vec3<S> p_B = p_A - shift;   // on B, up to rounding
-  return {-depth, cA + RA * p_A, cA + RA * p_B, RA * sat.n};
+  out = {-depth, cA + RA * p_A, cA + RA * p_B, RA * sat.n};
+  return true;
+}
+
+template <class S>
+TRAJLUT_HD DistanceResult<S> box_box_core(Vec3<S> cA, const Mat3<S>& RA, Vec3<S> hA, Vec3<S> cB,
+                                          const Mat3<S>& RB, Vec3<S> hB) {
+  DistanceResult<S> r{};
+  box_box_core_impl<true>(cA, RA, hA, cB, RB, hB, r);
+  return r;
+}
+
+// The fast path alone: false (r unset) where box_box_core would run the full search.
+template <class S>
+TRAJLUT_HD bool box_box_core_fast(Vec3<S> cA, const Mat3<S>& RA, Vec3<S> hA, Vec3<S> cB, const Mat3<S>& RB,
+                                  Vec3<S> hB, DistanceResult<S>& r) {
+  return box_box_core_impl<false>(cA, RA, hA, cB, RB, hB, r);
 }
 
 }  // namespace trajlut::collision::pairs

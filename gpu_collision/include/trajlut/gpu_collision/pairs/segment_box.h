@@ -88,12 +88,17 @@ TRAJLUT_HD ClosestPair<S> segment_box_support_pair(int id, Vec3<S> n, Vec3<S> q0
 // rounds to distance 0, or at penetration, n is the SAT axis (ties between
 // axes: box axes x, y, z first, then the cross axes; along one axis, equal
 // centre projections give n = +axis).
-template <class S>
-TRAJLUT_HD DistanceResult<S> segment_box_core(Vec3<S> p0, Vec3<S> p1, Vec3<S> center, const Mat3<S>& R,
-                                              Vec3<S> half) {
+// kSearch: as box_box_core_impl (false = fast path alone, returning false
+// where the full search would run).
+template <bool kSearch, class S>
+TRAJLUT_HD bool segment_box_core_impl(Vec3<S> p0, Vec3<S> p1, Vec3<S> center, const Mat3<S>& R, Vec3<S> half,
+                                      DistanceResult<S>& out) {
   const Vec3<S> q0 = transpose_mul(R, p0 - center), q1 = transpose_mul(R, p1 - center);
   const Vec3<S> d = q1 - q0;
-  if (!normalizable(d)) return point_box_core(p0, center, R, half);
+  if (!normalizable(d)) {
+    out = point_box_core(p0, center, R, half);
+    return true;
+  }
   const Vec3<S> mid = S(0.5) * (q0 + q1);
   // A is the segment (centre mid, radius |u.d|/2), B the box (centre 0).
   const auto radius = [&](Vec3<S> u) {
@@ -132,18 +137,41 @@ TRAJLUT_HD DistanceResult<S> segment_box_core(Vec3<S> p0, Vec3<S> p1, Vec3<S> ce
       const Vec3<S> m = normalized(cp.b - cp.a);
       lower = max_s(lower, dot(m, t_AB) - radius(m));
     }
-    if (!(sqrt_s(cp.dist2) - lower <= tol)) cp = closest_segment_box_local(q0, q1, half);
+    if (!(sqrt_s(cp.dist2) - lower <= tol)) {
+      if constexpr (!kSearch) return false;
+      else cp = closest_segment_box_local(q0, q1, half);
+    }
     const DistanceResult<S> r = point_point(cp.a, cp.b, sat.n);
-    return {r.distance, center + R * r.p_A_W, center + R * r.p_B_W, R * r.n_AB_W};
+    out = {r.distance, center + R * r.p_A_W, center + R * r.p_B_W, R * r.n_AB_W};
+    return true;
   }
   const S depth = sat.overlap;
   // Moving the box by +depth n touches: in the box frame the segment moves by -depth n.
   const Vec3<S> shift = depth * sat.n;
   ClosestPair<S> cp = segment_box_support_pair(sat.id, sat.n, q0 - shift, q1 - shift, half);
-  if (!(cp.dist2 <= tol * tol)) cp = closest_segment_box_local(q0 - shift, q1 - shift, half);
+  if (!(cp.dist2 <= tol * tol)) {
+    if constexpr (!kSearch) return false;
+    else cp = closest_segment_box_local(q0 - shift, q1 - shift, half);
+  }
   const Vec3<S> p_B = cp.b;           // on the box
   const Vec3<S> p_A = p_B + shift;    // on the segment, up to rounding
-  return {-depth, center + R * p_A, center + R * p_B, R * sat.n};
+  out = {-depth, center + R * p_A, center + R * p_B, R * sat.n};
+  return true;
+}
+
+template <class S>
+TRAJLUT_HD DistanceResult<S> segment_box_core(Vec3<S> p0, Vec3<S> p1, Vec3<S> center, const Mat3<S>& R,
+                                              Vec3<S> half) {
+  DistanceResult<S> r{};
+  segment_box_core_impl<true>(p0, p1, center, R, half, r);
+  return r;
+}
+
+// The fast path alone: false (r unset) where segment_box_core would run the full search.
+template <class S>
+TRAJLUT_HD bool segment_box_core_fast(Vec3<S> p0, Vec3<S> p1, Vec3<S> center, const Mat3<S>& R, Vec3<S> half,
+                                      DistanceResult<S>& r) {
+  return segment_box_core_impl<false>(p0, p1, center, R, half, r);
 }
 
 }  // namespace trajlut::collision::pairs
