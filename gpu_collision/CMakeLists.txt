@@ -6,6 +6,8 @@
 add_library(trajlut_gpu_collision
   src/model_tables.cpp
   src/batch_cpu.cpp
+  src/flat_cpu_kernels_double.cpp
+  src/flat_cpu_kernels_float.cpp
   src/batch.cpp)
 add_library(trajlut::gpu_collision ALIAS trajlut_gpu_collision)
 set_target_properties(trajlut_gpu_collision PROPERTIES POSITION_INDEPENDENT_CODE ON)
@@ -17,6 +19,11 @@ target_link_libraries(trajlut_gpu_collision PUBLIC Threads::Threads)
 # and pure math the optimizer may move; nothing here reads errno.
 # (bench/collision sets the same for the flat_cpu instances it compiles.)
 target_compile_options(trajlut_gpu_collision PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno>)
+# The vectorized CPU kernels have AVX2/AVX-512 clones (target_clones), where
+# g++ would contract a*b+c into FMAs: off, so that every lane stays
+# bit-identical to the scalar pair bodies (and so to the GPU double path).
+# -Wno-psabi: the 64-byte lane types only pass between inlined functions.
+set_source_files_properties(src/flat_cpu_kernels_double.cpp src/flat_cpu_kernels_float.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi")
 
 if(TRAJLUT_HAVE_CUDA)
   target_sources(trajlut_gpu_collision PRIVATE

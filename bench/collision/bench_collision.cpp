@@ -3,10 +3,12 @@
 //   trajlut-bench-collision [--json FILE] [--gpu-pairs N] [--cpu-pairs N] [--fcl-pairs N] [--frames F]
 //
 // Rows, all measured in this one run on this machine:
-//   cpu1    the CPU batch path (flat_cpu) on one core, full results
+//   cpu1    the CPU batch path (flat_cpu) on one core, full results or
+//           distances only (flat_cpu_distance); time = the thread's CPU time
 //   fcl1    FCL 0.7 on one core, the fastest of four ways to call it (its two
 //           GJK solvers, each through fcl::distance() and through the solver's
-//           shapeSignedDistance() directly), nearest points + signed distance
+//           shapeSignedDistance() directly), nearest points + signed distance;
+//           thread CPU time
 //   gpu     flat lists on the GPU, inputs resident in device memory, full
 //           results or distances only; CUDA events after warm-up, median
 //   traj    trajectory layout on the GPU: body poses of F frames read once,
@@ -20,6 +22,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <functional>
 #include <stdexcept>
@@ -75,13 +78,20 @@ double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v[v.size() / 2];
 }
+// CPU time of the calling thread: the CPU rows measure one core's work, and
+// on a shared machine wall time would also count other processes' slices.
+double thread_cpu_now() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
 double cpu_seconds(const std::function<void()>& fn, int repeats) {
   fn();  // warm-up: page faults, caches
   std::vector<double> t;
   for (int i = 0; i < repeats; ++i) {
-    const auto t0 = std::chrono::steady_clock::now();
+    const double t0 = thread_cpu_now();
     fn();
-    t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    t.push_back(thread_cpu_now() - t0);
   }
   return median(t);
 }
@@ -122,6 +132,9 @@ void bench_cpu_flat(const char* name, std::size_t n) {
   const std::size_t m = pairs_for_budget(n, [&](std::size_t k) { tc::flat_cpu(a.data(), b.data(), k, out.data(), 1); });
   const double s = cpu_seconds([&] { tc::flat_cpu(a.data(), b.data(), m, out.data(), 1); }, 5);
   add_row({"cpu1", name, prec_name(std::is_same_v<S, float>), "flat, full result", m / s});
+  std::vector<S> dist(n);
+  const double s_dist = cpu_seconds([&] { tc::flat_cpu_distance(a.data(), b.data(), m, dist.data(), 1); }, 5);
+  add_row({"cpu1", name, prec_name(std::is_same_v<S, float>), "flat, distance only", m / s_dist});
 }
 
 // ---------------------------------------------------------------- FCL, one core

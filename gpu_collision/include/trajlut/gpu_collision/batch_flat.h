@@ -1,11 +1,13 @@
 #pragma once
 // Flat pair lists on the CPU: out[i] = signed_distance(a[i], b[i]) for arrays
-// of world-frame primitives, through the same inline pair functions the CUDA
-// kernels run.  The CUDA twin is in batch_cuda.h.
+// of world-frame primitives, bit-identical to the inline pair functions the
+// CUDA kernels run (through vectorized twins for most pair types, see
+// detail::flat_kernel).  The CUDA twin is in batch_cuda.h.
 #include <cstddef>
 #include <functional>
 #include <stdexcept>
 #include <type_traits>
+#include <utility>
 
 #include "trajlut/gpu_collision/batch_detail.h"
 
@@ -17,6 +19,59 @@ namespace trajlut::collision {
 void parallel_for(std::size_t n, int n_threads, const std::function<void(std::size_t, std::size_t)>& body);
 
 namespace detail {
+// Vectorized kernels (src/flat_cpu_kernels.cpp) for the pair types where
+// lanes pay: out[i] equals the scalar signed_distance(a[i], b[i]) bit for
+// bit (swap: swapped() of it, the reversed query).
+#define TRAJLUT_DECLARE_FLAT_KERNELS(A, B, S)                                                          \
+  void flat_kernel(const A<S>* a, const B<S>* b, std::size_t n, DistanceResult<S>* out, bool swap); \
+  void flat_kernel_distance(const A<S>* a, const B<S>* b, std::size_t n, S* out);
+TRAJLUT_DECLARE_FLAT_KERNELS(Sphere, Sphere, double)
+TRAJLUT_DECLARE_FLAT_KERNELS(Sphere, Capsule, double)
+TRAJLUT_DECLARE_FLAT_KERNELS(Sphere, Obb, double)
+TRAJLUT_DECLARE_FLAT_KERNELS(Sphere, Aabb, double)
+TRAJLUT_DECLARE_FLAT_KERNELS(Capsule, Capsule, double)
+TRAJLUT_DECLARE_FLAT_KERNELS(Obb, Obb, double)
+TRAJLUT_DECLARE_FLAT_KERNELS(Obb, Aabb, double)
+TRAJLUT_DECLARE_FLAT_KERNELS(Sphere, Sphere, float)
+TRAJLUT_DECLARE_FLAT_KERNELS(Sphere, Capsule, float)
+TRAJLUT_DECLARE_FLAT_KERNELS(Sphere, Obb, float)
+TRAJLUT_DECLARE_FLAT_KERNELS(Sphere, Aabb, float)
+TRAJLUT_DECLARE_FLAT_KERNELS(Capsule, Capsule, float)
+TRAJLUT_DECLARE_FLAT_KERNELS(Obb, Obb, float)
+TRAJLUT_DECLARE_FLAT_KERNELS(Obb, Aabb, float)
+#undef TRAJLUT_DECLARE_FLAT_KERNELS
+
+template <class A, class B, class = void>
+struct HasFlatKernel : std::false_type {};
+template <class A, class B>
+struct HasFlatKernel<A, B,
+                     std::void_t<decltype(flat_kernel_distance(std::declval<const A*>(), std::declval<const B*>(),
+                                                               std::size_t{}, std::declval<scalar_t<A>*>()))>>
+    : std::true_type {};
+
+// out[0, n) for one chunk: the vectorized kernel of (A, B), or of (B, A)
+// with swapped results, else the scalar pair function.
+template <class A, class B>
+void flat_chunk(const A* a, const B* b, std::size_t n, DistanceResult<scalar_t<A>>* out) {
+  if constexpr (HasFlatKernel<A, B>::value) {
+    flat_kernel(a, b, n, out, false);
+  } else if constexpr (HasFlatKernel<B, A>::value) {
+    flat_kernel(b, a, n, out, true);
+  } else {
+    for (std::size_t i = 0; i < n; ++i) out[i] = pair_distance(a[i], b[i]);
+  }
+}
+template <class A, class B>
+void flat_chunk_distance(const A* a, const B* b, std::size_t n, scalar_t<A>* out) {
+  if constexpr (HasFlatKernel<A, B>::value) {
+    flat_kernel_distance(a, b, n, out);
+  } else if constexpr (HasFlatKernel<B, A>::value) {
+    flat_kernel_distance(b, a, n, out);
+  } else {
+    for (std::size_t i = 0; i < n; ++i) out[i] = pair_distance(a[i], b[i]).distance;
+  }
+}
+
 template <class A, class B>
 void check_flat_args(const void* a, const void* b, std::size_t n, const void* out) {
   static_assert(std::is_same_v<scalar_t<A>, scalar_t<B>>, "both primitives need the same scalar type");
@@ -30,7 +85,7 @@ void flat_cpu(const A* a, const B* b, std::size_t n, DistanceResult<detail::scal
               int n_threads = 1) {
   detail::check_flat_args<A, B>(a, b, n, out);
   parallel_for(n, n_threads, [&](std::size_t begin, std::size_t end) {
-    for (std::size_t i = begin; i < end; ++i) out[i] = detail::pair_distance(a[i], b[i]);
+    detail::flat_chunk(a + begin, b + begin, end - begin, out + begin);
   });
 }
 
@@ -38,7 +93,7 @@ template <class A, class B>
 void flat_cpu_distance(const A* a, const B* b, std::size_t n, detail::scalar_t<A>* out, int n_threads = 1) {
   detail::check_flat_args<A, B>(a, b, n, out);
   parallel_for(n, n_threads, [&](std::size_t begin, std::size_t end) {
-    for (std::size_t i = begin; i < end; ++i) out[i] = detail::pair_distance(a[i], b[i]).distance;
+    detail::flat_chunk_distance(a + begin, b + begin, end - begin, out + begin);
   });
 }
 

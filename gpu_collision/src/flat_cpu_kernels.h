@@ -1,0 +1,218 @@
+// Vectorized CPU flat kernels (instantiated in flat_cpu_kernels_double.cpp
+// and _float.cpp): out[i] = the pair body of (a[i], b[i]) for sphere-sphere,
+// sphere-capsule, sphere-OBB, sphere-AABB, capsule-capsule, OBB-OBB and
+// OBB-AABB, computed kWidth pairs at a time by the branch-free
+// lane twins of flat_cpu_lanes.h, bit-identical to the scalar pair bodies
+// (box pairs: the certified fast path on lanes, the rare uncertified pair
+// through the scalar body).
+//
+// Each kernel is compiled for AVX-512F, AVX2 and the x86-64 baseline
+// (target_clones; the loader picks the best the CPU has).  Its translation
+// units are compiled with -ffp-contract=off: the AVX2 and AVX-512 clones could
+// otherwise fuse a*b+c into one FMA, whose single rounding differs from the
+// scalar body's two (see gpu_collision/CMakeLists.txt).
+#pragma once
+#include <cstring>
+#include <type_traits>
+
+#include "flat_cpu_lanes.h"
+#include "trajlut/gpu_collision/batch_flat.h"
+
+namespace trajlut::collision::detail::flat_lanes {
+
+using namespace lanes;
+
+// A primitive's fields as consecutive scalars (the flat record layout the
+// GPU copies too): field f of pair i is raw[i * kFields + f].
+template <class P>
+inline constexpr int kFields = sizeof(P) / sizeof(scalar_t<P>);
+static_assert(kFields<Sphere<double>> == 4 && kFields<Capsule<double>> == 7 && kFields<Obb<double>> == 15 &&
+                  kFields<Aabb<double>> == 6 && kFields<Sphere<float>> == 4 && kFields<Obb<float>> == 15,
+              "primitives must be packed records of scalars");
+static_assert(sizeof(DistanceResult<double>) == 10 * sizeof(double) && sizeof(DistanceResult<float>) == 10 * sizeof(float),
+              "DistanceResult must be 10 packed scalars");
+
+// The lanes of field f of kWidth consecutive records.
+template <class S, int F>
+inline V<S> gather_field(const S* raw, int f) {
+  V<S> v;
+  for (int l = 0; l < kWidth<S>; ++l) v[l] = raw[l * F + f];
+  return v;
+}
+template <class S, int F>
+inline void scatter_field(S* raw, int f, V<S> v) {
+  for (int l = 0; l < kWidth<S>; ++l) raw[l * F + f] = v[l];
+}
+template <class S, int F>
+inline V3<S> gather_vec(const S* raw, int f) {
+  return {gather_field<S, F>(raw, f), gather_field<S, F>(raw, f + 1), gather_field<S, F>(raw, f + 2)};
+}
+
+template <class P>
+struct LanesOf;
+template <class S>
+struct LanesOf<Sphere<S>> {
+  V3<S> center;
+  V<S> radius;
+  static LanesOf load(const Sphere<S>* p) {
+    const S* raw = reinterpret_cast<const S*>(p);
+    return {gather_vec<S, 4>(raw, 0), gather_field<S, 4>(raw, 3)};
+  }
+};
+template <class S>
+struct LanesOf<Capsule<S>> {
+  V3<S> p0, p1;
+  V<S> radius;
+  static LanesOf load(const Capsule<S>* p) {
+    const S* raw = reinterpret_cast<const S*>(p);
+    return {gather_vec<S, 7>(raw, 0), gather_vec<S, 7>(raw, 3), gather_field<S, 7>(raw, 6)};
+  }
+};
+template <class S>
+struct LanesOf<Obb<S>> {
+  V3<S> center;
+  Mat3<V<S>> R;
+  V3<S> half;
+  static LanesOf load(const Obb<S>* p) {
+    const S* raw = reinterpret_cast<const S*>(p);
+    LanesOf o;
+    o.center = gather_vec<S, 15>(raw, 0);
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) o.R.m[i][j] = gather_field<S, 15>(raw, 3 + 3 * i + j);
+    o.half = gather_vec<S, 15>(raw, 12);
+    return o;
+  }
+};
+template <class S>
+struct LanesOf<Aabb<S>> {
+  V3<S> center, half;
+  static LanesOf load(const Aabb<S>* p) {
+    const S* raw = reinterpret_cast<const S*>(p);
+    return {gather_vec<S, 6>(raw, 0), gather_vec<S, 6>(raw, 3)};
+  }
+};
+
+// The pair bodies of pairs/*.h on lanes.  `exact` marks the lanes whose
+// result is the pair body's; the others (box pairs whose fast path is not
+// certified) are recomputed by the scalar body.
+template <class S>
+M<S> all_lanes() {
+  return splat<S>(0) == splat<S>(0);
+}
+template <class S>
+Mat3<V<S>> identity_v() {
+  const V<S> one = splat<S>(1), zero = splat<S>(0);
+  return {{{one, zero, zero}, {zero, one, zero}, {zero, zero, one}}};
+}
+template <class S>
+Result<S> body(const LanesOf<Sphere<S>>& a, const LanesOf<Sphere<S>>& b, M<S>& exact) {
+  exact = all_lanes<S>();
+  const V<S> zero = splat<S>(0);
+  return inflate_v<S>(point_point_v<S>(a.center, b.center, V3<S>{zero, zero, splat<S>(1)}), a.radius, b.radius);
+}
+template <class S>
+Result<S> body(const LanesOf<Sphere<S>>& a, const LanesOf<Capsule<S>>& b, M<S>& exact) {
+  exact = all_lanes<S>();
+  return inflate_v<S>(point_segment_core_v<S>(a.center, b.p0, b.p1), a.radius, b.radius);
+}
+template <class S>
+Result<S> body(const LanesOf<Sphere<S>>& a, const LanesOf<Obb<S>>& b, M<S>& exact) {
+  exact = all_lanes<S>();
+  return inflate_v<S>(point_box_core_v<S>(a.center, b.center, b.R, b.half), a.radius, splat<S>(0));
+}
+template <class S>
+Result<S> body(const LanesOf<Sphere<S>>& a, const LanesOf<Aabb<S>>& b, M<S>& exact) {
+  exact = all_lanes<S>();
+  return inflate_v<S>(point_box_core_v<S>(a.center, b.center, identity_v<S>(), b.half), a.radius, splat<S>(0));
+}
+template <class S>
+Result<S> body(const LanesOf<Capsule<S>>& a, const LanesOf<Capsule<S>>& b, M<S>& exact) {
+  exact = all_lanes<S>();
+  return inflate_v<S>(segment_segment_core_v<S>(a.p0, a.p1, b.p0, b.p1), a.radius, b.radius);
+}
+template <class S>
+Result<S> body(const LanesOf<Obb<S>>& a, const LanesOf<Obb<S>>& b, M<S>& exact) {
+  return box_box_fast_v<S>(a.center, a.R, a.half, b.center, b.R, b.half, exact);
+}
+template <class S>
+Result<S> body(const LanesOf<Obb<S>>& a, const LanesOf<Aabb<S>>& b, M<S>& exact) {
+  return box_box_fast_v<S>(a.center, a.R, a.half, b.center, identity_v<S>(), b.half, exact);
+}
+
+// The scalar body for pair i (the tail, and lanes the vector body leaves
+// to it), out of line: compiled once for the baseline ISA, not per clone.
+template <class A, class B, bool kSwap, bool kFull, class Out>
+__attribute__((noinline)) void scalar_pair(const A* a, const B* b, std::size_t i, Out* out) {
+  const DistanceResult<scalar_t<A>> r = signed_distance(a[i], b[i]);
+  if constexpr (kFull) out[i] = kSwap ? swapped(r) : r;
+  else out[i] = r.distance;
+}
+
+// Prefetches `bytes` of records starting at p (the next blocks' inputs and
+// outputs): one block's lane body is thousands of instructions, more than
+// the out-of-order window, so without it every block would wait for memory.
+inline void prefetch_bytes(const void* p, std::size_t bytes, bool for_write) {
+  const char* c = static_cast<const char*>(p);
+  for (std::size_t off = 0; off < bytes; off += 64) {
+    if (for_write) __builtin_prefetch(c + off, 1);
+    else __builtin_prefetch(c + off, 0);
+  }
+}
+
+// kFull: DistanceResult records (swapped() ones when kSwap: the (B, A)
+// query), else distances only.  The tail of fewer than kWidth pairs runs the
+// scalar body itself.
+template <class A, class B, bool kSwap, bool kFull, class Out>
+inline void run(const A* a, const B* b, std::size_t n, Out* out) {
+  using S = scalar_t<A>;
+  constexpr int W = kWidth<S>;
+  constexpr std::size_t kAhead = 2 * W;  // pairs
+  std::size_t i = 0;
+  for (; i + W <= n; i += W) {
+    if (i + kAhead + W <= n) {
+      prefetch_bytes(a + i + kAhead, W * sizeof(A), false);
+      prefetch_bytes(b + i + kAhead, W * sizeof(B), false);
+      prefetch_bytes(out + i + kAhead, W * sizeof(Out), true);
+    }
+    M<S> exact;
+    const Result<S> r = body<S>(LanesOf<A>::load(a + i), LanesOf<B>::load(b + i), exact);
+    if constexpr (kFull) {
+      // Transposed into a local block first, then copied out whole: the
+      // output stream is then written in full lines, in order.
+      alignas(64) S raw[10 * W];
+      const V3<S>& p_A = kSwap ? r.p_B : r.p_A;
+      const V3<S>& p_B = kSwap ? r.p_A : r.p_B;
+      const V3<S> n_AB = kSwap ? -r.n : r.n;
+      scatter_field<S, 10>(raw, 0, r.distance);
+      scatter_field<S, 10>(raw, 1, p_A.x);
+      scatter_field<S, 10>(raw, 2, p_A.y);
+      scatter_field<S, 10>(raw, 3, p_A.z);
+      scatter_field<S, 10>(raw, 4, p_B.x);
+      scatter_field<S, 10>(raw, 5, p_B.y);
+      scatter_field<S, 10>(raw, 6, p_B.z);
+      scatter_field<S, 10>(raw, 7, n_AB.x);
+      scatter_field<S, 10>(raw, 8, n_AB.y);
+      scatter_field<S, 10>(raw, 9, n_AB.z);
+      std::memcpy(out + i, raw, sizeof(raw));
+    } else {
+      std::memcpy(out + i, &r.distance, sizeof(r.distance));
+    }
+    for (int l = 0; l < W; ++l)
+      if (!exact[l]) scalar_pair<A, B, kSwap, kFull>(a, b, i + l, out);
+  }
+  for (; i < n; ++i) scalar_pair<A, B, kSwap, kFull>(a, b, i, out);
+}
+
+}  // namespace trajlut::collision::detail::flat_lanes
+
+// flatten: the lane bodies are inlined into each ISA clone.
+#define TRAJLUT_FLAT_KERNELS(A, B, S)                                                             \
+  __attribute__((target_clones("avx512f", "avx2", "default"), flatten)) void flat_kernel(          \
+      const A<S>* a, const B<S>* b, std::size_t n, DistanceResult<S>* out, bool swap) {            \
+    if (swap) flat_lanes::run<A<S>, B<S>, true, true>(a, b, n, out);                               \
+    else flat_lanes::run<A<S>, B<S>, false, true>(a, b, n, out);                                   \
+  }                                                                                                \
+  __attribute__((target_clones("avx512f", "avx2", "default"), flatten)) void flat_kernel_distance( \
+      const A<S>* a, const B<S>* b, std::size_t n, S* out) {                                       \
+    flat_lanes::run<A<S>, B<S>, false, false>(a, b, n, out);                                       \
+  }

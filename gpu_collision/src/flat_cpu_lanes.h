@@ -1,0 +1,382 @@
+#pragma once
+// Branch-free twins of the sphere and capsule pair bodies (pairs/*.h),
+// evaluated on W pairs at once in GCC vector-extension lanes, for the
+// vectorized CPU flat kernels (flat_cpu_kernels.cpp).
+//
+// CONTRACT: every function here performs the same IEEE operations in the
+// same order as its scalar twin in pairs/ (named in its comment), so each
+// lane's result is bit-identical to the scalar body; branches become
+// selects (both sides computed, the scalar body's side kept), which cannot
+// change a kept value.  Compile with -ffp-contract=off (no fused
+// multiply-adds) and without -ffast-math.  tests/collision_batch
+// FlatKernels* check the equality bit for bit on random and degenerate pairs.
+// A change to a pair body in pairs/ must be mirrored here (the test fails
+// otherwise).
+#include <cstddef>
+#include <cstring>
+
+#include "trajlut/gpu_collision/pairs/detail.h"
+
+namespace trajlut::collision::lanes {
+
+// 64-byte lanes: 8 doubles or 16 floats (one AVX-512 register; an AVX2 or
+// SSE2 build splits each operation into 2 or 4 instructions).
+template <class S>
+struct LaneTraits;
+template <>
+struct LaneTraits<double> {
+  typedef double V __attribute__((vector_size(64)));
+  typedef long long M __attribute__((vector_size(64)));  // comparison result: all ones / zero per lane
+};
+template <>
+struct LaneTraits<float> {
+  typedef float V __attribute__((vector_size(64)));
+  typedef int M __attribute__((vector_size(64)));
+};
+template <class S>
+using V = typename LaneTraits<S>::V;
+template <class S>
+using M = typename LaneTraits<S>::M;
+template <class S>
+inline constexpr int kWidth = 64 / sizeof(S);
+template <class S>
+using V3 = Vec3<V<S>>;
+
+// Lane-wise x for a scalar constant (x - 0 keeps the sign of -0, x + 0 would not).
+template <class S>
+inline V<S> splat(S x) {
+  return x - V<S>{};
+}
+// m ? a : b per lane, as bit operations: GCC 12 lowers some vector `?:`
+// with a computed mask into one branch per lane; the masks are all ones or
+// all zeros per lane, so this picks exactly a's or b's bits.
+template <class S>
+inline V<S> sel(M<S> m, V<S> a, V<S> b) {
+  M<S> ia, ib;
+  std::memcpy(&ia, &a, sizeof(a));
+  std::memcpy(&ib, &b, sizeof(b));
+  const M<S> r = (ia & m) | (ib & ~m);
+  V<S> out;
+  std::memcpy(&out, &r, sizeof(out));
+  return out;
+}
+template <class S>
+inline M<S> sel_m(M<S> m, M<S> a, M<S> b) {
+  return (m & a) | (~m & b);
+}
+template <class S>
+inline V3<S> sel(M<S> m, const V3<S>& a, const V3<S>& b) {
+  return {sel<S>(m, a.x, b.x), sel<S>(m, a.y, b.y), sel<S>(m, a.z, b.z)};
+}
+// sqrt lane by lane: GCC turns the loop into one vsqrtpd/vsqrtps (-fno-math-errno).
+template <class S>
+inline V<S> sqrt_v(V<S> x) {
+  V<S> r;
+  for (int l = 0; l < kWidth<S>; ++l) r[l] = std::sqrt(x[l]);
+  return r;
+}
+
+// detail.h helpers, same comparisons and selects.
+template <class S> inline V<S> min_v(V<S> a, V<S> b) { return sel<S>(a < b, a, b); }
+template <class S> inline V<S> max_v(V<S> a, V<S> b) { return sel<S>(a > b, a, b); }
+template <class S> inline V<S> abs_v(V<S> a) { return sel<S>(a < S(0), -a, a); }
+template <class S> inline V<S> clamp_v(V<S> x, V<S> lo, V<S> hi) { return sel<S>(x < lo, lo, sel<S>(x > hi, hi, x)); }
+template <class S> inline V<S> sign_pos_v(V<S> a) { return sel<S>(a < S(0), splat<S>(-1), splat<S>(1)); }
+template <class S> inline V<S> dot_v(const V3<S>& a, const V3<S>& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+template <class S> inline V<S> squared_norm_v(const V3<S>& a) { return dot_v<S>(a, a); }
+template <class S> inline V<S> norm_v(const V3<S>& a) { return sqrt_v<S>(dot_v<S>(a, a)); }
+template <class S> inline V3<S> scale_v(V<S> s, const V3<S>& a) { return {s * a.x, s * a.y, s * a.z}; }
+template <class S> inline V<S> max_abs_v(const V3<S>& v) { return max_v<S>(abs_v<S>(v.x), max_v<S>(abs_v<S>(v.y), abs_v<S>(v.z))); }
+
+template <class S>
+inline M<S> normalizable_v(const V3<S>& v) {
+  return squared_norm_v<S>(v) > pairs::ScalarTraits<S>::kMinNormal;
+}
+template <class S>
+inline V3<S> normalized_v(const V3<S>& v) {
+  return scale_v<S>(S(1) / norm_v<S>(v), v);
+}
+// pairs::perpendicular: v x e_k for the axis of smallest |v_k| (ties: lowest k).
+template <class S>
+inline V3<S> perpendicular_v(const V3<S>& v) {
+  const V<S> ax = abs_v<S>(v.x), ay = abs_v<S>(v.y), az = abs_v<S>(v.z);
+  const M<S> k0 = (ax <= ay) & (ax <= az);
+  const M<S> k1 = ~k0 & (ay <= az);
+  const M<S> k2 = ~k0 & ~k1;
+  const V<S> one = splat<S>(1), zero = splat<S>(0);
+  const V3<S> e{sel<S>(k0, one, zero), sel<S>(k1, one, zero), sel<S>(k2, one, zero)};
+  const V3<S> c = cross(v, e);
+  return sel<S>(normalizable_v<S>(c), normalized_v<S>(c), V3<S>{zero, zero, one});
+}
+template <class S>
+inline M<S> nearly_coincident_v(const V3<S>& a, const V3<S>& b) {
+  const V3<S> ab = b - a;
+  const V<S> tol = S(pairs::kCoincidentUlps) * pairs::ScalarTraits<S>::kEps * (max_abs_v<S>(a) + max_abs_v<S>(b));
+  return ~normalizable_v<S>(ab) | ~(squared_norm_v<S>(ab) > tol * tol);
+}
+
+template <class S>
+struct Result {
+  V<S> distance;
+  V3<S> p_A, p_B, n;
+};
+
+// pairs::point_point.
+template <class S>
+inline Result<S> point_point_v(const V3<S>& a, const V3<S>& b, const V3<S>& fallback_n) {
+  const M<S> coincident = nearly_coincident_v<S>(a, b);
+  const V3<S> ab = b - a;
+  const V<S> len = norm_v<S>(ab);
+  return {sel<S>(coincident, splat<S>(0), len), a, sel<S>(coincident, a, b),
+          sel<S>(coincident, fallback_n, scale_v<S>(S(1) / len, ab))};
+}
+// pairs::reject.
+template <class S>
+inline V3<S> reject_v(const V3<S>& v, const V3<S>& axis) {
+  return sel<S>(normalizable_v<S>(axis), v - scale_v<S>(dot_v<S>(v, axis) / squared_norm_v<S>(axis), axis), v);
+}
+// pairs::inflate.
+template <class S>
+inline Result<S> inflate_v(const Result<S>& r, V<S> rA, V<S> rB) {
+  return {r.distance - rA - rB, r.p_A + scale_v<S>(rA, r.n), r.p_B - scale_v<S>(rB, r.n), r.n};
+}
+
+// pairs::closest_param_on_segment.
+template <class S>
+inline V<S> closest_param_on_segment_v(const V3<S>& p, const V3<S>& a, const V3<S>& b) {
+  const V3<S> ab = b - a;
+  const V<S> t = clamp_v<S>(dot_v<S>(p - a, ab) / squared_norm_v<S>(ab), splat<S>(0), splat<S>(1));
+  return sel<S>(normalizable_v<S>(ab), t, splat<S>(0));
+}
+
+// pairs::point_segment_core.
+template <class S>
+inline Result<S> point_segment_core_v(const V3<S>& p, const V3<S>& q0, const V3<S>& q1) {
+  const V3<S> d = q1 - q0;
+  const V<S> t = closest_param_on_segment_v<S>(p, q0, q1);
+  const V3<S> q = q0 + scale_v<S>(t, d);
+  const M<S> interior = (t > S(0)) & (t < S(1));
+  const V3<S> pq = sel<S>(interior, reject_v<S>(q - p, d), q - p);
+  // point_point(p, p, ...) when p is on the segment: p itself as the second point.
+  const V3<S> b = sel<S>(nearly_coincident_v<S>(p, q), p, p + pq);
+  return point_point_v<S>(p, b, perpendicular_v<S>(d));
+}
+
+// pairs::closest_segment_segment (interior_closest_segment_segment, then the
+// four endpoint candidates, each kept when strictly closer).
+template <class S>
+struct SegmentPairV {
+  V3<S> a, b;
+  V<S> dist2, s, t;
+};
+template <class S>
+inline void keep_if_closer_v(SegmentPairV<S>& best, M<S> valid, const V3<S>& a, const V3<S>& b, V<S> d2, V<S> s,
+                             V<S> t) {
+  const M<S> take = valid & (d2 < best.dist2);
+  best = {sel<S>(take, a, best.a), sel<S>(take, b, best.b), sel<S>(take, d2, best.dist2), sel<S>(take, s, best.s),
+          sel<S>(take, t, best.t)};
+}
+template <class S>
+inline SegmentPairV<S> closest_segment_segment_v(const V3<S>& p0, const V3<S>& p1, const V3<S>& q0,
+                                                 const V3<S>& q1) {
+  const V3<S> dA = p1 - p0, dB = q1 - q0;
+  SegmentPairV<S> best{p0, p0, splat<S>(pairs::ScalarTraits<S>::kMax), splat<S>(0), splat<S>(0)};
+  {
+    // interior_closest_segment_segment: taken unconditionally when valid (best is still kMax).
+    const V3<S> c = cross(dA, dB);
+    const V<S> c2 = squared_norm_v<S>(c);
+    const V3<S> r = p0 - q0;
+    const V<S> s = dot_v<S>(c, cross(dB, r)) / c2;
+    const V<S> t = dot_v<S>(c, cross(dA, r)) / c2;
+    const M<S> valid = normalizable_v<S>(c) & (s >= S(0)) & (s <= S(1)) & (t >= S(0)) & (t <= S(1));
+    const V3<S> a = p0 + scale_v<S>(s, dA), b = q0 + scale_v<S>(t, dB);
+    const V<S> d2 = squared_norm_v<S>(b - a);
+    best = {sel<S>(valid, a, best.a), sel<S>(valid, b, best.b), sel<S>(valid, d2, best.dist2),
+            sel<S>(valid, s, best.s), sel<S>(valid, t, best.t)};
+  }
+  const M<S> all = splat<S>(0) == splat<S>(0);
+  const auto consider = [&](V<S> s, V<S> t) {
+    const V3<S> a = p0 + scale_v<S>(s, dA), b = q0 + scale_v<S>(t, dB);
+    keep_if_closer_v<S>(best, all, a, b, squared_norm_v<S>(b - a), s, t);
+  };
+  consider(splat<S>(0), closest_param_on_segment_v<S>(p0, q0, q1));
+  consider(splat<S>(1), closest_param_on_segment_v<S>(p1, q0, q1));
+  consider(closest_param_on_segment_v<S>(q0, p0, p1), splat<S>(0));
+  consider(closest_param_on_segment_v<S>(q1, p0, p1), splat<S>(1));
+  return best;
+}
+
+// pairs::segment_segment_core.
+template <class S>
+inline Result<S> segment_segment_core_v(const V3<S>& p0, const V3<S>& p1, const V3<S>& q0, const V3<S>& q1) {
+  const SegmentPairV<S> cp = closest_segment_segment_v<S>(p0, p1, q0, q1);
+  const V3<S> dA = p1 - p0, dB = q1 - q0;
+  const V3<S> c = cross(dA, dB);
+  const M<S> c_ok = normalizable_v<S>(c);
+  const V3<S> fallback =
+      sel<S>(c_ok, normalized_v<S>(c), sel<S>(normalizable_v<S>(dA), perpendicular_v<S>(dA), perpendicular_v<S>(dB)));
+  const M<S> inside_A = (cp.s > S(0)) & (cp.s < S(1)), inside_B = (cp.t > S(0)) & (cp.t < S(1));
+  const V3<S> ab = cp.b - cp.a;
+  const V3<S> ab_both = scale_v<S>(dot_v<S>(ab, c) / squared_norm_v<S>(c), c);
+  const V3<S> ab_kept =
+      sel<S>(inside_A & inside_B & c_ok, ab_both,
+             sel<S>(inside_A, reject_v<S>(ab, dA), sel<S>(inside_B, reject_v<S>(ab, dB), ab)));
+  // point_point(a, a, ...) for touching segments: a itself as the second point.
+  const V3<S> b = sel<S>(nearly_coincident_v<S>(cp.a, cp.b), cp.a, cp.a + ab_kept);
+  return point_point_v<S>(cp.a, b, fallback);
+}
+
+// pairs::point_box_local + point_box_core: point p against the box (center, R, half).
+template <class S>
+inline Result<S> point_box_core_v(const V3<S>& p, const V3<S>& center, const Mat3<V<S>>& R, const V3<S>& h) {
+  const V3<S> q = transpose_mul(R, p - center);
+  const V3<S> c{clamp_v<S>(q.x, -h.x, h.x), clamp_v<S>(q.y, -h.y, h.y), clamp_v<S>(q.z, -h.z, h.z)};
+  const M<S> inside = nearly_coincident_v<S>(c, q);
+  // Outside: the clamped point.
+  const V3<S> diff = q - c;
+  const V<S> len = norm_v<S>(diff);
+  const V3<S> m_out = scale_v<S>(S(1) / len, diff);
+  // Inside: the nearest face (strictly smaller depth wins: ties to the lowest axis).
+  const V<S> dx = h.x - abs_v<S>(q.x), dy = h.y - abs_v<S>(q.y), dz = h.z - abs_v<S>(q.z);
+  const M<S> k1 = dy < dx;
+  const V<S> d01 = sel<S>(k1, dy, dx);
+  const M<S> k2 = dz < d01;
+  const V<S> depth = sel<S>(k2, dz, d01);
+  const M<S> is_z = k2, is_y = k1 & ~k2, is_x = ~k1 & ~k2;
+  const V<S> qk = sel<S>(is_z, q.z, sel<S>(is_y, q.y, q.x));
+  const V<S> side = sign_pos_v<S>(qk);
+  const V3<S> boundary_in{sel<S>(is_x, side * h.x, q.x), sel<S>(is_y, side * h.y, q.y), sel<S>(is_z, side * h.z, q.z)};
+  const V<S> one = splat<S>(1), zero = splat<S>(0);
+  const V3<S> m_in = scale_v<S>(side, V3<S>{sel<S>(is_x, one, zero), sel<S>(is_y, one, zero), sel<S>(is_z, one, zero)});
+  const V<S> phi = sel<S>(inside, -depth, len);
+  const V3<S> boundary = sel<S>(inside, boundary_in, c);
+  const V3<S> m = sel<S>(inside, m_in, m_out);
+  return {phi, p, center + R * boundary, -(R * m)};
+}
+
+
+// pairs::cross_unit_axis: e_i x v, zero component written as +0.
+template <class S>
+inline V3<S> cross_unit_axis_v(int i, const V3<S>& v) {
+  const V<S> zero = splat<S>(0);
+  if (i == 0) return {zero, -v.z, v.y};
+  if (i == 1) return {v.z, zero, -v.x};
+  return {-v.y, v.x, zero};
+}
+template <class S>
+inline V3<S> col_v(const Mat3<V<S>>& R, int j) {
+  return {R.m[0][j], R.m[1][j], R.m[2][j]};
+}
+template <class S>
+inline V3<S> clamp_to_box_v(const V3<S>& q, const V3<S>& h) {
+  return {clamp_v<S>(q.x, -h.x, h.x), clamp_v<S>(q.y, -h.y, h.y), clamp_v<S>(q.z, -h.z, h.z)};
+}
+
+// The certified fast path of pairs::box_box_core (box A (cA, RA, hA) against
+// box B (cB, RB, hB)) on lanes: the 15-axis SAT, the support pair of the
+// kept axis (pairs::box_box_support_pair, all three axis classes computed
+// and the lane's one selected) and its certificate.  `certified` marks the
+// lanes whose result equals box_box_core's; the others would need its full
+// search (closest_box_box_local), which the caller runs with the scalar body.
+template <class S>
+inline Result<S> box_box_fast_v(const V3<S>& cA, const Mat3<V<S>>& RA, const V3<S>& hA, const V3<S>& cB,
+                                const Mat3<V<S>>& RB, const V3<S>& hB, M<S>& certified) {
+  using Traits = pairs::ScalarTraits<S>;
+  Mat3<V<S>> R_AB;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) R_AB.m[i][j] = dot_v<S>(col_v<S>(RA, i), col_v<S>(RB, j));
+  const V3<S> t = transpose_mul(RA, cB - cA);
+  const auto radius = [&](const V3<S>& u) {
+    const V3<S> uB = transpose_mul(R_AB, u);
+    return hA.x * abs_v<S>(u.x) + hA.y * abs_v<S>(u.y) + hA.z * abs_v<S>(u.z) + hB.x * abs_v<S>(uB.x) +
+           hB.y * abs_v<S>(uB.y) + hB.z * abs_v<S>(uB.z);
+  };
+  Mat3<V<S>> absR;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) absR.m[i][j] = abs_v<S>(R_AB.m[i][j]);
+  V<S> best = splat<S>(Traits::kMax), best_s = splat<S>(1), best_len = splat<S>(1);
+  V<S> best_id = splat<S>(-1);  // the axis id as a lane value (exact small integers)
+  const auto keep = [&](M<S> take, V<S> overlap, V<S> s, V<S> len, int id) {
+    best = sel<S>(take, overlap, best);
+    best_s = sel<S>(take, s, best_s);
+    best_len = sel<S>(take, len, best_len);
+    best_id = sel<S>(take, splat<S>(S(id)), best_id);
+  };
+  const V<S> hA_[3] = {hA.x, hA.y, hA.z}, hB_[3] = {hB.x, hB.y, hB.z}, t_[3] = {t.x, t.y, t.z};
+  for (int i = 0; i < 3; ++i) {
+    const V<S> s = t_[i];
+    const V<S> overlap = hA_[i] + (hB.x * absR.m[i][0] + hB.y * absR.m[i][1] + hB.z * absR.m[i][2]) - abs_v<S>(s);
+    keep(overlap < best, overlap, s, best_len, i);
+  }
+  for (int j = 0; j < 3; ++j) {
+    const V<S> s = dot_v<S>(col_v<S>(R_AB, j), t);
+    const V<S> overlap = (hA.x * absR.m[0][j] + hA.y * absR.m[1][j] + hA.z * absR.m[2][j]) + hB_[j] - abs_v<S>(s);
+    keep(overlap < best, overlap, s, best_len, 3 + j);
+  }
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const V3<S> c = cross_unit_axis_v<S>(i, col_v<S>(R_AB, j));
+      const V<S> len2 = squared_norm_v<S>(c);
+      const V<S> len = sqrt_v<S>(len2);
+      const V<S> s = dot_v<S>(c, t);
+      const V<S> r = radius(c) - abs_v<S>(s);
+      keep((len2 > Traits::kMinNormal) & (r < best * len), r / len, s, len, 6 + 3 * i + j);
+    }
+  // The kept axis, rebuilt (unit_axis, a column of R_AB, or the normalised cross axis).
+  const V<S> one = splat<S>(1), zero = splat<S>(0);
+  V3<S> n_axis{sel<S>(best_id == S(0), one, zero), sel<S>(best_id == S(1), one, zero),
+               sel<S>(best_id == S(2), one, zero)};
+  for (int j = 0; j < 3; ++j) n_axis = sel<S>(best_id == S(3 + j), col_v<S>(R_AB, j), n_axis);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      n_axis = sel<S>(best_id == S(6 + 3 * i + j), scale_v<S>(S(1) / best_len, cross_unit_axis_v<S>(i, col_v<S>(R_AB, j))),
+                      n_axis);
+  const V3<S> n = scale_v<S>(sign_pos_v<S>(best_s), n_axis);
+  const V<S> tol = S(16) * Traits::kEps * (max_abs_v<S>(t) + hA.x + hA.y + hA.z + hB.x + hB.y + hB.z);
+  const M<S> separated = best < S(0);
+  const V<S> depth = best;
+  const V3<S> shift = scale_v<S>(depth, n);
+  // box_box_support_pair(id, n, hA, tp, R_AB, hB), tp = t (separated) or t + shift.
+  const V3<S> tp = sel<S>(separated, t, t + shift);
+  const S eps = Traits::kEps;
+  const V3<S> nB = transpose_mul(R_AB, n);
+  const V3<S> tB = transpose_mul(R_AB, -tp);
+  const V3<S> cBs{sel<S>(abs_v<S>(nB.x) > eps, -sign_pos_v<S>(nB.x) * hB.x, clamp_v<S>(tB.x, -hB.x, hB.x)),
+                  sel<S>(abs_v<S>(nB.y) > eps, -sign_pos_v<S>(nB.y) * hB.y, clamp_v<S>(tB.y, -hB.y, hB.y)),
+                  sel<S>(abs_v<S>(nB.z) > eps, -sign_pos_v<S>(nB.z) * hB.z, clamp_v<S>(tB.z, -hB.z, hB.z))};
+  const V3<S> cAs{sel<S>(abs_v<S>(n.x) > eps, sign_pos_v<S>(n.x) * hA.x, clamp_v<S>(tp.x, -hA.x, hA.x)),
+                  sel<S>(abs_v<S>(n.y) > eps, sign_pos_v<S>(n.y) * hA.y, clamp_v<S>(tp.y, -hA.y, hA.y)),
+                  sel<S>(abs_v<S>(n.z) > eps, sign_pos_v<S>(n.z) * hA.z, clamp_v<S>(tp.z, -hA.z, hA.z))};
+  const V3<S> b_faceA = tp + R_AB * cBs;
+  const V3<S> b_faceB = tp + R_AB * clamp_to_box_v<S>(transpose_mul(R_AB, cAs - tp), hB);
+  // Support edges: A's along axis i = (id - 6) / 3 through cAs, B's along j = (id - 6) % 3 through cBs.
+  V3<S> a0 = cAs, a1 = cAs, b0 = cBs, b1 = cBs;
+  {
+    const M<S> i0 = (best_id == S(6)) | (best_id == S(7)) | (best_id == S(8));
+    const M<S> i1 = (best_id == S(9)) | (best_id == S(10)) | (best_id == S(11));
+    const M<S> i2 = ~i0 & ~i1;
+    const M<S> j0 = (best_id == S(6)) | (best_id == S(9)) | (best_id == S(12));
+    const M<S> j1 = (best_id == S(7)) | (best_id == S(10)) | (best_id == S(13));
+    const M<S> j2 = ~j0 & ~j1;
+    a0 = {sel<S>(i0, -hA.x, a0.x), sel<S>(i1, -hA.y, a0.y), sel<S>(i2, -hA.z, a0.z)};
+    a1 = {sel<S>(i0, hA.x, a1.x), sel<S>(i1, hA.y, a1.y), sel<S>(i2, hA.z, a1.z)};
+    b0 = {sel<S>(j0, -hB.x, b0.x), sel<S>(j1, -hB.y, b0.y), sel<S>(j2, -hB.z, b0.z)};
+    b1 = {sel<S>(j0, hB.x, b1.x), sel<S>(j1, hB.y, b1.y), sel<S>(j2, hB.z, b1.z)};
+  }
+  const V3<S> b_edge = closest_segment_segment_v<S>(a0, a1, tp + R_AB * b0, tp + R_AB * b1).b;
+  const V3<S> b_support = sel<S>(best_id < S(3), b_faceA, sel<S>(best_id < S(6), b_faceB, b_edge));
+  const V3<S> pa = clamp_to_box_v<S>(b_support, hA);
+  const V3<S> pb = tp + R_AB * clamp_to_box_v<S>(transpose_mul(R_AB, pa - tp), hB);
+  const V<S> dist2 = squared_norm_v<S>(pb - pa);
+  // Certificates (box_box_core).
+  const V3<S> ab = pb - pa;
+  const V3<S> m = normalized_v<S>(ab);
+  const V<S> lower = sel<S>(normalizable_v<S>(ab), max_v<S>(-best, dot_v<S>(m, t) - radius(m)), -best);
+  certified = sel_m<S>(separated, sqrt_v<S>(dist2) - lower <= tol, dist2 <= tol * tol);
+  const Result<S> r_sep = point_point_v<S>(pa, pb, n);
+  const V3<S> pA_pen = pa, pB_pen = pa - shift;
+  return {sel<S>(separated, r_sep.distance, -depth), cA + RA * sel<S>(separated, r_sep.p_A, pA_pen),
+          cA + RA * sel<S>(separated, r_sep.p_B, pB_pen), RA * sel<S>(separated, r_sep.n, n)};
+}
+
+}  // namespace trajlut::collision::lanes
