@@ -160,6 +160,12 @@ TEST_F(CliEndToEnd, RunResumeExportQuery) {
   EXPECT_NE(first.out.find("computed now 4, already stored 0"), std::string::npos) << first.out;
   // Not a terminal: plain progress lines, the last one complete.
   EXPECT_NE(first.err.find("progress: 4/4 cells (100.0%)"), std::string::npos) << first.err;
+  // The backend is said, never chosen silently: one worker per GPU, or (on a
+  // machine or build without CUDA, as on the CI machine) the CPU fallback by name.
+  const bool said_gpu = first.err.find("CUDA collision: worker 0 on GPU 0") != std::string::npos;
+  const bool said_cpu = first.err.find("no usable CUDA device: 1 CPU worker(s) x 2 solver thread(s), CPU collision") !=
+                        std::string::npos;
+  EXPECT_TRUE(said_gpu != said_cpu) << first.err;
 
   const std::map<long long, Row> rows = read_rows(db_);
   ASSERT_EQ(rows.size(), 4u);

@@ -557,6 +557,26 @@ TEST(FarmSecurity, NonLoopbackBindWithoutCurveRefusesToStart) {
   EXPECT_NE(p.log().find("without CURVE"), std::string::npos) << p.log();
 }
 
+// A worker asked for a GPU it cannot use stops with a message naming the
+// device and the count, instead of solving on the CPU (no silent fallback);
+// --gpu with --cpu is refused at parsing.  Device 999 exists on no machine
+// this runs on, so the test means the same with and without a GPU.
+TEST(FarmWorkerDevice, UnusableGpuIndexIsAnErrorNotACpuFallback) {
+  TempDir dir;
+  Process gpu(worker_bin(), {"--endpoint", "tcp://127.0.0.1:1", "--gpu", "999"}, dir.file("gpu.log"));
+  int status = gpu.wait_for(10s);
+  ASSERT_NE(status, -1) << "worker with --gpu 999 kept running: " << gpu.log();
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) != 0);
+  EXPECT_NE(gpu.log().find("CUDA device 999 requested"), std::string::npos) << gpu.log();
+  EXPECT_EQ(gpu.log().find("backend cpu"), std::string::npos) << gpu.log();
+
+  Process both(worker_bin(), {"--endpoint", "tcp://127.0.0.1:1", "--gpu", "0", "--cpu"}, dir.file("both.log"));
+  status = both.wait_for(10s);
+  ASSERT_NE(status, -1) << both.log();
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) != 0);
+  EXPECT_NE(both.log().find("--cpu"), std::string::npos) << both.log();
+}
+
 // The coordinator refuses a file that is not a trajlut table, or one written by
 // a newer schema, with a clear message, and leaves it untouched.
 TEST(FarmStore, RefusesForeignOrNewerDatabase) {

@@ -131,6 +131,35 @@ TEST(PlannerCells, AnOptimalSeedIsKept) {
   EXPECT_TRUE(bit_identical(baseline_solver.solve(params, {Seed{cold.T, cold.coefficients}}), cold));
 }
 
+TEST(PlannerCells, SeedsAreRankedAtTheCellBestFirst) {
+  const auto sc = test::load_example("catch.yaml");
+  const auto params = sc->cell_params(13);
+  CellSolver solver(sc, SolverConfig{});
+  const CellResult cold = solver.solve(params, {});
+  ASSERT_EQ(cold.status, CellStatus::kConverged) << cold.reason;
+  // A poor seed handed in first: the optimum with every joint's control
+  // points moved by 0.3 rad, so its terminal rows are violated by far more
+  // than the optimum's (which is feasible).  Ranked at the cell, the optimal
+  // seed runs first, converges, and the poor one is never run: one start,
+  // the same optimum as from the optimal seed alone (AnOptimalSeedIsKept).
+  Seed poor{cold.T, cold.coefficients};
+  for (double& c : poor.coefficients) c += 0.3;
+  const CellResult seeded = solver.solve(params, {poor, Seed{cold.T, cold.coefficients}});
+  EXPECT_EQ(seeded.status, CellStatus::kConverged);
+  EXPECT_EQ(seeded.starts, 1);
+  EXPECT_EQ(seeded.best_start, 0);
+  // 1e-12 relative: rounding of the same cost; 0.9: the same local optimum.
+  EXPECT_LE(seeded.cost, cold.cost * (1 + 1e-12));
+  EXPECT_GT(seeded.cost, 0.9 * cold.cost);
+  // The same run as with the optimal seed alone, bit for bit, plus the one
+  // ranking evaluation of the poor seed.
+  const CellResult alone = solver.solve(params, {Seed{cold.T, cold.coefficients}});
+  EXPECT_EQ(seeded.cost, alone.cost);
+  EXPECT_EQ(seeded.coefficients, alone.coefficients);
+  EXPECT_EQ(seeded.iterations, alone.iterations);
+  EXPECT_EQ(seeded.evaluations, alone.evaluations + 1);
+}
+
 TEST(PlannerCells, BadInputIsAClearError) {
   const auto sc = test::load_example("catch.yaml");
   CellSolver solver(sc, SolverConfig{});
