@@ -64,9 +64,12 @@ done
 # The packed programs need their carried libraries first on LD_LIBRARY_PATH (.devrun/env).
 RUNENV=()
 if [[ -x "$(dirname "$BIN")/env" && "$(basename "$BIN")" == bin ]]; then RUNENV=("$(dirname "$BIN")/env"); fi
-for prog in trajlut trajlut-coordinator trajlut-worker trajlut-node-serial trajlut-compare-tables trajlut-bench-planner; do
+for prog in trajlut trajlut-coordinator trajlut-worker trajlut-node-serial trajlut-compare-tables; do
   [[ -x "$BIN/$prog" ]] || { echo "run-node-bench.sh: $BIN/$prog missing (build it, or pack it with gpu-pack)" >&2; exit 2; }
 done
+# Optional (about 10 MB packed, of the 64 MiB that travel): the planner's own agreement check in (e).
+HAVE_AGREE=0
+[[ -x "$BIN/trajlut-bench-planner" ]] && HAVE_AGREE=1
 # Foreground commands only: a backgrounded shell function is a subshell, whose $! is not the
 # program's pid (kill would miss the program).  Background programs are started directly; the
 # .devrun/env wrapper execs, so $! is the program itself.
@@ -146,18 +149,24 @@ if [[ $HAVE_GPU == 1 ]]; then
   "${RUNENV[@]}" "$BIN/trajlut-node-serial" "$SCENARIO" --db "$OUTDIR/serial-gpu.sqlite" --cells "$BASE_CELLS" --time-cap "$BASE_CAP_S" --gpu \
     > "$OUTDIR/serial-gpu.txt" 2> "$OUTDIR/logs/serial-gpu.err" &
   GPU_SERIAL_PID=$!; PIDS+=("$GPU_SERIAL_PID")
-  # The planner's agreement mode has no time cap of its own: bounded here.
-  timeout $(( BASE_CAP_S + 30 )) "${RUNENV[@]}" "$BIN/trajlut-bench-planner" agree "$SCENARIO" --cells "$AGREE_CELLS" \
-    > "$OUTDIR/planner-agree.txt" 2> "$OUTDIR/logs/planner-agree.err" &
-  AGREE_PID=$!; PIDS+=("$AGREE_PID")
+  if [[ $HAVE_AGREE == 1 ]]; then
+    # The planner's agreement mode has no time cap of its own: bounded here.
+    timeout $(( BASE_CAP_S + 30 )) "${RUNENV[@]}" "$BIN/trajlut-bench-planner" agree "$SCENARIO" --cells "$AGREE_CELLS" \
+      > "$OUTDIR/planner-agree.txt" 2> "$OUTDIR/logs/planner-agree.err" &
+    AGREE_PID=$!; PIDS+=("$AGREE_PID")
+  else
+    echo "trajlut-bench-planner not in $BIN: planner agree skipped" > "$OUTDIR/planner-agree.txt"
+  fi
 fi
 wait "$BASE_PID" || { log "baseline failed:"; cat "$OUTDIR/logs/base.err"; exit 1; }
 log "baseline: $(tail -1 "$OUTDIR/base.txt")"
 if [[ -n $GPU_SERIAL_PID ]]; then
   wait "$GPU_SERIAL_PID" && log "serial GPU: $(tail -1 "$OUTDIR/serial-gpu.txt")" || log "serial GPU failed (see logs/serial-gpu.err)"
-  # Exit 2 = some cell differs (the table says which); 124 = cut off by the bound above.
-  set +e; wait "$AGREE_PID"; rc=$?; set -e
-  log "planner agree (exit $rc): $(grep '^# agreement' "$OUTDIR/planner-agree.txt" || echo 'no summary line')"
+  if [[ -n $AGREE_PID ]]; then
+    # Exit 2 = some cell differs (the table says which); 124 = cut off by the bound above.
+    set +e; wait "$AGREE_PID"; rc=$?; set -e
+    log "planner agree (exit $rc): $(grep '^# agreement' "$OUTDIR/planner-agree.txt" || echo 'no summary line')"
+  fi
 fi
 
 # ---- phase 2: (c) full system, one run per entry of $FULL_CONFIGS ------------------------------
