@@ -388,27 +388,71 @@ Matrix6d RobotModel::base_point_jacobian(const Eigen::Vector3d& p_W, const Eigen
   return A;
 }
 
-void RobotModel::system_inertia(RobotData& data) const {
+namespace {
+
+// data.M_B (every body's spatial inertia at the Base origin) and
+// data.H_b = the base's + the sum of M_B, after forward_kinematics.
+void body_inertias(const RobotModel& model, RobotData& data) {
   const Eigen::Vector3d p_b = data.X_W_Base.translation();
-  data.H_bm.setZero();
-  data.H_m.setZero();
-  {
-    const Eigen::Matrix3d R = data.X_W_Base.linear();
-    data.H_b = spatial_inertia(base_.inertia.mass, data.X_W_Base * base_.inertia.p_B_com - p_b,
-                               R * base_.inertia.I_com * R.transpose());
-  }
-  for (int k = 0; k < n_bodies(); ++k) {
-    const RigidInertia& in = bodies_[k].inertia;
+  const RigidInertia& base = model.base().inertia;
+  const Eigen::Matrix3d R_b = data.X_W_Base.linear();
+  data.H_b = spatial_inertia(base.mass, data.X_W_Base * base.p_B_com - p_b, R_b * base.I_com * R_b.transpose());
+  for (int k = 0; k < model.n_bodies(); ++k) {
+    const RigidInertia& in = model.bodies()[k].inertia;
     if (in.mass <= 0 && in.I_com.isZero(0)) {  // massless link: contributes nothing
       data.M_B[k].setZero();
       continue;
     }
     const Eigen::Matrix3d R = data.X_W_B[k].linear();
+    data.M_B[k] = spatial_inertia(in.mass, data.X_W_B[k] * in.p_B_com - p_b, R * in.I_com * R.transpose());
+    data.H_b += data.M_B[k];
+  }
+}
+
+// What the base twist needs, without H_m: body_inertias, then per joint j
+// (child body k) its unit twist S_j (data.S_J), the subtree inertia M_sub(k)
+// and H_bm's column j = M_sub(k) S_j, the subtree's momentum when joint j
+// alone moves at unit rate (composite-rigid-body form of system_inertia's
+// Jacobian sum; equal up to round-off).
+void base_inertia(const RobotModel& model, RobotData& data) {
+  body_inertias(model, data);
+  const Eigen::Vector3d p_b = data.X_W_Base.translation();
+  const auto& bodies = model.bodies();
+  for (int k = 1; k < model.n_bodies(); ++k) {
+    const int j = bodies[k].joint;
+    const Eigen::Vector3d a = data.axis_W.col(j);
+    if (model.joints()[j].type == JointType::kRevolute) {
+      // A point at the Base origin turning about the axis through p_W_J: v = (p_W_J - p_b) x a.
+      data.S_J.col(j) << (data.p_W_J.col(j) - p_b).cross(a), a;
+    } else {
+      data.S_J.col(j) << a, Eigen::Vector3d::Zero();
+    }
+    data.M_sub[k] = data.M_B[k];
+  }
+  // Children come after their parents: accumulate the subtrees leaves first.
+  for (int k = model.n_bodies() - 1; k >= 1; --k) {
+    const int p = bodies[k].parent;
+    if (p >= 1) data.M_sub[p] += data.M_sub[k];  // the root's subtree (the whole arm) is not needed
+  }
+  for (int k = 1; k < model.n_bodies(); ++k) {
+    const int j = bodies[k].joint;
+    data.H_bm.col(j) = data.M_sub[k] * data.S_J.col(j);
+  }
+}
+
+}  // namespace
+
+void RobotModel::system_inertia(RobotData& data) const {
+  const Eigen::Vector3d p_b = data.X_W_Base.translation();
+  data.H_bm.setZero();
+  data.H_m.setZero();
+  body_inertias(*this, data);
+  for (int k = 1; k < n_bodies(); ++k) {  // the root body is rigid with the base: no joint columns
+    const RigidInertia& in = bodies_[k].inertia;
+    if (in.mass <= 0 && in.I_com.isZero(0)) continue;  // massless link: contributes nothing
+    const Eigen::Matrix3d R = data.X_W_B[k].linear();
     const Eigen::Vector3d c_W = data.X_W_B[k] * in.p_B_com;
     const Eigen::Matrix3d I_W = R * in.I_com * R.transpose();
-    data.M_B[k] = spatial_inertia(in.mass, c_W - p_b, I_W);
-    data.H_b += data.M_B[k];
-    if (k == 0) continue;  // the root body is rigid with the base: no joint columns
     point_jacobian(k, c_W, data, data.J_scratch);
     const auto Jv = data.J_scratch.topRows<3>();
     const auto Jw = data.J_scratch.bottomRows<3>();
@@ -426,7 +470,7 @@ Vector6d RobotModel::base_twist_local(const Eigen::Ref<const Eigen::VectorXd>& q
   check_size("base_twist qdot", qdot.size(), n_joints());
   if (base_.type == BaseType::kFixed) return Vector6d::Zero();
   forward_kinematics(Eigen::Isometry3d::Identity(), q, data);
-  system_inertia(data);
+  base_inertia(*this, data);
   data.H_b_ldlt.compute(data.H_b);
   // H_b is positive definite (base mass > 0 and inertia SPD are checked on
   // load), so the LDLT solve is well posed.
@@ -472,29 +516,16 @@ Vector6d RobotModel::base_twist_local_derivatives(const Eigen::Ref<const Eigen::
   // with h_sub, M_sub the subtree's momentum and inertia; S_j itself does not
   // depend on q_j.  Then H_b dnu/dq_j = -dh/dq_j.  O(n_bodies) after the
   // nominal twist, instead of 2 n_joints more twist evaluations.
-  const Eigen::Vector3d p_b = data.X_W_Base.translation();
+  // S_J and M_sub come from base_twist_local (base_inertia).
   data.V_B.col(0) = nu;  // the root body is rigid with the base
   for (int k = 1; k < n_bodies(); ++k) {
     const RobotBody& b = bodies_[k];
-    const Eigen::Vector3d a = data.axis_W.col(b.joint);
-    Vector6d S_j;
-    if (joints_[b.joint].type == JointType::kRevolute) {
-      // A point at the Base origin turning about the axis through p_W_J: v = (p_W_J - p_b) x a.
-      S_j << (data.p_W_J.col(b.joint) - p_b).cross(a), a;
-    } else {
-      S_j << a, Eigen::Vector3d::Zero();
-    }
-    data.S_J.col(b.joint) = S_j;
-    data.V_B.col(k) = data.V_B.col(b.parent) + S_j * qdot[b.joint];
-    data.M_sub[k] = data.M_B[k];
+    data.V_B.col(k) = data.V_B.col(b.parent) + data.S_J.col(b.joint) * qdot[b.joint];
     data.h_sub.col(k) = data.M_B[k] * data.V_B.col(k);
   }
-  // Children come after their parents: accumulate the subtrees leaves first.
   for (int k = n_bodies() - 1; k >= 1; --k) {
     const int p = bodies_[k].parent;
-    if (p < 1) continue;  // the root's subtree (the whole arm) is not needed
-    data.M_sub[p] += data.M_sub[k];
-    data.h_sub.col(p) += data.h_sub.col(k);
+    if (p >= 1) data.h_sub.col(p) += data.h_sub.col(k);
   }
   for (int k = 1; k < n_bodies(); ++k) {
     const RobotBody& b = bodies_[k];

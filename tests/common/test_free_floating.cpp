@@ -241,6 +241,11 @@ TwistDerivativeErrors twist_derivative_errors(const RobotModel& m, int trials, u
     Matrix6Xd d_dq(6, n), d_dqdot(6, n);
     const Vector6d nu = m.base_twist_local_derivatives(q, qdot, d, d_dq, d_dqdot);
     EXPECT_EQ(nu, m.base_twist_local(q, qdot, d));  // the same computation, bit for bit
+    // base_twist_local's composite-inertia H_bm against system_inertia's Jacobian sum: the
+    // same matrix by two routes, so round-off only (entries of order 1-100 kg m: 1e-13 relative).
+    const Matrix6Xd H_bm_composite = d.H_bm;
+    m.system_inertia(d);
+    EXPECT_LT((H_bm_composite - d.H_bm).norm(), 1e-13 * d.H_bm.norm());
     const Matrix6Xd fd_q = twist_dq_fd(m, q, qdot, d, 1e-3);
     // d/dqdot: the twist is linear in qdot, so a plain central difference is exact but for round-off.
     Matrix6Xd fd_v(6, n);

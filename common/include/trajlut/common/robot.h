@@ -154,7 +154,8 @@ struct RobotData {
   // [v at the Base origin; w] of the body to its momentum [P; L about the Base origin].
   std::vector<Matrix6d> M_B;
 
-  // base_twist_local_derivatives results (base at the identity, so W = Base):
+  // base_twist_local (S_J, M_sub) and base_twist_local_derivatives (V_B,
+  // h_sub) results, base at the identity (so W = Base), Base origin as reference:
   Matrix6Xd V_B;                 // per body: twist [v at the Base origin; w]
   Matrix6Xd S_J;                 // per joint: the unit twist its motion gives its child body
   std::vector<Matrix6d> M_sub;   // per body: spatial inertia of the subtree rooted at it
@@ -239,7 +240,9 @@ class RobotModel {
   // Base twist under zero total momentum, nu = -H_b^-1 H_bm qdot, expressed in
   // the BASE frame: it depends on q and qdot only (not on the base pose).
   // Runs forward_kinematics at the identity base pose (overwrites data's
-  // kinematics).  Zero for a fixed base.
+  // kinematics) and fills data.H_b, H_bm (by composite inertias: H_bm's
+  // column j = M_sub S_j, equal to system_inertia's up to round-off), M_B,
+  // S_J and M_sub, but not H_m.  Zero for a fixed base.
   Vector6d base_twist_local(const Eigen::Ref<const Eigen::VectorXd>& q,
                             const Eigen::Ref<const Eigen::VectorXd>& qdot, RobotData& data) const;
   // The same twist in W: [R_W_Base v; R_W_Base w], at Base's origin.
@@ -248,8 +251,8 @@ class RobotModel {
   // Derivatives of base_twist_local, both analytic, 6 x n_joints, zero for a
   // fixed base: d_dqdot = -H_b^-1 H_bm; d_dq from differentiating zero momentum
   // H_b nu + H_bm qdot = 0 with the spatial algebra (see robot.cpp).  Returns
-  // the twist itself; data ends holding the kinematics and inertia at q (base
-  // at the identity) and V_B, S_J, M_sub, h_sub.
+  // the twist itself; data ends holding what base_twist_local fills at q
+  // (base at the identity) plus V_B and h_sub.
   Vector6d base_twist_local_derivatives(const Eigen::Ref<const Eigen::VectorXd>& q,
                                         const Eigen::Ref<const Eigen::VectorXd>& qdot, RobotData& data,
                                         Eigen::Ref<Matrix6Xd> d_dq, Eigen::Ref<Matrix6Xd> d_dqdot) const;
