@@ -1,8 +1,9 @@
 // trajlut-node-serial: the serial baseline of the node benchmark, written as a table.
 //
 //   trajlut-node-serial SCENARIO --db OUT.sqlite [--cells N] [--time-cap S] [--gpu] [--starts K]
+//                       [--threads P]
 //
-// One process, one thread, cold starts (planner::SolverConfig::use_seeds = false: the same as
+// One process, one thread (unless --threads), cold starts (planner::SolverConfig::use_seeds = false: the same as
 // `trajlut solve --baseline`, the thesis's "original serial planner"), CPU collision unless
 // --gpu (GPU double precision, same cold starts: the GPU-vs-CPU agreement run).  It solves N
 // cells spread evenly over the scenario's grid, id_i = round(i (n_cells - 1) / (N - 1)) — the
@@ -19,6 +20,10 @@
 // commit; cells/hour = results / (last stored_at - created_at).
 //
 // --time-cap S: no new cell is started once S seconds have passed (the one in progress ends).
+// --threads P: P independent solvers (each its own CellSolver, hence its own collision
+// evaluator and CUDA stream) take the cells in list order from one shared counter; results are
+// stored as they come.  For the GPU-vs-CPU agreement on many cells: every cell is still a cold,
+// single-threaded solve, so its result does not depend on P (the baseline's cells/hour does).
 #include <CLI/CLI.hpp>
 #include <sqlite3.h>
 #include <unistd.h>
@@ -29,9 +34,12 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <atomic>
 #include <memory>
+#include <mutex>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "trajlut/common/scenario.h"
@@ -232,7 +240,8 @@ void store_result(Db& db, std::int64_t cell_id, const CellResult& r, const std::
       .run();
 }
 
-int run(const std::string& path, const std::string& db_path, int n_cells, double time_cap_s, bool gpu, int starts) {
+int run(const std::string& path, const std::string& db_path, int n_cells, double time_cap_s, bool gpu, int starts,
+        int threads) {
   const double created_at = unix_now();
   const trajlut::ScenarioSource src = trajlut::read_scenario_source(path);
   auto sc = std::make_shared<const Scenario>(trajlut::parse_scenario(src));
@@ -245,11 +254,14 @@ int run(const std::string& path, const std::string& db_path, int n_cells, double
   config.max_starts = starts;
   config.backend = gpu ? collision::Backend::kCuda : collision::Backend::kCpu;
   config.precision = collision::Precision::kDouble;
-  planner::CellSolver solver(sc, config);
+  // One solver per thread, all built before the clock's first cell (a GPU run pays its device
+  // set-up inside created_at .. first stored_at, as a single thread does).
+  std::vector<std::unique_ptr<planner::CellSolver>> solvers;
+  for (int t = 0; t < threads; ++t) solvers.push_back(std::make_unique<planner::CellSolver>(sc, config));
   const std::string backend = gpu ? "cuda" : "cpu";
   // The device name through the public batch API (an evaluator of the same model).
   const std::string gpu_name =
-      gpu ? collision::make_evaluator(solver.collision_model().model, collision::Backend::kCuda,
+      gpu ? collision::make_evaluator(solvers[0]->collision_model().model, collision::Backend::kCuda,
                                       collision::Precision::kDouble)
                 ->device_name()
           : "";
@@ -259,9 +271,9 @@ int run(const std::string& path, const std::string& db_path, int n_cells, double
 
   const auto ids = spread_cells(sc->n_cells(), n_cells);
   Db db(db_path);
-  char name[128];
-  std::snprintf(name, sizeof name, "serial %s cold starts, %zu of %lld cells", backend.c_str(), ids.size(),
-                static_cast<long long>(sc->n_cells()));
+  char name[160];
+  std::snprintf(name, sizeof name, "serial %s cold starts, %zu of %lld cells, %d thread%s", backend.c_str(),
+                ids.size(), static_cast<long long>(sc->n_cells()), threads, threads == 1 ? "" : "s");
   write_job(db, src, *sc, name, created_at);
 
   std::printf("# %s -> %s: %s, %zu cells spread over %lld, time cap %.0f s\n", path.c_str(), db_path.c_str(), name,
@@ -269,26 +281,47 @@ int run(const std::string& path, const std::string& db_path, int n_cells, double
   std::printf("%6s %-10s %10s %7s %8s %8s %8s %8s %8s\n", "cell", "status", "cost", "T", "wall", "coll", "gpuw", "dyn",
               "solver");
   const auto t0 = std::chrono::steady_clock::now();
-  int solved = 0;
-  for (const auto id : ids) {
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (time_cap_s > 0 && elapsed >= time_cap_s) {
-      std::printf("# time cap reached after %.1f s: %zu of %zu cells not started\n", elapsed, ids.size() - solved,
-                  ids.size());
-      break;
+  std::atomic<std::size_t> next{0};
+  std::atomic<int> solved{0};
+  std::atomic<bool> capped{false};
+  std::mutex store_mutex;  // one SQLite connection, one printer
+  std::string error;       // first exception of any thread (under store_mutex)
+  auto work = [&](planner::CellSolver& solver) {
+    try {
+      for (std::size_t k = next++; k < ids.size(); k = next++) {
+        const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (time_cap_s > 0 && elapsed >= time_cap_s) {
+          capped = true;
+          return;
+        }
+        const CellResult r = solver.solve(sc->cell_params(ids[k]), {});
+        const std::lock_guard<std::mutex> lock(store_mutex);
+        store_result(db, ids[k], r, worker, backend, gpu_name);
+        ++solved;
+        std::printf("%6lld %-10s %10.5g %7.3f %8.3f %8.3f %8.3f %8.3f %8.3f\n", static_cast<long long>(ids[k]),
+                    trajlut::to_string(r.status), r.cost, r.T, r.time.wall_s, r.time.collision_s, r.time.gpu_wait_s,
+                    r.time.dynamics_s, r.time.solver_s);
+        std::fflush(stdout);
+      }
+    } catch (const std::exception& e) {
+      const std::lock_guard<std::mutex> lock(store_mutex);
+      if (error.empty()) error = e.what();
+      next = ids.size();  // the others stop after their current cell
     }
-    const CellResult r = solver.solve(sc->cell_params(id), {});
-    store_result(db, id, r, worker, backend, gpu_name);
-    ++solved;
-    std::printf("%6lld %-10s %10.5g %7.3f %8.3f %8.3f %8.3f %8.3f %8.3f\n", static_cast<long long>(id),
-                trajlut::to_string(r.status), r.cost, r.T, r.time.wall_s, r.time.collision_s, r.time.gpu_wait_s,
-                r.time.dynamics_s, r.time.solver_s);
-    std::fflush(stdout);
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work, std::ref(*solvers[t]));
+  work(*solvers[0]);
+  for (auto& th : pool) th.join();
+  if (!error.empty()) throw std::runtime_error(error);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (capped) {
+    std::printf("# time cap reached after %.0f s: %zu of %zu cells not solved\n", time_cap_s,
+                ids.size() - static_cast<std::size_t>(solved.load()), ids.size());
   }
   Db::Stmt fin(db, "UPDATE jobs SET state = 'cancelled', finished_at = ?2 WHERE job_id = ?1");
   fin.integer(1, kJobId).real(2, unix_now()).run();
-  std::printf("# %d cells solved in %.1f s\n", solved,
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  std::printf("# %d cells solved in %.1f s\n", solved.load(), wall);
   return 0;
 }
 
@@ -297,7 +330,7 @@ int run(const std::string& path, const std::string& db_path, int n_cells, double
 int main(int argc, char** argv) {
   CLI::App app{"trajlut-node-serial: the serial baseline (one thread, cold starts) written as a table"};
   std::string path, db;
-  int n_cells = 16, starts = -1;
+  int n_cells = 16, starts = -1, threads = 1;
   double time_cap_s = 0;
   bool gpu = false;
   app.add_option("scenario", path, "Scenario YAML")->required();
@@ -307,9 +340,12 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--gpu", gpu, "GPU collision (double), same cold starts");
   app.add_option("--starts", starts, "Initial guesses per cell (default: the scenario's)")->check(CLI::PositiveNumber);
+  app.add_option("--threads", threads, "Independent solver threads taking the cells in turn (default 1: the baseline)")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
-    return run(path, db, n_cells, time_cap_s, gpu, starts);
+    return run(path, db, n_cells, time_cap_s, gpu, starts, threads);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "trajlut-node-serial: error: %s\n", e.what());
     return 1;
