@@ -1,5 +1,8 @@
 // CPU batch path: the model's pair groups over frame chunks, optionally on
-// several threads, with the same inline pair functions as the CUDA kernels.
+// several threads; the pair types with lane bodies run the vectorized
+// trajectory kernels (trajectory_cpu.h), bit-identical to the same inline
+// pair functions the CUDA kernels run, the others those functions directly.
+#include <algorithm>
 #include <exception>
 #include <limits>
 #include <mutex>
@@ -9,6 +12,7 @@
 #include <vector>
 
 #include "batch_impl.h"
+#include "trajectory_cpu.h"
 #include "trajlut/gpu_collision/batch_flat.h"
 #include "trajlut/gpu_collision/batch_groups.h"
 
@@ -47,7 +51,10 @@ template <class S>
 class CpuEvaluator final : public BatchEvaluator {
  public:
   CpuEvaluator(const CollisionModel& model, int threads)
-      : tables_(build_tables(model)), geoms_(geometry_records<S>(model)), threads_(threads) {
+      : tables_(build_tables(model)),
+        local_pairs_(local_pair_refs(tables_)),
+        geoms_(geometry_records<S>(model)),
+        threads_(threads) {
     if (threads < 0) throw std::invalid_argument("EvaluatorOptions::cpu_threads < 0");
     // Fail at construction, not at the first evaluate, for a pair type this build lacks.
     for (const PairGroup& g : tables_.groups) visit_pair_type<S>(g.type_a, g.type_b, [](auto, auto) {});
@@ -57,8 +64,8 @@ class CpuEvaluator final : public BatchEvaluator {
                 std::vector<DistanceResult<double>>& out) override {
     const std::size_t n_pairs = tables_.n_pairs;
     out.resize(checked_frames(X_W_bodies, n_frames) * n_pairs);
-    run(X_W_bodies, n_frames, [&](std::size_t f, const PairRef& p, const DistanceResult<S>& r) {
-      out[f * n_pairs + p.pair] = to_double(p.swap ? swapped(r) : r);
+    run(X_W_bodies, n_frames, [&](const PairGroup&, const auto& g, std::size_t f0, std::vector<double>&) {
+      detail::group_full(g, out.data() + f0 * n_pairs, n_pairs);
     });
   }
 
@@ -66,20 +73,34 @@ class CpuEvaluator final : public BatchEvaluator {
                           std::vector<double>& out) override {
     const std::size_t n_pairs = tables_.n_pairs;
     out.resize(checked_frames(X_W_bodies, n_frames) * n_pairs);
-    run(X_W_bodies, n_frames, [&](std::size_t f, const PairRef& p, const DistanceResult<S>& r) {
-      out[f * n_pairs + p.pair] = static_cast<double>(r.distance);
+    run(X_W_bodies, n_frames, [&](const PairGroup&, const auto& g, std::size_t f0, std::vector<double>&) {
+      detail::group_distance(g, out.data() + f0 * n_pairs, n_pairs);
     });
   }
 
   void evaluate_min_per_frame(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
                               std::vector<FrameMinimum>& out) override {
     out.assign(checked_frames(X_W_bodies, n_frames), FrameMinimum{std::numeric_limits<double>::infinity(), -1});
+    // The group's distances go to a per-thread scratch (slot = the group
+    // pair's index j, through local_pairs_), then into the frames' minima.
     // float -> double is exact and monotone, so comparing in double keeps the
-    // order of the S-precision distances.
-    run(X_W_bodies, n_frames, [&](std::size_t f, const PairRef& p, const DistanceResult<S>& r) {
-      const double d = static_cast<double>(r.distance);
-      if (detail::better(d, p.pair, out[f].distance, out[f].pair)) out[f] = {d, p.pair};
-    });
+    // order of the S-precision distances; `better` is a total order on
+    // (distance, pair), so the minimum does not depend on the visiting order.
+    run(X_W_bodies, n_frames,
+        [&](const PairGroup& group, const auto& g, std::size_t f0, std::vector<double>& scratch) {
+          const std::size_t ng = group.pairs.size();
+          scratch.resize(static_cast<std::size_t>(g.n_frames) * ng);
+          auto local = g;
+          local.pairs = local_pairs_[&group - tables_.groups.data()].data();
+          detail::group_distance(local, scratch.data(), ng);
+          for (int f = 0; f < g.n_frames; ++f) {
+            FrameMinimum& best = out[f0 + f];
+            for (std::size_t j = 0; j < ng; ++j) {
+              const double d = scratch[f * ng + j];
+              if (detail::better(d, group.pairs[j].pair, best.distance, best.pair)) best = {d, group.pairs[j].pair};
+            }
+          }
+        });
   }
 
   int n_pairs() const override { return tables_.n_pairs; }
@@ -93,30 +114,46 @@ class CpuEvaluator final : public BatchEvaluator {
     return static_cast<std::size_t>(n_frames);
   }
 
-  // Calls sink(frame, pair_ref, result) for every pair of every frame; each
-  // frame belongs to one chunk, so sinks of different threads never share a slot.
-  template <class Sink>
-  void run(const std::vector<Pose<double>>& X_W_bodies, int n_frames, const Sink& sink) {
+  // For every pair group and run of frames: places the group's geometries
+  // at those frames and calls emit(group, GroupFrames, first frame, the
+  // thread's scratch).  Each frame belongs to one thread's range, so emits
+  // of different threads never share an output slot.
+  template <class Emit>
+  void run(const std::vector<Pose<double>>& X_W_bodies, int n_frames, const Emit& emit) {
     const Pose<S>* X = pose_data(X_W_bodies);
     const std::size_t n_bodies = tables_.n_bodies;
     parallel_for(n_frames, threads_, [&](std::size_t f0, std::size_t f1) {
-      for (const PairGroup& g : tables_.groups) {
-        visit_pair_type<S>(g.type_a, g.type_b, [&](auto pa, auto pb) {
+      std::vector<double> scratch;
+      for (const PairGroup& group : tables_.groups) {
+        visit_pair_type<S>(group.type_a, group.type_b, [&](auto pa, auto pb) {
           using A = decltype(pa);
           using B = decltype(pb);
-          std::vector<A> placed_a(g.geoms_a.size());
-          std::vector<B> placed_b(g.geoms_b.size());
-          for (std::size_t f = f0; f < f1; ++f) {
-            const Pose<S>* X_W = X + f * n_bodies;
-            for (std::size_t i = 0; i < placed_a.size(); ++i) {
-              const detail::GeometryRecord<S>& rec = geoms_[g.geoms_a[i]];
-              placed_a[i] = detail::place<A>(rec, X_W[rec.body]);
+          const std::size_t n_a = group.geoms_a.size(), n_b = group.geoms_b.size();
+          // Runs of frames of about kRunPairs evaluations: a small group
+          // still fills whole lane blocks, and the placed geometries stay in
+          // cache between placement and evaluation.
+          const std::size_t run_frames =
+              std::clamp<std::size_t>(kRunPairs / std::max<std::size_t>(group.pairs.size(), 1), 1, f1 - f0);
+          std::vector<A> placed_a(run_frames * n_a);
+          std::vector<B> placed_b(run_frames * n_b);
+          for (std::size_t r0 = f0; r0 < f1; r0 += run_frames) {
+            const std::size_t frames = std::min(run_frames, f1 - r0);
+            for (std::size_t f = 0; f < frames; ++f) {
+              const Pose<S>* X_W = X + (r0 + f) * n_bodies;
+              for (std::size_t i = 0; i < n_a; ++i) {
+                const detail::GeometryRecord<S>& rec = geoms_[group.geoms_a[i]];
+                placed_a[f * n_a + i] = detail::place<A>(rec, X_W[rec.body]);
+              }
+              for (std::size_t i = 0; i < n_b; ++i) {
+                const detail::GeometryRecord<S>& rec = geoms_[group.geoms_b[i]];
+                placed_b[f * n_b + i] = detail::place<B>(rec, X_W[rec.body]);
+              }
             }
-            for (std::size_t i = 0; i < placed_b.size(); ++i) {
-              const detail::GeometryRecord<S>& rec = geoms_[g.geoms_b[i]];
-              placed_b[i] = detail::place<B>(rec, X_W[rec.body]);
-            }
-            for (const PairRef& p : g.pairs) sink(f, p, detail::pair_distance(placed_a[p.a], placed_b[p.b]));
+            const detail::GroupFrames<A, B> g{placed_a.data(),     static_cast<int>(n_a),
+                                              placed_b.data(),     static_cast<int>(n_b),
+                                              group.pairs.data(),  static_cast<int>(group.pairs.size()),
+                                              static_cast<int>(frames)};
+            emit(group, g, r0, scratch);
           }
         });
       }
@@ -133,7 +170,23 @@ class CpuEvaluator final : public BatchEvaluator {
     }
   }
 
+  // Evaluations per run of frames (see run()).
+  static constexpr std::size_t kRunPairs = 1024;
+
+  // Each group's pairs with pair = its index in the group: the slots of
+  // evaluate_min_per_frame's scratch.
+  static std::vector<std::vector<PairRef>> local_pair_refs(const ModelTables& tables) {
+    std::vector<std::vector<PairRef>> out;
+    for (const PairGroup& g : tables.groups) {
+      std::vector<PairRef> local = g.pairs;
+      for (std::size_t j = 0; j < local.size(); ++j) local[j].pair = static_cast<int>(j);
+      out.push_back(std::move(local));
+    }
+    return out;
+  }
+
   const ModelTables tables_;
+  const std::vector<std::vector<PairRef>> local_pairs_;
   const std::vector<detail::GeometryRecord<S>> geoms_;
   const int threads_;
   std::vector<Pose<S>> poses_;  // float copies of the poses, reused across calls

@@ -1,14 +1,15 @@
-// Vectorized CPU flat kernels (instantiated in flat_cpu_kernels_double.cpp
-// and _float.cpp): out[i] = the pair body of (a[i], b[i]) for sphere-sphere,
+// Vectorized CPU flat kernels (instantiated per ISA and precision in
+// cpu_kernels_isa.cpp): out[i] = the pair body of (a[i], b[i]) for sphere-sphere,
 // sphere-capsule, sphere-OBB, sphere-AABB, capsule-capsule, OBB-OBB and
 // OBB-AABB, computed kWidth pairs at a time by the branch-free
 // lane twins of flat_cpu_lanes.h, bit-identical to the scalar pair bodies
 // (box pairs: the certified fast path on lanes, the rare uncertified pair
 // through the scalar body).
 //
-// Each kernel is compiled for AVX-512F, AVX2 and the x86-64 baseline
-// (target_clones; the loader picks the best the CPU has).  Its translation
-// units are compiled with -ffp-contract=off: the AVX2 and AVX-512 clones could
+// Each kernel is compiled for AVX-512, AVX2 and the x86-64 baseline (SSE2),
+// one translation unit each (see flat_cpu_lanes.h for why not
+// target_clones); cpu_kernels.cpp picks the best the CPU has.  They are
+// compiled with -ffp-contract=off: the AVX2 and AVX-512 builds could
 // otherwise fuse a*b+c into one FMA, whose single rounding differs from the
 // scalar body's two (see gpu_collision/CMakeLists.txt).
 #pragma once
@@ -19,6 +20,7 @@
 #include "trajlut/gpu_collision/batch_flat.h"
 
 namespace trajlut::collision::detail::flat_lanes {
+inline namespace TRAJLUT_CPU_ISA {
 
 using namespace lanes;
 
@@ -32,40 +34,50 @@ static_assert(kFields<Sphere<double>> == 4 && kFields<Capsule<double>> == 7 && k
 static_assert(sizeof(DistanceResult<double>) == 10 * sizeof(double) && sizeof(DistanceResult<float>) == 10 * sizeof(float),
               "DistanceResult must be 10 packed scalars");
 
-// The lanes of field f of kWidth consecutive records.
-template <class S, int F>
-inline V<S> gather_field(const S* raw, int f) {
+// The lanes of field f of kWidth records; rec(l) is lane l's record as
+// scalars (consecutive records in a flat list, indexed ones in a trajectory
+// group).
+template <class S, class Rec>
+inline V<S> gather_field(const Rec& rec, int f) {
   V<S> v;
-  for (int l = 0; l < kWidth<S>; ++l) v[l] = raw[l * F + f];
+  for (int l = 0; l < kWidth<S>; ++l) v[l] = rec(l)[f];
   return v;
 }
 template <class S, int F>
 inline void scatter_field(S* raw, int f, V<S> v) {
   for (int l = 0; l < kWidth<S>; ++l) raw[l * F + f] = v[l];
 }
-template <class S, int F>
-inline V3<S> gather_vec(const S* raw, int f) {
-  return {gather_field<S, F>(raw, f), gather_field<S, F>(raw, f + 1), gather_field<S, F>(raw, f + 2)};
+template <class S, class Rec>
+inline V3<S> gather_vec(const Rec& rec, int f) {
+  return {gather_field<S>(rec, f), gather_field<S>(rec, f + 1), gather_field<S>(rec, f + 2)};
 }
 
+// LanesOf<P>::load(rec): the lanes of the records rec(0) .. rec(kWidth - 1);
+// load_consecutive(p): of p[0] .. p[kWidth - 1].
 template <class P>
 struct LanesOf;
+template <class P>
+inline LanesOf<P> load_consecutive(const P* p) {
+  using S = scalar_t<P>;
+  const S* raw = reinterpret_cast<const S*>(p);
+  return LanesOf<P>::load([raw](int l) { return raw + l * kFields<P>; });
+}
 template <class S>
 struct LanesOf<Sphere<S>> {
   V3<S> center;
   V<S> radius;
-  static LanesOf load(const Sphere<S>* p) {
-    const S* raw = reinterpret_cast<const S*>(p);
-    return {gather_vec<S, 4>(raw, 0), gather_field<S, 4>(raw, 3)};
+  template <class Rec>
+  static LanesOf load(const Rec& rec) {
+    return {gather_vec<S>(rec, 0), gather_field<S>(rec, 3)};
   }
 };
 template <class S>
 struct LanesOf<Capsule<S>> {
   V3<S> p0, p1;
   V<S> radius;
-  static LanesOf load(const Capsule<S>* p) {
-    const S* raw = reinterpret_cast<const S*>(p);
-    return {gather_vec<S, 7>(raw, 0), gather_vec<S, 7>(raw, 3), gather_field<S, 7>(raw, 6)};
+  template <class Rec>
+  static LanesOf load(const Rec& rec) {
+    return {gather_vec<S>(rec, 0), gather_vec<S>(rec, 3), gather_field<S>(rec, 6)};
   }
 };
 template <class S>
@@ -73,22 +85,22 @@ struct LanesOf<Obb<S>> {
   V3<S> center;
   Mat3<V<S>> R;
   V3<S> half;
-  static LanesOf load(const Obb<S>* p) {
-    const S* raw = reinterpret_cast<const S*>(p);
+  template <class Rec>
+  static LanesOf load(const Rec& rec) {
     LanesOf o;
-    o.center = gather_vec<S, 15>(raw, 0);
+    o.center = gather_vec<S>(rec, 0);
     for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) o.R.m[i][j] = gather_field<S, 15>(raw, 3 + 3 * i + j);
-    o.half = gather_vec<S, 15>(raw, 12);
+      for (int j = 0; j < 3; ++j) o.R.m[i][j] = gather_field<S>(rec, 3 + 3 * i + j);
+    o.half = gather_vec<S>(rec, 12);
     return o;
   }
 };
 template <class S>
 struct LanesOf<Aabb<S>> {
   V3<S> center, half;
-  static LanesOf load(const Aabb<S>* p) {
-    const S* raw = reinterpret_cast<const S*>(p);
-    return {gather_vec<S, 6>(raw, 0), gather_vec<S, 6>(raw, 3)};
+  template <class Rec>
+  static LanesOf load(const Rec& rec) {
+    return {gather_vec<S>(rec, 0), gather_vec<S>(rec, 3)};
   }
 };
 
@@ -140,9 +152,11 @@ Result<S> body(const LanesOf<Obb<S>>& a, const LanesOf<Aabb<S>>& b, M<S>& exact)
 }
 
 // The scalar body for pair i (the tail, and lanes the vector body leaves
-// to it), out of line: compiled once for the baseline ISA, not per clone.
+// to it), out of line; flatten: the pair body is inlined, so this ISA's
+// translation unit emits no copy of the shared inline pair functions that
+// the linker could pick for another ISA's caller.
 template <class A, class B, bool kSwap, bool kFull, class Out>
-__attribute__((noinline)) void scalar_pair(const A* a, const B* b, std::size_t i, Out* out) {
+__attribute__((noinline, flatten)) void scalar_pair(const A* a, const B* b, std::size_t i, Out* out) {
   const DistanceResult<scalar_t<A>> r = signed_distance(a[i], b[i]);
   if constexpr (kFull) out[i] = kSwap ? swapped(r) : r;
   else out[i] = r.distance;
@@ -175,7 +189,7 @@ inline void run(const A* a, const B* b, std::size_t n, Out* out) {
       prefetch_bytes(out + i + kAhead, W * sizeof(Out), true);
     }
     M<S> exact;
-    const Result<S> r = body<S>(LanesOf<A>::load(a + i), LanesOf<B>::load(b + i), exact);
+    const Result<S> r = body<S>(load_consecutive(a + i), load_consecutive(b + i), exact);
     if constexpr (kFull) {
       // Transposed into a local block first, then copied out whole: the
       // output stream is then written in full lines, in order.
@@ -203,16 +217,17 @@ inline void run(const A* a, const B* b, std::size_t n, Out* out) {
   for (; i < n; ++i) scalar_pair<A, B, kSwap, kFull>(a, b, i, out);
 }
 
+}  // namespace TRAJLUT_CPU_ISA
 }  // namespace trajlut::collision::detail::flat_lanes
 
-// flatten: the lane bodies are inlined into each ISA clone.
-#define TRAJLUT_FLAT_KERNELS(A, B, S)                                                             \
-  __attribute__((target_clones("avx512f", "avx2", "default"), flatten)) void flat_kernel(          \
-      const A<S>* a, const B<S>* b, std::size_t n, DistanceResult<S>* out, bool swap) {            \
-    if (swap) flat_lanes::run<A<S>, B<S>, true, true>(a, b, n, out);                               \
-    else flat_lanes::run<A<S>, B<S>, false, true>(a, b, n, out);                                   \
-  }                                                                                                \
-  __attribute__((target_clones("avx512f", "avx2", "default"), flatten)) void flat_kernel_distance( \
-      const A<S>* a, const B<S>* b, std::size_t n, S* out) {                                       \
-    flat_lanes::run<A<S>, B<S>, false, false>(a, b, n, out);                                       \
+// The kernels of one pair type (expanded in namespace detail::<ISA>, see
+// cpu_kernels_isa.h); flatten: the lane bodies are inlined.
+#define TRAJLUT_FLAT_KERNELS(A, B, S)                                                                    \
+  __attribute__((flatten)) void flat_kernel(const A<S>* a, const B<S>* b, std::size_t n, DistanceResult<S>* out, \
+                                            bool swap) {                                                \
+    if (swap) flat_lanes::run<A<S>, B<S>, true, true>(a, b, n, out);                                    \
+    else flat_lanes::run<A<S>, B<S>, false, true>(a, b, n, out);                                        \
+  }                                                                                                     \
+  __attribute__((flatten)) void flat_kernel_distance(const A<S>* a, const B<S>* b, std::size_t n, S* out) { \
+    flat_lanes::run<A<S>, B<S>, false, false>(a, b, n, out);                                            \
   }

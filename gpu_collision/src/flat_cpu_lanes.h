@@ -1,7 +1,16 @@
 #pragma once
-// Branch-free twins of the sphere and capsule pair bodies (pairs/*.h),
+// Branch-free twins of the sphere, capsule and box pair bodies (pairs/*.h),
 // evaluated on W pairs at once in GCC vector-extension lanes, for the
-// vectorized CPU flat kernels (flat_cpu_kernels.cpp).
+// vectorized CPU kernels (flat_cpu_kernels.h, trajectory_cpu_kernels.h).
+//
+// Compiled once per instruction set (cpu_kernels_isa.cpp): TRAJLUT_CPU_ISA
+// names it (the inline namespace below, so that the copies compiled with
+// different -m flags never merge at link time) and TRAJLUT_LANE_BYTES is its
+// vector register width.  The lanes are one register wide: GCC 12 splits a
+// wider vector type's comparisons into one scalar compare per lane, and it
+// lowers the vector code of a function for that function's own ISA, before
+// inlining, so helpers inlined into a target_clones clone are not vectorized
+// for the clone's ISA either (hence whole translation units per ISA).
 //
 // CONTRACT: every function here performs the same IEEE operations in the
 // same order as its scalar twin in pairs/ (named in its comment), so each
@@ -9,7 +18,8 @@
 // selects (both sides computed, the scalar body's side kept), which cannot
 // change a kept value.  Compile with -ffp-contract=off (no fused
 // multiply-adds) and without -ffast-math.  tests/collision_batch
-// FlatKernels* check the equality bit for bit on random and degenerate pairs.
+// FlatKernels* and TrajectoryKernels* check the equality bit for bit on
+// random and degenerate pairs, for every ISA the test machine has.
 // A change to a pair body in pairs/ must be mirrored here (the test fails
 // otherwise).
 #include <cstddef>
@@ -17,28 +27,32 @@
 
 #include "trajlut/gpu_collision/pairs/detail.h"
 
-namespace trajlut::collision::lanes {
+#if !defined(TRAJLUT_CPU_ISA) || !defined(TRAJLUT_LANE_BYTES)
+#error "flat_cpu_lanes.h: compile through cpu_kernels_isa.cpp (TRAJLUT_CPU_ISA, TRAJLUT_LANE_BYTES)"
+#endif
 
-// 64-byte lanes: 8 doubles or 16 floats (one AVX-512 register; an AVX2 or
-// SSE2 build splits each operation into 2 or 4 instructions).
+namespace trajlut::collision::lanes {
+inline namespace TRAJLUT_CPU_ISA {
+
+// One register of lanes: 8 doubles / 16 floats (AVX-512), 4 / 8 (AVX2), 2 / 4 (SSE2).
 template <class S>
 struct LaneTraits;
 template <>
 struct LaneTraits<double> {
-  typedef double V __attribute__((vector_size(64)));
-  typedef long long M __attribute__((vector_size(64)));  // comparison result: all ones / zero per lane
+  typedef double V __attribute__((vector_size(TRAJLUT_LANE_BYTES)));
+  typedef long long M __attribute__((vector_size(TRAJLUT_LANE_BYTES)));  // comparison result: all ones / zero per lane
 };
 template <>
 struct LaneTraits<float> {
-  typedef float V __attribute__((vector_size(64)));
-  typedef int M __attribute__((vector_size(64)));
+  typedef float V __attribute__((vector_size(TRAJLUT_LANE_BYTES)));
+  typedef int M __attribute__((vector_size(TRAJLUT_LANE_BYTES)));
 };
 template <class S>
 using V = typename LaneTraits<S>::V;
 template <class S>
 using M = typename LaneTraits<S>::M;
 template <class S>
-inline constexpr int kWidth = 64 / sizeof(S);
+inline constexpr int kWidth = TRAJLUT_LANE_BYTES / sizeof(S);
 template <class S>
 using V3 = Vec3<V<S>>;
 
@@ -379,4 +393,5 @@ inline Result<S> box_box_fast_v(const V3<S>& cA, const Mat3<V<S>>& RA, const V3<
           cA + RA * sel<S>(separated, r_sep.p_B, pB_pen), RA * sel<S>(separated, r_sep.n, n)};
 }
 
+}  // namespace TRAJLUT_CPU_ISA
 }  // namespace trajlut::collision::lanes

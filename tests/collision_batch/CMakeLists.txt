@@ -2,3 +2,13 @@
 add_executable(trajlut_collision_batch_tests batch_cpu_test.cpp flat_kernels_test.cpp)
 target_link_libraries(trajlut_collision_batch_tests PRIVATE trajlut::gpu_collision GTest::gtest_main)
 gtest_discover_tests(trajlut_collision_batch_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS collision_batch)
+
+# The vectorized trajectory kernels against the scalar loop (bit for bit),
+# incl. examples/capture.yaml's collision model (hence trajlut::common); the
+# kernels' private header (gpu_collision/src/trajectory_cpu.h) for the
+# static checks that they exist.
+add_executable(trajlut_collision_trajectory_tests trajectory_kernels_test.cpp)
+target_include_directories(trajlut_collision_trajectory_tests PRIVATE ${PROJECT_SOURCE_DIR}/gpu_collision/src)
+target_link_libraries(trajlut_collision_trajectory_tests PRIVATE trajlut::gpu_collision trajlut::common GTest::gtest_main)
+target_compile_definitions(trajlut_collision_trajectory_tests PRIVATE TRAJLUT_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+gtest_discover_tests(trajlut_collision_trajectory_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS collision_batch)

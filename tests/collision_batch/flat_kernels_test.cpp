@@ -5,14 +5,17 @@
 // centres, points on segments and on box faces, box centres, zero-length,
 // parallel, crossing and collinear segments, coincident, parallel and
 // touching boxes), where the lanes' selects
-// replace the scalar bodies' branches.  Tolerance: none (memcmp), because
+// replace the scalar bodies' branches; for every ISA build of the kernels
+// this machine has (AVX-512, AVX2, SSE2).  Tolerance: none (memcmp), because
 // the GPU double path is held to equal the CPU double path bit for bit.
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "cpu_isas.h"
 #include "random_scene.h"
 #include "trajlut/gpu_collision/batch_flat.h"
 #include "trajlut/gpu_collision/signed_distance.h"
@@ -134,8 +137,21 @@ void check_all_kernels() {
   check_kernel_equals_scalar<Obb<S>, Aabb<S>>(107, kPairs);
 }
 
-TEST(FlatKernels, BitIdenticalToScalarBodiesDouble) { check_all_kernels<double>(); }
-TEST(FlatKernels, BitIdenticalToScalarBodiesFloat) { check_all_kernels<float>(); }
+TEST(FlatKernels, BitIdenticalToScalarBodiesDouble) { testing::for_each_cpu_isa(check_all_kernels<double>); }
+TEST(FlatKernels, BitIdenticalToScalarBodiesFloat) { testing::for_each_cpu_isa(check_all_kernels<float>); }
+
+TEST(FlatKernels, IsaSelection) {
+  using detail::CpuIsa;
+  // The x86-64 baseline always exists, and the default is the best present.
+  EXPECT_TRUE(detail::cpu_supports(CpuIsa::kSse2));
+  const CpuIsa best = detail::cpu_supports(CpuIsa::kAvx512) ? CpuIsa::kAvx512
+                      : detail::cpu_supports(CpuIsa::kAvx2) ? CpuIsa::kAvx2
+                                                            : CpuIsa::kSse2;
+  EXPECT_EQ(detail::cpu_isa(), best);
+  if (!detail::cpu_supports(CpuIsa::kAvx512)) {
+    EXPECT_THROW(detail::set_cpu_isa(CpuIsa::kAvx512), std::invalid_argument);
+  }
+}
 
 // The kernels exist for these types (a build that silently fell back to the
 // scalar loop would pass the equality test without testing anything).

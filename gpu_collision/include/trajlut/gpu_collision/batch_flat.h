@@ -19,7 +19,19 @@ namespace trajlut::collision {
 void parallel_for(std::size_t n, int n_threads, const std::function<void(std::size_t, std::size_t)>& body);
 
 namespace detail {
-// Vectorized kernels (src/flat_cpu_kernels.cpp) for the pair types where
+// The instruction set of the vectorized CPU kernels (flat lists and the
+// trajectory layout).  By default the best this CPU has; every ISA gives
+// the same bits (each is bit-identical to the scalar pair bodies), so
+// set_cpu_isa exists for tests and benchmarks: it throws
+// std::invalid_argument for an ISA the CPU lacks.  Process-wide; not to be
+// changed while kernels run on other threads.
+enum class CpuIsa { kSse2, kAvx2, kAvx512 };
+const char* cpu_isa_name(CpuIsa isa);
+bool cpu_supports(CpuIsa isa);
+CpuIsa cpu_isa();
+void set_cpu_isa(CpuIsa isa);
+
+// Vectorized kernels (src/cpu_kernels.cpp) for the pair types where
 // lanes pay: out[i] equals the scalar signed_distance(a[i], b[i]) bit for
 // bit (swap: swapped() of it, the reversed query).
 #define TRAJLUT_DECLARE_FLAT_KERNELS(A, B, S)                                                          \
