@@ -4,6 +4,7 @@
 //   trajlut-bench-planner cells  SCENARIO [--cells N] [--first F] [--fast] [--gpu] [--layout per-via|softmin] [--starts K]
 //   trajlut-bench-planner layout SCENARIO [--cells N]
 //   trajlut-bench-planner agree  SCENARIO [--cells N]        (needs a GPU)
+//   trajlut-bench-planner eval   SCENARIO [--cells N] [--repeats R] [--gpu]
 //
 // Cells: N cell ids spread evenly over the grid (id_i = round(i (n_cells - 1) / (N - 1))),
 // always the same ones; or with --first F the consecutive ids F..F+N-1 (grid neighbours along
@@ -11,9 +12,14 @@
 // fast = --gpu when given, and seeds: each cell gets the converged results of the two
 // already-solved cells nearest to it in grid-index space (L1), nearest first.
 // Every converged cell is re-checked on a grid ten times finer (check_trajectory).
+// eval: microseconds per NLP evaluation (with gradient, as SLSQP's iterations; and value only, as
+// its line search), split into dynamics, the collision batch call (on the GPU: launch, copies and
+// synchronisation of one via-point grid) and the planner's collision rows and gradient chaining,
+// at each cell's cold-start solution (a realistic set of near-active pairs); R repeats per cell.
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -188,6 +194,66 @@ int run_agree(const std::string& path, int n_cells) {
   return same == n ? 0 : 2;
 }
 
+int run_eval(const std::string& path, int n_cells, int repeats, bool gpu) {
+  auto sc = std::make_shared<const Scenario>(trajlut::load_scenario(path));
+  planner::SolverConfig config;
+  config.use_seeds = false;
+  config.max_starts = 1;
+  if (gpu) config.backend = trajlut::collision::Backend::kCuda;
+  planner::CellSolver solver(sc, config);
+  planner::TrajectoryProblem& problem = solver.problem();
+  planner::Evaluation e = problem.make_evaluation();
+  std::printf("# %s: us per evaluation at each cell's one-start solution, %s collision (double), %d repeats, "
+              "%d pairs, %d via points, %d collision rows\n",
+              path.c_str(), gpu ? "GPU" : "CPU", repeats, static_cast<int>(solver.collision_model().model.pairs.size()),
+              problem.n_via(), problem.n_collision_rows());
+  std::printf("# grad: with gradient (an SLSQP iteration); value: without (a line-search step).  batch = the collision "
+              "evaluate() call; rows = collision rows + chaining (collision - batch); terms = distance gradients "
+              "chained per evaluation\n");
+  std::printf("%6s %-10s | %8s %8s %8s %8s %6s %7s | %8s %8s %8s %8s\n", "cell", "status", "grad", "dyn", "batch",
+              "rows", "terms", "coll%", "value", "dyn", "batch", "rows");
+  double sum[2][4] = {};
+  int n = 0;
+  for (const auto id : spread_cells(*sc, n_cells)) {
+    const auto params = sc->cell_params(id);
+    const CellResult r = solver.solve(params, {});
+    if (r.status == CellStatus::kFailed) continue;
+    std::vector<double> x = r.coefficients;
+    x.push_back(r.T);
+    const trajlut::TargetTrajectory target(sc->target, sc->motion, sc->target_initial_state(params), sc->T_max);
+    problem.set_target(&target);
+    double row[2][4];
+    long long terms = 0;
+    for (int g = 0; g < 2; ++g) {
+      problem.evaluate(x.data(), g == 0, e);  // warm-up (first GPU call of a shape, caches)
+      problem.timers().reset();
+      const auto t0 = std::chrono::steady_clock::now();
+      for (int i = 0; i < repeats; ++i) problem.evaluate(x.data(), g == 0, e);
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const planner::ProblemTimers& tm = problem.timers();
+      const double us = 1e6 / repeats;
+      row[g][0] = wall * us;
+      row[g][1] = tm.dynamics_s * us;
+      row[g][2] = tm.batch_s * us;
+      row[g][3] = (tm.collision_s - tm.batch_s) * us;
+      if (g == 0) terms = tm.distance_gradients / repeats;
+      for (int c = 0; c < 4; ++c) sum[g][c] += row[g][c];
+    }
+    problem.set_target(nullptr);
+    ++n;
+    std::printf("%6lld %-10s | %8.1f %8.1f %8.1f %8.1f %6lld %6.1f%% | %8.1f %8.1f %8.1f %8.1f\n",
+                static_cast<long long>(id), trajlut::to_string(r.status), row[0][0], row[0][1], row[0][2], row[0][3],
+                terms, 100.0 * (row[0][2] + row[0][3]) / row[0][0], row[1][0], row[1][1], row[1][2], row[1][3]);
+    std::fflush(stdout);
+  }
+  if (n == 0) throw std::runtime_error("eval: every cell failed");
+  std::printf("# mean over %d cells: grad %.1f us = dyn %.1f + batch %.1f + rows %.1f (collision %.1f%%); value %.1f "
+              "us = dyn %.1f + batch %.1f + rows %.1f\n",
+              n, sum[0][0] / n, sum[0][1] / n, sum[0][2] / n, sum[0][3] / n,
+              100.0 * (sum[0][2] + sum[0][3]) / sum[0][0], sum[1][0] / n, sum[1][1] / n, sum[1][2] / n, sum[1][3] / n);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -211,10 +277,17 @@ int main(int argc, char** argv) {
   auto* agree = app.add_subcommand("agree", "GPU (double) vs CPU collision: same optimum?");
   agree->add_option("scenario", path)->required();
   agree->add_option("--cells", n_cells);
+  int repeats = 200;
+  auto* eval = app.add_subcommand("eval", "Microseconds per NLP evaluation and their split (dynamics, batch, rows)");
+  eval->add_option("scenario", path)->required();
+  eval->add_option("--cells", n_cells);
+  eval->add_option("--repeats", repeats)->check(CLI::PositiveNumber);
+  eval->add_flag("--gpu", gpu, "GPU collision (double)");
   CLI11_PARSE(app, argc, argv);
   try {
     if (*cells) return run_cells(path, n_cells, fast, gpu, layout, starts, first);
     if (*lay) return run_layout(path, n_cells);
+    if (*eval) return run_eval(path, n_cells, repeats, gpu);
     return run_agree(path, n_cells);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "trajlut-bench-planner: %s\n", e.what());

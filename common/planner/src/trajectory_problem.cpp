@@ -40,7 +40,12 @@ struct TrajectoryProblem::Scratch {
   std::vector<collision::DistanceResult<double>> results;
   Eigen::MatrixXd P;                     // nj x np control points
   std::vector<double> Ns, dNs, ddNs;     // basis at an arbitrary s (integration callback)
-  std::vector<Eigen::Matrix3Xd> dp_base, dth_base;  // per via: 3 x nz base sensitivities
+  // Per via: the base's sensitivity [dp_W; dtheta_W] (6 x nz, dtheta a world-frame rotation),
+  // one column per decision variable, so a collision row's base term is one 6-vector product.
+  std::vector<Matrix6Xd> D_base;
+  std::vector<std::vector<int>> body_joints;  // per arm body: the joints that move it
+  std::vector<double> soft_e;               // per via: exp(-beta (d_k - min)) of the current soft-min row
+  Eigen::VectorXd gq;                       // one (pair, via) distance gradient w.r.t. q
   Matrix6Xd J, d_dq, d_dqdot;
   double e[9];                           // terminal errors e_p, e_R, e_v
   std::vector<double> e_jac;             // 9 x n_x
@@ -163,8 +168,9 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
   S.Ns.resize(np_);
   S.dNs.resize(np_);
   S.ddNs.resize(np_);
-  S.dp_base.assign(nv_, Eigen::Matrix3Xd::Zero(3, nz_));
-  S.dth_base.assign(nv_, Eigen::Matrix3Xd::Zero(3, nz_));
+  S.D_base.assign(nv_, Matrix6Xd::Zero(6, nz_));
+  S.soft_e.assign(nv_, 0.0);
+  S.gq.resize(nj_);
   S.J.resize(6, nj_);
   S.d_dq.resize(6, nj_);
   S.d_dqdot.resize(6, nj_);
@@ -186,6 +192,23 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
   for (int j = 0; j < nj_; ++j) {
     for (int b = joints[j].body; b >= 0; b = bodies[b].parent) {
       if (bodies[b].joint >= 0) S.supports[bodies[b].joint][j] = 1;
+    }
+  }
+  S.body_joints.assign(bodies.size(), {});
+  for (int body = 0; body < static_cast<int>(bodies.size()); ++body) {
+    for (int b = body; b >= 0; b = bodies[b].parent) {
+      if (bodies[b].joint >= 0) S.body_joints[body].push_back(bodies[b].joint);
+    }
+  }
+  // Local support of the cubic basis: at most 4 of the free control points'
+  // functions are nonzero at a via point; the chaining loops run over those.
+  basis_lo_.assign(nv_, np_);
+  basis_hi_.assign(nv_, 2);
+  for (int k = 0; k < nv_; ++k) {
+    for (int i = 2; i < np_; ++i) {
+      if (N_[k * np_ + i] == 0.0) continue;
+      basis_lo_[k] = std::min(basis_lo_[k], i);
+      basis_hi_[k] = i + 1;
     }
   }
 
@@ -288,8 +311,8 @@ void TrajectoryProblem::evaluate(const double* x, bool with_gradient, Evaluation
                                       options_.base_substeps, base_, dbase_);
       for (int k = 0; k < nv_; ++k) {
         for (int z = 0; z < nz_; ++z) {
-          S.dp_base[k].col(z) = dbase_[k].block<3, 1>(0, z);
-          S.dth_base[k].col(z) = rotation_perturbation(base_[k].q_W_Base, dbase_[k].block<4, 1>(3, z));
+          S.D_base[k].block<3, 1>(0, z) = dbase_[k].block<3, 1>(0, z);
+          S.D_base[k].block<3, 1>(3, z) = rotation_perturbation(base_[k].q_W_Base, dbase_[k].block<4, 1>(3, z));
         }
       }
     } else {
@@ -328,7 +351,7 @@ void TrajectoryProblem::evaluate(const double* x, bool with_gradient, Evaluation
     // d|r|^2 = 2 r^T J_l^-1(r) dtheta = 2 r^T dtheta (r is an eigenvector of J_l^-1).
     if (with_gradient) {
       for (int z = 0; z < nz_; ++z) {
-        out.cost_grad[z] += 2.0 * sc_.weights.base_attitude * r.dot(S.dth_base[nv_ - 1].col(z));
+        out.cost_grad[z] += 2.0 * sc_.weights.base_attitude * r.dot(S.D_base[nv_ - 1].block<3, 1>(3, z));
       }
     }
   }
@@ -372,6 +395,7 @@ void TrajectoryProblem::evaluate_collision(bool with_gradient, Evaluation& out) 
   const auto t0 = Clock::now();
   evaluator_.evaluate(S.poses, nv_, S.results);
   const double batch_s = seconds_since(t0);
+  timers_.batch_s += batch_s;
   if (evaluator_.backend() == collision::Backend::kCuda) timers_.gpu_wait_s += batch_s;
 
   const int n_pairs = static_cast<int>(col_.model.pairs.size());
@@ -379,30 +403,38 @@ void TrajectoryProblem::evaluate_collision(bool with_gradient, Evaluation& out) 
   const double margin = sc_.safety_margin;
   const int row0 = 2 * nj_ * nc_;
 
-  // Adds weight * d(distance)/dx of pair p at via k to row.
+  // Adds weight * d(distance)/dx of pair p at via k to row.  d(distance) =
+  // n . (dp_B - dp_A) for witness points moving with their bodies: through
+  // the joints that move each body (the point Jacobian's linear rows, column
+  // by column, only for those joints), then the spline basis (only the <= 4
+  // functions nonzero at s_k), the rigid motion of the whole robot with the
+  // base, and for the target t_k = s_k T.
+  const auto& joints = sc_.robot.joints();
   auto add_gradient = [&](int k, int p, double weight, double* row) {
+    ++timers_.distance_gradients;
     const auto& r = S.results[static_cast<size_t>(k) * n_pairs + p];
+    const RobotData& data = S.data[k];
     const Eigen::Vector3d n = to_eigen(r.n_AB_W);
     const Eigen::Vector3d p_base = base_[k].p_W;
-    Eigen::Vector3d g_lin = Eigen::Vector3d::Zero(), g_ang = Eigen::Vector3d::Zero();
-    bool base_moves = false;
+    Vector6d g_base = Vector6d::Zero();  // [sum sign n; sum sign (w - p_base) x n]
+    bool base_moves = false, arm_moves = false;
+    S.gq.setZero();
     const int geoms[2] = {col_.model.pairs[p].first, col_.model.pairs[p].second};
     for (int side = 0; side < 2; ++side) {
-      // d(distance) = n . (dp_B - dp_A) for witness points moving with their bodies.
       const double sign = side == 0 ? -1.0 : 1.0;
       const Eigen::Vector3d w = to_eigen(side == 0 ? r.p_A_W : r.p_B_W);
       const int body = col_.model.geometries[geoms[side]].body;
       if (body < n_arm) {
-        sc_.robot.point_jacobian(body, w, S.data[k], S.J);
-        for (int j = 0; j < nj_; ++j) {
-          const double gj = sign * weight * n.dot(S.J.block<3, 1>(0, j));
-          if (gj == 0.0) continue;
-          for (int i = 2; i < np_; ++i) row[j * nc_ + i - 2] += gj * N_[k * np_ + i];
+        for (const int j : S.body_joints[body]) {
+          const Eigen::Vector3d a = data.axis_W.col(j);
+          const double t = joints[j].type == JointType::kRevolute ? n.dot(a.cross(w - data.p_W_J.col(j))) : n.dot(a);
+          S.gq[j] += sign * t;
         }
+        arm_moves = true;
       }
       if (body < n_arm || body == col_.base_body) {
-        g_lin += sign * n;
-        g_ang += sign * (w - p_base).cross(n);
+        g_base.head<3>() += sign * n;
+        g_base.tail<3>() += sign * (w - p_base).cross(n);
         base_moves = true;
       } else if (body == col_.target_body) {
         const TargetState& ts = S.target[k];
@@ -410,11 +442,18 @@ void TrajectoryProblem::evaluate_collision(bool with_gradient, Evaluation& out) 
         row[nz_] += sign * weight * n.dot(v) * s_via_[k];
       }
     }
+    if (arm_moves) {
+      const double* Nk = &N_[static_cast<size_t>(k) * np_];
+      for (int j = 0; j < nj_; ++j) {
+        const double gj = weight * S.gq[j];
+        if (gj == 0.0) continue;
+        for (int i = basis_lo_[k]; i < basis_hi_[k]; ++i) row[j * nc_ + i - 2] += gj * Nk[i];
+      }
+    }
     if (free_base_ && base_moves) {
       // Rigid motion of the whole robot: dp = dp_base + dtheta x (p - p_base).
-      for (int z = 0; z < nz_; ++z) {
-        row[z] += weight * (g_lin.dot(S.dp_base[k].col(z)) + g_ang.dot(S.dth_base[k].col(z)));
-      }
+      const Vector6d wg = weight * g_base;
+      Eigen::Map<Eigen::RowVectorXd>(row, nz_).noalias() += wg.transpose() * S.D_base[k];
     }
   };
 
@@ -444,7 +483,9 @@ void TrajectoryProblem::evaluate_collision(bool with_gradient, Evaluation& out) 
       }
       double sum = 0;
       for (int k = 1; k < nv_; ++k) {
-        if (row_of_[k * n_pairs + p] >= 0) sum += std::exp(-beta * (S.results[static_cast<size_t>(k) * n_pairs + p].distance - m));
+        if (row_of_[k * n_pairs + p] < 0) continue;
+        S.soft_e[k] = std::exp(-beta * (S.results[static_cast<size_t>(k) * n_pairs + p].distance - m));
+        sum += S.soft_e[k];
       }
       dmin = std::min(dmin, m);
       out.ineq[r] = margin - (m - std::log(sum) / beta);  // sum >= 1: the minimum's own term
@@ -452,7 +493,7 @@ void TrajectoryProblem::evaluate_collision(bool with_gradient, Evaluation& out) 
         double* row = &out.ineq_jac[static_cast<size_t>(r) * n_x_];
         for (int k = 1; k < nv_; ++k) {
           if (row_of_[k * n_pairs + p] < 0) continue;
-          const double w = std::exp(-beta * (S.results[static_cast<size_t>(k) * n_pairs + p].distance - m)) / sum;
+          const double w = S.soft_e[k] / sum;
           // Weights below 1e-12 change the row by less than 1e-12 of a distance gradient.
           if (w < 1e-12) continue;
           add_gradient(k, p, -w, row);
@@ -595,7 +636,7 @@ void TrajectoryProblem::terminal_jacobian(double T, const TargetState& ts, const
     // dp + dtheta x r_E, the gripper turns by dtheta, v_E turns by dtheta.
     const Eigen::Matrix3d Dth_p = -skew(r_E), Dth_v = -skew(v_E);
     for (int z = 0; z < nz_; ++z) {
-      const Eigen::Vector3d dp = S.dp_base[k].col(z), dth = S.dth_base[k].col(z);
+      const Eigen::Vector3d dp = S.D_base[k].block<3, 1>(0, z), dth = S.D_base[k].block<3, 1>(3, z);
       const Eigen::Vector3d gp = dp + Dth_p * dth, gR = L_E * dth, gv = Dth_v * dth;
       for (int c = 0; c < 3; ++c) {
         jac(c, z) += gp[c];

@@ -87,7 +87,9 @@ struct ProblemOptions {
 struct ProblemTimers {
   double collision_s = 0;   // batch evaluate() + chaining distance gradients
   double gpu_wait_s = 0;    // part of collision_s inside a CUDA evaluate()
+  double batch_s = 0;       // part of collision_s inside evaluate() of any backend (the rest: rows, chaining)
   double dynamics_s = 0;    // spline, base integration, FK, target, terminal terms
+  long long distance_gradients = 0;  // (pair, via point) distance gradients chained into rows
   void reset() { *this = ProblemTimers{}; }
 };
 
@@ -159,6 +161,8 @@ class TrajectoryProblem final : public SmoothProblem {
   std::vector<double> s_via_;
   // Basis rows at the via points: N_[k * np + i], and first derivatives.
   std::vector<double> N_, dN_;
+  // Per via point: the free control points' basis functions nonzero there are i in [lo, hi).
+  std::vector<int> basis_lo_, basis_hi_;
   // Collision rows: per-via layout maps (k, pair) -> row; soft-min maps pair -> row.
   std::vector<int> row_of_;          // nv * n_pairs, -1 when not enforced
   std::vector<int> pair_of_row_, via_of_row_;  // per collision row (via = -1 for soft-min)
