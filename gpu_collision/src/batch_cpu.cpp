@@ -52,7 +52,7 @@ class CpuEvaluator final : public BatchEvaluator {
  public:
   CpuEvaluator(const CollisionModel& model, int threads)
       : tables_(build_tables(model)),
-        local_pairs_(local_pair_refs(tables_)),
+        plans_(make_plans(tables_)),
         geoms_(geometry_records<S>(model)),
         threads_(threads) {
     if (threads < 0) throw std::invalid_argument("EvaluatorOptions::cpu_threads < 0");
@@ -64,8 +64,8 @@ class CpuEvaluator final : public BatchEvaluator {
                 std::vector<DistanceResult<double>>& out) override {
     const std::size_t n_pairs = tables_.n_pairs;
     out.resize(checked_frames(X_W_bodies, n_frames) * n_pairs);
-    run(X_W_bodies, n_frames, [&](const PairGroup&, const auto& g, std::size_t f0, std::vector<double>&) {
-      detail::group_full(g, out.data() + f0 * n_pairs, n_pairs);
+    run(X_W_bodies, n_frames, [&](const GroupPlan&, const auto& g, std::size_t r0, std::vector<double>&) {
+      detail::group_full(g, out.data() + r0 * n_pairs);
     });
   }
 
@@ -73,32 +73,32 @@ class CpuEvaluator final : public BatchEvaluator {
                           std::vector<double>& out) override {
     const std::size_t n_pairs = tables_.n_pairs;
     out.resize(checked_frames(X_W_bodies, n_frames) * n_pairs);
-    run(X_W_bodies, n_frames, [&](const PairGroup&, const auto& g, std::size_t f0, std::vector<double>&) {
-      detail::group_distance(g, out.data() + f0 * n_pairs, n_pairs);
+    run(X_W_bodies, n_frames, [&](const GroupPlan&, const auto& g, std::size_t r0, std::vector<double>&) {
+      detail::group_distance(g, out.data() + r0 * n_pairs);
     });
   }
 
   void evaluate_min_per_frame(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
                               std::vector<FrameMinimum>& out) override {
     out.assign(checked_frames(X_W_bodies, n_frames), FrameMinimum{std::numeric_limits<double>::infinity(), -1});
-    // The group's distances go to a per-thread scratch (slot = the group
-    // pair's index j, through local_pairs_), then into the frames' minima.
-    // float -> double is exact and monotone, so comparing in double keeps the
-    // order of the S-precision distances; `better` is a total order on
-    // (distance, pair), so the minimum does not depend on the visiting order.
+    // The run's distances go to a per-thread scratch (slot k: frame-major,
+    // k = f * n_group_pairs + j), then into the frames' minima.  float ->
+    // double is exact and monotone, so comparing in double keeps the order
+    // of the S-precision distances; `better` is a total order on (distance,
+    // pair), so the minimum does not depend on the visiting order.
     run(X_W_bodies, n_frames,
-        [&](const PairGroup& group, const auto& g, std::size_t f0, std::vector<double>& scratch) {
-          const std::size_t ng = group.pairs.size();
-          scratch.resize(static_cast<std::size_t>(g.n_frames) * ng);
-          auto local = g;
-          local.pairs = local_pairs_[&group - tables_.groups.data()].data();
-          detail::group_distance(local, scratch.data(), ng);
-          for (int f = 0; f < g.n_frames; ++f) {
-            FrameMinimum& best = out[f0 + f];
-            for (std::size_t j = 0; j < ng; ++j) {
-              const double d = scratch[f * ng + j];
-              if (detail::better(d, group.pairs[j].pair, best.distance, best.pair)) best = {d, group.pairs[j].pair};
-            }
+        [&](const GroupPlan& plan, const auto& g, std::size_t r0, std::vector<double>& scratch) {
+          scratch.resize(g.n);
+          auto dense = g;
+          dense.slot = nullptr;
+          detail::group_distance(dense, scratch.data());
+          const std::vector<PairRef>& pairs = plan.group->pairs;
+          const std::size_t ng = pairs.size();
+          for (std::size_t f = 0; f * ng < g.n; ++f) {
+            FrameMinimum& best = out[r0 + f];
+            const double* d = scratch.data() + f * ng;
+            for (std::size_t j = 0; j < ng; ++j)
+              if (detail::better(d[j], pairs[j].pair, best.distance, best.pair)) best = {d[j], pairs[j].pair};
           }
         });
   }
@@ -114,26 +114,51 @@ class CpuEvaluator final : public BatchEvaluator {
     return static_cast<std::size_t>(n_frames);
   }
 
+  // A pair group's evaluations over run_frames frames, frame-major (see
+  // detail::GroupRun): a run of fewer frames uses a prefix.
+  struct GroupPlan {
+    const PairGroup* group;
+    std::size_t run_frames;
+    std::vector<int> a, b, slot, swap;
+  };
+  // Runs of about kRunPairs evaluations: a small group still fills whole
+  // lane blocks, and a run's placed geometries stay in cache between
+  // placement and evaluation.
+  static constexpr std::size_t kRunPairs = 1024;
+  static std::vector<GroupPlan> make_plans(const ModelTables& tables) {
+    std::vector<GroupPlan> plans;
+    for (const PairGroup& g : tables.groups) {
+      GroupPlan p{&g, std::max<std::size_t>(1, kRunPairs / std::max<std::size_t>(g.pairs.size(), 1)), {}, {}, {}, {}};
+      for (std::size_t f = 0; f < p.run_frames; ++f)
+        for (const PairRef& r : g.pairs) {
+          p.a.push_back(static_cast<int>(f * g.geoms_a.size()) + r.a);
+          p.b.push_back(static_cast<int>(f * g.geoms_b.size()) + r.b);
+          p.slot.push_back(static_cast<int>(f * tables.n_pairs) + r.pair);
+          p.swap.push_back(r.swap);
+        }
+      plans.push_back(std::move(p));
+    }
+    return plans;
+  }
+
   // For every pair group and run of frames: places the group's geometries
-  // at those frames and calls emit(group, GroupFrames, first frame, the
-  // thread's scratch).  Each frame belongs to one thread's range, so emits
-  // of different threads never share an output slot.
+  // at those frames and calls emit(plan, GroupRun, first frame of the run,
+  // the thread's scratch); the run's slots are relative to its first frame.
+  // Each frame belongs to one thread's range, so emits of different threads
+  // never share an output slot.
   template <class Emit>
   void run(const std::vector<Pose<double>>& X_W_bodies, int n_frames, const Emit& emit) {
     const Pose<S>* X = pose_data(X_W_bodies);
     const std::size_t n_bodies = tables_.n_bodies;
     parallel_for(n_frames, threads_, [&](std::size_t f0, std::size_t f1) {
       std::vector<double> scratch;
-      for (const PairGroup& group : tables_.groups) {
+      for (const GroupPlan& plan : plans_) {
+        const PairGroup& group = *plan.group;
         visit_pair_type<S>(group.type_a, group.type_b, [&](auto pa, auto pb) {
           using A = decltype(pa);
           using B = decltype(pb);
           const std::size_t n_a = group.geoms_a.size(), n_b = group.geoms_b.size();
-          // Runs of frames of about kRunPairs evaluations: a small group
-          // still fills whole lane blocks, and the placed geometries stay in
-          // cache between placement and evaluation.
-          const std::size_t run_frames =
-              std::clamp<std::size_t>(kRunPairs / std::max<std::size_t>(group.pairs.size(), 1), 1, f1 - f0);
+          const std::size_t run_frames = std::min(plan.run_frames, f1 - f0);
           std::vector<A> placed_a(run_frames * n_a);
           std::vector<B> placed_b(run_frames * n_b);
           for (std::size_t r0 = f0; r0 < f1; r0 += run_frames) {
@@ -149,11 +174,10 @@ class CpuEvaluator final : public BatchEvaluator {
                 placed_b[f * n_b + i] = detail::place<B>(rec, X_W[rec.body]);
               }
             }
-            const detail::GroupFrames<A, B> g{placed_a.data(),     static_cast<int>(n_a),
-                                              placed_b.data(),     static_cast<int>(n_b),
-                                              group.pairs.data(),  static_cast<int>(group.pairs.size()),
-                                              static_cast<int>(frames)};
-            emit(group, g, r0, scratch);
+            const detail::GroupRun<A, B> g{placed_a.data(),  placed_b.data(),   plan.a.data(),
+                                           plan.b.data(),    plan.slot.data(),  plan.swap.data(),
+                                           frames * group.pairs.size()};
+            emit(plan, g, r0, scratch);
           }
         });
       }
@@ -170,23 +194,8 @@ class CpuEvaluator final : public BatchEvaluator {
     }
   }
 
-  // Evaluations per run of frames (see run()).
-  static constexpr std::size_t kRunPairs = 1024;
-
-  // Each group's pairs with pair = its index in the group: the slots of
-  // evaluate_min_per_frame's scratch.
-  static std::vector<std::vector<PairRef>> local_pair_refs(const ModelTables& tables) {
-    std::vector<std::vector<PairRef>> out;
-    for (const PairGroup& g : tables.groups) {
-      std::vector<PairRef> local = g.pairs;
-      for (std::size_t j = 0; j < local.size(); ++j) local[j].pair = static_cast<int>(j);
-      out.push_back(std::move(local));
-    }
-    return out;
-  }
-
   const ModelTables tables_;
-  const std::vector<std::vector<PairRef>> local_pairs_;
+  const std::vector<GroupPlan> plans_;
   const std::vector<detail::GeometryRecord<S>> geoms_;
   const int threads_;
   std::vector<Pose<S>> poses_;  // float copies of the poses, reused across calls

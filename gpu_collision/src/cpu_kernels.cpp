@@ -59,11 +59,11 @@ void set_cpu_isa(CpuIsa isa) {
   void flat_kernel_distance(const A<S>* a, const B<S>* b, std::size_t n, S* out) {                         \
     TRAJLUT_DISPATCH(flat_kernel_distance(a, b, n, out));                                                  \
   }                                                                                                        \
-  void trajectory_kernel(const GroupFrames<A<S>, B<S>>& g, DistanceResult<double>* out, std::size_t stride) { \
-    TRAJLUT_DISPATCH(trajectory_kernel(g, out, stride));                                                   \
+  void trajectory_kernel(const GroupRun<A<S>, B<S>>& g, DistanceResult<double>* out) {                   \
+    TRAJLUT_DISPATCH(trajectory_kernel(g, out));                                                           \
   }                                                                                                        \
-  void trajectory_kernel_distance(const GroupFrames<A<S>, B<S>>& g, double* out, std::size_t stride) {     \
-    TRAJLUT_DISPATCH(trajectory_kernel_distance(g, out, stride));                                          \
+  void trajectory_kernel_distance(const GroupRun<A<S>, B<S>>& g, double* out) {                            \
+    TRAJLUT_DISPATCH(trajectory_kernel_distance(g, out));                                                  \
   }
 TRAJLUT_FOR_EACH_LANE_PAIR(TRAJLUT_DEFINE_DISPATCH, double)
 TRAJLUT_FOR_EACH_LANE_PAIR(TRAJLUT_DEFINE_DISPATCH, float)

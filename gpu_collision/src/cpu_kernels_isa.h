@@ -12,8 +12,8 @@
 #define TRAJLUT_DECLARE_CPU_KERNELS(A, B, S)                                                              \
   void flat_kernel(const A<S>* a, const B<S>* b, std::size_t n, DistanceResult<S>* out, bool swap);       \
   void flat_kernel_distance(const A<S>* a, const B<S>* b, std::size_t n, S* out);                         \
-  void trajectory_kernel(const GroupFrames<A<S>, B<S>>& g, DistanceResult<double>* out, std::size_t stride); \
-  void trajectory_kernel_distance(const GroupFrames<A<S>, B<S>>& g, double* out, std::size_t stride);
+  void trajectory_kernel(const GroupRun<A<S>, B<S>>& g, DistanceResult<double>* out);               \
+  void trajectory_kernel_distance(const GroupRun<A<S>, B<S>>& g, double* out);
 // The pair types with lane bodies (flat_cpu_kernels.h), canonical order.
 #define TRAJLUT_FOR_EACH_LANE_PAIR(X, S) \
   X(Sphere, Sphere, S)                   \

@@ -173,6 +173,35 @@ inline void prefetch_bytes(const void* p, std::size_t bytes, bool for_write) {
   }
 }
 
+// Result records of 10 doubles, 8 lanes at a time: dst(l) receives f[0][l]
+// .. f[9][l] (distance, p_A, p_B, n).  A three-stage 8 x 8 transpose of
+// fields 0-7 in registers (26 shuffles, 16 stores) instead of 80 scalar
+// stores; bits are only moved.  Used where 8 doubles are one register.
+typedef double D8 __attribute__((vector_size(64)));
+typedef long long I8 __attribute__((vector_size(64)));
+template <class Dst>
+inline void store_records8(const D8 (&f)[10], const Dst& dst) {
+  const auto sh = [](D8 a, D8 b, I8 m) { return __builtin_shuffle(a, b, m); };
+  const I8 lo2{0, 8, 2, 10, 4, 12, 6, 14}, hi2{1, 9, 3, 11, 5, 13, 7, 15};
+  const I8 lo4{0, 1, 8, 9, 4, 5, 12, 13}, hi4{2, 3, 10, 11, 6, 7, 14, 15};
+  const I8 lo8{0, 1, 2, 3, 8, 9, 10, 11}, hi8{4, 5, 6, 7, 12, 13, 14, 15};
+  // u[k], k even: fields k, k+1 of the even lanes; u[k + 1]: of the odd lanes.
+  D8 u[8];
+  for (int k = 0; k < 8; k += 2) u[k] = sh(f[k], f[k + 1], lo2), u[k + 1] = sh(f[k], f[k + 1], hi2);
+  // v[i]: fields 0-3 of lanes i and i + 4; w[i]: fields 4-7.
+  const D8 v[4] = {sh(u[0], u[2], lo4), sh(u[1], u[3], lo4), sh(u[0], u[2], hi4), sh(u[1], u[3], hi4)};
+  const D8 w[4] = {sh(u[4], u[6], lo4), sh(u[5], u[7], lo4), sh(u[4], u[6], hi4), sh(u[5], u[7], hi4)};
+  // Fields 8, 9 of lanes 0-3 (p) and 4-7 (q), lane by lane.
+  const D8 p = sh(f[8], f[9], I8{0, 8, 1, 9, 2, 10, 3, 11}), q = sh(f[8], f[9], I8{4, 12, 5, 13, 6, 14, 7, 15});
+  for (int i = 0; i < 4; ++i) {
+    const D8 lo = sh(v[i], w[i], lo8), hi = sh(v[i], w[i], hi8);
+    std::memcpy(dst(i), &lo, sizeof(lo));
+    std::memcpy(dst(i + 4), &hi, sizeof(hi));
+    std::memcpy(dst(i) + 8, reinterpret_cast<const double*>(&p) + 2 * i, 2 * sizeof(double));
+    std::memcpy(dst(i + 4) + 8, reinterpret_cast<const double*>(&q) + 2 * i, 2 * sizeof(double));
+  }
+}
+
 // kFull: DistanceResult records (swapped() ones when kSwap: the (B, A)
 // query), else distances only.  The tail of fewer than kWidth pairs runs the
 // scalar body itself.
@@ -191,12 +220,16 @@ inline void run(const A* a, const B* b, std::size_t n, Out* out) {
     M<S> exact;
     const Result<S> r = body<S>(load_consecutive(a + i), load_consecutive(b + i), exact);
     if constexpr (kFull) {
-      // Transposed into a local block first, then copied out whole: the
-      // output stream is then written in full lines, in order.
-      alignas(64) S raw[10 * W];
       const V3<S>& p_A = kSwap ? r.p_B : r.p_A;
       const V3<S>& p_B = kSwap ? r.p_A : r.p_B;
       const V3<S> n_AB = kSwap ? -r.n : r.n;
+      if constexpr (std::is_same_v<V<S>, D8>) {
+        const D8 f[10] = {r.distance, p_A.x, p_A.y, p_A.z, p_B.x, p_B.y, p_B.z, n_AB.x, n_AB.y, n_AB.z};
+        store_records8(f, [&](int l) { return &out[i + l].distance; });
+      } else {
+      // Transposed into a local block first, then copied out whole: the
+      // output stream is then written in full lines, in order.
+      alignas(64) S raw[10 * W];
       scatter_field<S, 10>(raw, 0, r.distance);
       scatter_field<S, 10>(raw, 1, p_A.x);
       scatter_field<S, 10>(raw, 2, p_A.y);
@@ -208,6 +241,7 @@ inline void run(const A* a, const B* b, std::size_t n, Out* out) {
       scatter_field<S, 10>(raw, 8, n_AB.y);
       scatter_field<S, 10>(raw, 9, n_AB.z);
       std::memcpy(out + i, raw, sizeof(raw));
+      }
     } else {
       std::memcpy(out + i, &r.distance, sizeof(r.distance));
     }

@@ -1,10 +1,9 @@
 #pragma once
-// The vectorized CPU kernels of the trajectory layout (batch_cpu.cpp): one
-// pair group over a run of frames whose geometries are already placed in W.
-// Defined in trajectory_cpu_kernels_{double,float}.cpp with the lane bodies
-// of the flat kernels (flat_cpu_kernels.h), bit-identical to the scalar loop
-//   r = detail::pair_distance(placed_a[f * n_a + p.a], placed_b[f * n_b + p.b])
-// for every frame f and PairRef p of the group (tests/collision_batch
+// The vectorized CPU kernels of the trajectory layout (batch_cpu.cpp): the
+// evaluations of one pair group over a run of frames whose geometries are
+// already placed in W.  Defined per ISA in cpu_kernels_isa.cpp with the lane
+// bodies of the flat kernels (flat_cpu_kernels.h), bit-identical to the
+// scalar loop of group_full / group_distance below (tests/collision_batch
 // TrajectoryKernels* check it bit for bit).
 #include <cstddef>
 #include <type_traits>
@@ -14,25 +13,27 @@
 
 namespace trajlut::collision::detail {
 
-// A pair group at n_frames consecutive frames: placed_a[f * n_a + i] is the
-// group's A geometry i (PairGroup::geoms_a[i]) placed at frame f, likewise
-// placed_b.
+// Evaluation k of a run (k in [0, n)) is the pair of placed_a[a[k]] and
+// placed_b[b[k]]; its result goes to out[slot[k]] (out[k] when slot is
+// null), swapped() when swap[k] = 1 (the model lists the pair as (B, A)).
+// batch_cpu.cpp builds the index arrays once per pair group: frame-major,
+// a[k] = f * n_a + PairRef::a for k = f * n_group_pairs + j.
 template <class A, class B>
-struct GroupFrames {
+struct GroupRun {
   const A* placed_a;
-  int n_a;
   const B* placed_b;
-  int n_b;
-  const PairRef* pairs;
-  int n_group_pairs;
-  int n_frames;
+  const int* a;
+  const int* b;
+  const int* slot;
+  const int* swap;
+  std::size_t n;
 };
 
-// Full results: out[f * stride + p.pair] = to_double(p.swap ? swapped(r) : r).
-// Distances: out[f * stride + p.pair] = double(r.distance).
-#define TRAJLUT_DECLARE_TRAJECTORY_KERNELS(A, B, S)                                                   \
-  void trajectory_kernel(const GroupFrames<A<S>, B<S>>& g, DistanceResult<double>* out, std::size_t stride); \
-  void trajectory_kernel_distance(const GroupFrames<A<S>, B<S>>& g, double* out, std::size_t stride);
+// Full results: out[slot[k]] = to_double(swap[k] ? swapped(r) : r).
+// Distances: out[slot[k]] = double(r.distance).
+#define TRAJLUT_DECLARE_TRAJECTORY_KERNELS(A, B, S)                                       \
+  void trajectory_kernel(const GroupRun<A<S>, B<S>>& g, DistanceResult<double>* out); \
+  void trajectory_kernel_distance(const GroupRun<A<S>, B<S>>& g, double* out);
 TRAJLUT_DECLARE_TRAJECTORY_KERNELS(Sphere, Sphere, double)
 TRAJLUT_DECLARE_TRAJECTORY_KERNELS(Sphere, Capsule, double)
 TRAJLUT_DECLARE_TRAJECTORY_KERNELS(Sphere, Obb, double)
@@ -53,36 +54,30 @@ template <class A, class B, class = void>
 struct HasTrajectoryKernel : std::false_type {};
 template <class A, class B>
 struct HasTrajectoryKernel<A, B,
-                           std::void_t<decltype(trajectory_kernel_distance(
-                               std::declval<const GroupFrames<A, B>&>(), std::declval<double*>(), std::size_t{}))>>
+                           std::void_t<decltype(trajectory_kernel_distance(std::declval<const GroupRun<A, B>&>(),
+                                                                           std::declval<double*>()))>>
     : std::true_type {};
 
-// The group's results at its frames: the vectorized kernel where the pair
-// type has one, else the scalar loop it is bit-identical to.
+// The run's results: the vectorized kernel where the pair type has one,
+// else the scalar loop it is bit-identical to.
 template <class A, class B>
-void group_full(const GroupFrames<A, B>& g, DistanceResult<double>* out, std::size_t stride) {
+void group_full(const GroupRun<A, B>& g, DistanceResult<double>* out) {
   if constexpr (HasTrajectoryKernel<A, B>::value) {
-    trajectory_kernel(g, out, stride);
+    trajectory_kernel(g, out);
   } else {
-    for (int f = 0; f < g.n_frames; ++f)
-      for (int j = 0; j < g.n_group_pairs; ++j) {
-        const PairRef& p = g.pairs[j];
-        const auto r = pair_distance(g.placed_a[f * g.n_a + p.a], g.placed_b[f * g.n_b + p.b]);
-        out[f * stride + p.pair] = to_double(p.swap ? swapped(r) : r);
-      }
+    for (std::size_t k = 0; k < g.n; ++k) {
+      const auto r = pair_distance(g.placed_a[g.a[k]], g.placed_b[g.b[k]]);
+      out[g.slot ? g.slot[k] : k] = to_double(g.swap[k] ? swapped(r) : r);
+    }
   }
 }
 template <class A, class B>
-void group_distance(const GroupFrames<A, B>& g, double* out, std::size_t stride) {
+void group_distance(const GroupRun<A, B>& g, double* out) {
   if constexpr (HasTrajectoryKernel<A, B>::value) {
-    trajectory_kernel_distance(g, out, stride);
+    trajectory_kernel_distance(g, out);
   } else {
-    for (int f = 0; f < g.n_frames; ++f)
-      for (int j = 0; j < g.n_group_pairs; ++j) {
-        const PairRef& p = g.pairs[j];
-        out[f * stride + p.pair] =
-            static_cast<double>(pair_distance(g.placed_a[f * g.n_a + p.a], g.placed_b[f * g.n_b + p.b]).distance);
-      }
+    for (std::size_t k = 0; k < g.n; ++k)
+      out[g.slot ? g.slot[k] : k] = static_cast<double>(pair_distance(g.placed_a[g.a[k]], g.placed_b[g.b[k]]).distance);
   }
 }
 

@@ -36,80 +36,89 @@ __attribute__((noinline, flatten)) double scalar_distance(const A& a, const B& b
   return static_cast<double>(pair_distance(a, b).distance);
 }
 
+// The lanes of v as doubles (exact for float), for the double outputs.
+template <class S>
+struct DoubleLanes {
+  typedef double type __attribute__((vector_size(kWidth<S> * sizeof(double))));
+};
+template <class S>
+inline typename DoubleLanes<S>::type to_double_lanes(V<S> v) {
+  if constexpr (std::is_same_v<S, double>) return v;
+  else return __builtin_convertvector(v, typename DoubleLanes<S>::type);
+}
+template <class S>
+inline void scatter_double(double* raw, int f, V<S> v) {
+  const typename DoubleLanes<S>::type d = to_double_lanes<S>(v);
+  for (int l = 0; l < kWidth<S>; ++l) raw[l * 10 + f] = d[l];
+}
+
 template <class A, class B, bool kFull, class Out>
-inline void run(const GroupFrames<A, B>& g, Out* out, std::size_t stride) {
+inline void run(const GroupRun<A, B>& g, Out* out) {
   using S = scalar_t<A>;
   constexpr int W = kWidth<S>;
-  const std::size_t n = static_cast<std::size_t>(g.n_frames) * static_cast<std::size_t>(g.n_group_pairs);
   const S* raw_a = reinterpret_cast<const S*>(g.placed_a);
   const S* raw_b = reinterpret_cast<const S*>(g.placed_b);
-  // (f, j): frame and group pair of the next evaluation.
-  int f = 0, j = 0;
+  const auto slot = [&](std::size_t k) { return g.slot ? static_cast<std::size_t>(g.slot[k]) : k; };
   std::size_t k = 0;
-  for (; k + W <= n; k += W) {
-    const S* rec_a[W];
-    const S* rec_b[W];
-    const A* lane_a[W];
-    const B* lane_b[W];
-    std::size_t slot[W];
-    M<S> swap;
-    for (int l = 0; l < W; ++l) {
-      const PairRef& p = g.pairs[j];
-      lane_a[l] = g.placed_a + static_cast<std::size_t>(f) * g.n_a + p.a;
-      lane_b[l] = g.placed_b + static_cast<std::size_t>(f) * g.n_b + p.b;
-      rec_a[l] = raw_a + (lane_a[l] - g.placed_a) * kFields<A>;
-      rec_b[l] = raw_b + (lane_b[l] - g.placed_b) * kFields<B>;
-      slot[l] = static_cast<std::size_t>(f) * stride + p.pair;
-      swap[l] = p.swap ? -1 : 0;
-      if (++j == g.n_group_pairs) {
-        j = 0;
-        ++f;
-      }
-    }
+  for (; k + W <= g.n; k += W) {
+    const int* ia = g.a + k;
+    const int* ib = g.b + k;
     M<S> exact;
-    const Result<S> r = body<S>(LanesOf<A>::load([&](int l) { return rec_a[l]; }),
-                                LanesOf<B>::load([&](int l) { return rec_b[l]; }), exact);
+    const Result<S> r = body<S>(LanesOf<A>::load([&](int l) { return raw_a + ia[l] * kFields<A>; }),
+                                LanesOf<B>::load([&](int l) { return raw_b + ib[l] * kFields<B>; }), exact);
+    // The block's slots, when consecutive, take one block copy.
+    const std::size_t s0 = slot(k);
+    bool consecutive = true;
+    if (g.slot)
+      for (int l = 0; l < W; ++l) consecutive &= g.slot[k + l] == g.slot[k] + l;
     if constexpr (kFull) {
       // swapped(): witnesses exchanged, the normal negated.
+      M<S> swap;
+      for (int l = 0; l < W; ++l) swap[l] = -static_cast<decltype(swap[0] + 0)>(g.swap[k + l]);
       const V3<S> p_A = sel<S>(swap, r.p_B, r.p_A);
       const V3<S> p_B = sel<S>(swap, r.p_A, r.p_B);
       const V3<S> n_AB = sel<S>(swap, -r.n, r.n);
-      alignas(64) S raw[10 * W];
-      scatter_field<S, 10>(raw, 0, r.distance);
-      scatter_field<S, 10>(raw, 1, p_A.x);
-      scatter_field<S, 10>(raw, 2, p_A.y);
-      scatter_field<S, 10>(raw, 3, p_A.z);
-      scatter_field<S, 10>(raw, 4, p_B.x);
-      scatter_field<S, 10>(raw, 5, p_B.y);
-      scatter_field<S, 10>(raw, 6, p_B.z);
-      scatter_field<S, 10>(raw, 7, n_AB.x);
-      scatter_field<S, 10>(raw, 8, n_AB.y);
-      scatter_field<S, 10>(raw, 9, n_AB.z);
-      for (int l = 0; l < W; ++l) {
-        double* o = &out[slot[l]].distance;
-        if constexpr (std::is_same_v<S, double>) {
-          std::memcpy(o, raw + 10 * l, 10 * sizeof(double));
+      const V<S> fields[10] = {r.distance, p_A.x, p_A.y, p_A.z, p_B.x, p_B.y, p_B.z, n_AB.x, n_AB.y, n_AB.z};
+      if constexpr (sizeof(typename DoubleLanes<S>::type) % sizeof(flat_lanes::D8) == 0 &&
+                    TRAJLUT_LANE_BYTES == sizeof(flat_lanes::D8)) {
+        // 8 lanes a register-wide transpose (a float block: two of them).
+        constexpr int kHalves = W / 8;
+        typename DoubleLanes<S>::type d[10];
+        for (int c = 0; c < 10; ++c) d[c] = to_double_lanes<S>(fields[c]);
+        for (int h = 0; h < kHalves; ++h) {
+          flat_lanes::D8 f[10];
+          for (int c = 0; c < 10; ++c) std::memcpy(&f[c], reinterpret_cast<const double*>(&d[c]) + 8 * h, sizeof(f[c]));
+          flat_lanes::store_records8(f, [&](int l) {
+            return consecutive ? &out[s0 + 8 * h + l].distance : &out[slot(k + 8 * h + l)].distance;
+          });
+        }
+      } else {
+        alignas(64) double raw[10 * W];
+        for (int c = 0; c < 10; ++c) scatter_double<S>(raw, c, fields[c]);
+        if (consecutive) {
+          std::memcpy(&out[s0].distance, raw, sizeof(raw));
         } else {
-          for (int c = 0; c < 10; ++c) o[c] = static_cast<double>(raw[10 * l + c]);
+          for (int l = 0; l < W; ++l) std::memcpy(&out[slot(k + l)].distance, raw + 10 * l, 10 * sizeof(double));
         }
       }
       for (int l = 0; l < W; ++l)
-        if (!exact[l]) out[slot[l]] = scalar_full(*lane_a[l], *lane_b[l], swap[l] != 0);
+        if (!exact[l]) out[slot(k + l)] = scalar_full(g.placed_a[ia[l]], g.placed_b[ib[l]], g.swap[k + l]);
     } else {
+      const typename DoubleLanes<S>::type d = to_double_lanes<S>(r.distance);
+      if (consecutive) {
+        std::memcpy(out + s0, &d, sizeof(d));
+      } else {
+        for (int l = 0; l < W; ++l) out[slot(k + l)] = d[l];
+      }
       for (int l = 0; l < W; ++l)
-        out[slot[l]] = exact[l] ? static_cast<double>(r.distance[l]) : scalar_distance(*lane_a[l], *lane_b[l]);
+        if (!exact[l]) out[slot(k + l)] = scalar_distance(g.placed_a[ia[l]], g.placed_b[ib[l]]);
     }
   }
-  for (; k < n; ++k) {
-    const PairRef& p = g.pairs[j];
-    const A& a = g.placed_a[static_cast<std::size_t>(f) * g.n_a + p.a];
-    const B& b = g.placed_b[static_cast<std::size_t>(f) * g.n_b + p.b];
-    if constexpr (kFull) out[static_cast<std::size_t>(f) * stride + p.pair] = scalar_full(a, b, p.swap);
-    else out[static_cast<std::size_t>(f) * stride + p.pair] = scalar_distance(a, b);
-    if (++j == g.n_group_pairs) {
-      j = 0;
-      ++f;
-    }
+  for (; k < g.n; ++k) {
+    const A& a = g.placed_a[g.a[k]];
+    const B& b = g.placed_b[g.b[k]];
+    if constexpr (kFull) out[slot(k)] = scalar_full(a, b, g.swap[k]);
+    else out[slot(k)] = scalar_distance(a, b);
   }
 }
 
@@ -118,12 +127,10 @@ inline void run(const GroupFrames<A, B>& g, Out* out, std::size_t stride) {
 
 // The kernels of one pair type (expanded in namespace detail::<ISA>, see
 // cpu_kernels_isa.h); flatten: the lane bodies are inlined.
-#define TRAJLUT_TRAJECTORY_KERNELS(A, B, S)                                                                     \
-  __attribute__((flatten)) void trajectory_kernel(const GroupFrames<A<S>, B<S>>& g, DistanceResult<double>* out, \
-                                                  std::size_t stride) {                                        \
-    trajectory_lanes::run<A<S>, B<S>, true>(g, out, stride);                                                   \
-  }                                                                                                            \
-  __attribute__((flatten)) void trajectory_kernel_distance(const GroupFrames<A<S>, B<S>>& g, double* out,       \
-                                                           std::size_t stride) {                               \
-    trajectory_lanes::run<A<S>, B<S>, false>(g, out, stride);                                                  \
+#define TRAJLUT_TRAJECTORY_KERNELS(A, B, S)                                                                 \
+  __attribute__((flatten)) void trajectory_kernel(const GroupRun<A<S>, B<S>>& g, DistanceResult<double>* out) { \
+    trajectory_lanes::run<A<S>, B<S>, true>(g, out);                                                       \
+  }                                                                                                        \
+  __attribute__((flatten)) void trajectory_kernel_distance(const GroupRun<A<S>, B<S>>& g, double* out) {     \
+    trajectory_lanes::run<A<S>, B<S>, false>(g, out);                                                      \
   }
