@@ -609,17 +609,19 @@ struct BaseOde {
     D.rightCols<3>() = -2 * w0 * skew(v) +
                        2 * (u.dot(v) * Eigen::Matrix3d::Identity() + u * v.transpose() - 2 * v * u.transpose());
     const Eigen::Matrix4d N = (Eigen::Matrix4d::Identity() - qh * qh.transpose()) / n;
-    Eigen::Matrix<double, 7, 7> fx = Eigen::Matrix<double, 7, 7>::Zero();
-    fx.block<3, 4>(0, 3) = D * N;
-    fx.block<4, 4>(3, 3) = 0.5 * quat_rate_matrix(nu.tail<3>());
-    Eigen::Matrix<double, 7, 6> fu = Eigen::Matrix<double, 7, 6>::Zero();
-    fu.block<3, 3>(0, 0) = rotation_of(q4);
+    // f_x = [0 DN; 0 L/2] (the rate does not depend on p), f_nu = [R 0; 0 F]:
+    // only the nonzero blocks are multiplied.
+    const Eigen::Matrix<double, 3, 4> DN = D * N;
+    const Eigen::Matrix4d L_half = 0.5 * quat_rate_matrix(nu.tail<3>());
+    const Eigen::Matrix3d R = rotation_of(q4);
     // d(L(w) q4)/dw = [-qv^T; qw I + [qv]x] (unnormalised q4, as in rate()).
-    fu.block<1, 3>(3, 3) = -0.5 * q4.tail<3>().transpose();
-    fu.block<3, 3>(4, 3) = 0.5 * (q4[0] * Eigen::Matrix3d::Identity() + skew(q4.tail<3>()));
-    // f_x's first three columns are zero (the rate does not depend on p).
-    K.noalias() = fx.rightCols<4>() * S.bottomRows<4>();
-    K.noalias() += fu * U;
+    Eigen::Matrix<double, 4, 3> F;
+    F.row(0) = -0.5 * q4.tail<3>().transpose();
+    F.bottomRows<3>() = 0.5 * (q4[0] * Eigen::Matrix3d::Identity() + skew(q4.tail<3>()));
+    K.topRows<3>().noalias() = DN * S.bottomRows<4>();
+    K.topRows<3>().noalias() += R * U.topRows<3>();
+    K.bottomRows<4>().noalias() = L_half * S.bottomRows<4>();
+    K.bottomRows<4>().noalias() += F * U.bottomRows<3>();
   }
 };
 
@@ -736,6 +738,28 @@ void integrate_base_with_sensitivity(const RobotModel& model, RobotData& data, c
     const Vector6d nu = model.base_twist_local_derivatives(w.q, w.qdot, data, w.nu_dq, w.nu_dqdot);
     U->noalias() = w.nu_dq * w.dq_dz;
     U->noalias() += w.nu_dqdot * w.dqdot_dz;
+    return nu;
+  };
+  integrate_core(initial, twist_at, &w, t_via, substeps, out, &d_out);
+}
+
+void integrate_base_with_sensitivity(const RobotModel& model, RobotData& data, const BasePose& initial,
+                                     const JointTrajectoryFn& trajectory, const TwistSensitivityChainFn& chain,
+                                     int m, const std::vector<double>& t_via, int substeps,
+                                     std::vector<BasePose>& out, std::vector<Eigen::MatrixXd>& d_out) {
+  if (m < 0) throw std::invalid_argument("integrate_base_with_sensitivity: m < 0");
+  BaseIntegrationScratch& w = data.integration;
+  check_size("integrate_base_with_sensitivity data", w.q.size(), model.n_joints());
+  if (w.m != m) w.resize(model.n_joints(), m);  // allocates once per new m (see robot.h)
+  const bool fixed = model.base_type() == BaseType::kFixed;
+  const auto twist_at = [&](double t, Eigen::MatrixXd* U) -> Vector6d {
+    if (fixed) {
+      U->setZero();
+      return Vector6d::Zero();
+    }
+    trajectory(t, w.q, w.qdot);
+    const Vector6d nu = model.base_twist_local_derivatives(w.q, w.qdot, data, w.nu_dq, w.nu_dqdot);
+    chain(t, w.nu_dq, w.nu_dqdot, *U);
     return nu;
   };
   integrate_core(initial, twist_at, &w, t_via, substeps, out, &d_out);

@@ -248,6 +248,15 @@ TEST(RobotModel, BaseIntegratorsDoNotAllocatePerCall) {
     Eigen::Matrix<double, 3, kVars> a, b;  // fixed size: no heap
     sens(t, q, qdot, a, b);
   };
+  // The structured overload's chain: here simply the dense product (the planner's skips zeros).
+  const TwistSensitivityChainFn chain = [&sens](double t, const Matrix6Xd& nu_dq, const Matrix6Xd& nu_dqdot,
+                                                Eigen::Ref<Eigen::MatrixXd> U) {
+    Eigen::Vector3d q, qdot;
+    Eigen::Matrix<double, 3, kVars> a, b;
+    sens(t, q, qdot, a, b);
+    U.noalias() = nu_dq * a;
+    U.noalias() += nu_dqdot * b;
+  };
   std::vector<double> t_via;
   for (int k = 0; k < 40; ++k) t_via.push_back(0.05 * k);
   BasePose initial;
@@ -259,12 +268,22 @@ TEST(RobotModel, BaseIntegratorsDoNotAllocatePerCall) {
     integrate_base_with_sensitivity(m, d, initial, sens, kVars, t_via, 2, out, d_out);  // sizes out, d_out
     integrate_base(m, d, initial, plain, t_via, 2, out_plain);
     const std::vector<BasePose> first = out;
+    std::vector<BasePose> out_chain;
+    std::vector<Eigen::MatrixXd> d_chain;
+    integrate_base_with_sensitivity(m, d, initial, plain, chain, kVars, t_via, 2, out_chain, d_chain);
     g_allocs = 0;
     g_count_allocs = true;
     integrate_base_with_sensitivity(m, d, initial, sens, kVars, t_via, 2, out, d_out);
     integrate_base(m, d, initial, plain, t_via, 2, out_plain);
+    integrate_base_with_sensitivity(m, d, initial, plain, chain, kVars, t_via, 2, out_chain, d_chain);
     g_count_allocs = false;
     EXPECT_EQ(g_allocs.load(), 0) << "RobotData presized for m = " << presized;
+    // Both overloads integrate the same ODE: equal poses; the sensitivities
+    // differ only by the products' summation order (1e-14 of their scale).
+    for (std::size_t k = 0; k < t_via.size(); ++k) {
+      EXPECT_EQ(out_chain[k].p_W, out[k].p_W);
+      EXPECT_LE((d_chain[k] - d_out[k]).cwiseAbs().maxCoeff(), 1e-14 * d_out.back().cwiseAbs().maxCoeff()) << "via " << k;
+    }
     // Same inputs, same results (the reused buffers carry nothing over), and the base moved.
     EXPECT_EQ(out.back().p_W, first.back().p_W);
     EXPECT_EQ(out_plain.back().p_W, out.back().p_W);

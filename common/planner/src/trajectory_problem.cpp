@@ -49,7 +49,7 @@ struct TrajectoryProblem::Scratch {
   Matrix6Xd J, d_dq, d_dqdot;
   double e[9];                           // terminal errors e_p, e_R, e_v
   std::vector<double> e_jac;             // 9 x n_x
-  JointTrajectorySensitivityFn trajectory;
+  TwistSensitivityChainFn chain;            // d(base twist)/d(q, q') -> d/dz (base integration)
   std::vector<std::vector<char>> supports;  // supports[i][j]: joint i moves joint j's body
   Eigen::VectorXd qd, vmax;
   Matrix3Xd Dq, Dqd;
@@ -212,25 +212,18 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
     }
   }
 
-  // The joint path in s for the base integration: q(s), q'(s) and their
-  // derivatives with respect to the free control points.
-  S.trajectory = [this](double s, Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> qs,
-                        Eigen::Ref<Eigen::MatrixXd> dq_dz, Eigen::Ref<Eigen::MatrixXd> dqs_dz) {
+  // The joint path in s for the base integration (q(s), q'(s)), and the
+  // chaining of the base twist's derivatives to the free control points:
+  // dq_j/dP_{j,i} = N_i(s), dq'_j/dP_{j,i} = N_i'(s), nonzero only for the
+  // <= 4 basis functions whose span holds s.
+  S.chain = [this](double s, const Matrix6Xd& nu_dq, const Matrix6Xd& nu_dqs, Eigen::Ref<Eigen::MatrixXd> U) {
     Scratch& T = *scratch_;
     basis_.evaluate(s, T.Ns.data(), T.dNs.data(), T.ddNs.data());
-    dq_dz.setZero();
-    dqs_dz.setZero();
-    for (int j = 0; j < nj_; ++j) {
-      double v = 0, d = 0;
-      for (int i = 0; i < np_; ++i) {
-        v += T.Ns[i] * T.P(j, i);
-        d += T.dNs[i] * T.P(j, i);
-      }
-      q[j] = v;
-      qs[j] = d;
-      for (int i = 2; i < np_; ++i) {
-        dq_dz(j, j * nc_ + i - 2) = T.Ns[i];
-        dqs_dz(j, j * nc_ + i - 2) = T.dNs[i];
+    U.setZero();
+    for (int i = 2; i < np_; ++i) {
+      if (T.Ns[i] == 0.0 && T.dNs[i] == 0.0) continue;
+      for (int j = 0; j < nj_; ++j) {
+        U.col(j * nc_ + i - 2) = nu_dq.col(j) * T.Ns[i] + nu_dqs.col(j) * T.dNs[i];
       }
     }
   };
@@ -307,7 +300,7 @@ void TrajectoryProblem::evaluate(const double* x, bool with_gradient, Evaluation
   // Base path (in s; see the header), with its sensitivity when asked.
   if (free_base_) {
     if (with_gradient) {
-      integrate_base_with_sensitivity(sc_.robot, S.data_term, sc_.base_pose, S.trajectory, nz_, s_via_,
+      integrate_base_with_sensitivity(sc_.robot, S.data_term, sc_.base_pose, S.plain, S.chain, nz_, s_via_,
                                       options_.base_substeps, base_, dbase_);
       for (int k = 0; k < nv_; ++k) {
         for (int z = 0; z < nz_; ++z) {

@@ -306,6 +306,19 @@ void integrate_base_with_sensitivity(const RobotModel& model, RobotData& data,
                                      std::vector<BasePose>& out,
                                      std::vector<Eigen::MatrixXd>& d_out);
 
+// The same, for trajectories whose dq/dz is structured (a spline's few
+// nonzero basis functions per joint): `trajectory` gives q(t), qdot(t), and
+// `chain` maps the base twist's derivatives at t (6 x n_joints each) to
+// U = d(nu)/dz = nu_dq dq/dz + nu_dqdot dqdot/dz (6 x m, presized), so the
+// integrator never forms the mostly-zero n_joints x m matrices.  Same results
+// as the overload above when chain computes that product.
+using TwistSensitivityChainFn = std::function<void(double t, const Matrix6Xd& nu_dq, const Matrix6Xd& nu_dqdot,
+                                                   Eigen::Ref<Eigen::MatrixXd> U)>;
+void integrate_base_with_sensitivity(const RobotModel& model, RobotData& data, const BasePose& initial,
+                                     const JointTrajectoryFn& trajectory, const TwistSensitivityChainFn& chain,
+                                     int m, const std::vector<double>& t_via, int substeps,
+                                     std::vector<BasePose>& out, std::vector<Eigen::MatrixXd>& d_out);
+
 // d/dt of [p; qw qx qy qz] for base twist nu_local (in the base frame).
 Eigen::Matrix<double, 7, 1> base_pose_rate(const BasePose& pose, const Vector6d& nu_local);
 
