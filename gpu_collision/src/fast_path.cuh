@@ -9,6 +9,8 @@
 // pair function on those.  Same operations in the same order, so a certified
 // pair has the bits the one-function CPU path gives, and a deferred pair is
 // computed by that very function.
+#include <type_traits>
+
 #include "trajlut/gpu_collision/batch_detail.h"
 
 namespace trajlut::collision::cuda::kernels {
@@ -51,6 +53,35 @@ struct FastPath<Obb<S>, Aabb<S>> {
 
 template <class A, class B>
 inline constexpr bool kTwoPass = FastPath<A, B>::value;
+
+// Launch shape of the first-pass kernel of a box pair (kTwoPass): threads
+// per block, and the blocks per SM that __launch_bounds__ makes the register
+// allocation leave room for (at most 65536 / (threads * blocks) registers a
+// thread, rounded down to a multiple of 8).  Register counts: ptxas -v,
+// nvcc 13.0, sm_90.
+//  * double, distances and minima: 256 threads, 2 blocks (128 registers, no
+//    spills); uncapped, ptxas takes 126-134, and above 128 a 256-thread
+//    block leaves a single block (8 warps) on an SM;
+//  * double, full results: the witnesses' frames stay live through the
+//    search (136-194 registers uncapped, one block of 256 per SM): 128
+//    threads, 3 blocks (168 registers, 0-56 bytes of spills), 12 warps;
+//  * float: 256 threads, `float_blocks` as the kernel family found room for
+//    without spills.
+// Pair types without a fast path launch 256 threads with the compiler's own
+// register choice (memory-bound, few registers; a min-blocks bound of 1
+// alone already changes ptxas' choice, sphere-capsule double 57 -> 67).
+struct LaunchShape {
+  int threads;
+  int min_blocks;
+};
+template <class S>
+constexpr LaunchShape box_first_pass_shape(bool full, int float_blocks) {
+  if constexpr (std::is_same_v<S, double>) {
+    return full ? LaunchShape{128, 3} : LaunchShape{256, 2};
+  } else {
+    return {256, float_blocks};
+  }
+}
 
 // First-pass distance: the whole pair function for one-pass types, the fast
 // path alone for two-pass types (false: deferred).

@@ -93,7 +93,17 @@ inline V<S> sqrt_v(V<S> x) {
 // detail.h helpers, same comparisons and selects.
 template <class S> inline V<S> min_v(V<S> a, V<S> b) { return sel<S>(a < b, a, b); }
 template <class S> inline V<S> max_v(V<S> a, V<S> b) { return sel<S>(a > b, a, b); }
-template <class S> inline V<S> abs_v(V<S> a) { return sel<S>(a < S(0), -a, a); }
+// pairs::abs_s is std::fabs: the sign bit cleared (abs(-0) = +0).
+template <class S> inline V<S> abs_v(V<S> a) {
+  const V<S> sign = splat<S>(S(-0.0));
+  M<S> ia, is;
+  std::memcpy(&ia, &a, sizeof(a));
+  std::memcpy(&is, &sign, sizeof(sign));
+  const M<S> r = ia & ~is;
+  V<S> out;
+  std::memcpy(&out, &r, sizeof(out));
+  return out;
+}
 template <class S> inline V<S> clamp_v(V<S> x, V<S> lo, V<S> hi) { return sel<S>(x < lo, lo, sel<S>(x > hi, hi, x)); }
 template <class S> inline V<S> sign_pos_v(V<S> a) { return sel<S>(a < S(0), splat<S>(-1), splat<S>(1)); }
 template <class S> inline V<S> dot_v(const V3<S>& a, const V3<S>& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }

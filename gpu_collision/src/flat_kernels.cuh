@@ -14,12 +14,21 @@ namespace trajlut::collision::cuda {
 
 namespace kernels {
 
+// Threads per block: pair types without a fast path and the second pass.
 constexpr int kFlatBlock = 256;
+// First pass of the box pairs (fast_path.cuh): in float they fit 64
+// registers with distances only (4 blocks of 256 per SM) and 80 with full
+// results (3).
+template <class A, bool kFull>
+inline constexpr LaunchShape kFlatBoxShape = box_first_pass_shape<detail::scalar_t<A>>(kFull, kFull ? 3 : 4);
+template <class A, class B, bool kFull>
+inline constexpr int kFlatThreads = kTwoPass<A, B> ? kFlatBoxShape<A, kFull>.threads : kFlatBlock;
 
+// First pass over the list (the only pass for one-pass types); a block of
+// kFlatThreads<A, B, kFull> threads.
 template <class A, class B, bool kFull, class Out>
-__global__ void __launch_bounds__(kFlatBlock) flat_kernel(const A* __restrict__ a, const B* __restrict__ b,
-                                                          std::size_t n, Out* __restrict__ out,
-                                                          unsigned* n_deferred, unsigned* deferred) {
+__device__ __forceinline__ void flat_pairs(const A* __restrict__ a, const B* __restrict__ b, std::size_t n,
+                                           Out* __restrict__ out, unsigned* n_deferred, unsigned* deferred) {
   using S = detail::scalar_t<A>;
   const std::size_t stride = static_cast<std::size_t>(gridDim.x) * blockDim.x;
   // Two-pass types: a pair the fast path cannot certify goes to the list
@@ -33,7 +42,7 @@ __global__ void __launch_bounds__(kFlatBlock) flat_kernel(const A* __restrict__ 
     // store hit 32 slots that far apart (30-40% of copy bandwidth on an H100,
     // against 98% for distances only).
     static_assert(sizeof(Out) % sizeof(unsigned) == 0, "result must be whole words");
-    __shared__ Out staged[kFlatBlock];
+    __shared__ Out staged[kFlatThreads<A, B, kFull>];
     for (std::size_t base = static_cast<std::size_t>(blockIdx.x) * blockDim.x; base < n; base += stride) {
       const std::size_t i = base + threadIdx.x;
       if (i < n && !first_pass_distance(a[i], b[i], staged[threadIdx.x])) defer(i);
@@ -52,6 +61,19 @@ __global__ void __launch_bounds__(kFlatBlock) flat_kernel(const A* __restrict__ 
       else defer(i);
     }
   }
+}
+
+template <class A, class B, bool kFull, class Out>
+__global__ void __launch_bounds__(kFlatBlock) flat_kernel(const A* __restrict__ a, const B* __restrict__ b,
+                                                          std::size_t n, Out* __restrict__ out,
+                                                          unsigned* n_deferred, unsigned* deferred) {
+  flat_pairs<A, B, kFull>(a, b, n, out, n_deferred, deferred);
+}
+template <class A, class B, bool kFull, class Out>
+__global__ void __launch_bounds__(kFlatBoxShape<A, kFull>.threads, kFlatBoxShape<A, kFull>.min_blocks)
+    flat_box_kernel(const A* __restrict__ a, const B* __restrict__ b, std::size_t n, Out* __restrict__ out,
+                    unsigned* n_deferred, unsigned* deferred) {
+  flat_pairs<A, B, kFull>(a, b, n, out, n_deferred, deferred);
 }
 
 // Second pass: the deferred pairs with the whole pair function, over the
@@ -95,9 +117,14 @@ void launch_flat_impl(const A* d_a, const B* d_b, std::size_t n, Out* d_out, Def
       items = deferred.items();
     }
     // One pair per thread up to the grid limit; the grid-stride loop covers the rest.
-    const std::size_t blocks = (n + kFlatBlock - 1) / kFlatBlock;
+    constexpr int threads = kFlatThreads<A, B, kFull>;
+    const std::size_t blocks = (n + threads - 1) / threads;
     const unsigned grid = static_cast<unsigned>(std::min<std::size_t>(blocks, std::numeric_limits<int>::max()));
-    flat_kernel<A, B, kFull><<<grid, kFlatBlock, 0, stream>>>(d_a, d_b, n, d_out, n_deferred, items);
+    if constexpr (kTwoPass<A, B>) {
+      flat_box_kernel<A, B, kFull><<<grid, threads, 0, stream>>>(d_a, d_b, n, d_out, n_deferred, items);
+    } else {
+      flat_kernel<A, B, kFull><<<grid, threads, 0, stream>>>(d_a, d_b, n, d_out, n_deferred, items);
+    }
     TRAJLUT_CUDA_CHECK(cudaGetLastError());
     if constexpr (kTwoPass<A, B>) {
       // Two blocks per SM: the deferred pairs are few (a few in 1e5).

@@ -18,14 +18,22 @@ namespace trajlut::collision::cuda {
 
 namespace kernels {
 
+// Threads per block: pair types without a fast path and the second pass.
 constexpr int kTrajBlock = 256;
-constexpr int kWarpsPerBlock = kTrajBlock / 32;
 constexpr int kModeFull = 0;
 constexpr int kModeDistance = 1;
 constexpr int kModeMin = 2;
-// Pairs per block aimed for: enough work per thread (8) to amortize the
-// pose load and geometry placement of the block's frames.
-constexpr int kPairsPerBlock = 8 * kTrajBlock;
+// First pass of the box pairs (fast_path.cuh): in float they fit 80
+// registers with distances or minima (3 blocks of 256 per SM) and 128 with
+// full results (2).
+template <class A, int kMode>
+inline constexpr LaunchShape kTrajBoxShape =
+    box_first_pass_shape<detail::scalar_t<A>>(kMode == kModeFull, kMode == kModeFull ? 2 : 3);
+template <class A, class B, int kMode>
+inline constexpr int kTrajThreads = kTwoPass<A, B> ? kTrajBoxShape<A, kMode>.threads : kTrajBlock;
+// Pairs per thread aimed for: enough work (8) to amortize the pose load and
+// geometry placement of the block's frames.
+constexpr int kPairsPerThread = 8;
 // Shared memory a block uses without opting in to more (CUDA's default limit).
 constexpr std::size_t kDefaultSharedBytes = 48 * 1024;
 
@@ -79,9 +87,10 @@ std::size_t shared_bytes_per_frame(int n_bodies, int n_a, int n_b) {
   return n_bodies * sizeof(Pose<S>) + n_a * sizeof(A) + n_b * sizeof(B);
 }
 
+// First pass (the only pass for one-pass types) over a block of frames.
 template <class A, class B, int kMode, class Out>
-__global__ void __launch_bounds__(kTrajBlock) trajectory_kernel(const TrajectoryArgs<detail::scalar_t<A>> args,
-                                                                Out* __restrict__ out) {
+__device__ __forceinline__ void trajectory_pairs(const TrajectoryArgs<detail::scalar_t<A>>& args,
+                                                 Out* __restrict__ out) {
   using S = detail::scalar_t<A>;
   extern __shared__ __align__(16) unsigned char shared_raw[];
   const int f0 = blockIdx.x * args.frames_per_block;
@@ -161,6 +170,17 @@ __global__ void __launch_bounds__(kTrajBlock) trajectory_kernel(const Trajectory
       }
     }
   }
+}
+
+template <class A, class B, int kMode, class Out>
+__global__ void __launch_bounds__(kTrajBlock) trajectory_kernel(const TrajectoryArgs<detail::scalar_t<A>> args,
+                                                                Out* __restrict__ out) {
+  trajectory_pairs<A, B, kMode>(args, out);
+}
+template <class A, class B, int kMode, class Out>
+__global__ void __launch_bounds__(kTrajBoxShape<A, kMode>.threads, kTrajBoxShape<A, kMode>.min_blocks)
+    trajectory_box_kernel(const TrajectoryArgs<detail::scalar_t<A>> args, Out* __restrict__ out) {
+  trajectory_pairs<A, B, kMode>(args, out);
 }
 
 // Second pass of a two-pass group: the deferred pairs (kModeMin: the
@@ -281,13 +301,17 @@ void DeviceModel<S>::launch(const Pose<S>* d_X_W_bodies, int n_frames, void* d_o
       // Frames per block: enough pairs per block (kMin: a frame per warp),
       // enough blocks to fill every SM twice, within the default shared
       // memory when a frame fits it.
-      int fpb = (kernels::kPairsPerBlock + g.n_p - 1) / g.n_p;
-      if (kMode == kernels::kModeMin) fpb = std::max(fpb, kernels::kWarpsPerBlock);
+      constexpr int threads = kernels::kTrajThreads<A, B, kMode>;
+      int fpb = (kernels::kPairsPerThread * threads + g.n_p - 1) / g.n_p;
+      if (kMode == kernels::kModeMin) fpb = std::max(fpb, threads / 32);
       fpb = std::min(fpb, std::max(1, n_frames / (2 * props.multiProcessorCount)));
       const std::size_t budget = std::max(kernels::kDefaultSharedBytes, per_frame);
       fpb = std::max(1, std::min(fpb, static_cast<int>(budget / per_frame)));
       const std::size_t shared = per_frame * fpb;
-      const auto kernel = kernels::trajectory_kernel<A, B, kMode, Out>;
+      const auto kernel = [] {
+        if constexpr (kernels::kTwoPass<A, B>) return kernels::trajectory_box_kernel<A, B, kMode, Out>;
+        else return kernels::trajectory_kernel<A, B, kMode, Out>;
+      }();
       if (shared > kernels::kDefaultSharedBytes)
         TRAJLUT_CUDA_CHECK(
             cudaFuncSetAttribute(kernel, cudaFuncAttributeMaxDynamicSharedMemorySize, static_cast<int>(shared)));
@@ -296,7 +320,7 @@ void DeviceModel<S>::launch(const Pose<S>* d_X_W_bodies, int n_frames, void* d_o
                                             g.pairs.data(),   g.n_p,            tables_.n_pairs,  static_cast<int>(gi),
                                             deferred_.counter(static_cast<int>(gi)), deferred_.items()};
       const unsigned grid = static_cast<unsigned>((n_frames + fpb - 1) / fpb);
-      kernel<<<grid, kernels::kTrajBlock, shared, stream>>>(args, static_cast<Out*>(d_out));
+      kernel<<<grid, threads, shared, stream>>>(args, static_cast<Out*>(d_out));
       TRAJLUT_CUDA_CHECK(cudaGetLastError());
       if constexpr (kernels::kTwoPass<A, B>) {
         // Two blocks per SM: the deferred pairs are few (a few in 1e5), and

@@ -32,7 +32,13 @@ template <class S>
 struct Mat3 {
   S m[3][3];
   TRAJLUT_HD static Mat3 identity() { return {{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}}; }
-  TRAJLUT_HD Vec3<S> col(int j) const { return {m[0][j], m[1][j], m[2][j]}; }
+  // By selects, not m[i][j]: one read with a run-time j (box_box.h rebuilds
+  // the SAT axis from its id) makes the CUDA compiler keep the whole matrix
+  // in local memory (72 bytes a pair in double); same values either way.
+  TRAJLUT_HD Vec3<S> col(int j) const {
+    return j == 0 ? Vec3<S>{m[0][0], m[1][0], m[2][0]}
+                  : (j == 1 ? Vec3<S>{m[0][1], m[1][1], m[2][1]} : Vec3<S>{m[0][2], m[1][2], m[2][2]});
+  }
 };
 
 template <class S> TRAJLUT_HD Vec3<S> operator*(const Mat3<S>& R, Vec3<S> v) {

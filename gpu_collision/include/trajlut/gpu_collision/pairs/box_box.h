@@ -115,6 +115,35 @@ TRAJLUT_HD ClosestPair<S> box_box_support_pair(int id, Vec3<S> n, Vec3<S> hA, Ve
   return {a, b, squared_norm(b - a)};
 }
 
+// Cross axis c = a_I x b_J of box_box_core_impl's SAT (I, J constants, so
+// no run-time indexing and the GPU compiler keeps everything in registers):
+// keeps it in (best, best_s, best_len, best_id) when its overlap
+// (rA + rB - |s|) / |c| is smaller.  c's component I is +0 (cross_unit_axis),
+// so the products with it are left out of |c|^2, s = c.t and rA = sum_k
+// hA_k |c_k|, and so is B's axis J term of rB = sum_m hB_m |b_m.c|, whose
+// b_J.c = b_J.(a_I x b_J) is exactly +-0 without fused multiply-adds
+// (b_J.c = (+-0 + -(p)) + p with p = the rounded product of b_J's other two
+// components).  Leaving out a term that is +0 (|.| clears the sign, see
+// abs_s) does not change an IEEE sum of non-negative terms, and a +-0 term
+// changes s or b_m.c at most in the sign of a zero, which |.| and sign_pos
+// ignore: the same bits as the full 3-vector formulas of sat_consider.
+template <int I, int J, class S>
+TRAJLUT_HD void box_box_cross_axis(const Mat3<S>& R_AB, Vec3<S> t, Vec3<S> hA, Vec3<S> hB, S& best, S& best_s,
+                                   S& best_len, int& best_id) {
+  constexpr int k1 = I == 0 ? 1 : 0, k2 = I == 2 ? 1 : 2;  // c's other components, in order
+  constexpr int m1 = J == 0 ? 1 : 0, m2 = J == 2 ? 1 : 2;  // B's other axes, in order
+  const Vec3<S> c = cross_unit_axis(I, R_AB.col(J));
+  const S len2 = c[k1] * c[k1] + c[k2] * c[k2];
+  if (!(len2 > ScalarTraits<S>::kMinNormal)) return;
+  const S len = sqrt_s(len2);
+  const S s = c[k1] * t[k1] + c[k2] * t[k2];
+  const S uB1 = R_AB.m[k1][m1] * c[k1] + R_AB.m[k2][m1] * c[k2];  // b_m1.c, as transpose_mul
+  const S uB2 = R_AB.m[k1][m2] * c[k1] + R_AB.m[k2][m2] * c[k2];
+  const S r = hA[k1] * abs_s(c[k1]) + hA[k2] * abs_s(c[k2]) + hB[m1] * abs_s(uB1) + hB[m2] * abs_s(uB2) -
+              abs_s(s);  // = overlap * |c|
+  if (r < best * len) best = r / len, best_s = s, best_len = len, best_id = 6 + 3 * I + J;
+}
+
 // Core result of box A against box B, in W.
 // Fast path: the candidate pair of box_box_support_pair, accepted when it is
 // certified exact to certificate_tol:
@@ -173,16 +202,15 @@ TRAJLUT_HD bool box_box_core_impl(Vec3<S> cA, const Mat3<S>& RA, Vec3<S> hA, Vec
     const S overlap = (hA.x * absR.m[0][j] + hA.y * absR.m[1][j] + hA.z * absR.m[2][j]) + hB[j] - abs_s(s);
     if (overlap < best) best = overlap, best_s = s, best_id = 3 + j;
   }
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) {
-      const Vec3<S> c = cross_unit_axis(i, R_AB.col(j));
-      const S len2 = squared_norm(c);
-      if (!(len2 > ScalarTraits<S>::kMinNormal)) continue;
-      const S len = sqrt_s(len2);
-      const S s = dot(c, t);
-      const S r = radius(c) - abs_s(s);  // = overlap * |c|
-      if (r < best * len) best = r / len, best_s = s, best_len = len, best_id = 6 + 3 * i + j;
-    }
+  box_box_cross_axis<0, 0>(R_AB, t, hA, hB, best, best_s, best_len, best_id);
+  box_box_cross_axis<0, 1>(R_AB, t, hA, hB, best, best_s, best_len, best_id);
+  box_box_cross_axis<0, 2>(R_AB, t, hA, hB, best, best_s, best_len, best_id);
+  box_box_cross_axis<1, 0>(R_AB, t, hA, hB, best, best_s, best_len, best_id);
+  box_box_cross_axis<1, 1>(R_AB, t, hA, hB, best, best_s, best_len, best_id);
+  box_box_cross_axis<1, 2>(R_AB, t, hA, hB, best, best_s, best_len, best_id);
+  box_box_cross_axis<2, 0>(R_AB, t, hA, hB, best, best_s, best_len, best_id);
+  box_box_cross_axis<2, 1>(R_AB, t, hA, hB, best, best_s, best_len, best_id);
+  box_box_cross_axis<2, 2>(R_AB, t, hA, hB, best, best_s, best_len, best_id);
   Vec3<S> n_axis;
   if (best_id < 3) n_axis = unit_axis<S>(best_id);
   else if (best_id < 6) n_axis = R_AB.col(best_id - 3);

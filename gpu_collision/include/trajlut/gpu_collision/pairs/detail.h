@@ -29,7 +29,13 @@ struct ScalarTraits<double> {
 
 template <class S> TRAJLUT_HD S min_s(S a, S b) { return a < b ? a : b; }
 template <class S> TRAJLUT_HD S max_s(S a, S b) { return a > b ? a : b; }
-template <class S> TRAJLUT_HD S abs_s(S a) { return a < S(0) ? -a : a; }
+// |a| with the sign bit cleared (abs_s(-0) = +0): on the GPU a free operand
+// modifier of the next add/multiply/compare, where a < 0 ? -a : a costs a
+// compare and two selects (about 100 per box-box pair).  Terms h * |u| are
+// then never -0, which is what lets box_box.h and segment_box.h leave out
+// the zero products of the cross axes exactly.  The CPU lanes mirror it
+// (lanes::abs_v, flat_cpu_lanes.h).
+template <class S> TRAJLUT_HD S abs_s(S a) { return std::fabs(a); }
 template <class S> TRAJLUT_HD S sqrt_s(S a) { return std::sqrt(a); }
 template <class S> TRAJLUT_HD S clamp_s(S x, S lo, S hi) { return x < lo ? lo : (x > hi ? hi : x); }
 // Sign with sign(0) = +1 (the tie-break used for "which side" questions).

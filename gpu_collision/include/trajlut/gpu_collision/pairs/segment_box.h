@@ -77,6 +77,26 @@ TRAJLUT_HD ClosestPair<S> segment_box_support_pair(int id, Vec3<S> n, Vec3<S> q0
   return {a, b, squared_norm(b - a)};
 }
 
+// Cross axis c = d x e_K of segment_box_core_impl's SAT (K constant, see
+// box_box_cross_axis): keeps it when its overlap is smaller.  c's component
+// K is -0, so the products with it are left out of |c|^2, s = c.t_AB and the
+// box radius sum_k half_k |c_k|, and so is the segment's radius |c.d| / 2:
+// c.d = (d x e_K).d is exactly +-0 without fused multiply-adds (+-0 and two
+// opposite rounded products).  Same bits as radius(c) - |s| with the full
+// 3-vector formulas, by the argument of box_box_cross_axis.
+template <int K, class S>
+TRAJLUT_HD void segment_box_cross_axis(Vec3<S> d, Vec3<S> t_AB, Vec3<S> half, S& best, S& best_s, S& best_len,
+                                       int& best_id) {
+  constexpr int k1 = K == 0 ? 1 : 0, k2 = K == 2 ? 1 : 2;  // c's other components, in order
+  const Vec3<S> c = -cross_unit_axis(K, d);                // = d x e_K
+  const S len2 = c[k1] * c[k1] + c[k2] * c[k2];
+  if (!(len2 > ScalarTraits<S>::kMinNormal)) return;
+  const S len = sqrt_s(len2);
+  const S s = c[k1] * t_AB[k1] + c[k2] * t_AB[k2];
+  const S r = half[k1] * abs_s(c[k1]) + half[k2] * abs_s(c[k2]) - abs_s(s);  // = overlap * |c|
+  if (r < best * len) best = r / len, best_s = s, best_len = len, best_id = 3 + K;
+}
+
 // Core result of segment [p0, p1] (A) against box (center, R, half) (B).
 // Fast path as in box_box_core: the candidate of segment_box_support_pair
 // is accepted when certified (separated: its length exceeds the larger of
@@ -116,15 +136,9 @@ TRAJLUT_HD bool segment_box_core_impl(Vec3<S> p0, Vec3<S> p1, Vec3<S> center, co
     const S overlap = S(0.5) * abs_s(d[k]) + half[k] - abs_s(s);
     if (overlap < best) best = overlap, best_s = s, best_id = k;
   }
-  for (int k = 0; k < 3; ++k) {
-    const Vec3<S> c = -cross_unit_axis(k, d);  // = d x e_k
-    const S len2 = squared_norm(c);
-    if (!(len2 > ScalarTraits<S>::kMinNormal)) continue;
-    const S len = sqrt_s(len2);
-    const S s = dot(c, t_AB);
-    const S r = radius(c) - abs_s(s);  // = overlap * |c|
-    if (r < best * len) best = r / len, best_s = s, best_len = len, best_id = 3 + k;
-  }
+  segment_box_cross_axis<0>(d, t_AB, half, best, best_s, best_len, best_id);
+  segment_box_cross_axis<1>(d, t_AB, half, best, best_s, best_len, best_id);
+  segment_box_cross_axis<2>(d, t_AB, half, best, best_s, best_len, best_id);
   const Vec3<S> n_axis =
       best_id < 3 ? unit_axis<S>(best_id) : (S(1) / best_len) * -cross_unit_axis(best_id - 3, d);
   const SatBest<S> sat{best, sign_pos(best_s) * n_axis, best_id};
