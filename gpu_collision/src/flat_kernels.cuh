@@ -16,13 +16,17 @@ namespace kernels {
 
 // Threads per block: pair types without a fast path and the second pass.
 constexpr int kFlatBlock = 256;
-// First pass of the box pairs (fast_path.cuh): in float they fit 64
-// registers with distances only (4 blocks of 256 per SM) and 80 with full
-// results (3).
-template <class A, bool kFull>
-inline constexpr LaunchShape kFlatBoxShape = box_first_pass_shape<detail::scalar_t<A>>(kFull, kFull ? 3 : 4);
+// First pass of the box pairs (fast_path.cuh).  Float: distances only fit
+// 64 registers (61-64, 4 blocks of 256 per SM); full results 80 (76-78, 3
+// blocks), except capsule-aabb, which keeps the 4 blocks it had uncapped
+// (64 registers, 4 bytes spilled; 68 at 3 blocks).
 template <class A, class B, bool kFull>
-inline constexpr int kFlatThreads = kTwoPass<A, B> ? kFlatBoxShape<A, kFull>.threads : kFlatBlock;
+inline constexpr LaunchShape kFlatBoxShape = box_first_pass_shape<detail::scalar_t<A>>(
+    kFull, kFull && !(detail::ShapeOf<A>::value == ShapeType::kCapsule && detail::ShapeOf<B>::value == ShapeType::kAabb)
+               ? 3
+               : 4);
+template <class A, class B, bool kFull>
+inline constexpr int kFlatThreads = kTwoPass<A, B> ? kFlatBoxShape<A, B, kFull>.threads : kFlatBlock;
 
 // First pass over the list (the only pass for one-pass types); a block of
 // kFlatThreads<A, B, kFull> threads.
@@ -70,7 +74,7 @@ __global__ void __launch_bounds__(kFlatBlock) flat_kernel(const A* __restrict__ 
   flat_pairs<A, B, kFull>(a, b, n, out, n_deferred, deferred);
 }
 template <class A, class B, bool kFull, class Out>
-__global__ void __launch_bounds__(kFlatBoxShape<A, kFull>.threads, kFlatBoxShape<A, kFull>.min_blocks)
+__global__ void __launch_bounds__(kFlatBoxShape<A, B, kFull>.threads, kFlatBoxShape<A, B, kFull>.min_blocks)
     flat_box_kernel(const A* __restrict__ a, const B* __restrict__ b, std::size_t n, Out* __restrict__ out,
                     unsigned* n_deferred, unsigned* deferred) {
   flat_pairs<A, B, kFull>(a, b, n, out, n_deferred, deferred);

@@ -23,12 +23,13 @@ constexpr int kTrajBlock = 256;
 constexpr int kModeFull = 0;
 constexpr int kModeDistance = 1;
 constexpr int kModeMin = 2;
-// First pass of the box pairs (fast_path.cuh): in float they fit 80
-// registers with distances or minima (3 blocks of 256 per SM) and 128 with
-// full results (2).
+// First pass of the box pairs (fast_path.cuh).  Float, distances or minima:
+// capsule-box fits 64 registers (63-64, 4 blocks of 256 per SM, no spills),
+// box-box 80 (69-72, 3 blocks; at 64 it spills); full results 128 (95-103,
+// 2 blocks).
 template <class A, int kMode>
-inline constexpr LaunchShape kTrajBoxShape =
-    box_first_pass_shape<detail::scalar_t<A>>(kMode == kModeFull, kMode == kModeFull ? 2 : 3);
+inline constexpr LaunchShape kTrajBoxShape = box_first_pass_shape<detail::scalar_t<A>>(
+    kMode == kModeFull, kMode == kModeFull ? 2 : (detail::ShapeOf<A>::value == ShapeType::kCapsule ? 4 : 3));
 template <class A, class B, int kMode>
 inline constexpr int kTrajThreads = kTwoPass<A, B> ? kTrajBoxShape<A, kMode>.threads : kTrajBlock;
 // Pairs per thread aimed for: enough work (8) to amortize the pose load and
