@@ -445,9 +445,11 @@ void bench_cpu_trajectory(const char* name, const tc::CollisionModel& model) {
   std::vector<tc::DistanceResult<double>> full;
   std::vector<double> dist;
   std::vector<tc::FrameMinimum> mins;
-  const std::size_t calls = pairs_for_budget(100'000, [&](std::size_t k) {
-    for (std::size_t c = 0; c < k; ++c) e->evaluate(X[c % kBatches], kTrajFrames, full);
-  });
+  // Calls for about 0.3 s, from a probe of 4 (at least 4).
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int c = 0; c < 4; ++c) e->evaluate(X[c], kTrajFrames, full);
+  const double probe_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const std::size_t calls = std::clamp<std::size_t>(static_cast<std::size_t>(0.3 * 4 / std::max(probe_s, 1e-9)), 4, 100'000);
   const double total = double(calls) * kTrajFrames * n_pairs;
   const std::string prec = prec_name(std::is_same_v<S, float>);
   const double pose_bytes = double(model.n_bodies) * sizeof(tc::Pose<double>) / n_pairs;  // per pair
