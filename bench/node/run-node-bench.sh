@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # bench/node/run-node-bench.sh — table throughput on one node (SPEC §5), one command.
 #
-#   bench/node/run-node-bench.sh [--smoke] [--bin DIR] [--out DIR] [--no-mps] [--pack]
+#   bench/node/run-node-bench.sh [--smoke] [--probe-only] [--bin DIR] [--out DIR] [--no-mps] [--pack]
 #
 # Run from the repository root.  Programs come from --bin (default .devrun/bin, run through
 # .devrun/env when that exists: see /work/shared/GPU.md, `gpu-pack`); results go to --out
@@ -38,11 +38,15 @@
 #      iterations, ms per iteration; seeded and cold cells apart).
 # --pack: leave only summary.txt, run.log and node-bench.tar.gz (every table, text and log) in
 # the output folder, for the GPU machine, which returns at most 8 files.
+# --probe-only: (a) and (p) alone (about 2 x PROBE_S s + start-up), into summary.txt: whether
+#  the machine runs $NCORES busy single-thread solvers as fast as one (the node question of issue 5)
+#  when there is no time for the rest.
 # --smoke: the same on a CPU-only build machine in about a minute: examples/catch.yaml
 #  (27 cells), 7 baseline cells, probe 3 s, full configs "2x1 1x2" (CPU), (e) skipped.
 set -euo pipefail
 
 SMOKE=0
+PROBE_ONLY=0
 BIN=.devrun/bin
 OUTDIR=${OUT:-/tmp/node-bench}
 USE_MPS=1
@@ -50,11 +54,12 @@ PACK=0
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --smoke) SMOKE=1 ;;
+    --probe-only) PROBE_ONLY=1 ;;
     --bin) BIN=$2; shift ;;
     --out) OUTDIR=$2; shift ;;
     --no-mps) USE_MPS=0 ;;
     --pack) PACK=1 ;;
-    -h|--help) sed -n '2,42p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,45p' "$0"; exit 0 ;;
     *) echo "run-node-bench.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
   shift
@@ -104,6 +109,18 @@ trap cleanup EXIT
 log() { echo "[$(date -u +%H:%M:%S)] $*" | tee -a "$OUTDIR/run.log"; }
 T_START=$(date +%s)
 
+# --pack: everything but summary.txt and run.log into one archive (the device returns at most 8
+# files).  Written beside the folder first: tar refuses a folder that changes while it reads it.
+pack_outputs() {
+  local packed
+  packed=$(mktemp /tmp/node-bench-pack.XXXXXX)
+  (cd "$OUTDIR" && tar -czf "$packed" --exclude summary.txt --exclude run.log . \
+     && find . -mindepth 1 ! -name summary.txt ! -name run.log -delete)
+  mv "$packed" "$OUTDIR/node-bench.tar.gz"
+  chmod 644 "$OUTDIR/node-bench.tar.gz"
+  echo "packed: $OUTDIR/node-bench.tar.gz ($(du -h "$OUTDIR/node-bench.tar.gz" | cut -f1)), summary.txt, run.log"
+}
+
 # ---- (a) machine -------------------------------------------------------------------------
 {
   echo "date: $(date -u '+%Y-%m-%d %H:%M:%S UTC')"
@@ -138,6 +155,23 @@ PIDS=()
 run "$BIN/trajlut-compare-tables" "$OUTDIR/probe/alone.sqlite" "$OUTDIR/probe/busy-1.sqlite" --summary \
   --label-a "1 process alone" --label-b "1 of $NCORES processes at once" > "$OUTDIR/probe/probe.txt"
 grep -A3 '^work per cell' "$OUTDIR/probe/probe.txt" | tee -a "$OUTDIR/run.log"
+if [[ $PROBE_ONLY == 1 ]]; then
+  {
+    echo "== trajlut node benchmark, probe only (--probe-only) =="
+    cat "$OUTDIR/machine.txt"
+    echo "scenario: $SCENARIO"
+    echo
+    echo "-- (p) parallel capacity: one single-thread process alone (A) vs one of $NCORES at once (B), ${PROBE_S}s each, cold, CPU"
+    echo "   (ms/iter B / A = what a busy machine does to one solver thread; the processes share nothing)"
+    cat "$OUTDIR/probe/probe.txt"
+    echo
+    echo "wall time of this script: $(( $(date +%s) - T_START )) s"
+  } > "$OUTDIR/summary.txt"
+  cat "$OUTDIR/summary.txt"
+  rm -rf "$WORK"
+  if [[ $PACK == 1 ]]; then pack_outputs; fi
+  exit 0
+fi
 
 # ---- phase 1: (b) serial baseline, (e) GPU vs CPU --------------------------------------------
 log "phase 1: serial baseline ($BASE_CELLS cells, cap ${BASE_CAP_S}s)$([[ $HAVE_GPU == 1 ]] && echo ", serial GPU (same cells) and planner agree ($AGREE_CELLS cells) beside it")"
@@ -288,13 +322,4 @@ for db in "$OUTDIR"/*.sqlite "$OUTDIR"/probe/*.sqlite; do
   if [[ -e $db-wal && ! -s $db-wal ]]; then rm -f "$db-wal" "$db-shm"; fi
 done
 rm -rf "$WORK"
-if [[ $PACK == 1 ]]; then
-  # Everything but summary.txt and run.log into one archive (the device returns at most 8 files).
-  # Written beside the folder first: tar refuses a folder that changes while it reads it.
-  PACKED=$(mktemp /tmp/node-bench-pack.XXXXXX)
-  (cd "$OUTDIR" && tar -czf "$PACKED" --exclude summary.txt --exclude run.log . \
-     && find . -mindepth 1 ! -name summary.txt ! -name run.log -delete)
-  mv "$PACKED" "$OUTDIR/node-bench.tar.gz"
-  chmod 644 "$OUTDIR/node-bench.tar.gz"
-  echo "packed: $OUTDIR/node-bench.tar.gz ($(du -h "$OUTDIR/node-bench.tar.gz" | cut -f1)), summary.txt, run.log"
-fi
+if [[ $PACK == 1 ]]; then pack_outputs; fi
