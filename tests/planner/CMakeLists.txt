@@ -1,10 +1,13 @@
 # Planner tests: B-spline basis, gradients vs finite differences, solved cells
-# re-checked on a finer grid, determinism.
+# re-checked on a finer grid, determinism, allocation-free evaluation.
 add_executable(test_planner
   test_bspline.cpp
   test_gradients.cpp
   test_cells.cpp
+  test_no_alloc.cpp
 )
 target_link_libraries(test_planner PRIVATE trajlut::planner GTest::gtest_main)
+# test_no_alloc.cpp counts malloc/calloc/realloc calls of the statically linked libraries (Eigen).
+target_link_options(test_planner PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc)
 target_compile_definitions(test_planner PRIVATE TRAJLUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(test_planner DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,141 @@
+// The NLP evaluation allocates nothing of its own (issue 4: no allocation
+// inside the NLopt callbacks): every heap allocation made during
+// TrajectoryProblem::evaluate, with and without gradients, on both shipped
+// examples, happens inside the collision batch call.  The batch evaluator is
+// the real CPU one, wrapped in a forwarding decorator that counts the
+// allocations made inside its calls (the CPU evaluator's own per-call
+// allocations are gpu_collision's business and are printed, not asserted).
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <new>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "planner_test_util.h"
+#include "trajlut/gpu_collision/batch.h"
+#include "trajlut/planner/initial_guess.h"
+#include "trajlut/planner/trajectory_problem.h"
+
+// Counts heap allocations while g_count_allocs is set: operator new (the
+// standard library's containers) and, through the linker's --wrap (see
+// CMakeLists.txt), malloc / calloc / realloc called from the statically linked
+// trajlut libraries, which is where Eigen's dynamic matrices allocate.
+namespace {
+std::atomic<bool> g_count_allocs{false};
+std::atomic<long> g_allocs{0};
+}  // namespace
+extern "C" {
+void* __real_malloc(std::size_t n);
+void* __real_calloc(std::size_t n, std::size_t size);
+void* __real_realloc(void* p, std::size_t n);
+void* __wrap_malloc(std::size_t n) {
+  if (g_count_allocs) ++g_allocs;
+  return __real_malloc(n);
+}
+void* __wrap_calloc(std::size_t n, std::size_t size) {
+  if (g_count_allocs) ++g_allocs;
+  return __real_calloc(n, size);
+}
+void* __wrap_realloc(void* p, std::size_t n) {
+  if (g_count_allocs) ++g_allocs;
+  return __real_realloc(p, n);
+}
+}
+void* operator new(std::size_t n) {
+  if (g_count_allocs) ++g_allocs;
+  if (void* p = __real_malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace trajlut::planner {
+namespace {
+
+// Forwards every call to the real evaluator and counts the allocations made
+// while inside it.
+class CountingEvaluator final : public collision::BatchEvaluator {
+ public:
+  explicit CountingEvaluator(std::unique_ptr<collision::BatchEvaluator> inner) : inner_(std::move(inner)) {}
+  void evaluate(const std::vector<collision::Pose<double>>& X, int n_frames,
+                std::vector<collision::DistanceResult<double>>& out) override {
+    const long before = g_allocs;
+    inner_->evaluate(X, n_frames, out);
+    inside += g_allocs - before;
+  }
+  void evaluate_distances(const std::vector<collision::Pose<double>>& X, int n_frames,
+                          std::vector<double>& out) override {
+    const long before = g_allocs;
+    inner_->evaluate_distances(X, n_frames, out);
+    inside += g_allocs - before;
+  }
+  void evaluate_min_per_frame(const std::vector<collision::Pose<double>>& X, int n_frames,
+                              std::vector<collision::FrameMinimum>& out) override {
+    const long before = g_allocs;
+    inner_->evaluate_min_per_frame(X, n_frames, out);
+    inside += g_allocs - before;
+  }
+  int n_pairs() const override { return inner_->n_pairs(); }
+  collision::Backend backend() const override { return inner_->backend(); }
+  collision::Precision precision() const override { return inner_->precision(); }
+  std::string device_name() const override { return inner_->device_name(); }
+  long inside = 0;
+
+ private:
+  std::unique_ptr<collision::BatchEvaluator> inner_;
+};
+
+void check_example(const std::string& file) {
+  const auto sc = test::load_example(file);
+  const ScenarioCollision col = sc->collision();
+  CountingEvaluator evaluator(
+      collision::make_evaluator(col.model, collision::Backend::kCpu, collision::Precision::kDouble));
+  TrajectoryProblem problem(*sc, col, evaluator, ProblemOptions{});
+  const TargetTrajectory target(sc->target, sc->motion, sc->target_initial_state(sc->cell_params(0)), sc->T_max);
+  problem.set_target(&target);
+  const auto guesses = heuristic_guesses(*sc, target, problem, 2);
+  Evaluation e = problem.make_evaluation();
+  // First calls size the evaluator's output and the base-integration workspace.
+  for (const auto& x : guesses) {
+    problem.evaluate(x.data(), true, e);
+    problem.evaluate(x.data(), false, e);
+  }
+  g_allocs = 0;
+  evaluator.inside = 0;
+  g_count_allocs = true;
+  for (int repeat = 0; repeat < 3; ++repeat) {
+    for (const auto& x : guesses) {
+      problem.evaluate(x.data(), true, e);
+      problem.evaluate(x.data(), false, e);
+    }
+  }
+  g_count_allocs = false;
+  std::printf("%s: %ld allocations in 12 evaluations, %ld of them inside the CPU batch evaluator\n", file.c_str(),
+              g_allocs.load(), evaluator.inside);
+  EXPECT_EQ(g_allocs.load() - evaluator.inside, 0) << file << ": the planner's own part of evaluate() allocated";
+  EXPECT_GT(problem.min_enforced_distance(), -1.0) << file;  // the evaluation ran (finite distances)
+}
+
+// The counter sees both kinds of allocation (else the test below could not fail).
+TEST(PlannerNoAlloc, CounterSeesEigenAndContainerAllocations) {
+  g_allocs = 0;
+  g_count_allocs = true;
+  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(50, 50);  // Eigen: aligned malloc
+  std::vector<double> v(50, 1.0);                      // operator new
+  g_count_allocs = false;
+  EXPECT_EQ(g_allocs.load(), 2) << m.sum() + v[0];
+}
+
+TEST(PlannerNoAlloc, EvaluationAllocatesOnlyInsideTheBatchCall) {
+  check_example("capture.yaml");  // free-floating base: the sensitivity integration
+  check_example("catch.yaml");    // fixed base, ballistic target
+}
+
+}  // namespace
+}  // namespace trajlut::planner
