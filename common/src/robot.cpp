@@ -461,7 +461,12 @@ void RobotModel::system_inertia(RobotData& data) const {
     data.H_bm.bottomRows<3>().noalias() += in.mass * S * Jv;
     data.H_bm.bottomRows<3>().noalias() += I_W * Jw;
     data.H_m.noalias() += in.mass * Jv.transpose() * Jv;
-    data.H_m.noalias() += Jw.transpose() * I_W * Jw;
+    // Column by column: Jw^T I_W Jw as one expression would evaluate Jw^T I_W
+    // into a heap temporary.
+    for (int c = 0; c < n_joints(); ++c) {
+      const Eigen::Vector3d IJ = I_W * Jw.col(c);
+      data.H_m.col(c).noalias() += Jw.transpose() * IJ;
+    }
   }
 }
 
