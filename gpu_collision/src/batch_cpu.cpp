@@ -3,12 +3,14 @@
 // trajectory kernels (trajectory_cpu.h), bit-identical to the same inline
 // pair functions the CUDA kernels run, the others those functions directly.
 #include <algorithm>
+#include <cstddef>
 #include <exception>
 #include <limits>
 #include <mutex>
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 #include "batch_impl.h"
@@ -146,12 +148,34 @@ class CpuEvaluator final : public BatchEvaluator {
   // the thread's scratch); the run's slots are relative to its first frame.
   // Each frame belongs to one thread's range, so emits of different threads
   // never share an output slot.
+  // A thread's buffers: the placed geometries of one run of one group, and
+  // the min-per-frame scratch.  Byte storage, because the placed type changes
+  // with the group; it only grows, so after the first call of a given model
+  // the single-threaded path (the planner's) allocates nothing.
+  struct Workspace {
+    std::vector<std::max_align_t> placed_a, placed_b;
+    std::vector<double> scratch;
+    template <class T>
+    static T* storage(std::vector<std::max_align_t>& bytes, std::size_t n) {
+      static_assert(std::is_trivially_copyable_v<T> && alignof(T) <= alignof(std::max_align_t));
+      const std::size_t words = (n * sizeof(T) + sizeof(std::max_align_t) - 1) / sizeof(std::max_align_t);
+      if (bytes.size() < words) bytes.resize(words);
+      return reinterpret_cast<T*>(bytes.data());
+    }
+  };
+
+  // For every pair group and run of frames: places the group's geometries
+  // at those frames and calls emit(plan, GroupRun, first frame of the run,
+  // the thread's scratch); the run's slots are relative to its first frame.
+  // Each frame belongs to one thread's range, so emits of different threads
+  // never share an output slot.  One thread (the default, and the planner's
+  // setting) runs here on the evaluator's own workspace; several threads each
+  // get a fresh one (thread start-up allocates anyway).
   template <class Emit>
   void run(const std::vector<Pose<double>>& X_W_bodies, int n_frames, const Emit& emit) {
     const Pose<S>* X = pose_data(X_W_bodies);
-    const std::size_t n_bodies = tables_.n_bodies;
-    parallel_for(n_frames, threads_, [&](std::size_t f0, std::size_t f1) {
-      std::vector<double> scratch;
+    const auto chunk = [&](std::size_t f0, std::size_t f1, Workspace& ws) {
+      const std::size_t n_bodies = tables_.n_bodies;
       for (const GroupPlan& plan : plans_) {
         const PairGroup& group = *plan.group;
         visit_pair_type<S>(group.type_a, group.type_b, [&](auto pa, auto pb) {
@@ -159,8 +183,8 @@ class CpuEvaluator final : public BatchEvaluator {
           using B = decltype(pb);
           const std::size_t n_a = group.geoms_a.size(), n_b = group.geoms_b.size();
           const std::size_t run_frames = std::min(plan.run_frames, f1 - f0);
-          std::vector<A> placed_a(run_frames * n_a);
-          std::vector<B> placed_b(run_frames * n_b);
+          A* placed_a = Workspace::template storage<A>(ws.placed_a, run_frames * n_a);
+          B* placed_b = Workspace::template storage<B>(ws.placed_b, run_frames * n_b);
           for (std::size_t r0 = f0; r0 < f1; r0 += run_frames) {
             const std::size_t frames = std::min(run_frames, f1 - r0);
             for (std::size_t f = 0; f < frames; ++f) {
@@ -174,13 +198,22 @@ class CpuEvaluator final : public BatchEvaluator {
                 placed_b[f * n_b + i] = detail::place<B>(rec, X_W[rec.body]);
               }
             }
-            const detail::GroupRun<A, B> g{placed_a.data(),  placed_b.data(),   plan.a.data(),
-                                           plan.b.data(),    plan.slot.data(),  plan.swap.data(),
+            const detail::GroupRun<A, B> g{placed_a,       placed_b,          plan.a.data(),
+                                           plan.b.data(),  plan.slot.data(),  plan.swap.data(),
                                            frames * group.pairs.size()};
-            emit(plan, g, r0, scratch);
+            emit(plan, g, r0, ws.scratch);
           }
         });
       }
+    };
+    const std::size_t n = static_cast<std::size_t>(n_frames);
+    if (threads_ == 1 || n <= 1) {
+      chunk(0, n, workspace_);
+      return;
+    }
+    parallel_for(n, threads_, [&](std::size_t f0, std::size_t f1) {
+      Workspace ws;
+      chunk(f0, f1, ws);
     });
   }
 
@@ -199,6 +232,7 @@ class CpuEvaluator final : public BatchEvaluator {
   const std::vector<detail::GeometryRecord<S>> geoms_;
   const int threads_;
   std::vector<Pose<S>> poses_;  // float copies of the poses, reused across calls
+  Workspace workspace_;         // the single-threaded path's buffers, reused across calls
 };
 
 }  // namespace

@@ -1,10 +1,10 @@
 // The NLP evaluation allocates nothing of its own (issue 4: no allocation
 // inside the NLopt callbacks): every heap allocation made during
 // TrajectoryProblem::evaluate, with and without gradients, on both shipped
-// examples, happens inside the collision batch call.  The batch evaluator is
-// the real CPU one, wrapped in a forwarding decorator that counts the
-// allocations made inside its calls (the CPU evaluator's own per-call
-// allocations are gpu_collision's business and are printed, not asserted).
+// examples, and none inside the collision batch call either: the batch
+// evaluator is the real CPU one (one thread, the planner's setting), wrapped in
+// a forwarding decorator that counts the allocations made inside its calls, so
+// a failure says which side allocated.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -119,6 +119,7 @@ void check_example(const std::string& file) {
   std::printf("%s: %ld allocations in 12 evaluations, %ld of them inside the CPU batch evaluator\n", file.c_str(),
               g_allocs.load(), evaluator.inside);
   EXPECT_EQ(g_allocs.load() - evaluator.inside, 0) << file << ": the planner's own part of evaluate() allocated";
+  EXPECT_EQ(evaluator.inside, 0) << file << ": the CPU batch evaluator allocated after its first calls";
   EXPECT_GT(problem.min_enforced_distance(), -1.0) << file;  // the evaluation ran (finite distances)
 }
 
@@ -132,7 +133,7 @@ TEST(PlannerNoAlloc, CounterSeesEigenAndContainerAllocations) {
   EXPECT_EQ(g_allocs.load(), 2) << m.sum() + v[0];
 }
 
-TEST(PlannerNoAlloc, EvaluationAllocatesOnlyInsideTheBatchCall) {
+TEST(PlannerNoAlloc, EvaluationWithCpuCollisionAllocatesNothing) {
   check_example("capture.yaml");  // free-floating base: the sensitivity integration
   check_example("catch.yaml");    // fixed base, ballistic target
 }
