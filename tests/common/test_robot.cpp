@@ -11,37 +11,7 @@
 
 #include "trajlut/common/robot.h"
 
-// Counts heap allocations while `g_count_allocs` is set (for the allocation-free checks):
-// operator new (containers) and, through the linker's --wrap (CMakeLists.txt), malloc /
-// calloc / realloc of the statically linked code, where Eigen's dynamic matrices allocate.
-namespace {
-std::atomic<bool> g_count_allocs{false};
-std::atomic<long> g_allocs{0};
-}  // namespace
-extern "C" {
-void* __real_malloc(std::size_t n);
-void* __real_calloc(std::size_t n, std::size_t size);
-void* __real_realloc(void* p, std::size_t n);
-void* __wrap_malloc(std::size_t n) {
-  if (g_count_allocs) ++g_allocs;
-  return __real_malloc(n);
-}
-void* __wrap_calloc(std::size_t n, std::size_t size) {
-  if (g_count_allocs) ++g_allocs;
-  return __real_calloc(n, size);
-}
-void* __wrap_realloc(void* p, std::size_t n) {
-  if (g_count_allocs) ++g_allocs;
-  return __real_realloc(p, n);
-}
-}
-void* operator new(std::size_t n) {
-  if (g_count_allocs) ++g_allocs;
-  if (void* p = __real_malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "../alloc_counter.h"  // defines operator new: this file only
 
 namespace trajlut {
 namespace {
