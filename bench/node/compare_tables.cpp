@@ -305,10 +305,14 @@ struct Pair {
   const Cell* b;
   Verdict verdict;
   double rel_cost = 0, max_dq = 0, dT = 0;  // only meaningful when both converged
+  // Same status, cost, T and joint trajectory to the last bit (whatever the status): what the
+  // GPU-vs-CPU runs must give, since the double GPU collision path is bit-identical to the CPU's.
+  bool identical = false;
 };
 
 Pair judge(const Cell& a, const Cell& b) {
   Pair p{&a, &b, Verdict::kStatusDiffers};
+  p.identical = a.status == b.status && a.cost == b.cost && a.T == b.T && a.q_via == b.q_via;
   if (a.status == "converged" && b.status == "converged") {
     const double scale = std::max(std::abs(a.cost), std::abs(b.cost));
     // Both zero: equal.  Otherwise relative to the larger magnitude (never a division by zero).
@@ -378,6 +382,7 @@ std::string jnum(double x) {
 struct Summary {
   int common = 0, same = 0, other = 0, same_status = 0, status_differs = 0, a_converged = 0;
   int b_lower = 0, b_higher = 0;  // both converged, cost outside the tolerance
+  int identical = 0;              // Pair::identical
   double worst_rel_cost = 0, worst_dq = 0, worst_dT = 0;
   const Pair* worst_rel_cost_at = nullptr;
   const Pair* worst_dq_at = nullptr;
@@ -387,6 +392,7 @@ Summary summarize(const std::vector<Pair>& pairs) {
   Summary s;
   for (const Pair& p : pairs) {
     ++s.common;
+    if (p.identical) ++s.identical;
     if (p.a->status == "converged") ++s.a_converged;
     switch (p.verdict) {
       case Verdict::kSame: ++s.same; break;
@@ -497,6 +503,8 @@ void print_summary(const Table& a, const Table& b, const Summary& s, double rati
               "status differs %d (%.1f%%)  [cost %.0e rel, q_via %.0e rad]\n",
               s.common, s.same, pct(s.same, s.common), s.other, s.same_status, s.status_differs,
               pct(s.status_differs, s.common), kCostRelTol, kJointTol);
+  std::printf("bit-identical results (status, cost, T, joint trajectory): %d of %d common cells (%.1f%%)\n", s.identical,
+              s.common, pct(s.identical, s.common));
   if (s.worst_rel_cost_at) {
     std::printf("worst among both converged: rel dcost %.2e, max |dq| %.2e rad, |dT| %.3g s; cost of B lower than A "
                 "in %d cells, higher in %d\n",
@@ -536,11 +544,11 @@ int run(const std::string& path_a, const std::string& path_b, std::int64_t job_a
     print_table_json(b);
     std::printf(",\"throughput_ratio_b_over_a\":%s,\"tolerances\":{\"cost_rel\":%g,\"joint_rad\":%g,\"param_abs\":%g},"
                 "\"agreement\":{\"common\":%d,\"same_optimum\":%d,\"other_optimum\":%d,\"same_status\":%d,"
-                "\"status_differs\":%d,\"a_converged\":%d,\"b_cost_lower\":%d,\"b_cost_higher\":%d,"
+                "\"status_differs\":%d,\"a_converged\":%d,\"b_cost_lower\":%d,\"b_cost_higher\":%d,\"identical\":%d,"
                 "\"same_optimum_pct\":%s,\"status_differs_pct\":%s,"
                 "\"worst_rel_cost\":%s,\"worst_max_dq\":%s,\"worst_dT\":%s},\"cells\":[",
                 jnum(ratio).c_str(), kCostRelTol, kJointTol, kParamTol, s.common, s.same, s.other, s.same_status,
-                s.status_differs, s.a_converged, s.b_lower, s.b_higher, jnum(pct(s.same, s.common)).c_str(),
+                s.status_differs, s.a_converged, s.b_lower, s.b_higher, s.identical, jnum(pct(s.same, s.common)).c_str(),
                 jnum(pct(s.status_differs, s.common)).c_str(), jnum(s.worst_rel_cost).c_str(),
                 jnum(s.worst_dq).c_str(), jnum(s.worst_dT).c_str());
     for (std::size_t i = 0; i < pairs.size(); ++i) {
@@ -548,10 +556,10 @@ int run(const std::string& path_a, const std::string& path_b, std::int64_t job_a
       std::printf("%s{\"params\":[", i ? "," : "");
       for (std::size_t k = 0; k < p.a->params.size(); ++k) std::printf("%s%s", k ? "," : "", jnum(p.a->params[k]).c_str());
       std::printf("],\"cell_a\":%lld,\"cell_b\":%lld,\"status_a\":\"%s\",\"status_b\":\"%s\",\"cost_a\":%s,"
-                  "\"cost_b\":%s,\"rel_cost\":%s,\"max_dq\":%s,\"dT\":%s,\"verdict\":\"%s\"}",
+                  "\"cost_b\":%s,\"rel_cost\":%s,\"max_dq\":%s,\"dT\":%s,\"verdict\":\"%s\",\"identical\":%s}",
                   static_cast<long long>(p.a->cell_id), static_cast<long long>(p.b->cell_id), p.a->status.c_str(),
                   p.b->status.c_str(), jnum(p.a->cost).c_str(), jnum(p.b->cost).c_str(), jnum(p.rel_cost).c_str(),
-                  jnum(p.max_dq).c_str(), jnum(p.dT).c_str(), to_string(p.verdict));
+                  jnum(p.max_dq).c_str(), jnum(p.dT).c_str(), to_string(p.verdict), p.identical ? "true" : "false");
     }
     std::printf("]}\n");
     return 0;
@@ -567,6 +575,8 @@ int run(const std::string& path_a, const std::string& path_b, std::int64_t job_a
   std::printf("  same non-converged   %4d  %5.1f%%   (both infeasible or both failed)\n", s.same_status,
               pct(s.same_status, s.common));
   std::printf("  status differs       %4d  %5.1f%%\n", s.status_differs, pct(s.status_differs, s.common));
+  std::printf("  bit-identical        %4d  %5.1f%%   (status, cost, T and joint trajectory equal to the last bit)\n",
+              s.identical, pct(s.identical, s.common));
   std::printf("  same optimum among the %d cells converged in A: %.1f%%\n", s.a_converged, pct(s.same, s.a_converged));
   std::printf("  both converged, cost outside the tolerance: B lower than A in %d cells, higher in %d\n", s.b_lower,
               s.b_higher);

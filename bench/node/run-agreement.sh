@@ -11,7 +11,9 @@
 # P solver threads each (default: half the cores), every cell a single-threaded solve, so a
 # cell's result does not depend on P.  No new cell after S seconds (default 240).
 # trajlut-compare-tables then counts the cells that reach the same optimum (cost within 1e-6
-# relative, joint trajectories within 1e-4 rad) among the cells both runs solved.
+# relative, joint trajectories within 1e-4 rad) among the cells both runs solved, and those whose
+# results are bit-identical (the double GPU collision path is bit-identical to the CPU's, so every
+# cell should be).
 # Results in --out: summary.txt, and agreement.tar.gz holding compare.txt (per cell), cpu.txt /
 # gpu.txt (per-cell logs), their stderr, grid.txt and both tables (the GPU machine returns at
 # most 8 files).
