@@ -725,14 +725,22 @@ void integrate_base(const RobotModel& model, RobotData& data, const BasePose& in
   integrate_core(initial, twist_at, nullptr, t_via, substeps, out, nullptr);
 }
 
-void integrate_base_with_sensitivity(const RobotModel& model, RobotData& data, const BasePose& initial,
-                                     const JointTrajectorySensitivityFn& trajectory, int m,
-                                     const std::vector<double>& t_via, int substeps, std::vector<BasePose>& out,
-                                     std::vector<Eigen::MatrixXd>& d_out) {
+namespace {
+// The set-up both sensitivity integrators share: m checked, the workspace sized for m.
+BaseIntegrationScratch& sensitivity_scratch(const RobotModel& model, RobotData& data, int m) {
   if (m < 0) throw std::invalid_argument("integrate_base_with_sensitivity: m < 0");
   BaseIntegrationScratch& w = data.integration;
   check_size("integrate_base_with_sensitivity data", w.q.size(), model.n_joints());
   if (w.m != m) w.resize(model.n_joints(), m);  // allocates once per new m (see robot.h)
+  return w;
+}
+}  // namespace
+
+void integrate_base_with_sensitivity(const RobotModel& model, RobotData& data, const BasePose& initial,
+                                     const JointTrajectorySensitivityFn& trajectory, int m,
+                                     const std::vector<double>& t_via, int substeps, std::vector<BasePose>& out,
+                                     std::vector<Eigen::MatrixXd>& d_out) {
+  BaseIntegrationScratch& w = sensitivity_scratch(model, data, m);
   const bool fixed = model.base_type() == BaseType::kFixed;
   const auto twist_at = [&](double t, Eigen::MatrixXd* U) -> Vector6d {
     if (fixed) {
@@ -752,10 +760,7 @@ void integrate_base_with_sensitivity(const RobotModel& model, RobotData& data, c
                                      const JointTrajectoryFn& trajectory, const TwistSensitivityChainFn& chain,
                                      int m, const std::vector<double>& t_via, int substeps,
                                      std::vector<BasePose>& out, std::vector<Eigen::MatrixXd>& d_out) {
-  if (m < 0) throw std::invalid_argument("integrate_base_with_sensitivity: m < 0");
-  BaseIntegrationScratch& w = data.integration;
-  check_size("integrate_base_with_sensitivity data", w.q.size(), model.n_joints());
-  if (w.m != m) w.resize(model.n_joints(), m);  // allocates once per new m (see robot.h)
+  BaseIntegrationScratch& w = sensitivity_scratch(model, data, m);
   const bool fixed = model.base_type() == BaseType::kFixed;
   const auto twist_at = [&](double t, Eigen::MatrixXd* U) -> Vector6d {
     if (fixed) {
