@@ -382,6 +382,16 @@ void RobotModel::point_jacobian(int body, const Eigen::Vector3d& p_W, const Robo
   }
 }
 
+void RobotModel::add_point_jacobian_along(int body, const Eigen::Vector3d& p_W, const Eigen::Vector3d& n,
+                                          double sign, const RobotData& data, Eigen::Ref<Eigen::VectorXd> g) const {
+  if (body < 0 || body >= n_bodies()) throw std::out_of_range("add_point_jacobian_along: body " + std::to_string(body));
+  check_size("add_point_jacobian_along g", g.size(), n_joints());
+  for (const int j : supports_[body]) {
+    const Eigen::Vector3d a = data.axis_W.col(j);
+    g[j] += sign * (joints_[j].type == JointType::kRevolute ? n.dot(a.cross(p_W - data.p_W_J.col(j))) : n.dot(a));
+  }
+}
+
 Matrix6d RobotModel::base_point_jacobian(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_W_Base) {
   Matrix6d A = Matrix6d::Identity();
   A.block<3, 3>(0, 3) = -skew(p_W - p_W_Base);

@@ -43,7 +43,6 @@ struct TrajectoryProblem::Scratch {
   // Per via: the base's sensitivity [dp_W; dtheta_W] (6 x nz, dtheta a world-frame rotation),
   // one column per decision variable, so a collision row's base term is one 6-vector product.
   std::vector<Matrix6Xd> D_base;
-  std::vector<std::vector<int>> body_joints;  // per arm body: the joints that move it
   std::vector<double> soft_e;               // per via: exp(-beta (d_k - min)) of the current soft-min row
   Eigen::VectorXd gq;                       // one (pair, via) distance gradient w.r.t. q
   Matrix6Xd J, d_dq, d_dqdot;
@@ -192,12 +191,6 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
   for (int j = 0; j < nj_; ++j) {
     for (int b = joints[j].body; b >= 0; b = bodies[b].parent) {
       if (bodies[b].joint >= 0) S.supports[bodies[b].joint][j] = 1;
-    }
-  }
-  S.body_joints.assign(bodies.size(), {});
-  for (int body = 0; body < static_cast<int>(bodies.size()); ++body) {
-    for (int b = body; b >= 0; b = bodies[b].parent) {
-      if (bodies[b].joint >= 0) S.body_joints[body].push_back(bodies[b].joint);
     }
   }
   // Local support of the cubic basis: at most 4 of the free control points'
@@ -398,15 +391,13 @@ void TrajectoryProblem::evaluate_collision(bool with_gradient, Evaluation& out) 
 
   // Adds weight * d(distance)/dx of pair p at via k to row.  d(distance) =
   // n . (dp_B - dp_A) for witness points moving with their bodies: through
-  // the joints that move each body (the point Jacobian's linear rows, column
-  // by column, only for those joints), then the spline basis (only the <= 4
+  // the joints that move each body (RobotModel::add_point_jacobian_along, no
+  // full point Jacobian), then the spline basis (only the <= 4
   // functions nonzero at s_k), the rigid motion of the whole robot with the
   // base, and for the target t_k = s_k T.
-  const auto& joints = sc_.robot.joints();
   auto add_gradient = [&](int k, int p, double weight, double* row) {
     ++timers_.distance_gradients;
     const auto& r = S.results[static_cast<size_t>(k) * n_pairs + p];
-    const RobotData& data = S.data[k];
     const Eigen::Vector3d n = to_eigen(r.n_AB_W);
     const Eigen::Vector3d p_base = base_[k].p_W;
     Vector6d g_base = Vector6d::Zero();  // [sum sign n; sum sign (w - p_base) x n]
@@ -418,11 +409,7 @@ void TrajectoryProblem::evaluate_collision(bool with_gradient, Evaluation& out) 
       const Eigen::Vector3d w = to_eigen(side == 0 ? r.p_A_W : r.p_B_W);
       const int body = col_.model.geometries[geoms[side]].body;
       if (body < n_arm) {
-        for (const int j : S.body_joints[body]) {
-          const Eigen::Vector3d a = data.axis_W.col(j);
-          const double t = joints[j].type == JointType::kRevolute ? n.dot(a.cross(w - data.p_W_J.col(j))) : n.dot(a);
-          S.gq[j] += sign * t;
-        }
+        sc_.robot.add_point_jacobian_along(body, w, n, sign, S.data[k], S.gq);
         arm_moves = true;
       }
       if (body < n_arm || body == col_.base_body) {
