@@ -143,11 +143,6 @@ class CpuEvaluator final : public BatchEvaluator {
     return plans;
   }
 
-  // For every pair group and run of frames: places the group's geometries
-  // at those frames and calls emit(plan, GroupRun, first frame of the run,
-  // the thread's scratch); the run's slots are relative to its first frame.
-  // Each frame belongs to one thread's range, so emits of different threads
-  // never share an output slot.
   // A thread's buffers: the placed geometries of one run of one group, and
   // the min-per-frame scratch.  Byte storage, because the placed type changes
   // with the group; it only grows, so after the first call of a given model

@@ -8,9 +8,8 @@
 
 namespace trajlut::collision::detail {
 
-namespace {
 // AVX-512: the cpu_kernels_isa.cpp build's -mavx512f -mavx512dq -mavx512vl -mavx512bw.
-bool supported(CpuIsa isa) {
+bool cpu_supports(CpuIsa isa) {
   __builtin_cpu_init();
   switch (isa) {
     case CpuIsa::kSse2: return true;  // the x86-64 baseline
@@ -21,9 +20,11 @@ bool supported(CpuIsa isa) {
   }
   return false;
 }
+
+namespace {
 CpuIsa best_isa() {
-  if (supported(CpuIsa::kAvx512)) return CpuIsa::kAvx512;
-  if (supported(CpuIsa::kAvx2)) return CpuIsa::kAvx2;
+  if (cpu_supports(CpuIsa::kAvx512)) return CpuIsa::kAvx512;
+  if (cpu_supports(CpuIsa::kAvx2)) return CpuIsa::kAvx2;
   return CpuIsa::kSse2;
 }
 std::atomic<CpuIsa> g_isa{best_isa()};
@@ -37,10 +38,9 @@ const char* cpu_isa_name(CpuIsa isa) {
   }
   return "unknown";
 }
-bool cpu_supports(CpuIsa isa) { return supported(isa); }
 CpuIsa cpu_isa() { return g_isa.load(std::memory_order_relaxed); }
 void set_cpu_isa(CpuIsa isa) {
-  if (!supported(isa))
+  if (!cpu_supports(isa))
     throw std::invalid_argument(std::string("set_cpu_isa: this CPU lacks ") + cpu_isa_name(isa));
   g_isa.store(isa, std::memory_order_relaxed);
 }

@@ -9,20 +9,10 @@
 #include "trajectory_cpu.h"
 #include "trajlut/gpu_collision/batch_flat.h"
 
-#define TRAJLUT_DECLARE_CPU_KERNELS(A, B, S)                                                              \
-  void flat_kernel(const A<S>* a, const B<S>* b, std::size_t n, DistanceResult<S>* out, bool swap);       \
-  void flat_kernel_distance(const A<S>* a, const B<S>* b, std::size_t n, S* out);                         \
-  void trajectory_kernel(const GroupRun<A<S>, B<S>>& g, DistanceResult<double>* out);               \
-  void trajectory_kernel_distance(const GroupRun<A<S>, B<S>>& g, double* out);
-// The pair types with lane bodies (flat_cpu_kernels.h), canonical order.
-#define TRAJLUT_FOR_EACH_LANE_PAIR(X, S) \
-  X(Sphere, Sphere, S)                   \
-  X(Sphere, Capsule, S)                  \
-  X(Sphere, Obb, S)                      \
-  X(Sphere, Aabb, S)                     \
-  X(Capsule, Capsule, S)                 \
-  X(Obb, Obb, S)                         \
-  X(Obb, Aabb, S)
+// Each ISA's kernels have the signatures of the public ones (batch_flat.h, trajectory_cpu.h).
+#define TRAJLUT_DECLARE_CPU_KERNELS(A, B, S) \
+  TRAJLUT_DECLARE_FLAT_KERNELS(A, B, S)      \
+  TRAJLUT_DECLARE_TRAJECTORY_KERNELS(A, B, S)
 
 namespace trajlut::collision::detail {
 namespace avx512 {

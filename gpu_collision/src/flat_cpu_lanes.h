@@ -91,7 +91,6 @@ inline V<S> sqrt_v(V<S> x) {
 }
 
 // detail.h helpers, same comparisons and selects.
-template <class S> inline V<S> min_v(V<S> a, V<S> b) { return sel<S>(a < b, a, b); }
 template <class S> inline V<S> max_v(V<S> a, V<S> b) { return sel<S>(a > b, a, b); }
 // pairs::abs_s is std::fabs: the sign bit cleared (abs(-0) = +0).
 template <class S> inline V<S> abs_v(V<S> a) {

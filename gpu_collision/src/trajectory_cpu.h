@@ -9,6 +9,7 @@
 #include <type_traits>
 #include <utility>
 
+#include "trajlut/gpu_collision/batch_flat.h"
 #include "trajlut/gpu_collision/batch_groups.h"
 
 namespace trajlut::collision::detail {
@@ -34,21 +35,8 @@ struct GroupRun {
 #define TRAJLUT_DECLARE_TRAJECTORY_KERNELS(A, B, S)                                       \
   void trajectory_kernel(const GroupRun<A<S>, B<S>>& g, DistanceResult<double>* out); \
   void trajectory_kernel_distance(const GroupRun<A<S>, B<S>>& g, double* out);
-TRAJLUT_DECLARE_TRAJECTORY_KERNELS(Sphere, Sphere, double)
-TRAJLUT_DECLARE_TRAJECTORY_KERNELS(Sphere, Capsule, double)
-TRAJLUT_DECLARE_TRAJECTORY_KERNELS(Sphere, Obb, double)
-TRAJLUT_DECLARE_TRAJECTORY_KERNELS(Sphere, Aabb, double)
-TRAJLUT_DECLARE_TRAJECTORY_KERNELS(Capsule, Capsule, double)
-TRAJLUT_DECLARE_TRAJECTORY_KERNELS(Obb, Obb, double)
-TRAJLUT_DECLARE_TRAJECTORY_KERNELS(Obb, Aabb, double)
-TRAJLUT_DECLARE_TRAJECTORY_KERNELS(Sphere, Sphere, float)
-TRAJLUT_DECLARE_TRAJECTORY_KERNELS(Sphere, Capsule, float)
-TRAJLUT_DECLARE_TRAJECTORY_KERNELS(Sphere, Obb, float)
-TRAJLUT_DECLARE_TRAJECTORY_KERNELS(Sphere, Aabb, float)
-TRAJLUT_DECLARE_TRAJECTORY_KERNELS(Capsule, Capsule, float)
-TRAJLUT_DECLARE_TRAJECTORY_KERNELS(Obb, Obb, float)
-TRAJLUT_DECLARE_TRAJECTORY_KERNELS(Obb, Aabb, float)
-#undef TRAJLUT_DECLARE_TRAJECTORY_KERNELS
+TRAJLUT_FOR_EACH_LANE_PAIR(TRAJLUT_DECLARE_TRAJECTORY_KERNELS, double)
+TRAJLUT_FOR_EACH_LANE_PAIR(TRAJLUT_DECLARE_TRAJECTORY_KERNELS, float)
 
 template <class A, class B, class = void>
 struct HasTrajectoryKernel : std::false_type {};

@@ -21,7 +21,6 @@ using namespace lanes;
 using flat_lanes::body;
 using flat_lanes::kFields;
 using flat_lanes::LanesOf;
-using flat_lanes::scatter_field;
 
 // One pair evaluation of the group through the scalar body, out of line
 // (the tail and uncertified lanes; rare except for the tail); flatten: see

@@ -34,24 +34,21 @@ void set_cpu_isa(CpuIsa isa);
 // Vectorized kernels (src/cpu_kernels.cpp) for the pair types where
 // lanes pay: out[i] equals the scalar signed_distance(a[i], b[i]) bit for
 // bit (swap: swapped() of it, the reversed query).
+// The pair types with lane bodies (src/flat_cpu_kernels.h), canonical order: the one list
+// behind the flat and trajectory kernel declarations and the per-ISA definitions.
+#define TRAJLUT_FOR_EACH_LANE_PAIR(X, S) \
+  X(Sphere, Sphere, S)                   \
+  X(Sphere, Capsule, S)                  \
+  X(Sphere, Obb, S)                      \
+  X(Sphere, Aabb, S)                     \
+  X(Capsule, Capsule, S)                 \
+  X(Obb, Obb, S)                         \
+  X(Obb, Aabb, S)
 #define TRAJLUT_DECLARE_FLAT_KERNELS(A, B, S)                                                          \
   void flat_kernel(const A<S>* a, const B<S>* b, std::size_t n, DistanceResult<S>* out, bool swap); \
   void flat_kernel_distance(const A<S>* a, const B<S>* b, std::size_t n, S* out);
-TRAJLUT_DECLARE_FLAT_KERNELS(Sphere, Sphere, double)
-TRAJLUT_DECLARE_FLAT_KERNELS(Sphere, Capsule, double)
-TRAJLUT_DECLARE_FLAT_KERNELS(Sphere, Obb, double)
-TRAJLUT_DECLARE_FLAT_KERNELS(Sphere, Aabb, double)
-TRAJLUT_DECLARE_FLAT_KERNELS(Capsule, Capsule, double)
-TRAJLUT_DECLARE_FLAT_KERNELS(Obb, Obb, double)
-TRAJLUT_DECLARE_FLAT_KERNELS(Obb, Aabb, double)
-TRAJLUT_DECLARE_FLAT_KERNELS(Sphere, Sphere, float)
-TRAJLUT_DECLARE_FLAT_KERNELS(Sphere, Capsule, float)
-TRAJLUT_DECLARE_FLAT_KERNELS(Sphere, Obb, float)
-TRAJLUT_DECLARE_FLAT_KERNELS(Sphere, Aabb, float)
-TRAJLUT_DECLARE_FLAT_KERNELS(Capsule, Capsule, float)
-TRAJLUT_DECLARE_FLAT_KERNELS(Obb, Obb, float)
-TRAJLUT_DECLARE_FLAT_KERNELS(Obb, Aabb, float)
-#undef TRAJLUT_DECLARE_FLAT_KERNELS
+TRAJLUT_FOR_EACH_LANE_PAIR(TRAJLUT_DECLARE_FLAT_KERNELS, double)
+TRAJLUT_FOR_EACH_LANE_PAIR(TRAJLUT_DECLARE_FLAT_KERNELS, float)
 
 template <class A, class B, class = void>
 struct HasFlatKernel : std::false_type {};
