@@ -371,8 +371,9 @@ void bench_gpu_flat(const char* name, std::size_t n, cudaStream_t stream) {
 // ---------------------------------------------------------------- trajectory models
 // Eight arm links (bodies 0-7) and a target (body 8): per link two capsules,
 // or one box, against 64 target spheres or 32 target boxes (sphere-capsule:
-// 1024 pairs a frame, box-box: 256, capsule-box: 512).  The random draws do
-// not depend on the types, so every model has the same poses and sizes.
+// 1024 pairs a frame, box-box: 256, capsule-box: 512).  Same seed for all;
+// the number of draws, and so the target poses, depends on the link and
+// target counts.
 [[maybe_unused]] tc::CollisionModel arm_model(tc::ShapeType link_type, tc::ShapeType target_type) {
   RandomScene scene(31);
   tc::CollisionModel m;

@@ -141,18 +141,14 @@ void expect_fast_only_bitwise(const char* name, Rng& rng, const Fast& fast, cons
 
 TEST(FastPath, FastOnlyVariantsEqualTheWholeFunctionBitwise) {
   Rng rng(9102);
-  expect_fast_only_bitwise<Obb<double>, Obb<double>>(
-      "obb-obb", rng, [](const auto& a, const auto& b, auto& r) { return pairs::obb_obb_fast(a, b, r); },
-      [](const auto& a, const auto& b) { return pairs::obb_obb(a, b); });
-  expect_fast_only_bitwise<Obb<double>, Aabb<double>>(
-      "obb-aabb", rng, [](const auto& a, const auto& b, auto& r) { return pairs::obb_aabb_fast(a, b, r); },
-      [](const auto& a, const auto& b) { return pairs::obb_aabb(a, b); });
-  expect_fast_only_bitwise<Capsule<double>, Obb<double>>(
-      "capsule-obb", rng, [](const auto& a, const auto& b, auto& r) { return pairs::capsule_obb_fast(a, b, r); },
-      [](const auto& a, const auto& b) { return pairs::capsule_obb(a, b); });
-  expect_fast_only_bitwise<Capsule<double>, Aabb<double>>(
-      "capsule-aabb", rng, [](const auto& a, const auto& b, auto& r) { return pairs::capsule_aabb_fast(a, b, r); },
-      [](const auto& a, const auto& b) { return pairs::capsule_aabb(a, b); });
+  expect_fast_only_bitwise<Obb<double>, Obb<double>>("obb-obb", rng, pairs::obb_obb_fast<double>,
+                                                    pairs::obb_obb<double>);
+  expect_fast_only_bitwise<Obb<double>, Aabb<double>>("obb-aabb", rng, pairs::obb_aabb_fast<double>,
+                                                     pairs::obb_aabb<double>);
+  expect_fast_only_bitwise<Capsule<double>, Obb<double>>("capsule-obb", rng, pairs::capsule_obb_fast<double>,
+                                                        pairs::capsule_obb<double>);
+  expect_fast_only_bitwise<Capsule<double>, Aabb<double>>("capsule-aabb", rng, pairs::capsule_aabb_fast<double>,
+                                                         pairs::capsule_aabb<double>);
 }
 
 }  // namespace

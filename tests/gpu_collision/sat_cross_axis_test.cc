@@ -99,36 +99,27 @@ std::vector<M> axis_rotations() {
   return out;
 }
 
+// The nine cross axes a_I x b_J in the order box_box uses them (I major).
+template <class S>
+using BoxCrossAxis = void (*)(const Mat3<S>&, Vec3<S>, Vec3<S>, Vec3<S>, S&, S&, S&, int&);
+template <class S>
+constexpr BoxCrossAxis<S> kBoxCrossAxes[9] = {
+    pairs::box_box_cross_axis<0, 0, S>, pairs::box_box_cross_axis<0, 1, S>, pairs::box_box_cross_axis<0, 2, S>,
+    pairs::box_box_cross_axis<1, 0, S>, pairs::box_box_cross_axis<1, 1, S>, pairs::box_box_cross_axis<1, 2, S>,
+    pairs::box_box_cross_axis<2, 0, S>, pairs::box_box_cross_axis<2, 1, S>, pairs::box_box_cross_axis<2, 2, S>};
+
 template <class S>
 void check_box_box(const Mat3<S>& R_AB, Vec3<S> t, Vec3<S> hA, Vec3<S> hB) {
   Kept<S> full, cut;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) full_box_box_axis(i, j, R_AB, t, hA, hB, full);
-  pairs::box_box_cross_axis<0, 0>(R_AB, t, hA, hB, cut.best, cut.best_s, cut.best_len, cut.id);
-  pairs::box_box_cross_axis<0, 1>(R_AB, t, hA, hB, cut.best, cut.best_s, cut.best_len, cut.id);
-  pairs::box_box_cross_axis<0, 2>(R_AB, t, hA, hB, cut.best, cut.best_s, cut.best_len, cut.id);
-  pairs::box_box_cross_axis<1, 0>(R_AB, t, hA, hB, cut.best, cut.best_s, cut.best_len, cut.id);
-  pairs::box_box_cross_axis<1, 1>(R_AB, t, hA, hB, cut.best, cut.best_s, cut.best_len, cut.id);
-  pairs::box_box_cross_axis<1, 2>(R_AB, t, hA, hB, cut.best, cut.best_s, cut.best_len, cut.id);
-  pairs::box_box_cross_axis<2, 0>(R_AB, t, hA, hB, cut.best, cut.best_s, cut.best_len, cut.id);
-  pairs::box_box_cross_axis<2, 1>(R_AB, t, hA, hB, cut.best, cut.best_s, cut.best_len, cut.id);
-  pairs::box_box_cross_axis<2, 2>(R_AB, t, hA, hB, cut.best, cut.best_s, cut.best_len, cut.id);
+  for (const auto axis : kBoxCrossAxes<S>) axis(R_AB, t, hA, hB, cut.best, cut.best_s, cut.best_len, cut.id);
   ASSERT_TRUE(same_kept(full, cut));
   // Each axis alone (from an empty state every considered axis is kept).
   for (int a = 0; a < 9; ++a) {
     Kept<S> f1, c1;
     full_box_box_axis(a / 3, a % 3, R_AB, t, hA, hB, f1);
-    switch (a) {
-      case 0: pairs::box_box_cross_axis<0, 0>(R_AB, t, hA, hB, c1.best, c1.best_s, c1.best_len, c1.id); break;
-      case 1: pairs::box_box_cross_axis<0, 1>(R_AB, t, hA, hB, c1.best, c1.best_s, c1.best_len, c1.id); break;
-      case 2: pairs::box_box_cross_axis<0, 2>(R_AB, t, hA, hB, c1.best, c1.best_s, c1.best_len, c1.id); break;
-      case 3: pairs::box_box_cross_axis<1, 0>(R_AB, t, hA, hB, c1.best, c1.best_s, c1.best_len, c1.id); break;
-      case 4: pairs::box_box_cross_axis<1, 1>(R_AB, t, hA, hB, c1.best, c1.best_s, c1.best_len, c1.id); break;
-      case 5: pairs::box_box_cross_axis<1, 2>(R_AB, t, hA, hB, c1.best, c1.best_s, c1.best_len, c1.id); break;
-      case 6: pairs::box_box_cross_axis<2, 0>(R_AB, t, hA, hB, c1.best, c1.best_s, c1.best_len, c1.id); break;
-      case 7: pairs::box_box_cross_axis<2, 1>(R_AB, t, hA, hB, c1.best, c1.best_s, c1.best_len, c1.id); break;
-      default: pairs::box_box_cross_axis<2, 2>(R_AB, t, hA, hB, c1.best, c1.best_s, c1.best_len, c1.id); break;
-    }
+    kBoxCrossAxes<S>[a](R_AB, t, hA, hB, c1.best, c1.best_s, c1.best_len, c1.id);
     ASSERT_TRUE(same_kept(f1, c1)) << "axis " << a;
   }
 }
