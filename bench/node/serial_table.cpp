@@ -259,12 +259,7 @@ int run(const std::string& path, const std::string& db_path, int n_cells, double
   std::vector<std::unique_ptr<planner::CellSolver>> solvers;
   for (int t = 0; t < threads; ++t) solvers.push_back(std::make_unique<planner::CellSolver>(sc, config));
   const std::string backend = gpu ? "cuda" : "cpu";
-  // The device name through the public batch API (an evaluator of the same model).
-  const std::string gpu_name =
-      gpu ? collision::make_evaluator(solvers[0]->collision_model().model, collision::Backend::kCuda,
-                                      collision::Precision::kDouble)
-                ->device_name()
-          : "";
+  const std::string gpu_name = gpu ? collision::cuda_device_name() : "";
   char host[256] = {};
   ::gethostname(host, sizeof host - 1);
   const std::string worker = std::string("serial:") + host + ":" + std::to_string(::getpid());
