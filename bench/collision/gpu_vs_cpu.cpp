@@ -335,14 +335,6 @@ std::vector<tc::Pose<double>> scenario_frames(const trajlut::Scenario& sc, const
   trajlut::RobotData data(sc.robot);
   const Eigen::VectorXd lo = sc.robot.lower_limits(), hi = sc.robot.upper_limits();
   const Eigen::Isometry3d X_W_Base0 = sc.base_pose.isometry();
-  const auto to_eigen = [](const tc::Pose<double>& X) {
-    Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) out.linear()(i, j) = X.R.m[i][j];
-      out.translation()[i] = X.p[i];
-    }
-    return out;
-  };
   // Nominal target place: the arm mount's reach (examples/capture.yaml: COM
   // 1.45 m ahead of and 0.5 m above the mount); a random pose around it.
   const Eigen::Vector3d p_target_nominal = (X_W_Base0 * sc.robot.X_Base_Root()).translation() +
@@ -351,8 +343,8 @@ std::vector<tc::Pose<double>> scenario_frames(const trajlut::Scenario& sc, const
   Eigen::VectorXd q(sc.robot.n_joints());
   for (int f = 0; f < n_frames; ++f) {
     for (int j = 0; j < q.size(); ++j) q[j] = rng.uniform(lo[j], hi[j]);
-    Eigen::Isometry3d X_W_Base = X_W_Base0 * to_eigen(rng.pose(0.05));
-    Eigen::Isometry3d X_W_Target = to_eigen(rng.pose(0.4));
+    Eigen::Isometry3d X_W_Base = X_W_Base0 * trajlut::from_collision_pose(rng.pose(0.05));
+    Eigen::Isometry3d X_W_Target = trajlut::from_collision_pose(rng.pose(0.4));
     X_W_Target.translation() += p_target_nominal;
     sc.robot.forward_kinematics(X_W_Base, q, data);
     sc.fill_collision_poses(data, data.X_W_Base, X_W_Target, X.data() + static_cast<std::size_t>(f) * col.model.n_bodies);
