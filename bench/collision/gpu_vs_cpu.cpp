@@ -22,6 +22,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -326,6 +327,50 @@ void check_trajectory(const std::string& what, const tc::CollisionModel& model, 
   std::printf("trajectory 4 evaluators on 4 threads bit-identical to one: %s\n", threads_ok ? "PASS" : "FAIL");
 }
 
+// The CUDA evaluator replays a repeated call as a CUDA graph (gpu_collision/
+// src/batch_cuda.cpp).  A planner-like sequence (one frame count again and
+// again with new poses each time, the three modes interleaved, other frame
+// counts in between, which grow and move buffers) must give, call by call,
+// bit for bit what a fresh evaluator (whose one call runs directly) gives.
+template <class S>
+void check_call_sequence(const std::string& what, const tc::CollisionModel& model,
+                         const std::vector<tc::Pose<double>>& X, int n_frames) {
+  const tc::Precision prec = std::is_same_v<S, float> ? tc::Precision::kFloat : tc::Precision::kDouble;
+  const std::size_t nb = static_cast<std::size_t>(model.n_bodies);
+  const int sequence[] = {30, 30, 30, 30, 64, 30, 30, 1, 30, 30, 2000, 30, 30, 30};
+  auto gpu = tc::make_evaluator(model, tc::Backend::kCuda, prec);
+  std::vector<tc::DistanceResult<double>> r, r0;
+  std::vector<double> d, d0;
+  std::vector<tc::FrameMinimum> m, m0;
+  int calls = 0, mismatched = 0, first = 0;
+  for (const int f : sequence) {
+    if (f > n_frames) throw std::invalid_argument("check_call_sequence: needs " + std::to_string(f) + " frames");
+    // A different window of the frames each call: a replay must read the new poses.
+    const std::vector<tc::Pose<double>> Xi(X.begin() + static_cast<std::ptrdiff_t>(first * nb),
+                                           X.begin() + static_cast<std::ptrdiff_t>((first + f) * nb));
+    first = (first + 37) % (n_frames - 2000 + 1);
+    auto fresh = tc::make_evaluator(model, tc::Backend::kCuda, prec);
+    gpu->evaluate(Xi, f, r);
+    fresh->evaluate(Xi, f, r0);
+    gpu->evaluate_distances(Xi, f, d);
+    fresh->evaluate_distances(Xi, f, d0);
+    gpu->evaluate_min_per_frame(Xi, f, m);
+    fresh->evaluate_min_per_frame(Xi, f, m0);
+    calls += 3;
+    mismatched += r.size() != r0.size() || std::memcmp(r.data(), r0.data(), r.size() * sizeof r[0]) != 0;
+    mismatched += d.size() != d0.size() || std::memcmp(d.data(), d0.data(), d.size() * sizeof d[0]) != 0;
+    bool mins_same = m.size() == m0.size();
+    for (std::size_t i = 0; mins_same && i < m.size(); ++i)
+      mins_same = same_bits(m[i].distance, m0[i].distance) && m[i].pair == m0[i].pair;
+    mismatched += !mins_same;
+  }
+  const bool ok = mismatched == 0;
+  g_all_pass = g_all_pass && ok;
+  std::printf("trajectory %s%s: repeated calls (graph replay) bit-identical to a fresh evaluator's first call: "
+              "%d of %d calls differ  %s\n",
+              what.c_str(), std::is_same_v<S, float> ? " float" : " double", mismatched, calls, ok ? "PASS" : "FAIL");
+}
+
 // The scenario's collision model at n_frames random states: joints uniform
 // within their limits, the base near its initial pose, the target at a
 // random attitude around its nominal place (so arm-target pairs come close).
@@ -393,6 +438,8 @@ int main(int argc, char** argv) {
       const std::vector<tc::Pose<double>> X = scenario_frames(sc, col, frames);
       check_trajectory<float>(scenario, col.model, X, frames);
       check_trajectory<double>(scenario, col.model, X, frames);
+      check_call_sequence<float>(scenario, col.model, X, frames);
+      check_call_sequence<double>(scenario, col.model, X, frames);
     }
   } catch (const std::exception& e) {
     std::printf("ERROR: %s\n", e.what());
