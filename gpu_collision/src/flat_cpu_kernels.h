@@ -15,6 +15,9 @@
 #pragma once
 #include <cstring>
 #include <type_traits>
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
 
 #include "flat_cpu_lanes.h"
 #include "trajlut/gpu_collision/batch_flat.h"
@@ -47,9 +50,48 @@ template <class S, int F>
 inline void scatter_field(S* raw, int f, V<S> v) {
   for (int l = 0; l < kWidth<S>; ++l) raw[l * F + f] = v[l];
 }
-template <class S, class Rec>
-inline V3<S> gather_vec(const Rec& rec, int f) {
-  return {gather_field<S>(rec, f), gather_field<S>(rec, f + 1), gather_field<S>(rec, f + 2)};
+#if defined(__AVX512F__) && TRAJLUT_LANE_BYTES == 64
+// Fields [f0, f0 + nf) (nf <= 8) of 8 double records as lanes: one masked
+// load per record (the mask keeps the load inside the record) and an 8 x 8
+// transpose in registers (at most 24 shuffles), where gather_field costs a
+// masked broadcast per field and lane (56 for a capsule); bits are only
+// moved.
+typedef long long I8x __attribute__((vector_size(64)));
+template <class Rec>
+inline void gather8_fields(const Rec& rec, int f0, int nf, V<double>* out) {
+  const __mmask8 mask = static_cast<__mmask8>((1u << nf) - 1);
+  V<double> r[8];
+  for (int l = 0; l < 8; ++l) r[l] = _mm512_maskz_loadu_pd(mask, rec(l) + f0);
+  const auto sh = [](V<double> a, V<double> b, I8x m) { return __builtin_shuffle(a, b, m); };
+  // t[2k]: fields 0, 2, 4, 6 of records 2k, 2k + 1 interleaved (vunpcklpd); t[2k + 1]: fields 1, 3, 5, 7.
+  V<double> t[8];
+  for (int k = 0; k < 4; ++k) {
+    t[2 * k] = sh(r[2 * k], r[2 * k + 1], I8x{0, 8, 2, 10, 4, 12, 6, 14});
+    t[2 * k + 1] = sh(r[2 * k], r[2 * k + 1], I8x{1, 9, 3, 11, 5, 13, 7, 15});
+  }
+  // 128-bit pairs (vshuff64x2): lo = pairs 0, 2 of a then of b; hi = pairs 1, 3.
+  const I8x lo{0, 1, 4, 5, 8, 9, 12, 13}, hi{2, 3, 6, 7, 10, 11, 14, 15};
+  // u[h][j]: fields j and j + 4 of records 4h .. 4h + 3.
+  V<double> u[2][4];
+  for (int h = 0; h < 2; ++h) {
+    u[h][0] = sh(t[4 * h], t[4 * h + 2], lo);
+    u[h][2] = sh(t[4 * h], t[4 * h + 2], hi);
+    u[h][1] = sh(t[4 * h + 1], t[4 * h + 3], lo);
+    u[h][3] = sh(t[4 * h + 1], t[4 * h + 3], hi);
+  }
+  for (int f = 0; f < nf; ++f) out[f] = sh(u[0][f % 4], u[1][f % 4], f < 4 ? lo : hi);
+}
+#endif
+// Fields 0 .. N - 1 of kWidth records as lanes.
+template <class S, int N, class Rec>
+inline void gather_fields(const Rec& rec, V<S> (&out)[N]) {
+#if defined(__AVX512F__) && TRAJLUT_LANE_BYTES == 64
+  if constexpr (std::is_same_v<S, double>) {
+    for (int f0 = 0; f0 < N; f0 += 8) gather8_fields(rec, f0, N - f0 < 8 ? N - f0 : 8, out + f0);
+    return;
+  }
+#endif
+  for (int f = 0; f < N; ++f) out[f] = gather_field<S>(rec, f);
 }
 
 // LanesOf<P>::load(rec): the lanes of the records rec(0) .. rec(kWidth - 1);
@@ -68,7 +110,9 @@ struct LanesOf<Sphere<S>> {
   V<S> radius;
   template <class Rec>
   static LanesOf load(const Rec& rec) {
-    return {gather_vec<S>(rec, 0), gather_field<S>(rec, 3)};
+    V<S> f[4];
+    gather_fields<S>(rec, f);
+    return {{f[0], f[1], f[2]}, f[3]};
   }
 };
 template <class S>
@@ -77,7 +121,9 @@ struct LanesOf<Capsule<S>> {
   V<S> radius;
   template <class Rec>
   static LanesOf load(const Rec& rec) {
-    return {gather_vec<S>(rec, 0), gather_vec<S>(rec, 3), gather_field<S>(rec, 6)};
+    V<S> f[7];
+    gather_fields<S>(rec, f);
+    return {{f[0], f[1], f[2]}, {f[3], f[4], f[5]}, f[6]};
   }
 };
 template <class S>
@@ -87,11 +133,13 @@ struct LanesOf<Obb<S>> {
   V3<S> half;
   template <class Rec>
   static LanesOf load(const Rec& rec) {
+    V<S> f[15];
+    gather_fields<S>(rec, f);
     LanesOf o;
-    o.center = gather_vec<S>(rec, 0);
+    o.center = {f[0], f[1], f[2]};
     for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) o.R.m[i][j] = gather_field<S>(rec, 3 + 3 * i + j);
-    o.half = gather_vec<S>(rec, 12);
+      for (int j = 0; j < 3; ++j) o.R.m[i][j] = f[3 + 3 * i + j];
+    o.half = {f[12], f[13], f[14]};
     return o;
   }
 };
@@ -100,7 +148,9 @@ struct LanesOf<Aabb<S>> {
   V3<S> center, half;
   template <class Rec>
   static LanesOf load(const Rec& rec) {
-    return {gather_vec<S>(rec, 0), gather_vec<S>(rec, 3)};
+    V<S> f[6];
+    gather_fields<S>(rec, f);
+    return {{f[0], f[1], f[2]}, {f[3], f[4], f[5]}};
   }
 };
 

@@ -119,17 +119,27 @@ template <class S>
 inline V3<S> normalized_v(const V3<S>& v) {
   return scale_v<S>(S(1) / norm_v<S>(v), v);
 }
-// pairs::perpendicular: v x e_k for the axis of smallest |v_k| (ties: lowest k).
+// pairs::unit_or_z.
 template <class S>
-inline V3<S> perpendicular_v(const V3<S>& v) {
+inline V3<S> unit_or_z_v(const V3<S>& w) {
+  const V<S> zero = splat<S>(0);
+  return sel<S>(normalizable_v<S>(w), normalized_v<S>(w), V3<S>{zero, zero, splat<S>(1)});
+}
+// pairs::perpendicular_direction: v x e_k for the axis of smallest |v_k| (ties: lowest k).
+template <class S>
+inline V3<S> perpendicular_direction_v(const V3<S>& v) {
   const V<S> ax = abs_v<S>(v.x), ay = abs_v<S>(v.y), az = abs_v<S>(v.z);
   const M<S> k0 = (ax <= ay) & (ax <= az);
   const M<S> k1 = ~k0 & (ay <= az);
   const M<S> k2 = ~k0 & ~k1;
   const V<S> one = splat<S>(1), zero = splat<S>(0);
   const V3<S> e{sel<S>(k0, one, zero), sel<S>(k1, one, zero), sel<S>(k2, one, zero)};
-  const V3<S> c = cross(v, e);
-  return sel<S>(normalizable_v<S>(c), normalized_v<S>(c), V3<S>{zero, zero, one});
+  return cross(v, e);
+}
+// pairs::perpendicular.
+template <class S>
+inline V3<S> perpendicular_v(const V3<S>& v) {
+  return unit_or_z_v<S>(perpendicular_direction_v<S>(v));
 }
 template <class S>
 inline M<S> nearly_coincident_v(const V3<S>& a, const V3<S>& b) {
@@ -185,68 +195,70 @@ inline Result<S> point_segment_core_v(const V3<S>& p, const V3<S>& q0, const V3<
   return point_point_v<S>(p, b, perpendicular_v<S>(d));
 }
 
-// pairs::closest_segment_segment (interior_closest_segment_segment, then the
-// four endpoint candidates, each kept when strictly closer).
+// pairs::SegmentAxes, pairs::segment_axes.
+template <class S>
+struct SegmentAxesV {
+  V3<S> dA, dB, c;
+  V<S> a, e, c2, inv_a, inv_e, inv_c2;
+};
+template <class S>
+inline SegmentAxesV<S> segment_axes_v(const V3<S>& p0, const V3<S>& p1, const V3<S>& q0, const V3<S>& q1) {
+  const V3<S> dA = p1 - p0, dB = q1 - q0;
+  const V3<S> c = cross(dA, dB);
+  const V<S> a = squared_norm_v<S>(dA), e = squared_norm_v<S>(dB), c2 = squared_norm_v<S>(c);
+  return {dA, dB, c, a, e, c2, S(1) / a, S(1) / e, S(1) / c2};
+}
+// pairs::SegmentPair, pairs::closest_on_segments, pairs::closest_segment_segment.
 template <class S>
 struct SegmentPairV {
   V3<S> a, b;
   V<S> dist2, s, t;
 };
 template <class S>
-inline void keep_if_closer_v(SegmentPairV<S>& best, M<S> valid, const V3<S>& a, const V3<S>& b, V<S> d2, V<S> s,
-                             V<S> t) {
-  const M<S> take = valid & (d2 < best.dist2);
-  best = {sel<S>(take, a, best.a), sel<S>(take, b, best.b), sel<S>(take, d2, best.dist2), sel<S>(take, s, best.s),
-          sel<S>(take, t, best.t)};
+inline SegmentPairV<S> closest_on_segments_v(const SegmentAxesV<S>& ax, const V3<S>& p0, const V3<S>& q0) {
+  const S min_normal = pairs::ScalarTraits<S>::kMinNormal;
+  const V<S> zero = splat<S>(0), one = splat<S>(1);
+  const V3<S> r = p0 - q0;
+  const V<S> b = dot_v<S>(ax.dA, ax.dB), rA = dot_v<S>(ax.dA, r), rB = dot_v<S>(ax.dB, r);
+  const V<S> s_line = sel<S>(ax.c2 > min_normal, dot_v<S>(ax.c, cross(ax.dB, r)) * ax.inv_c2, zero);
+  const V<S> s0 = clamp_v<S>(s_line, zero, one);
+  const V<S> t = sel<S>(ax.e > min_normal, clamp_v<S>((b * s0 + rB) * ax.inv_e, zero, one), zero);
+  const V<S> s = sel<S>(ax.a > min_normal, clamp_v<S>((b * t - rA) * ax.inv_a, zero, one), zero);
+  const V3<S> pa = p0 + scale_v<S>(s, ax.dA), pb = q0 + scale_v<S>(t, ax.dB);
+  return {pa, pb, squared_norm_v<S>(pb - pa), s, t};
 }
 template <class S>
 inline SegmentPairV<S> closest_segment_segment_v(const V3<S>& p0, const V3<S>& p1, const V3<S>& q0,
                                                  const V3<S>& q1) {
-  const V3<S> dA = p1 - p0, dB = q1 - q0;
-  SegmentPairV<S> best{p0, p0, splat<S>(pairs::ScalarTraits<S>::kMax), splat<S>(0), splat<S>(0)};
-  {
-    // interior_closest_segment_segment: taken unconditionally when valid (best is still kMax).
-    const V3<S> c = cross(dA, dB);
-    const V<S> c2 = squared_norm_v<S>(c);
-    const V3<S> r = p0 - q0;
-    const V<S> s = dot_v<S>(c, cross(dB, r)) / c2;
-    const V<S> t = dot_v<S>(c, cross(dA, r)) / c2;
-    const M<S> valid = normalizable_v<S>(c) & (s >= S(0)) & (s <= S(1)) & (t >= S(0)) & (t <= S(1));
-    const V3<S> a = p0 + scale_v<S>(s, dA), b = q0 + scale_v<S>(t, dB);
-    const V<S> d2 = squared_norm_v<S>(b - a);
-    best = {sel<S>(valid, a, best.a), sel<S>(valid, b, best.b), sel<S>(valid, d2, best.dist2),
-            sel<S>(valid, s, best.s), sel<S>(valid, t, best.t)};
-  }
-  const M<S> all = splat<S>(0) == splat<S>(0);
-  const auto consider = [&](V<S> s, V<S> t) {
-    const V3<S> a = p0 + scale_v<S>(s, dA), b = q0 + scale_v<S>(t, dB);
-    keep_if_closer_v<S>(best, all, a, b, squared_norm_v<S>(b - a), s, t);
-  };
-  consider(splat<S>(0), closest_param_on_segment_v<S>(p0, q0, q1));
-  consider(splat<S>(1), closest_param_on_segment_v<S>(p1, q0, q1));
-  consider(closest_param_on_segment_v<S>(q0, p0, p1), splat<S>(0));
-  consider(closest_param_on_segment_v<S>(q1, p0, p1), splat<S>(1));
-  return best;
+  return closest_on_segments_v<S>(segment_axes_v<S>(p0, p1, q0, q1), p0, q0);
 }
 
 // pairs::segment_segment_core.
 template <class S>
 inline Result<S> segment_segment_core_v(const V3<S>& p0, const V3<S>& p1, const V3<S>& q0, const V3<S>& q1) {
-  const SegmentPairV<S> cp = closest_segment_segment_v<S>(p0, p1, q0, q1);
-  const V3<S> dA = p1 - p0, dB = q1 - q0;
-  const V3<S> c = cross(dA, dB);
-  const M<S> c_ok = normalizable_v<S>(c);
-  const V3<S> fallback =
-      sel<S>(c_ok, normalized_v<S>(c), sel<S>(normalizable_v<S>(dA), perpendicular_v<S>(dA), perpendicular_v<S>(dB)));
+  const S min_normal = pairs::ScalarTraits<S>::kMinNormal;
+  const SegmentAxesV<S> ax = segment_axes_v<S>(p0, p1, q0, q1);
+  const SegmentPairV<S> cp = closest_on_segments_v<S>(ax, p0, q0);
   const M<S> inside_A = (cp.s > S(0)) & (cp.s < S(1)), inside_B = (cp.t > S(0)) & (cp.t < S(1));
+  // pairs::crossing_axis_ok.
+  const M<S> c_ok = (ax.c2 > min_normal) & (ax.c2 > pairs::ScalarTraits<S>::kEps * (ax.a * ax.e));
   const V3<S> ab = cp.b - cp.a;
-  const V3<S> ab_both = scale_v<S>(dot_v<S>(ab, c) / squared_norm_v<S>(c), c);
-  const V3<S> ab_kept =
-      sel<S>(inside_A & inside_B & c_ok, ab_both,
-             sel<S>(inside_A, reject_v<S>(ab, dA), sel<S>(inside_B, reject_v<S>(ab, dB), ab)));
-  // point_point(a, a, ...) for touching segments: a itself as the second point.
-  const V3<S> b = sel<S>(nearly_coincident_v<S>(cp.a, cp.b), cp.a, cp.a + ab_kept);
-  return point_point_v<S>(cp.a, b, fallback);
+  // The noise component removed (both inside: ab kept along c; one inside: rejected from its direction).
+  const M<S> both = inside_A & inside_B & c_ok;
+  const V3<S> u = sel<S>(both, ax.c, sel<S>(inside_A, ax.dA, ax.dB));
+  const V<S> k = dot_v<S>(ab, u) * sel<S>(both, ax.inv_c2, sel<S>(inside_A, ax.inv_a, ax.inv_e));
+  const V3<S> ab_kept = sel<S>(inside_A | inside_B, sel<S>(both, scale_v<S>(k, u), ab - scale_v<S>(k, u)), ab);
+  const V3<S> b = cp.a + ab_kept;
+  // Touching: distance 0, both witnesses cp.a, n = unit_or_z(w); else d / |d|.  One
+  // square root and one division serve both (the lane's own branch selected first).
+  const M<S> coincident = nearly_coincident_v<S>(cp.a, b);
+  const V3<S> w = sel<S>(c_ok, ax.c, perpendicular_direction_v<S>(sel<S>(ax.a > min_normal, ax.dA, ax.dB)));
+  const V3<S> d = b - cp.a;
+  const V3<S> x = sel<S>(coincident, w, d);
+  const V<S> len = norm_v<S>(x);
+  const V<S> zero = splat<S>(0);
+  const V3<S> n = sel<S>(coincident & ~normalizable_v<S>(w), V3<S>{zero, zero, splat<S>(1)}, scale_v<S>(S(1) / len, x));
+  return {sel<S>(coincident, zero, len), cp.a, sel<S>(coincident, cp.a, b), n};
 }
 
 // pairs::point_box_local + point_box_core: point p against the box (center, R, half).

@@ -57,17 +57,27 @@ TRAJLUT_HD Vec3<S> normalized(Vec3<S> v) {
   return (S(1) / norm(v)) * v;
 }
 
-// A deterministic unit vector perpendicular to v: v x e_k, with e_k the
-// coordinate axis where |v_k| is smallest (ties: lowest k), normalised.  That
-// choice keeps |v x e_k| >= |v| sqrt(2/3), so the normalisation is well
-// conditioned.  Odd in v (perpendicular(-v) = -perpendicular(v)).  For
-// v == 0 it returns +z of the frame v is expressed in.
+// w / |w|, or +z of the frame w is expressed in when w cannot be normalised.
 template <class S>
-TRAJLUT_HD Vec3<S> perpendicular(Vec3<S> v) {
+TRAJLUT_HD Vec3<S> unit_or_z(Vec3<S> w) {
+  return normalizable(w) ? normalized(w) : Vec3<S>{0, 0, 1};
+}
+
+// A deterministic vector perpendicular to v: v x e_k, with e_k the
+// coordinate axis where |v_k| is smallest (ties: lowest k).  That choice
+// keeps |v x e_k| >= |v| sqrt(2/3), so normalising it is well conditioned.
+// Odd in v.
+template <class S>
+TRAJLUT_HD Vec3<S> perpendicular_direction(Vec3<S> v) {
   const S ax = abs_s(v.x), ay = abs_s(v.y), az = abs_s(v.z);
   const int k = (ax <= ay && ax <= az) ? 0 : (ay <= az ? 1 : 2);
-  const Vec3<S> c = cross(v, unit_axis<S>(k));
-  return normalizable(c) ? normalized(c) : Vec3<S>{0, 0, 1};
+  return cross(v, unit_axis<S>(k));
+}
+// Its unit vector (perpendicular(-v) = -perpendicular(v)); for v == 0, +z of
+// the frame v is expressed in.
+template <class S>
+TRAJLUT_HD Vec3<S> perpendicular(Vec3<S> v) {
+  return unit_or_z(perpendicular_direction(v));
 }
 
 template <class S>
