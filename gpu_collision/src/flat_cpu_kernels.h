@@ -15,9 +15,6 @@
 #pragma once
 #include <cstring>
 #include <type_traits>
-#if defined(__AVX512F__)
-#include <immintrin.h>
-#endif
 
 #include "flat_cpu_lanes.h"
 #include "trajlut/gpu_collision/batch_flat.h"

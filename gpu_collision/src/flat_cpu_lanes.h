@@ -22,8 +22,11 @@
 // random and degenerate pairs, for every ISA the test machine has.
 // A change to a pair body in pairs/ must be mirrored here (the test fails
 // otherwise).
+#include <immintrin.h>
+
 #include <cstddef>
 #include <cstring>
+#include <type_traits>
 
 #include "trajlut/gpu_collision/pairs/detail.h"
 
@@ -91,7 +94,49 @@ inline V<S> sqrt_v(V<S> x) {
 }
 
 // detail.h helpers, same comparisons and selects.
-template <class S> inline V<S> max_v(V<S> a, V<S> b) { return sel<S>(a > b, a, b); }
+// pairs::max_s (a > b ? a : b) and min_s (a < b ? a : b) are exactly the
+// MAXPD / MINPD rule per element (the second operand when the comparison is
+// false: equal values, -0 against +0, NaN), one instruction instead of a
+// compare and a select.  (AVX-512: the all-lanes masked form, because GCC 12
+// warns about the undefined pass-through of the plain one.)
+template <class S> inline V<S> max_v(V<S> a, V<S> b) {
+  if constexpr (std::is_same_v<S, double>) {
+#if TRAJLUT_LANE_BYTES == 64
+    return _mm512_mask_max_pd(a, 0xFF, a, b);
+#elif TRAJLUT_LANE_BYTES == 32
+    return _mm256_max_pd(a, b);
+#else
+    return _mm_max_pd(a, b);
+#endif
+  } else {
+#if TRAJLUT_LANE_BYTES == 64
+    return _mm512_mask_max_ps(a, 0xFFFF, a, b);
+#elif TRAJLUT_LANE_BYTES == 32
+    return _mm256_max_ps(a, b);
+#else
+    return _mm_max_ps(a, b);
+#endif
+  }
+}
+template <class S> inline V<S> min_v(V<S> a, V<S> b) {
+  if constexpr (std::is_same_v<S, double>) {
+#if TRAJLUT_LANE_BYTES == 64
+    return _mm512_mask_min_pd(a, 0xFF, a, b);
+#elif TRAJLUT_LANE_BYTES == 32
+    return _mm256_min_pd(a, b);
+#else
+    return _mm_min_pd(a, b);
+#endif
+  } else {
+#if TRAJLUT_LANE_BYTES == 64
+    return _mm512_mask_min_ps(a, 0xFFFF, a, b);
+#elif TRAJLUT_LANE_BYTES == 32
+    return _mm256_min_ps(a, b);
+#else
+    return _mm_min_ps(a, b);
+#endif
+  }
+}
 // pairs::abs_s is std::fabs: the sign bit cleared (abs(-0) = +0).
 template <class S> inline V<S> abs_v(V<S> a) {
   const V<S> sign = splat<S>(S(-0.0));
@@ -103,7 +148,7 @@ template <class S> inline V<S> abs_v(V<S> a) {
   std::memcpy(&out, &r, sizeof(out));
   return out;
 }
-template <class S> inline V<S> clamp_v(V<S> x, V<S> lo, V<S> hi) { return sel<S>(x < lo, lo, sel<S>(x > hi, hi, x)); }
+template <class S> inline V<S> clamp_v(V<S> x, V<S> lo, V<S> hi) { return max_v<S>(lo, min_v<S>(hi, x)); }
 template <class S> inline V<S> sign_pos_v(V<S> a) { return sel<S>(a < S(0), splat<S>(-1), splat<S>(1)); }
 template <class S> inline V<S> dot_v(const V3<S>& a, const V3<S>& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 template <class S> inline V<S> squared_norm_v(const V3<S>& a) { return dot_v<S>(a, a); }
@@ -249,15 +294,16 @@ inline Result<S> segment_segment_core_v(const V3<S>& p0, const V3<S>& p1, const 
   const V<S> k = dot_v<S>(ab, u) * sel<S>(both, ax.inv_c2, sel<S>(inside_A, ax.inv_a, ax.inv_e));
   const V3<S> ab_kept = sel<S>(inside_A | inside_B, sel<S>(both, scale_v<S>(k, u), ab - scale_v<S>(k, u)), ab);
   const V3<S> b = cp.a + ab_kept;
-  // Touching: distance 0, both witnesses cp.a, n = unit_or_z(w); else d / |d|.  One
-  // square root and one division serve both (the lane's own branch selected first).
+  // Touching: distance 0, both witnesses cp.a, n = unit_or_z(w); else d / |d|.
   const M<S> coincident = nearly_coincident_v<S>(cp.a, b);
   const V3<S> w = sel<S>(c_ok, ax.c, perpendicular_direction_v<S>(sel<S>(ax.a > min_normal, ax.dA, ax.dB)));
   const V3<S> d = b - cp.a;
+  const V<S> len = norm_v<S>(d);
+  // The normal's division shared by both cases (the distance alone does not need w).
   const V3<S> x = sel<S>(coincident, w, d);
-  const V<S> len = norm_v<S>(x);
   const V<S> zero = splat<S>(0);
-  const V3<S> n = sel<S>(coincident & ~normalizable_v<S>(w), V3<S>{zero, zero, splat<S>(1)}, scale_v<S>(S(1) / len, x));
+  const V3<S> n = sel<S>(coincident & ~normalizable_v<S>(w), V3<S>{zero, zero, splat<S>(1)},
+                         scale_v<S>(S(1) / sel<S>(coincident, norm_v<S>(w), len), x));
   return {sel<S>(coincident, zero, len), cp.a, sel<S>(coincident, cp.a, b), n};
 }
 

@@ -37,7 +37,10 @@ template <class S> TRAJLUT_HD S max_s(S a, S b) { return a > b ? a : b; }
 // (lanes::abs_v, flat_cpu_lanes.h).
 template <class S> TRAJLUT_HD S abs_s(S a) { return std::fabs(a); }
 template <class S> TRAJLUT_HD S sqrt_s(S a) { return std::sqrt(a); }
-template <class S> TRAJLUT_HD S clamp_s(S x, S lo, S hi) { return x < lo ? lo : (x > hi ? hi : x); }
+// x clamped to [lo, hi] (lo <= hi; NaN stays NaN), as max(lo, min(hi, x)):
+// the same value as x < lo ? lo : (x > hi ? hi : x) whenever lo <= hi,
+// written so that the CPU lanes take two MINPD / MAXPD (lanes::clamp_v).
+template <class S> TRAJLUT_HD S clamp_s(S x, S lo, S hi) { return max_s(lo, min_s(hi, x)); }
 // Sign with sign(0) = +1 (the tie-break used for "which side" questions).
 template <class S> TRAJLUT_HD S sign_pos(S a) { return a < S(0) ? S(-1) : S(1); }
 
