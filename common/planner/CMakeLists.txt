@@ -7,6 +7,7 @@ add_library(trajlut_planner STATIC
   src/smooth_problem.cpp
   src/slsqp.cpp
   src/trajectory_problem.cpp
+  src/collision_chain.cpp
   src/initial_guess.cpp
   src/cell_solver.cpp
   src/trajectory_check.cpp
@@ -15,6 +16,11 @@ add_library(trajlut_planner STATIC
 add_library(trajlut::planner ALIAS trajlut_planner)
 target_include_directories(trajlut_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(trajlut_planner PUBLIC trajlut::common PRIVATE PkgConfig::NLOPT)
+# No FMA contraction: collision_chain.cpp's AVX-512/AVX2 clones must give the
+# bits of its SSE2 clone (and of the scalar formulas), see collision_chain.h.
+target_compile_options(trajlut_planner PRIVATE -ffp-contract=off)
+# -Wno-psabi: its 64-byte vectors are only passed between always-inline helpers.
+set_source_files_properties(src/collision_chain.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
 
 # trajlut-solve: `trajlut solve` without the rest of the CLI (the planner's
 # debugging tool).  Compiles the CLI's solve_command.cpp, which it shares.

@@ -382,14 +382,9 @@ void RobotModel::point_jacobian(int body, const Eigen::Vector3d& p_W, const Robo
   }
 }
 
-void RobotModel::add_point_jacobian_along(int body, const Eigen::Vector3d& p_W, const Eigen::Vector3d& n,
-                                          double sign, const RobotData& data, Eigen::Ref<Eigen::VectorXd> g) const {
-  if (body < 0 || body >= n_bodies()) throw std::out_of_range("add_point_jacobian_along: body " + std::to_string(body));
-  check_size("add_point_jacobian_along g", g.size(), n_joints());
-  for (const int j : supports_[body]) {
-    const Eigen::Vector3d a = data.axis_W.col(j);
-    g[j] += sign * (joints_[j].type == JointType::kRevolute ? n.dot(a.cross(p_W - data.p_W_J.col(j))) : n.dot(a));
-  }
+const std::vector<int>& RobotModel::supporting_joints(int body) const {
+  if (body < 0 || body >= n_bodies()) throw std::out_of_range("supporting_joints: body " + std::to_string(body));
+  return supports_[body];
 }
 
 Matrix6d RobotModel::base_point_jacobian(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_W_Base) {

@@ -1,8 +1,10 @@
-# Planner tests: B-spline basis, gradients vs finite differences, solved cells
+# Planner tests: B-spline basis, gradients vs finite differences, the collision rows' chaining
+# kernel vs the scalar chaining, solved cells
 # re-checked on a finer grid, determinism, allocation-free evaluation.
 add_executable(test_planner
   test_bspline.cpp
   test_gradients.cpp
+  test_chaining.cpp
   test_cells.cpp
   test_no_alloc.cpp
 )

@@ -6,6 +6,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "trajlut/planner/collision_chain.h"
+
 namespace trajlut::planner {
 namespace {
 
@@ -40,11 +42,20 @@ struct TrajectoryProblem::Scratch {
   std::vector<collision::DistanceResult<double>> results;
   Eigen::MatrixXd P;                     // nj x np control points
   std::vector<double> Ns, dNs, ddNs;     // basis at an arbitrary s (integration callback)
-  // Per via: the base's sensitivity [dp_W; dtheta_W] (6 x nz, dtheta a world-frame rotation),
-  // one column per decision variable, so a collision row's base term is one 6-vector product.
-  std::vector<Matrix6Xd> D_base;
+  // The base's sensitivity [dp_W; dtheta_W] (dtheta a world-frame rotation) to the nz
+  // spline variables: at T (D_base_T, 6 x nz, joint-major columns z = j * nc + i - 2) for
+  // the cost and terminal rows, and per via in the chaining kernel's layout (6 rows of
+  // chain_ld, i-major columns, see collision_chain.h) with base_cols[k] its leading
+  // columns that are not exactly zero (the rest: control points starting after s_k).
+  Matrix6Xd D_base_T;
+  std::vector<double> D_chain;              // nv * 6 * chain_ld
+  std::vector<int> base_cols;               // per via
+  // Per via, the joints' axes and origins in the kernel's lanes ([c * njp + j]).
+  std::vector<double> axis_lanes, origin_lanes;  // nv * 3 * njp
+  std::vector<double> acc;                  // one collision row's spline columns, i-major (chain_ld)
+  ChainTerm term;                           // the kernel's input, constant fields set once
+  std::vector<double> dist;                 // soft-min: per pair the distances at via 0 .. nv-1
   std::vector<double> soft_e;               // per via: exp(-beta (d_k - min)) of the current soft-min row
-  Eigen::VectorXd gq;                       // one (pair, via) distance gradient w.r.t. q
   Matrix6Xd J, d_dq, d_dqdot;
   double e[9];                           // terminal errors e_p, e_R, e_v
   std::vector<double> e_jac;             // 9 x n_x
@@ -70,6 +81,8 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
       nz_(nj_ * nc_),
       n_x_(nz_ + 1),
       free_base_(scenario.robot.base_type() == BaseType::kFreeFloating),
+      njp_(chain_lanes_pad(nj_)),
+      chain_ld_(nc_ * njp_),
       scratch_(std::make_unique<Scratch>(scenario.robot, nz_)) {
   if (nv_ < 2) throw std::invalid_argument("TrajectoryProblem: n_via must be >= 2");
   if (scenario.q0.size() != nj_) throw std::invalid_argument("TrajectoryProblem: q0 size != n_joints");
@@ -125,6 +138,10 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
       if (any) {
         pair_of_row_.push_back(p);
         via_of_row_.push_back(-1);
+        // Enforced via points are a prefix: s_k grows with k.
+        int end = 1;
+        while (end < nv_ && enforced(end, p)) ++end;
+        via_end_.push_back(end);
         ++row;
       }
     }
@@ -167,9 +184,14 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
   S.Ns.resize(np_);
   S.dNs.resize(np_);
   S.ddNs.resize(np_);
-  S.D_base.assign(nv_, Matrix6Xd::Zero(6, nz_));
+  S.D_base_T = Matrix6Xd::Zero(6, nz_);
+  S.D_chain.assign(static_cast<size_t>(nv_) * 6 * chain_ld_, 0.0);
+  S.base_cols.assign(nv_, 0);
+  S.axis_lanes.assign(static_cast<size_t>(nv_) * 3 * njp_, 0.0);
+  S.origin_lanes.assign(static_cast<size_t>(nv_) * 3 * njp_, 0.0);
+  S.acc.assign(chain_ld_, 0.0);
+  S.dist.assign(static_cast<size_t>(col_.model.pairs.size()) * nv_, 0.0);
   S.soft_e.assign(nv_, 0.0);
-  S.gq.resize(nj_);
   S.J.resize(6, nj_);
   S.d_dq.resize(6, nj_);
   S.d_dqdot.resize(6, nj_);
@@ -191,6 +213,29 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
   for (int j = 0; j < nj_; ++j) {
     for (int b = joints[j].body; b >= 0; b = bodies[b].parent) {
       if (bodies[b].joint >= 0) S.supports[bodies[b].joint][j] = 1;
+    }
+  }
+  // Chaining kernel lane masks.
+  revolute_lanes_.assign(njp_, 0);
+  for (int j = 0; j < nj_; ++j) revolute_lanes_[j] = joints[j].type == JointType::kRevolute ? -1 : 0;
+  moves_lanes_.assign(static_cast<size_t>(scenario.robot.n_bodies()) * njp_, 0);
+  for (int b = 0; b < scenario.robot.n_bodies(); ++b) {
+    for (const int j : scenario.robot.supporting_joints(b)) moves_lanes_[static_cast<size_t>(b) * njp_ + j] = -1;
+  }
+  S.term.njp = njp_;
+  S.term.revolute = revolute_lanes_.data();
+  S.term.ld = chain_ld_;
+  pair_side_kind_.resize(2 * n_pairs);
+  pair_side_body_.resize(2 * n_pairs);
+  for (int p = 0; p < n_pairs; ++p) {
+    const int geoms[2] = {col_.model.pairs[p].first, col_.model.pairs[p].second};
+    for (int side = 0; side < 2; ++side) {
+      const int body = col_.model.geometries[geoms[side]].body;
+      pair_side_body_[2 * p + side] = body;
+      pair_side_kind_[2 * p + side] = body < scenario.robot.n_bodies() ? SideKind::kArm
+                                      : body == col_.base_body        ? SideKind::kBase
+                                      : body == col_.target_body      ? SideKind::kTarget
+                                                                      : SideKind::kStatic;
     }
   }
   // Local support of the cubic basis: at most 4 of the free control points'
@@ -296,10 +341,20 @@ void TrajectoryProblem::evaluate(const double* x, bool with_gradient, Evaluation
       integrate_base_with_sensitivity(sc_.robot, S.data_term, sc_.base_pose, S.plain, S.chain, nz_, s_via_,
                                       options_.base_substeps, base_, dbase_);
       for (int k = 0; k < nv_; ++k) {
-        for (int z = 0; z < nz_; ++z) {
-          S.D_base[k].block<3, 1>(0, z) = dbase_[k].block<3, 1>(0, z);
-          S.D_base[k].block<3, 1>(3, z) = rotation_perturbation(base_[k].q_W_Base, dbase_[k].block<4, 1>(3, z));
+        double* D = &S.D_chain[static_cast<size_t>(k) * 6 * chain_ld_];
+        int i_end = 2;  // free control points [2, i_end) move the base at s_k
+        for (int j = 0; j < nj_; ++j) {
+          for (int i = 2; i < np_; ++i) {
+            const int z = j * nc_ + i - 2, zc = (i - 2) * njp_ + j;
+            Vector6d d;
+            d.head<3>() = dbase_[k].block<3, 1>(0, z);
+            d.tail<3>() = rotation_perturbation(base_[k].q_W_Base, dbase_[k].block<4, 1>(3, z));
+            for (int c = 0; c < 6; ++c) D[c * chain_ld_ + zc] = d[c];
+            if (!(d.array() == 0.0).all()) i_end = std::max(i_end, i + 1);
+            if (k == nv_ - 1) S.D_base_T.col(z) = d;
+          }
         }
+        S.base_cols[k] = (i_end - 2) * njp_;
       }
     } else {
       integrate_base(sc_.robot, S.data_term, sc_.base_pose, S.plain, s_via_, options_.base_substeps, base_);
@@ -337,7 +392,7 @@ void TrajectoryProblem::evaluate(const double* x, bool with_gradient, Evaluation
     // d|r|^2 = 2 r^T J_l^-1(r) dtheta = 2 r^T dtheta (r is an eigenvector of J_l^-1).
     if (with_gradient) {
       for (int z = 0; z < nz_; ++z) {
-        out.cost_grad[z] += 2.0 * sc_.weights.base_attitude * r.dot(S.D_base[nv_ - 1].block<3, 1>(3, z));
+        out.cost_grad[z] += 2.0 * sc_.weights.base_attitude * r.dot(S.D_base_T.block<3, 1>(3, z));
       }
     }
   }
@@ -385,56 +440,101 @@ void TrajectoryProblem::evaluate_collision(bool with_gradient, Evaluation& out) 
   if (evaluator_.backend() == collision::Backend::kCuda) timers_.gpu_wait_s += batch_s;
 
   const int n_pairs = static_cast<int>(col_.model.pairs.size());
-  const int n_arm = sc_.robot.n_bodies();
   const double margin = sc_.safety_margin;
   const int row0 = 2 * nj_ * nc_;
 
-  // Adds weight * d(distance)/dx of pair p at via k to row.  d(distance) =
-  // n . (dp_B - dp_A) for witness points moving with their bodies: through
-  // the joints that move each body (RobotModel::add_point_jacobian_along, no
-  // full point Jacobian), then the spline basis (only the <= 4
-  // functions nonzero at s_k), the rigid motion of the whole robot with the
-  // base, and for the target t_k = s_k T.
-  auto add_gradient = [&](int k, int p, double weight, double* row) {
+  if (with_gradient) {
+    // The joints' axes and origins per via point in the kernel's lanes.
+    for (int k = 0; k < nv_; ++k) {
+      const RobotData& data = S.data[k];
+      double* axis = &S.axis_lanes[static_cast<size_t>(k) * 3 * njp_];
+      double* origin = &S.origin_lanes[static_cast<size_t>(k) * 3 * njp_];
+      for (int j = 0; j < nj_; ++j) {
+        for (int c = 0; c < 3; ++c) {
+          axis[c * njp_ + j] = data.axis_W(c, j);
+          origin[c * njp_ + j] = data.p_W_J(c, j);
+        }
+      }
+    }
+  }
+
+  // Sets S.term up for pair p: its sides on arm bodies (the per-term fields follow in add_gradient).
+  auto start_pair = [&](int p) {
+    ChainTerm& t = S.term;
+    t.n_sides = 0;
+    for (int side = 0; side < 2; ++side) {
+      if (pair_side_kind_[2 * p + side] != SideKind::kArm) continue;
+      ChainSide& cs = t.side[t.n_sides++];
+      cs.moves = &moves_lanes_[static_cast<size_t>(pair_side_body_[2 * p + side]) * njp_];
+      cs.sign = side == 0 ? -1.0 : 1.0;
+    }
+  };
+  // Adds weight * d(distance)/dx of pair p at via k (after start_pair(p)):
+  // the spline columns to S.acc (i-major, collision_chain.h), the T column to
+  // row_T.  d(distance) = n . (dp_B - dp_A) for witness points moving with
+  // their bodies: through the joints that move each body and the spline
+  // basis (only the <= 4 functions nonzero at s_k), the rigid motion of the
+  // whole robot with the base, and for the target t_k = s_k T.
+  auto add_gradient = [&](int k, int p, double weight, double& row_T) {
     ++timers_.distance_gradients;
     const auto& r = S.results[static_cast<size_t>(k) * n_pairs + p];
-    const Eigen::Vector3d n = to_eigen(r.n_AB_W);
-    const Eigen::Vector3d p_base = base_[k].p_W;
-    Vector6d g_base = Vector6d::Zero();  // [sum sign n; sum sign (w - p_base) x n]
-    bool base_moves = false, arm_moves = false;
-    S.gq.setZero();
-    const int geoms[2] = {col_.model.pairs[p].first, col_.model.pairs[p].second};
+    const double n[3] = {r.n_AB_W.x, r.n_AB_W.y, r.n_AB_W.z};
+    const Eigen::Vector3d& p_base = base_[k].p_W;
+    ChainTerm& t = S.term;
+    t.axis_W = &S.axis_lanes[static_cast<size_t>(k) * 3 * njp_];
+    t.p_W_J = &S.origin_lanes[static_cast<size_t>(k) * 3 * njp_];
+    for (int c = 0; c < 3; ++c) t.n_W[c] = n[c];
+    t.weight = weight;
+    t.N = &N_[static_cast<size_t>(k) * np_];
+    t.basis_lo = basis_lo_[k];
+    t.basis_hi = basis_hi_[k];
+    // [sum sign n; sum sign (w - p_base) x n], element by element as Eigen's
+    // g.head<3>() += sign * n; g.tail<3>() += sign * (w - p_base).cross(n).
+    double g_base[6] = {0, 0, 0, 0, 0, 0};
+    bool base_moves = false;
+    int arm_side = 0;
     for (int side = 0; side < 2; ++side) {
+      const SideKind kind = pair_side_kind_[2 * p + side];
       const double sign = side == 0 ? -1.0 : 1.0;
-      const Eigen::Vector3d w = to_eigen(side == 0 ? r.p_A_W : r.p_B_W);
-      const int body = col_.model.geometries[geoms[side]].body;
-      if (body < n_arm) {
-        sc_.robot.add_point_jacobian_along(body, w, n, sign, S.data[k], S.gq);
-        arm_moves = true;
+      const collision::Vec3<double>& wv = side == 0 ? r.p_A_W : r.p_B_W;
+      const double w[3] = {wv.x, wv.y, wv.z};
+      if (kind == SideKind::kArm) {
+        double* w_W = t.side[arm_side++].w_W;
+        for (int c = 0; c < 3; ++c) w_W[c] = w[c];
       }
-      if (body < n_arm || body == col_.base_body) {
-        g_base.head<3>() += sign * n;
-        g_base.tail<3>() += sign * (w - p_base).cross(n);
+      if (kind == SideKind::kArm || kind == SideKind::kBase) {
         base_moves = true;
-      } else if (body == col_.target_body) {
+        if (!free_base_) continue;
+        const double d[3] = {w[0] - p_base[0], w[1] - p_base[1], w[2] - p_base[2]};
+        const double dxn[3] = {d[1] * n[2] - d[2] * n[1], d[2] * n[0] - d[0] * n[2], d[0] * n[1] - d[1] * n[0]};
+        for (int c = 0; c < 3; ++c) {
+          g_base[c] += sign * n[c];
+          g_base[3 + c] += sign * dxn[c];
+        }
+      } else if (kind == SideKind::kTarget) {
         const TargetState& ts = S.target[k];
-        const Eigen::Vector3d v = ts.v_W + ts.w_W.cross(w - ts.p_W);
-        row[nz_] += sign * weight * n.dot(v) * s_via_[k];
+        const Eigen::Vector3d n_W = to_eigen(r.n_AB_W), w_W = to_eigen(wv);
+        const Eigen::Vector3d v = ts.v_W + ts.w_W.cross(w_W - ts.p_W);
+        row_T += sign * weight * n_W.dot(v) * s_via_[k];
       }
     }
-    if (arm_moves) {
-      const double* Nk = &N_[static_cast<size_t>(k) * np_];
-      for (int j = 0; j < nj_; ++j) {
-        const double gj = weight * S.gq[j];
-        if (gj == 0.0) continue;
-        for (int i = basis_lo_[k]; i < basis_hi_[k]; ++i) row[j * nc_ + i - 2] += gj * Nk[i];
-      }
-    }
+    // Rigid motion of the whole robot: dp = dp_base + dtheta x (p - p_base).
+    double wg[6];
+    t.base_cols = 0;
     if (free_base_ && base_moves) {
-      // Rigid motion of the whole robot: dp = dp_base + dtheta x (p - p_base).
-      const Vector6d wg = weight * g_base;
-      Eigen::Map<Eigen::RowVectorXd>(row, nz_).noalias() += wg.transpose() * S.D_base[k];
+      for (int c = 0; c < 6; ++c) wg[c] = weight * g_base[c];
+      t.wg = wg;
+      t.D_base = &S.D_chain[static_cast<size_t>(k) * 6 * chain_ld_];
+      t.base_cols = S.base_cols[k];
     }
+    add_chain_term(t, S.acc.data());
+  };
+  // The row's spline columns from S.acc (which then starts over at +0).
+  auto write_row = [&](double* row) {
+    for (int j = 0; j < nj_; ++j) {
+      for (int i = 2; i < np_; ++i) row[j * nc_ + i - 2] = S.acc[(i - 2) * njp_ + j];
+    }
+    std::fill(S.acc.begin(), S.acc.end(), 0.0);
   };
 
   double dmin = std::numeric_limits<double>::infinity();
@@ -447,42 +547,74 @@ void TrajectoryProblem::evaluate_collision(bool with_gradient, Evaluation& out) 
         const double d = S.results[static_cast<size_t>(k) * n_pairs + p].distance;
         dmin = std::min(dmin, d);
         out.ineq[r] = margin - d;
-        if (with_gradient) add_gradient(k, p, -1.0, &out.ineq_jac[static_cast<size_t>(r) * n_x_]);
+        if (with_gradient) {
+          double* row = &out.ineq_jac[static_cast<size_t>(r) * n_x_];
+          start_pair(p);
+          add_gradient(k, p, -1.0, row[nz_]);
+          write_row(row);
+        }
       }
     }
   } else {
+    // Distances per pair, contiguous over the via points.
+    for (int k = 0; k < nv_; ++k) {
+      for (int p = 0; p < n_pairs; ++p) {
+        S.dist[static_cast<size_t>(p) * nv_ + k] = S.results[static_cast<size_t>(k) * n_pairs + p].distance;
+      }
+    }
     // softmin = dmin_p - 1/beta log sum_k exp(-beta (d_k - dmin_p)): shifted by the
     // pair's own minimum so no exponent is positive (no overflow).
     const double beta = options_.softmin_beta;
     for (int c = 0; c < static_cast<int>(pair_of_row_.size()); ++c) {
       const int p = pair_of_row_[c];
       const int r = row0 + c;
+      const int k_end = via_end_[c];
+      const double* d = &S.dist[static_cast<size_t>(p) * nv_];
       double m = std::numeric_limits<double>::infinity();
-      for (int k = 1; k < nv_; ++k) {
-        if (row_of_[k * n_pairs + p] >= 0) m = std::min(m, S.results[static_cast<size_t>(k) * n_pairs + p].distance);
-      }
+      for (int k = 1; k < k_end; ++k) m = std::min(m, d[k]);
       double sum = 0;
-      for (int k = 1; k < nv_; ++k) {
-        if (row_of_[k * n_pairs + p] < 0) continue;
-        S.soft_e[k] = std::exp(-beta * (S.results[static_cast<size_t>(k) * n_pairs + p].distance - m));
+      for (int k = 1; k < k_end; ++k) {
+        const double x = -beta * (d[k] - m);
+        // Once the sum holds the minimum's own term (1), a term below 2^-53
+        // cannot change it (round to nearest; e^-37 = 8.5e-17 < 2^-53 = 1.1e-16,
+        // exp within 1 ulp) and its gradient weight is below 1e-12 (skipped
+        // below as before): the same bits without the exp call.
+        if (sum >= 1.0 && x < -37.0) {
+          S.soft_e[k] = 0.0;
+          continue;
+        }
+        S.soft_e[k] = std::exp(x);
         sum += S.soft_e[k];
       }
       dmin = std::min(dmin, m);
       out.ineq[r] = margin - (m - std::log(sum) / beta);  // sum >= 1: the minimum's own term
       if (with_gradient) {
         double* row = &out.ineq_jac[static_cast<size_t>(r) * n_x_];
-        for (int k = 1; k < nv_; ++k) {
-          if (row_of_[k * n_pairs + p] < 0) continue;
+        start_pair(p);
+        for (int k = 1; k < k_end; ++k) {
           const double w = S.soft_e[k] / sum;
           // Weights below 1e-12 change the row by less than 1e-12 of a distance gradient.
           if (w < 1e-12) continue;
-          add_gradient(k, p, -w, row);
+          add_gradient(k, p, -w, row[nz_]);
         }
+        write_row(row);
       }
     }
   }
   min_distance_ = dmin;
   timers_.collision_s += seconds_since(t0);
+}
+
+void TrajectoryProblem::base_sensitivity(int k, Matrix6Xd& D) const {
+  if (k < 0 || k >= nv_) throw std::out_of_range("TrajectoryProblem::base_sensitivity: via " + std::to_string(k));
+  const Scratch& S = *scratch_;
+  D.resize(6, nz_);
+  const double* Dk = &S.D_chain[static_cast<size_t>(k) * 6 * chain_ld_];
+  for (int j = 0; j < nj_; ++j) {
+    for (int i = 2; i < np_; ++i) {
+      for (int c = 0; c < 6; ++c) D(c, j * nc_ + i - 2) = Dk[c * chain_ld_ + (i - 2) * njp_ + j];
+    }
+  }
 }
 
 void TrajectoryProblem::evaluate_terminal(const double* x, bool with_gradient, Evaluation& out) {
@@ -616,7 +748,7 @@ void TrajectoryProblem::terminal_jacobian(double T, const TargetState& ts, const
     // dp + dtheta x r_E, the gripper turns by dtheta, v_E turns by dtheta.
     const Eigen::Matrix3d Dth_p = -skew(r_E), Dth_v = -skew(v_E);
     for (int z = 0; z < nz_; ++z) {
-      const Eigen::Vector3d dp = S.D_base[k].block<3, 1>(0, z), dth = S.D_base[k].block<3, 1>(3, z);
+      const Eigen::Vector3d dp = S.D_base_T.block<3, 1>(0, z), dth = S.D_base_T.block<3, 1>(3, z);
       const Eigen::Vector3d gp = dp + Dth_p * dth, gR = L_E * dth, gv = Dth_v * dth;
       for (int c = 0; c < 3; ++c) {
         jac(c, z) += gp[c];

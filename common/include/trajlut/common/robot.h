@@ -225,11 +225,9 @@ class RobotModel {
   // body are zero.  J must be 6 x n_joints (e.g. a block of a bigger matrix).
   void point_jacobian(int body, const Eigen::Vector3d& p_W, const RobotData& data,
                       Eigen::Ref<Matrix6Xd> J) const;
-  // g += sign * n^T (linear rows of point_jacobian(body, p_W)): the gradient
-  // of n . p_W with respect to q, touching only the joints that move `body`
-  // (no 6 x n_joints matrix; the planner's collision gradients).  g: n_joints.
-  void add_point_jacobian_along(int body, const Eigen::Vector3d& p_W, const Eigen::Vector3d& n, double sign,
-                                const RobotData& data, Eigen::Ref<Eigen::VectorXd> g) const;
+  // The joints between the root and `body` (those that move it, the nonzero
+  // columns of its point_jacobian), ascending.
+  const std::vector<int>& supporting_joints(int body) const;
   // Maps the base twist [v_Base; w_Base] (W, at Base's origin p_W_Base) to the
   // twist of a point p_W fixed to any body of the system: [I, -[p-p_b]x; 0, I].
   // Full point twist on a free-floating base: base_point_jacobian * base twist

@@ -129,6 +129,11 @@ class TrajectoryProblem final : public SmoothProblem {
   // Results of the last evaluate(), for result assembly.
   const std::vector<Eigen::VectorXd>& q_via() const { return q_; }
   const std::vector<BasePose>& base_via() const { return base_; }
+  // Sensitivity of the base pose at via k to the spline variables (6 x nz, T
+  // does not move the base), rows [dp_W; dtheta_W] (dtheta a world-frame
+  // rotation), of the last evaluate() with gradient on a free-floating base.
+  // For tests.
+  void base_sensitivity(int k, Matrix6Xd& D) const;
   // Smallest signed distance over enforced (pair, via point), k = 0 included.
   double min_enforced_distance() const { return min_distance_; }
   // Terminal errors of the last evaluate(): |dp| [m], angle [rad], |dv| [m/s].
@@ -166,10 +171,22 @@ class TrajectoryProblem final : public SmoothProblem {
   // Collision rows: per-via layout maps (k, pair) -> row; soft-min maps pair -> row.
   std::vector<int> row_of_;          // nv * n_pairs, -1 when not enforced
   std::vector<int> pair_of_row_, via_of_row_;  // per collision row (via = -1 for soft-min)
+  // Soft-min row c covers via points k in [1, via_end_[c]) (enforcement ends at a fraction of T).
+  std::vector<int> via_end_;
+  // Chaining kernel (collision_chain.h): joints padded to its lanes, the i-major
+  // row length n_ctrl * njp, and lane masks: revolute joints; per arm body the
+  // joints that move it.
+  int njp_, chain_ld_;
+  std::vector<long long> revolute_lanes_;  // njp
+  std::vector<long long> moves_lanes_;     // n_bodies * njp
+  // Per pair and side (A, B): what carries the geometry, and its body.
+  enum class SideKind : char { kArm, kBase, kTarget, kStatic };
+  std::vector<SideKind> pair_side_kind_;   // 2 * n_pairs
+  std::vector<int> pair_side_body_;
   // Per-evaluation results.
   std::vector<Eigen::VectorXd> q_, qs_;  // q and q' = dq/ds at the via points
   std::vector<BasePose> base_;
-  std::vector<Eigen::MatrixXd> dbase_;   // 7 x nz per via point
+  std::vector<Eigen::MatrixXd> dbase_;   // 7 x nz per via (free-floating base, with gradient) point
   double min_distance_ = 0;
   double terminal_scale_[3] = {1, 1, 1};  // position, sin(orientation), velocity tolerances
   double terminal_position_ = 0, terminal_angle_ = 0, terminal_velocity_ = 0;
