@@ -2,6 +2,7 @@
 # bench/node/run-node-bench.sh — table throughput on one node (SPEC §5), one command.
 #
 #   bench/node/run-node-bench.sh [--smoke] [--probe-only] [--bin DIR] [--out DIR] [--no-mps] [--pack]
+#                                [--points K]
 #
 # Run from the repository root.  Programs come from --bin (default .devrun/bin, run through
 # .devrun/env when that exists: see /work/shared/GPU.md, `gpu-pack`); results go to --out
@@ -13,8 +14,10 @@
 #      $NCORES processes at once (the same cells each): the ms per SLSQP iteration of a process
 #      with every core busy against alone is what the machine itself (hyperthreads, a CPU quota,
 #      all-core clocks) does to a solver thread, with nothing shared between processes.
-#  The scenario is examples/capture.yaml as shipped (729 cells; about 0.4-5 s per cell on one
-#  core with the current planner, so the whole table keeps 16 cores busy for about a minute).
+#  The scenario is examples/capture.yaml as shipped (729 cells; about 0.4 s per cell on one core
+#  of the GPU machine, so 16 cores finish the whole table in about 10 s, start-up and tail
+#  included), or with --points K its grid refined to K points per axis (K^6 cells; K=5: 15,625),
+#  sized so that the full system runs in steady state for most of FULL_CAP_S.
 #  Phase 1 (three single-thread processes side by side on separate cores; each measures itself):
 #  (b) serial baseline: trajlut-node-serial, one thread, CPU collision, cold starts, on
 #      $BASE_CELLS cells spread over the grid, no new cell after $BASE_CAP_S s -> base.sqlite;
@@ -51,6 +54,7 @@ BIN=.devrun/bin
 OUTDIR=${OUT:-/tmp/node-bench}
 USE_MPS=1
 PACK=0
+POINTS=
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --smoke) SMOKE=1 ;;
@@ -59,6 +63,7 @@ while [[ $# -gt 0 ]]; do
     --out) OUTDIR=$2; shift ;;
     --no-mps) USE_MPS=0 ;;
     --pack) PACK=1 ;;
+    --points) POINTS=$2; shift ;;
     -h|--help) sed -n '2,45p' "$0"; exit 0 ;;
     *) echo "run-node-bench.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
@@ -87,6 +92,13 @@ if [[ $SMOKE == 1 ]]; then
   FULL_CONFIGS="2x1 1x2"; FULL_CAP_S=120
 else
   SCENARIO=examples/capture.yaml
+  if [[ -n $POINTS ]]; then
+    [[ $POINTS =~ ^[1-9][0-9]*$ ]] || { echo "run-node-bench.sh: --points must be a positive integer" >&2; exit 2; }
+    # Beside the original: its robot files are relative to it (as bench/node/run-agreement.sh).
+    REFINED=examples/.node-bench-capture.yaml
+    sed -E "s/(\{param: [a-z_0-9]+, lo: [-0-9.e]+, hi: [-0-9.e]+, n: )[0-9]+\}/\1$POINTS}/" "$SCENARIO" > "$REFINED"
+    SCENARIO=$REFINED
+  fi
   BASE_CELLS=${BASE_CELLS:-49}; BASE_CAP_S=${BASE_CAP_S:-150}; AGREE_CELLS=${AGREE_CELLS:-7}
   PROBE_S=${PROBE_S:-8}
   FULL_CONFIGS=${FULL_CONFIGS:-"$(( NCORES / 4 > 0 ? 4 : 1 ))x$(( NCORES / 4 > 0 ? NCORES / 4 : NCORES )) ${NCORES}x1"}
@@ -104,6 +116,7 @@ MPS_STARTED=0
 cleanup() {
   for pid in "${PIDS[@]}"; do kill "$pid" 2>/dev/null || true; done
   if [[ $MPS_STARTED == 1 ]]; then echo quit | nvidia-cuda-mps-control >/dev/null 2>&1 || true; fi
+  if [[ -n ${REFINED:-} ]]; then rm -f "$REFINED"; fi
 }
 trap cleanup EXIT
 log() { echo "[$(date -u +%H:%M:%S)] $*" | tee -a "$OUTDIR/run.log"; }
@@ -124,7 +137,7 @@ pack_outputs() {
 # ---- (a) machine -------------------------------------------------------------------------
 {
   echo "date: $(date -u '+%Y-%m-%d %H:%M:%S UTC')"
-  echo "command: bench/node/run-node-bench.sh $([[ $SMOKE == 1 ]] && echo --smoke) (bin $BIN)"
+  echo "command: bench/node/run-node-bench.sh $([[ $SMOKE == 1 ]] && echo --smoke)$([[ -n $POINTS ]] && echo " --points $POINTS") (bin $BIN; BASE_CELLS=$BASE_CELLS BASE_CAP_S=$BASE_CAP_S FULL_CAP_S=$FULL_CAP_S FULL_CONFIGS='$FULL_CONFIGS')"
   echo "git: $(git rev-parse --short HEAD 2>/dev/null || echo unknown)"
   echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //'), $NCORES cores (nproc)"
   echo "lscpu: $(lscpu 2>/dev/null | grep -E '^(Thread\(s\) per core|Core\(s\) per socket|Socket\(s\)|NUMA node\(s\)|CPU max MHz):' | tr -s ' ' | paste -sd ';' - || echo unavailable)"
@@ -291,6 +304,7 @@ COLLISION=$([[ $HAVE_GPU == 1 ]] && echo "GPU collision$([[ $MPS_STARTED == 1 ]]
   echo "== trajlut node benchmark: table throughput on one node =="
   cat "$OUTDIR/machine.txt"
   echo "scenario: $SCENARIO"
+  grep -A8 '^task_space:' "$SCENARIO" | grep 'param:'
   for cfg in $FULL_CONFIGS; do
     echo "full system $cfg: ${cfg%x*} trajlut-worker x ${cfg#*x} threads, $COLLISION, neighbour seeds; ended: ${FULL_STATE[$cfg]}"
   done
