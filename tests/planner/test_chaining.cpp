@@ -3,7 +3,9 @@
 // joints, several lane blocks, zero base columns), and every collision row of
 // both shipped examples in both layouts, rebuilt here from the problem's
 // public results with the scalar code (Eigen expressions as the planner wrote
-// them before the kernel, SSE2 build).  Tolerance 0: the kernel keeps every
+// them before the kernel, SSE2 build), and value-only evaluations (distances
+// from the batch's distances-only mode) against evaluations with gradient.
+// Tolerance 0: the kernel keeps every
 // operation and its order, so any difference is a bug (and would change the
 // optimizer's path).  Correctness of the rows themselves is test_gradients'.
 #include <gtest/gtest.h>
@@ -191,7 +193,7 @@ void check_rows(const std::string& file, CollisionLayout layout) {
 
   std::mt19937 rng(20261215);
   std::uniform_real_distribution<double> U(-1, 1);
-  Evaluation e = problem.make_evaluation();
+  Evaluation e = problem.make_evaluation(), value_only = problem.make_evaluation();
   long long terms = 0;
   for (int trial = 0; trial < 6; ++trial) {
     std::vector<double> x = guesses[trial % guesses.size()];
@@ -199,9 +201,16 @@ void check_rows(const std::string& file, CollisionLayout layout) {
       x[i] = std::clamp(x[i] + 0.15 * U(rng), problem.lower_bounds()[i], problem.upper_bounds()[i]);
     }
     x.back() = sc->T_min + (0.2 + 0.3 * (U(rng) + 1)) * (sc->T_max - sc->T_min);
+    // Value only first (the batch's distances-only mode), then with gradient
+    // (full results): the values must agree bit for bit, or a line search
+    // would see another function than the gradient steps.
+    problem.evaluate(x.data(), false, value_only);
     problem.timers().reset();
     problem.evaluate(x.data(), true, e);
     terms += problem.timers().distance_gradients;
+    EXPECT_EQ(bit_differences(&value_only.cost, &e.cost, 1), 0) << file << " trial " << trial;
+    EXPECT_EQ(bit_differences(value_only.ineq.data(), e.ineq.data(), problem.n_ineq()), 0) << file << " trial " << trial;
+    EXPECT_EQ(bit_differences(value_only.eq.data(), e.eq.data(), problem.n_eq()), 0) << file << " trial " << trial;
     const double T = x.back();
 
     // The batch's inputs and results, as the problem built them.

@@ -39,7 +39,8 @@ struct TrajectoryProblem::Scratch {
   RobotData data_term;                   // base integration (sized for nz) and twist derivatives
   std::vector<TargetState> target;       // per via point
   std::vector<collision::Pose<double>> poses;
-  std::vector<collision::DistanceResult<double>> results;
+  std::vector<collision::DistanceResult<double>> results;  // with gradient
+  std::vector<double> distances;                            // nv * n_pairs, frame-major
   Eigen::MatrixXd P;                     // nj x np control points
   std::vector<double> Ns, dNs, ddNs;     // basis at an arbitrary s (integration callback)
   // The base's sensitivity [dp_W; dtheta_W] (dtheta a world-frame rotation) to the nz
@@ -190,6 +191,7 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
   S.axis_lanes.assign(static_cast<size_t>(nv_) * 3 * njp_, 0.0);
   S.origin_lanes.assign(static_cast<size_t>(nv_) * 3 * njp_, 0.0);
   S.acc.assign(chain_ld_, 0.0);
+  S.distances.assign(static_cast<size_t>(nv_) * col_.model.pairs.size(), 0.0);
   S.dist.assign(static_cast<size_t>(col_.model.pairs.size()) * nv_, 0.0);
   S.soft_e.assign(nv_, 0.0);
   S.J.resize(6, nj_);
@@ -434,10 +436,20 @@ void TrajectoryProblem::evaluate(const double* x, bool with_gradient, Evaluation
 void TrajectoryProblem::evaluate_collision(bool with_gradient, Evaluation& out) {
   Scratch& S = *scratch_;
   const auto t0 = Clock::now();
-  evaluator_.evaluate(S.poses, nv_, S.results);
+  // A value-only evaluation needs no witness points: distances alone (the same
+  // bits as the full results' distances, tests/collision_batch; a tenth of the
+  // bytes from a GPU).
+  if (with_gradient) {
+    evaluator_.evaluate(S.poses, nv_, S.results);
+  } else {
+    evaluator_.evaluate_distances(S.poses, nv_, S.distances);
+  }
   const double batch_s = seconds_since(t0);
   timers_.batch_s += batch_s;
   if (evaluator_.backend() == collision::Backend::kCuda) timers_.gpu_wait_s += batch_s;
+  if (with_gradient) {
+    for (size_t i = 0; i < S.results.size(); ++i) S.distances[i] = S.results[i].distance;
+  }
 
   const int n_pairs = static_cast<int>(col_.model.pairs.size());
   const double margin = sc_.safety_margin;
@@ -538,13 +550,13 @@ void TrajectoryProblem::evaluate_collision(bool with_gradient, Evaluation& out) 
   };
 
   double dmin = std::numeric_limits<double>::infinity();
-  for (int p = 0; p < n_pairs; ++p) dmin = std::min(dmin, S.results[p].distance);  // via 0: always enforced
+  for (int p = 0; p < n_pairs; ++p) dmin = std::min(dmin, S.distances[p]);  // via 0: always enforced
   if (options_.layout == CollisionLayout::kPerViaPoint) {
     for (int k = 1; k < nv_; ++k) {
       for (int p = 0; p < n_pairs; ++p) {
         const int r = row_of_[k * n_pairs + p];
         if (r < 0) continue;
-        const double d = S.results[static_cast<size_t>(k) * n_pairs + p].distance;
+        const double d = S.distances[static_cast<size_t>(k) * n_pairs + p];
         dmin = std::min(dmin, d);
         out.ineq[r] = margin - d;
         if (with_gradient) {
@@ -559,7 +571,7 @@ void TrajectoryProblem::evaluate_collision(bool with_gradient, Evaluation& out) 
     // Distances per pair, contiguous over the via points.
     for (int k = 0; k < nv_; ++k) {
       for (int p = 0; p < n_pairs; ++p) {
-        S.dist[static_cast<size_t>(p) * nv_ + k] = S.results[static_cast<size_t>(k) * n_pairs + p].distance;
+        S.dist[static_cast<size_t>(p) * nv_ + k] = S.distances[static_cast<size_t>(k) * n_pairs + p];
       }
     }
     // softmin = dmin_p - 1/beta log sum_k exp(-beta (d_k - dmin_p)): shifted by the
