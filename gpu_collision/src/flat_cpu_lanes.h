@@ -64,11 +64,13 @@ template <class S>
 inline V<S> splat(S x) {
   return x - V<S>{};
 }
-// m ? a : b per lane, as bit operations: GCC 12 lowers some vector `?:`
-// with a computed mask into one branch per lane; the masks are all ones or
-// all zeros per lane, so this picks exactly a's or b's bits.
+// m ? a : b per lane (m all ones or all zeros per lane, so exactly a's or
+// b's bits), as bit operations.  sel below is the same select as GCC's
+// vector conditional where that is better; sel_bits stays for the few places
+// where GCC 12 would fold the conditional into related outer ones and then
+// scalarize the resulting mask select (one compare-and-move per lane).
 template <class S>
-inline V<S> sel(M<S> m, V<S> a, V<S> b) {
+inline V<S> sel_bits(M<S> m, V<S> a, V<S> b) {
   M<S> ia, ib;
   std::memcpy(&ia, &a, sizeof(a));
   std::memcpy(&ib, &b, sizeof(b));
@@ -78,12 +80,47 @@ inline V<S> sel(M<S> m, V<S> a, V<S> b) {
   return out;
 }
 template <class S>
+inline V3<S> sel_bits(M<S> m, const V3<S>& a, const V3<S>& b) {
+  return {sel_bits<S>(m, a.x, b.x), sel_bits<S>(m, a.y, b.y), sel_bits<S>(m, a.z, b.z)};
+}
+// The vector conditional: GCC lowers it to one masked operation or blend
+// (AVX-512, AVX2; and/andnot/or on SSE2) and folds it into the operation
+// producing its operand.
+template <class S>
+inline V<S> sel(M<S> m, V<S> a, V<S> b) {
+  return m ? a : b;
+}
+// A select of masks, as bit operations (GCC 12 scalarizes the conditional on mask values).
+template <class S>
 inline M<S> sel_m(M<S> m, M<S> a, M<S> b) {
   return (m & a) | (~m & b);
 }
 template <class S>
 inline V3<S> sel(M<S> m, const V3<S>& a, const V3<S>& b) {
   return {sel<S>(m, a.x, b.x), sel<S>(m, a.y, b.y), sel<S>(m, a.z, b.z)};
+}
+// True when some lane of m is set (m: all ones / zero per lane).  Lets a
+// lane body skip work whose every lane would be discarded by a select; the
+// kept values are the same either way.
+template <class S>
+inline bool any_lane(M<S> m) {
+  if constexpr (std::is_same_v<S, double>) {
+#if TRAJLUT_LANE_BYTES == 64
+    return _mm512_test_epi64_mask(reinterpret_cast<__m512i>(m), reinterpret_cast<__m512i>(m)) != 0;
+#elif TRAJLUT_LANE_BYTES == 32
+    return _mm256_movemask_pd(reinterpret_cast<__m256d>(m)) != 0;
+#else
+    return _mm_movemask_pd(reinterpret_cast<__m128d>(m)) != 0;
+#endif
+  } else {
+#if TRAJLUT_LANE_BYTES == 64
+    return _mm512_test_epi32_mask(reinterpret_cast<__m512i>(m), reinterpret_cast<__m512i>(m)) != 0;
+#elif TRAJLUT_LANE_BYTES == 32
+    return _mm256_movemask_ps(reinterpret_cast<__m256>(m)) != 0;
+#else
+    return _mm_movemask_ps(reinterpret_cast<__m128>(m)) != 0;
+#endif
+  }
 }
 // sqrt lane by lane: GCC turns the loop into one vsqrtpd/vsqrtps (-fno-math-errno).
 template <class S>
@@ -288,23 +325,29 @@ inline Result<S> segment_segment_core_v(const V3<S>& p0, const V3<S>& p1, const 
   // pairs::crossing_axis_ok.
   const M<S> c_ok = (ax.c2 > min_normal) & (ax.c2 > pairs::ScalarTraits<S>::kEps * (ax.a * ax.e));
   const V3<S> ab = cp.b - cp.a;
-  // The noise component removed (both inside: ab kept along c; one inside: rejected from its direction).
-  const M<S> both = inside_A & inside_B & c_ok;
-  const V3<S> u = sel<S>(both, ax.c, sel<S>(inside_A, ax.dA, ax.dB));
-  const V<S> k = dot_v<S>(ab, u) * sel<S>(both, ax.inv_c2, sel<S>(inside_A, ax.inv_a, ax.inv_e));
-  const V3<S> ab_kept = sel<S>(inside_A | inside_B, sel<S>(both, scale_v<S>(k, u), ab - scale_v<S>(k, u)), ab);
+  // The noise component removed (both inside: ab kept along c; one inside:
+  // rejected from its direction).  Nested as in the scalar body, and u by
+  // bit operations: GCC 12 scalarizes conditionals on masks it can relate to
+  // the ones around them (here inside_A | inside_B around a select on
+  // inside_A, or u's selects beside inv's).
+  const M<S> along_c = inside_B & c_ok;
+  const V3<S> u = sel_bits<S>(inside_A, sel_bits<S>(along_c, ax.c, ax.dA), ax.dB);
+  const V<S> inv = sel<S>(inside_A, sel<S>(along_c, ax.inv_c2, ax.inv_a), sel<S>(inside_B, ax.inv_e, splat<S>(0)));
+  const V<S> k = dot_v<S>(ab, u) * inv;
+  const V3<S> rejected = ab - scale_v<S>(k, u);
+  const V3<S> ab_kept = sel<S>(inside_A, sel<S>(along_c, scale_v<S>(k, u), rejected), rejected);
   const V3<S> b = cp.a + ab_kept;
   // Touching: distance 0, both witnesses cp.a, n = unit_or_z(w); else d / |d|.
   const M<S> coincident = nearly_coincident_v<S>(cp.a, b);
-  const V3<S> w = sel<S>(c_ok, ax.c, perpendicular_direction_v<S>(sel<S>(ax.a > min_normal, ax.dA, ax.dB)));
   const V3<S> d = b - cp.a;
   const V<S> len = norm_v<S>(d);
-  // The normal's division shared by both cases (the distance alone does not need w).
-  const V3<S> x = sel<S>(coincident, w, d);
-  const V<S> zero = splat<S>(0);
-  const V3<S> n = sel<S>(coincident & ~normalizable_v<S>(w), V3<S>{zero, zero, splat<S>(1)},
-                         scale_v<S>(S(1) / sel<S>(coincident, norm_v<S>(w), len), x));
-  return {sel<S>(coincident, zero, len), cp.a, sel<S>(coincident, cp.a, b), n};
+  V3<S> n = scale_v<S>(S(1) / len, d);
+  if (any_lane<S>(coincident)) {
+    // The tie-break direction, only for blocks with a touching pair (rare).
+    const V3<S> w = sel<S>(c_ok, ax.c, perpendicular_direction_v<S>(sel<S>(ax.a > min_normal, ax.dA, ax.dB)));
+    n = sel<S>(coincident, unit_or_z_v<S>(w), n);
+  }
+  return {sel<S>(coincident, splat<S>(0), len), cp.a, sel<S>(coincident, cp.a, b), n};
 }
 
 // pairs::point_box_local + point_box_core: point p against the box (center, R, half).

@@ -71,12 +71,18 @@ inline void run(const GroupRun<A, B>& g, Out* out) {
     if (g.slot)
       for (int l = 0; l < W; ++l) consecutive &= g.slot[k + l] == g.slot[k] + l;
     if constexpr (kFull) {
-      // swapped(): witnesses exchanged, the normal negated.
-      M<S> swap;
-      for (int l = 0; l < W; ++l) swap[l] = -static_cast<decltype(swap[0] + 0)>(g.swap[k + l]);
-      const V3<S> p_A = sel<S>(swap, r.p_B, r.p_A);
-      const V3<S> p_B = sel<S>(swap, r.p_A, r.p_B);
-      const V3<S> n_AB = sel<S>(swap, -r.n, r.n);
+      // swapped(): witnesses exchanged, the normal negated (skipped for a
+      // block without swapped pairs, e.g. every same-type group).
+      int any_swap = 0;
+      for (int l = 0; l < W; ++l) any_swap |= g.swap[k + l];
+      V3<S> p_A = r.p_A, p_B = r.p_B, n_AB = r.n;
+      if (any_swap) {
+        M<S> swap;
+        for (int l = 0; l < W; ++l) swap[l] = -static_cast<decltype(swap[0] + 0)>(g.swap[k + l]);
+        p_A = sel<S>(swap, r.p_B, r.p_A);
+        p_B = sel<S>(swap, r.p_A, r.p_B);
+        n_AB = sel<S>(swap, -r.n, r.n);
+      }
       const V<S> fields[10] = {r.distance, p_A.x, p_A.y, p_A.z, p_B.x, p_B.y, p_B.z, n_AB.x, n_AB.y, n_AB.z};
       if constexpr (sizeof(typename DoubleLanes<S>::type) % sizeof(flat_lanes::D8) == 0 &&
                     TRAJLUT_LANE_BYTES == sizeof(flat_lanes::D8)) {

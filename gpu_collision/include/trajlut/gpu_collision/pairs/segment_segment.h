@@ -138,14 +138,15 @@ TRAJLUT_HD DistanceResult<S> segment_segment_core(Vec3<S> p0, Vec3<S> p1, Vec3<S
   const SegmentPair<S> cp = closest_on_segments(ax, p0, q0);
   const bool inside_A = cp.s > S(0) && cp.s < S(1), inside_B = cp.t > S(0) && cp.t < S(1);
   const bool c_ok = crossing_axis_ok(ax);
-  Vec3<S> ab = cp.b - cp.a;
-  if (inside_A || inside_B) {
-    const bool both = inside_A && inside_B && c_ok;
-    const Vec3<S> u = both ? ax.c : (inside_A ? ax.dA : ax.dB);
-    const S k = dot(ab, u) * (both ? ax.inv_c2 : (inside_A ? ax.inv_a : ax.inv_e));
-    ab = both ? k * u : ab - k * u;
-  }
-  const Vec3<S> b = cp.a + ab;
+  // u: the direction of the noise removed (c when both are interior, else
+  // the interior one's); with neither interior the factor is 0 and ab stays.
+  const Vec3<S> ab = cp.b - cp.a;
+  const bool along_c = inside_B && c_ok;
+  const Vec3<S> u = inside_A ? (along_c ? ax.c : ax.dA) : ax.dB;
+  const S inv = inside_A ? (along_c ? ax.inv_c2 : ax.inv_a) : (inside_B ? ax.inv_e : S(0));
+  const S k = dot(ab, u) * inv;
+  const Vec3<S> rejected = ab - k * u;
+  const Vec3<S> b = cp.a + (inside_A && along_c ? k * u : rejected);
   if (nearly_coincident(cp.a, b)) {
     const Vec3<S> w = c_ok ? ax.c : perpendicular_direction(ax.a > ScalarTraits<S>::kMinNormal ? ax.dA : ax.dB);
     return {S(0), cp.a, cp.a, unit_or_z(w)};
