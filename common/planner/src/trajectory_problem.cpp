@@ -6,8 +6,6 @@
 #include <limits>
 #include <stdexcept>
 
-#include "trajlut/planner/collision_chain.h"
-
 namespace trajlut::planner {
 namespace {
 
@@ -49,11 +47,11 @@ struct TrajectoryProblem::Scratch {
   // chain_ld, i-major columns, see collision_chain.h) with base_cols[k] its leading
   // columns that are not exactly zero (the rest: control points starting after s_k).
   Matrix6Xd D_base_T;
-  std::vector<double> D_chain;              // nv * 6 * chain_ld
+  LaneArray<double> D_chain;                // nv * 6 * chain_ld
   std::vector<int> base_cols;               // per via
   // Per via, the joints' axes and origins in the kernel's lanes ([c * njp + j]).
-  std::vector<double> axis_lanes, origin_lanes;  // nv * 3 * njp
-  std::vector<double> acc;                  // one collision row's spline columns, i-major (chain_ld)
+  LaneArray<double> axis_lanes, origin_lanes;  // nv * 3 * njp
+  LaneArray<double> acc;                    // one collision row's spline columns, i-major (chain_ld)
   ChainTerm term;                           // the kernel's input, constant fields set once
   std::vector<double> dist;                 // soft-min: per pair the distances at via 0 .. nv-1
   std::vector<double> soft_e;               // per via: exp(-beta (d_k - min)) of the current soft-min row
@@ -546,7 +544,7 @@ void TrajectoryProblem::evaluate_collision(bool with_gradient, Evaluation& out) 
     for (int j = 0; j < nj_; ++j) {
       for (int i = 2; i < np_; ++i) row[j * nc_ + i - 2] = S.acc[(i - 2) * njp_ + j];
     }
-    std::fill(S.acc.begin(), S.acc.end(), 0.0);
+    std::fill(S.acc.data(), S.acc.data() + chain_ld_, 0.0);
   };
 
   double dmin = std::numeric_limits<double>::infinity();

@@ -48,6 +48,7 @@
 #include "trajlut/common/target.h"
 #include "trajlut/gpu_collision/batch.h"
 #include "trajlut/planner/bspline.h"
+#include "trajlut/planner/collision_chain.h"
 #include "trajlut/planner/smooth_problem.h"
 
 namespace trajlut::planner {
@@ -177,8 +178,8 @@ class TrajectoryProblem final : public SmoothProblem {
   // row length n_ctrl * njp, and lane masks: revolute joints; per arm body the
   // joints that move it.
   int njp_, chain_ld_;
-  std::vector<long long> revolute_lanes_;  // njp
-  std::vector<long long> moves_lanes_;     // n_bodies * njp
+  LaneArray<long long> revolute_lanes_;  // njp
+  LaneArray<long long> moves_lanes_;     // n_bodies * njp
   // Per pair and side (A, B): what carries the geometry, and its body.
   enum class SideKind : char { kArm, kBase, kTarget, kStatic };
   std::vector<SideKind> pair_side_kind_;   // 2 * n_pairs
