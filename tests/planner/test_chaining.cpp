@@ -1,6 +1,7 @@
 // The collision rows' chaining kernel (collision_chain.h) against the scalar
 // chaining it replaced, bit for bit: per term on random inputs (prismatic
-// joints, several lane blocks, zero base columns), and every collision row of
+// joints, several lane blocks, zero base columns) on every ISA the CPU has
+// (SSE2, AVX2, AVX-512), and every collision row of
 // both shipped examples in both layouts, rebuilt here from the problem's
 // public results with the scalar code (Eigen expressions as the planner wrote
 // them before the kernel, SSE2 build), and value-only evaluations (distances
@@ -64,7 +65,12 @@ void scalar_term(const Eigen::Matrix3Xd& axis_W, const Eigen::Matrix3Xd& p_W_J, 
   }
 }
 
-TEST(PlannerChaining, KernelMatchesTheScalarTermBitForBit) {
+// Every ISA this CPU has against the scalar chaining (and so against each other).
+class PlannerChainingIsa : public ::testing::TestWithParam<ChainIsa> {};
+
+TEST_P(PlannerChainingIsa, KernelMatchesTheScalarTermBitForBit) {
+  const ChainIsa isa = GetParam();
+  if (!chain_isa_supported(isa)) GTEST_SKIP() << "this CPU lacks the ISA";
   std::mt19937 rng(20261215);
   std::uniform_real_distribution<double> U(-1, 1);
   int terms = 0;
@@ -145,7 +151,7 @@ TEST(PlannerChaining, KernelMatchesTheScalarTermBitForBit) {
         }
         scalar_term(axis, origin, revolute, n, sides, t.weight, N.data(), lo, hi, nc, with_base ? &g_base : nullptr,
                     with_base ? &D : nullptr, row.data());
-        add_chain_term(t, acc.data());
+        add_chain_term(isa, t, acc.data());
       }
       std::vector<double> from_acc(nz);
       for (int j = 0; j < nj; ++j) {
@@ -156,6 +162,10 @@ TEST(PlannerChaining, KernelMatchesTheScalarTermBitForBit) {
   }
   std::printf("%d random terms: kernel and scalar chaining bit-identical\n", terms);
 }
+INSTANTIATE_TEST_SUITE_P(, PlannerChainingIsa, ::testing::Values(ChainIsa::kSse2, ChainIsa::kAvx2, ChainIsa::kAvx512),
+                         [](const ::testing::TestParamInfo<ChainIsa>& info) {
+                           return info.param == ChainIsa::kSse2 ? "Sse2" : info.param == ChainIsa::kAvx2 ? "Avx2" : "Avx512";
+                         });
 
 // Every collision row (values and gradients) of TrajectoryProblem::evaluate
 // against the scalar chaining rebuilt from the problem's public results.

@@ -1,13 +1,14 @@
 #include "trajlut/planner/collision_chain.h"
 
 #include <cstring>
+#include <stdexcept>
 
 namespace trajlut::planner {
 namespace {
 
 // GCC vector extensions: element-wise IEEE operations in the written order
 // (no reassociation; no contraction: the target builds with -ffp-contract=off),
-// lowered to one AVX-512, two AVX2 or four SSE2 registers by the clone.
+// lowered to one AVX-512, two AVX2 or four SSE2 registers by the entry point.
 typedef double Lanes __attribute__((vector_size(kChainLanes * sizeof(double))));
 typedef long long Mask __attribute__((vector_size(kChainLanes * sizeof(long long))));
 
@@ -25,10 +26,9 @@ typedef long long Mask __attribute__((vector_size(kChainLanes * sizeof(long long
 // v where m is all ones, +0 elsewhere (bitwise: no arithmetic on v).
 [[gnu::always_inline]] inline Lanes select(Mask m, Lanes v) { return reinterpret_cast<Lanes>(reinterpret_cast<Mask>(v) & m); }
 
-}  // namespace
-
-__attribute__((target_clones("avx512f", "avx2", "default")))
-void add_chain_term(const ChainTerm& t, double* acc) {
+// The kernel, compiled into each ISA's entry point below (always inlined, so
+// its vector operations take the entry point's target).
+[[gnu::always_inline]] inline void chain_term_body(const ChainTerm& t, double* acc) {
   const int njp = t.njp;
   const double n0 = t.n_W[0], n1 = t.n_W[1], n2 = t.n_W[2];
   if (t.n_sides > 0) {
@@ -65,6 +65,45 @@ void add_chain_term(const ChainTerm& t, double* acc) {
       store(acc + z, load(acc + z) + (even + odd));
     }
   }
+}
+
+
+__attribute__((target("avx512f"))) void chain_term_avx512(const ChainTerm& t, double* acc) { chain_term_body(t, acc); }
+__attribute__((target("avx2"))) void chain_term_avx2(const ChainTerm& t, double* acc) { chain_term_body(t, acc); }
+void chain_term_sse2(const ChainTerm& t, double* acc) { chain_term_body(t, acc); }
+
+using ChainFn = void (*)(const ChainTerm&, double*);
+ChainFn chain_fn(ChainIsa isa) {
+  switch (isa) {
+    case ChainIsa::kAvx512: return chain_term_avx512;
+    case ChainIsa::kAvx2: return chain_term_avx2;
+    case ChainIsa::kSse2: return chain_term_sse2;
+  }
+  return chain_term_sse2;
+}
+
+}  // namespace
+
+bool chain_isa_supported(ChainIsa isa) {
+  __builtin_cpu_init();
+  switch (isa) {
+    case ChainIsa::kAvx512: return __builtin_cpu_supports("avx512f");
+    case ChainIsa::kAvx2: return __builtin_cpu_supports("avx2");
+    case ChainIsa::kSse2: return true;  // x86-64 baseline
+  }
+  return false;
+}
+
+void add_chain_term(const ChainTerm& t, double* acc) {
+  static const ChainFn fn = chain_fn(chain_isa_supported(ChainIsa::kAvx512) ? ChainIsa::kAvx512
+                                     : chain_isa_supported(ChainIsa::kAvx2) ? ChainIsa::kAvx2
+                                                                            : ChainIsa::kSse2);
+  fn(t, acc);
+}
+
+void add_chain_term(ChainIsa isa, const ChainTerm& t, double* acc) {
+  if (!chain_isa_supported(isa)) throw std::invalid_argument("add_chain_term: this CPU lacks the requested ISA");
+  chain_fn(isa)(t, acc);
 }
 
 }  // namespace trajlut::planner

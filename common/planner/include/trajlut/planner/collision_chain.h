@@ -17,7 +17,7 @@
 // order: dot products (x0 y0 + x1 y1) + x2 y2, the 6-term base product
 // ((wg0 D0 + (wg2 D2 + wg4 D4)) + (wg1 D1 + (wg3 D3 + wg5 D5))), no FMA
 // (-ffp-contract=off), so the result does not depend on the ISA the kernel
-// runs on (AVX-512, AVX2 or SSE2, chosen at load time).  Lanes of joints that
+// runs on (AVX-512, AVX2 or SSE2, chosen at the first call).  Lanes of joints that
 // do not move a body, and base columns that are exactly zero, add +0 or -0 to
 // an accumulator that starts at +0 and never becomes -0 (x + y is -0 only if
 // both are -0), which leaves it unchanged: the same bits as adding nothing.
@@ -89,7 +89,14 @@ struct ChainTerm {
   int base_cols = 0;
 };
 
-// acc (i-major, n_ctrl * njp doubles) += the term's gradient.
+// acc (i-major, n_ctrl * njp doubles) += the term's gradient, on the widest
+// ISA this CPU has (chosen at the first call).
 void add_chain_term(const ChainTerm& t, double* acc);
+
+// The same on a given ISA (tests: every ISA gives the same bits); throws
+// std::invalid_argument when the CPU lacks it.
+enum class ChainIsa { kSse2, kAvx2, kAvx512 };
+bool chain_isa_supported(ChainIsa isa);
+void add_chain_term(ChainIsa isa, const ChainTerm& t, double* acc);
 
 }  // namespace trajlut::planner
