@@ -256,10 +256,7 @@ DeviceModel<S>::DeviceModel(const CollisionModel& model) : tables_(build_tables(
     upload(b, d.geoms_b);
     upload(g.pairs, d.pairs);
     groups_.push_back(std::move(d));
-    group_streams_.push_back(std::make_unique<GroupStream>());
   }
-  deferred_offsets_.assign(groups_.size(), 0);
-  fork_ = std::make_unique<Event>(cudaEventDisableTiming);
 }
 
 template <class S>
@@ -272,10 +269,9 @@ void DeviceModel<S>::launch(const Pose<S>* d_X_W_bodies, int n_frames, void* d_o
   TRAJLUT_CUDA_CHECK(cudaSetDevice(device_));
   const cudaDeviceProp& props = device_properties(device_);
   // Room for the worst case of every two-pass group (all pairs deferred), so
-  // nothing is dropped; a region each, as the groups run at the same time.
+  // nothing is dropped; the list is reused group after group on the stream.
   std::size_t deferred_capacity = 0;
-  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
-    const Group& g = groups_[gi];
+  for (const Group& g : groups_)
     visit_pair_type<S>(g.type_a, g.type_b, [&](auto pa, auto pb) {
       if constexpr (kernels::kTwoPass<decltype(pa), decltype(pb)>) {
         const std::size_t n = kMode == kernels::kModeMin ? static_cast<std::size_t>(n_frames)
@@ -285,21 +281,12 @@ void DeviceModel<S>::launch(const Pose<S>* d_X_W_bodies, int n_frames, void* d_o
                                       std::to_string(g.n_p) + " pairs of a " + detail::shape_name(g.type_a) + "-" +
                                       detail::shape_name(g.type_b) +
                                       " group exceed 2^32 pair evaluations in one launch; split the frames");
-        deferred_offsets_[gi] = deferred_capacity;
-        deferred_capacity += n;
+        deferred_capacity = std::max(deferred_capacity, n);
       }
     });
-  }
   if (deferred_capacity > 0) deferred_.prepare(deferred_capacity, static_cast<int>(groups_.size()), stream);
-  // Fork: every group's stream waits for what the caller's stream has queued
-  // (the poses' upload, the counters' reset), and the caller's stream waits
-  // for every group (join) before what comes next (the results' download).
-  fork_->record(stream);
   for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
     const Group& g = groups_[gi];
-    GroupStream& gs = *group_streams_[gi];
-    const cudaStream_t group_stream = gs.stream.get();
-    TRAJLUT_CUDA_CHECK(cudaStreamWaitEvent(group_stream, fork_->get(), 0));
     visit_pair_type<S>(g.type_a, g.type_b, [&](auto pa, auto pb) {
       using A = decltype(pa);
       using B = decltype(pb);
@@ -332,22 +319,19 @@ void DeviceModel<S>::launch(const Pose<S>* d_X_W_bodies, int n_frames, void* d_o
       const kernels::TrajectoryArgs<S> args{d_X_W_bodies,     n_frames,         tables_.n_bodies, fpb,
                                             g.geoms_a.data(), g.n_a,            g.geoms_b.data(), g.n_b,
                                             g.pairs.data(),   g.n_p,            tables_.n_pairs,  static_cast<int>(gi),
-                                            deferred_.counter(static_cast<int>(gi)),
-                                            deferred_.items() + deferred_offsets_[gi]};
+                                            deferred_.counter(static_cast<int>(gi)), deferred_.items()};
       const unsigned grid = static_cast<unsigned>((n_frames + fpb - 1) / fpb);
-      kernel<<<grid, threads, shared, group_stream>>>(args, static_cast<Out*>(d_out));
+      kernel<<<grid, threads, shared, stream>>>(args, static_cast<Out*>(d_out));
       TRAJLUT_CUDA_CHECK(cudaGetLastError());
       if constexpr (kernels::kTwoPass<A, B>) {
         // Two blocks per SM: the deferred pairs are few (a few in 1e5), and
         // the grid-stride loop covers any number.
         const unsigned grid2 = static_cast<unsigned>(2 * props.multiProcessorCount);
-        kernels::deferred_kernel<A, B, kMode, Out><<<grid2, kernels::kTrajBlock, 0, group_stream>>>(
-            args, static_cast<Out*>(d_out));
+        kernels::deferred_kernel<A, B, kMode, Out><<<grid2, kernels::kTrajBlock, 0, stream>>>(args,
+                                                                                                static_cast<Out*>(d_out));
         TRAJLUT_CUDA_CHECK(cudaGetLastError());
       }
     });
-    gs.done.record(group_stream);
-    TRAJLUT_CUDA_CHECK(cudaStreamWaitEvent(stream, gs.done.get(), 0));
   }
 }
 

@@ -7,7 +7,6 @@
 #include <cuda_runtime_api.h>
 
 #include <cstddef>
-#include <memory>
 #include <utility>
 #include <vector>
 
@@ -21,8 +20,7 @@ namespace trajlut::collision::cuda {
 // certified fast path, the second the whole pair function on the few pairs
 // it could not certify; src/fast_path.cuh): per-launch device counters and
 // one list, grown to the worst case (every pair deferred) so nothing is ever
-// dropped.  Launches that share a counter or a region of the list must not
-// run at the same time.
+// dropped.  Launches sharing one must go to one stream at a time.
 class DeferredList {
  public:
   // Room for `items` entries and `counters` counters, zeroed on `stream`.
@@ -63,11 +61,8 @@ void flat_gpu(const std::vector<A>& a, const std::vector<B>& b,
 // each frame's body poses once into shared memory, place the group's
 // geometries there, and compute every pair of the group for those frames.
 // Box pairs run in two kernels (fast path, then the few pairs it defers) over
-// a device list the model owns.  The groups of one launch run at the same
-// time, each on a stream of the model's own, forked from and joined back to
-// the caller's stream: the launch is ordered on the caller's stream like one
-// kernel.  Launches of one DeviceModel must go to one stream at a time (one
-// model per stream or thread).
+// a device list the model owns: launches of one DeviceModel must go to one
+// stream at a time (one model per stream or thread).
 template <class S>
 class DeviceModel {
  public:
@@ -106,23 +101,11 @@ class DeviceModel {
   template <int kMode>
   void launch(const Pose<S>* d_X_W_bodies, int n_frames, void* d_out, cudaStream_t stream) const;
 
-  // A group's own stream, and the event that joins it back.  Why groups run
-  // at once: at the planner's 30 frames a group's kernel lasts about as long
-  // as one thread's pair (some microseconds for a double box pair) whatever
-  // the group's size, so groups one after another added up their latencies.
-  struct GroupStream {
-    Stream stream;
-    Event done{cudaEventDisableTiming};
-  };
-
   ModelTables tables_;
   std::vector<Group> groups_;
   int device_;
-  // Two-pass groups' deferred work: a counter per group, a region of the list per group.
+  // Two-pass groups' deferred work: a counter per group, one list reused group after group.
   mutable DeferredList deferred_;
-  mutable std::vector<std::size_t> deferred_offsets_;  // per group, set by each launch
-  std::vector<std::unique_ptr<GroupStream>> group_streams_;
-  std::unique_ptr<Event> fork_;
 };
 
 // out[f] = the best of group_minima[g * n_frames + f] over groups g, in the

@@ -155,14 +155,11 @@ class GraphExec {
 
 class Event {
  public:
-  Event() : Event(cudaEventDefault) {}
-  // cudaEventDisableTiming for events that only order streams (cheaper).
-  explicit Event(unsigned flags) { TRAJLUT_CUDA_CHECK(cudaEventCreateWithFlags(&e_, flags)); }
+  Event() { TRAJLUT_CUDA_CHECK(cudaEventCreate(&e_)); }
   Event(const Event&) = delete;
   Event& operator=(const Event&) = delete;
   ~Event() { cudaEventDestroy(e_); }
   void record(cudaStream_t s) { TRAJLUT_CUDA_CHECK(cudaEventRecord(e_, s)); }
-  cudaEvent_t get() const { return e_; }
   // Milliseconds from `start` to this event (both recorded, this one completed).
   float elapsed_ms_since(const Event& start) const {
     TRAJLUT_CUDA_CHECK(cudaEventSynchronize(e_));
