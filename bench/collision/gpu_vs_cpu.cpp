@@ -327,11 +327,11 @@ void check_trajectory(const std::string& what, const tc::CollisionModel& model, 
   std::printf("trajectory 4 evaluators on 4 threads bit-identical to one: %s\n", threads_ok ? "PASS" : "FAIL");
 }
 
-// The CUDA evaluator replays a repeated call as a CUDA graph (gpu_collision/
-// src/batch_cuda.cpp).  A planner-like sequence (one frame count again and
-// again with new poses each time, the three modes interleaved, other frame
-// counts in between, which grow and move buffers) must give, call by call,
-// bit for bit what a fresh evaluator (whose one call runs directly) gives.
+// The CUDA evaluator keeps its buffers and the model's scratch between calls
+// and grows them on demand.  A planner-like sequence (one frame count again
+// and again with new poses each time, the three modes interleaved, other
+// frame counts in between, which grow and move buffers) must give, call by
+// call, bit for bit what a fresh evaluator gives for that call alone.
 template <class S>
 void check_call_sequence(const std::string& what, const tc::CollisionModel& model,
                          const std::vector<tc::Pose<double>>& X, int n_frames) {
@@ -366,7 +366,7 @@ void check_call_sequence(const std::string& what, const tc::CollisionModel& mode
   }
   const bool ok = mismatched == 0;
   g_all_pass = g_all_pass && ok;
-  std::printf("trajectory %s%s: repeated calls (graph replay) bit-identical to a fresh evaluator's first call: "
+  std::printf("trajectory %s%s: a sequence of calls bit-identical to a fresh evaluator's first call each: "
               "%d of %d calls differ  %s\n",
               what.c_str(), std::is_same_v<S, float> ? " float" : " double", mismatched, calls, ok ? "PASS" : "FAIL");
 }

@@ -7,7 +7,6 @@
 #include <cuda_runtime_api.h>
 
 #include <cstddef>
-#include <utility>
 #include <vector>
 
 #include "trajlut/gpu_collision/batch_detail.h"
@@ -31,9 +30,6 @@ class DeferredList {
   }
   unsigned* counter(int i) const { return counters_.data() + i; }
   unsigned* items() const { return items_.data(); }
-  // Changes whenever prepare() moved a buffer: launches recorded into a CUDA
-  // graph hold these addresses, so a graph is valid only while this is unchanged.
-  std::pair<const void*, const void*> addresses() const { return {counters_.data(), items_.data()}; }
 
  private:
   DeviceBuffer<unsigned> counters_;
@@ -74,8 +70,6 @@ class DeviceModel {
   int n_pairs() const { return tables_.n_pairs; }
   int n_groups() const { return static_cast<int>(groups_.size()); }
   const ModelTables& tables() const { return tables_; }
-  // The addresses of the model's own scratch (see DeferredList::addresses).
-  std::pair<const void*, const void*> scratch_addresses() const { return deferred_.addresses(); }
 
   // d_X_W_bodies: n_frames * n_bodies poses, frame-major.
   // d_out[f * n_pairs + k]: pair k at frame f.

@@ -110,49 +110,6 @@ class Stream {
   cudaStream_t s_ = nullptr;
 };
 
-// An instantiated CUDA graph: the copies and launches recorded from a stream
-// (record), replayed as one launch (replay).  Move-only, empty at first.
-class GraphExec {
- public:
-  GraphExec() = default;
-  GraphExec(const GraphExec&) = delete;
-  GraphExec& operator=(const GraphExec&) = delete;
-  ~GraphExec() { reset(); }
-  // Records what `work` enqueues on `stream` (nothing runs), then instantiates
-  // it.  `work` must only enqueue (no synchronization, no allocation).  On any
-  // error the capture is ended, nothing is kept, and the error is thrown.
-  template <class Work>
-  void record(cudaStream_t stream, Work&& work) {
-    reset();
-    TRAJLUT_CUDA_CHECK(cudaStreamBeginCapture(stream, cudaStreamCaptureModeThreadLocal));
-    try {
-      work();
-    } catch (...) {
-      cudaGraph_t broken = nullptr;
-      cudaStreamEndCapture(stream, &broken);
-      if (broken) cudaGraphDestroy(broken);
-      throw;
-    }
-    cudaGraph_t graph = nullptr;
-    TRAJLUT_CUDA_CHECK(cudaStreamEndCapture(stream, &graph));
-    const cudaError_t e = cudaGraphInstantiate(&exec_, graph, 0);
-    cudaGraphDestroy(graph);
-    if (e != cudaSuccess) {
-      exec_ = nullptr;
-      throw_cuda_error(e, "cudaGraphInstantiate(&exec_, graph, 0)", __FILE__, __LINE__);
-    }
-  }
-  void replay(cudaStream_t stream) const { TRAJLUT_CUDA_CHECK(cudaGraphLaunch(exec_, stream)); }
-  bool empty() const { return exec_ == nullptr; }
-  void reset() {
-    if (exec_) cudaGraphExecDestroy(exec_);
-    exec_ = nullptr;
-  }
-
- private:
-  cudaGraphExec_t exec_ = nullptr;
-};
-
 class Event {
  public:
   Event() { TRAJLUT_CUDA_CHECK(cudaEventCreate(&e_)); }
