@@ -274,7 +274,12 @@ inline Result<S> point_segment_core_v(const V3<S>& p, const V3<S>& q0, const V3<
   const V3<S> pq = sel<S>(interior, reject_v<S>(q - p, d), q - p);
   // point_point(p, p, ...) when p is on the segment: p itself as the second point.
   const V3<S> b = sel<S>(nearly_coincident_v<S>(p, q), p, p + pq);
-  return point_point_v<S>(p, b, perpendicular_v<S>(d));
+  const V<S> zero = splat<S>(0);
+  Result<S> r = point_point_v<S>(p, b, V3<S>{zero, zero, zero});
+  // The tie-break normal, only for blocks where p lies on a segment (rare).
+  const M<S> on_axis = nearly_coincident_v<S>(p, b);
+  if (any_lane<S>(on_axis)) r.n = sel<S>(on_axis, perpendicular_v<S>(d), r.n);
+  return r;
 }
 
 // pairs::SegmentAxes, pairs::segment_axes.
