@@ -627,6 +627,9 @@ int main(int argc, char** argv) {
 #else
     std::printf("GPU: this build has no CUDA path, GPU rows skipped\n");
 #endif
+    // The CPU rows depend on the lane width the kernels run at (a machine
+    // without AVX-512 runs half-width blocks), so name it with them.
+    std::printf("CPU kernels: %s\n", tc::detail::cpu_isa_name(tc::detail::cpu_isa()));
     for_each_pair_type<double>([&](auto a, auto b, const char* name) {
       bench_cpu_flat<decltype(a), decltype(b)>(name, cpu_pairs);
     });
