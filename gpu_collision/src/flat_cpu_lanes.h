@@ -299,7 +299,7 @@ inline SegmentAxesV<S> segment_axes_v(const V3<S>& p0, const V3<S>& p1, const V3
 template <class S>
 struct SegmentPairV {
   V3<S> a, b;
-  V<S> dist2, s, t;
+  V<S> dist2, s, t, s_lines;
 };
 template <class S>
 inline SegmentPairV<S> closest_on_segments_v(const SegmentAxesV<S>& ax, const V3<S>& p0, const V3<S>& q0) {
@@ -312,7 +312,7 @@ inline SegmentPairV<S> closest_on_segments_v(const SegmentAxesV<S>& ax, const V3
   const V<S> t = sel<S>(ax.e > min_normal, clamp_v<S>((b * s0 + rB) * ax.inv_e, zero, one), zero);
   const V<S> s = sel<S>(ax.a > min_normal, clamp_v<S>((b * t - rA) * ax.inv_a, zero, one), zero);
   const V3<S> pa = p0 + scale_v<S>(s, ax.dA), pb = q0 + scale_v<S>(t, ax.dB);
-  return {pa, pb, squared_norm_v<S>(pb - pa), s, t};
+  return {pa, pb, squared_norm_v<S>(pb - pa), s, t, s0};
 }
 template <class S>
 inline SegmentPairV<S> closest_segment_segment_v(const V3<S>& p0, const V3<S>& p1, const V3<S>& q0,
@@ -335,7 +335,7 @@ inline Result<S> segment_segment_core_v(const V3<S>& p0, const V3<S>& p1, const 
   // bit operations: GCC 12 scalarizes conditionals on masks it can relate to
   // the ones around them (here inside_A | inside_B around a select on
   // inside_A, or u's selects beside inv's).
-  const M<S> along_c = inside_B & c_ok;
+  const M<S> along_c = inside_B & c_ok & (cp.s_lines > S(0)) & (cp.s_lines < S(1));
   const V3<S> u = sel_bits<S>(inside_A, sel_bits<S>(along_c, ax.c, ax.dA), ax.dB);
   const V<S> inv = sel<S>(inside_A, sel<S>(along_c, ax.inv_c2, ax.inv_a), sel<S>(inside_B, ax.inv_e, splat<S>(0)));
   const V<S> k = dot_v<S>(ab, u) * inv;

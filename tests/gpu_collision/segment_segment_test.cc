@@ -139,6 +139,34 @@ TEST(SegmentSegment, ZeroLength) {
 // random lengths, overlapping or not, in both directions; plus the same
 // configurations in float against double on the float-rounded input (2e-6,
 // the bound of properties_test.cc FloatAgreesWithDouble).
+// Nearly parallel segments whose lines meet just before A's start (s* in
+// (-0.05, 0)), B's interior there: the closest pair is A's end p0 against B,
+// at about |s*| |dA| sin(angle) (1e-10 to 1e-7).  Projecting back onto A
+// leaves s a few ulps inside A by rounding; the core must still not report
+// the lines' distance (about 0): review finding of session 4, 1233 of 20000
+// such cases were off by up to 3.5e-9 before the fix.
+TEST(SegmentSegment, NearlyParallelLinesMeetJustOutsideA) {
+  Rng rng(13500);
+  const double angles[] = {1.5e-8, 1e-7, 1e-6};
+  double worst = 0;
+  for (const double angle : angles) {
+    for (int i = 0; i < 3000; ++i) {
+      const V d = rng.unit();
+      const V axis = cross(d, rng.unit());
+      const V dB = rotation_axis_angle(axis, angle) * d;
+      const V p0 = rng.vec(-1, 1);
+      const double length = rng.uniform(0.5, 2);
+      const V p1 = p0 + length * d;
+      const V meet = p0 + rng.uniform(-0.05, -1e-4) * length * d;
+      const V q0 = meet - rng.uniform(0.2, 2) * dB, q1 = meet + rng.uniform(0.2, 2) * dB;
+      ASSERT_NO_FATAL_FAILURE(check_segments(p0, p1, q0, q1, -1, "lines meet just outside A", worst));
+      const double ref = reference_distance(p0, p1, q0, q1);
+      ASSERT_NEAR(pairs::segment_segment_core(q0, q1, p0, p1).distance, ref, kSegmentTol) << "core (B,A)";
+    }
+  }
+  std::printf("nearly parallel, lines meeting just outside A: worst |d - ref| %.2e\n", worst);
+}
+
 TEST(SegmentSegment, NearlyParallel) {
   Rng rng(13000);
   const double angles[] = {1e-4, 1e-6, 1e-8, 1e-8, 1e-8, 3e-9, 1e-10, 1e-12};

@@ -23,6 +23,7 @@ template <class S>
 struct SegmentPair {
   Vec3<S> a, b;
   S dist2, s, t;
+  S s_lines;  // the lines' closest approach on A, clamped to [0, 1] (s before the projections)
 };
 
 // The interior stationary point of |p(s) - q(t)|^2 (p(s) = p0 + s dA,
@@ -101,7 +102,7 @@ TRAJLUT_HD SegmentPair<S> closest_on_segments(const SegmentAxes<S>& ax, Vec3<S> 
   const S t = ax.e > min_normal ? clamp_s((b * s0 + rB) * ax.inv_e, S(0), S(1)) : S(0);
   const S s = ax.a > min_normal ? clamp_s((b * t - rA) * ax.inv_a, S(0), S(1)) : S(0);
   const Vec3<S> pa = p0 + s * ax.dA, pb = q0 + t * ax.dB;
-  return {pa, pb, squared_norm(pb - pa), s, t};
+  return {pa, pb, squared_norm(pb - pa), s, t, s0};
 }
 template <class S>
 TRAJLUT_HD SegmentPair<S> closest_segment_segment(Vec3<S> p0, Vec3<S> p1, Vec3<S> q0, Vec3<S> q1) {
@@ -140,8 +141,14 @@ TRAJLUT_HD DistanceResult<S> segment_segment_core(Vec3<S> p0, Vec3<S> p1, Vec3<S
   const bool c_ok = crossing_axis_ok(ax);
   // u: the direction of the noise removed (c when both are interior, else
   // the interior one's); with neither interior the factor is 0 and ab stays.
+  // Both are interior only when the lines' closest approach is inside A too:
+  // when it is clamped to an end of A, the projection back onto A returns
+  // that end in exact arithmetic (s_lines sin^2(angle) beyond it), but for
+  // nearly parallel segments rounding can leave s a few ulps inside, and
+  // keeping ab along c would then give the lines' distance instead of the
+  // end's (test SegmentSegment.NearlyParallelLinesMeetJustOutsideA).
   const Vec3<S> ab = cp.b - cp.a;
-  const bool along_c = inside_B && c_ok;
+  const bool along_c = inside_B && c_ok && cp.s_lines > S(0) && cp.s_lines < S(1);
   const Vec3<S> u = inside_A ? (along_c ? ax.c : ax.dA) : ax.dB;
   const S inv = inside_A ? (along_c ? ax.inv_c2 : ax.inv_a) : (inside_B ? ax.inv_e : S(0));
   const S k = dot(ab, u) * inv;
