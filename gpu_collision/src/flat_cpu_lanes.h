@@ -229,6 +229,14 @@ inline M<S> nearly_coincident_v(const V3<S>& a, const V3<S>& b) {
   const V<S> tol = S(pairs::kCoincidentUlps) * pairs::ScalarTraits<S>::kEps * (max_abs_v<S>(a) + max_abs_v<S>(b));
   return ~normalizable_v<S>(ab) | ~(squared_norm_v<S>(ab) > tol * tol);
 }
+// pairs::nearly_coincident(a, b, extent).
+template <class S>
+inline M<S> nearly_coincident_v(const V3<S>& a, const V3<S>& b, const V<S>& extent) {
+  const V3<S> ab = b - a;
+  const V<S> tol =
+      S(pairs::kCoincidentUlps) * pairs::ScalarTraits<S>::kEps * ((max_abs_v<S>(a) + max_abs_v<S>(b)) + extent);
+  return ~normalizable_v<S>(ab) | ~(squared_norm_v<S>(ab) > tol * tol);
+}
 
 template <class S>
 struct Result {
@@ -343,7 +351,7 @@ inline Result<S> segment_segment_core_v(const V3<S>& p0, const V3<S>& p1, const 
   const V3<S> ab_kept = sel<S>(inside_A, sel<S>(along_c, scale_v<S>(k, u), rejected), rejected);
   const V3<S> b = cp.a + ab_kept;
   // Touching: distance 0, both witnesses cp.a, n = unit_or_z(w); else d / |d|.
-  const M<S> coincident = nearly_coincident_v<S>(cp.a, b);
+  const M<S> coincident = nearly_coincident_v<S>(cp.a, b, max_abs_v<S>(ax.dA) + max_abs_v<S>(ax.dB));
   const V3<S> d = b - cp.a;
   const V<S> len = norm_v<S>(d);
   V3<S> n = scale_v<S>(S(1) / len, d);

@@ -87,7 +87,8 @@ TEST(SegmentSegment, ParallelAndAntiParallelOverlapping) {
   double worst = 0;
   for (int i = 0; i < 20000; ++i) {
     const double L = rng.uniform(0.1, 2), M = rng.uniform(0.1, 2);
-    const double h = rng.uniform(0, 1.5), phi = rng.uniform(0, 6.283185307179586);
+    // Every tenth pair touching (h = 0: collinear, overlapping), the rest apart.
+    const double h = i % 10 == 0 ? 0.0 : rng.uniform(0, 1.5), phi = rng.uniform(0, 6.283185307179586);
     // B's x range [u, u + M] overlaps A's [0, L].
     const double u = rng.uniform(-M + 0.01, L - 0.01);
     const V off{0, h * std::cos(phi), h * std::sin(phi)};

@@ -154,7 +154,7 @@ TRAJLUT_HD DistanceResult<S> segment_segment_core(Vec3<S> p0, Vec3<S> p1, Vec3<S
   const S k = dot(ab, u) * inv;
   const Vec3<S> rejected = ab - k * u;
   const Vec3<S> b = cp.a + (inside_A && along_c ? k * u : rejected);
-  if (nearly_coincident(cp.a, b)) {
+  if (nearly_coincident(cp.a, b, max_abs(ax.dA) + max_abs(ax.dB))) {
     const Vec3<S> w = c_ok ? ax.c : perpendicular_direction(ax.a > ScalarTraits<S>::kMinNormal ? ax.dA : ax.dB);
     return {S(0), cp.a, cp.a, unit_or_z(w)};
   }
