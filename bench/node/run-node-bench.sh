@@ -97,6 +97,8 @@ else
     # Beside the original: its robot files are relative to it (as bench/node/run-agreement.sh).
     REFINED=examples/.node-bench-capture.yaml
     sed -E "s/(\{param: [a-z_0-9]+, lo: [-0-9.e]+, hi: [-0-9.e]+, n: )[0-9]+\}/\1$POINTS}/" "$SCENARIO" > "$REFINED"
+    n_axes=$(grep -cE "\{param: [a-z_0-9]+, lo: [-0-9.e]+, hi: [-0-9.e]+, n: $POINTS\}" "$REFINED" || true)
+    [[ $n_axes == 6 ]] || { echo "run-node-bench.sh: --points rewrote $n_axes of the 6 axes of $SCENARIO" >&2; rm -f "$REFINED"; exit 2; }
     SCENARIO=$REFINED
   fi
   BASE_CELLS=${BASE_CELLS:-49}; BASE_CAP_S=${BASE_CAP_S:-150}; AGREE_CELLS=${AGREE_CELLS:-7}

@@ -12,4 +12,7 @@ target_link_libraries(test_planner PRIVATE trajlut::planner GTest::gtest_main)
 # test_no_alloc.cpp counts malloc/calloc/realloc calls of the statically linked libraries (Eigen).
 target_link_options(test_planner PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc)
 target_compile_definitions(test_planner PRIVATE TRAJLUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# test_chaining.cpp's scalar reference (Eigen expressions, SSE2 reduction order) must round like the
+# kernel it checks: no FMA contraction here either.
+target_compile_options(test_planner PRIVATE -ffp-contract=off)
 gtest_discover_tests(test_planner DISCOVERY_TIMEOUT 60)

@@ -531,6 +531,8 @@ void TrajectoryProblem::evaluate_collision(bool with_gradient, Evaluation& out) 
     // Rigid motion of the whole robot: dp = dp_base + dtheta x (p - p_base).
     double wg[6];
     t.base_cols = 0;
+    t.wg = nullptr;  // wg lives only for this term
+    t.D_base = nullptr;
     if (free_base_ && base_moves) {
       for (int c = 0; c < 6; ++c) wg[c] = weight * g_base[c];
       t.wg = wg;

@@ -187,7 +187,7 @@ class TrajectoryProblem final : public SmoothProblem {
   // Per-evaluation results.
   std::vector<Eigen::VectorXd> q_, qs_;  // q and q' = dq/ds at the via points
   std::vector<BasePose> base_;
-  std::vector<Eigen::MatrixXd> dbase_;   // 7 x nz per via (free-floating base, with gradient) point
+  std::vector<Eigen::MatrixXd> dbase_;   // 7 x nz per via point (free-floating base, with gradient only)
   double min_distance_ = 0;
   double terminal_scale_[3] = {1, 1, 1};  // position, sin(orientation), velocity tolerances
   double terminal_position_ = 0, terminal_angle_ = 0, terminal_velocity_ = 0;
