@@ -223,19 +223,17 @@ template <class S>
 inline V3<S> perpendicular_v(const V3<S>& v) {
   return unit_or_z_v<S>(perpendicular_direction_v<S>(v));
 }
-template <class S>
-inline M<S> nearly_coincident_v(const V3<S>& a, const V3<S>& b) {
-  const V3<S> ab = b - a;
-  const V<S> tol = S(pairs::kCoincidentUlps) * pairs::ScalarTraits<S>::kEps * (max_abs_v<S>(a) + max_abs_v<S>(b));
-  return ~normalizable_v<S>(ab) | ~(squared_norm_v<S>(ab) > tol * tol);
-}
-// pairs::nearly_coincident(a, b, extent).
+// pairs::nearly_coincident (extent 0 when not given).
 template <class S>
 inline M<S> nearly_coincident_v(const V3<S>& a, const V3<S>& b, const V<S>& extent) {
   const V3<S> ab = b - a;
   const V<S> tol =
       S(pairs::kCoincidentUlps) * pairs::ScalarTraits<S>::kEps * ((max_abs_v<S>(a) + max_abs_v<S>(b)) + extent);
   return ~normalizable_v<S>(ab) | ~(squared_norm_v<S>(ab) > tol * tol);
+}
+template <class S>
+inline M<S> nearly_coincident_v(const V3<S>& a, const V3<S>& b) {
+  return nearly_coincident_v<S>(a, b, splat<S>(0));
 }
 
 template <class S>

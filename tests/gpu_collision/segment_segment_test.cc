@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <utility>
 
 #include "check.h"
 
@@ -140,6 +141,13 @@ TEST(SegmentSegment, ZeroLength) {
 // random lengths, overlapping or not, in both directions; plus the same
 // configurations in float against double on the float-rounded input (2e-6,
 // the bound of properties_test.cc FloatAgreesWithDouble).
+// A random unit direction d and dB at `angle` from it (about a random axis).
+std::pair<V, V> directions_at_angle(Rng& rng, double angle) {
+  const V d = rng.unit();
+  const V axis = cross(d, rng.unit());
+  return {d, rotation_axis_angle(axis, angle) * d};
+}
+
 // Nearly parallel segments whose lines meet just before A's start (s* in
 // (-0.05, 0)), B's interior there: the closest pair is A's end p0 against B,
 // at about |s*| |dA| sin(angle) (1e-10 to 1e-7).  Projecting back onto A
@@ -152,9 +160,7 @@ TEST(SegmentSegment, NearlyParallelLinesMeetJustOutsideA) {
   double worst = 0;
   for (const double angle : angles) {
     for (int i = 0; i < 3000; ++i) {
-      const V d = rng.unit();
-      const V axis = cross(d, rng.unit());
-      const V dB = rotation_axis_angle(axis, angle) * d;
+      const auto [d, dB] = directions_at_angle(rng, angle);
       const V p0 = rng.vec(-1, 1);
       const double length = rng.uniform(0.5, 2);
       const V p1 = p0 + length * d;
@@ -174,9 +180,7 @@ TEST(SegmentSegment, NearlyParallel) {
   double worst = 0, worst_f = 0;
   for (const double angle : angles) {
     for (int i = 0; i < 2000; ++i) {
-      const V d = rng.unit();
-      const V axis = cross(d, rng.unit());
-      const V dB = rotation_axis_angle(axis, angle) * d;
+      const auto [d, dB] = directions_at_angle(rng, angle);
       const V p0 = rng.vec(-1, 1);
       const V p1 = p0 + rng.uniform(0.1, 2) * d;
       const V q0 = p0 + rng.vec(-1, 1) + rng.uniform(-2, 2) * d;

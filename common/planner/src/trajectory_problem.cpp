@@ -128,21 +128,14 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
     }
   } else {
     for (int p = 0; p < n_pairs; ++p) {
-      bool any = false;
-      for (int k = 1; k < nv_; ++k) {
-        if (!enforced(k, p)) continue;
-        row_of_[k * n_pairs + p] = row;
-        any = true;
-      }
-      if (any) {
-        pair_of_row_.push_back(p);
-        via_of_row_.push_back(-1);
-        // Enforced via points are a prefix: s_k grows with k.
-        int end = 1;
-        while (end < nv_ && enforced(end, p)) ++end;
-        via_end_.push_back(end);
-        ++row;
-      }
+      // Enforced via points are a prefix (s_k grows with k): 1 .. end - 1.
+      int end = 1;
+      while (end < nv_ && enforced(end, p)) ++end;
+      if (end == 1) continue;
+      pair_of_row_.push_back(p);
+      via_of_row_.push_back(-1);
+      via_end_.push_back(end);
+      ++row;
     }
   }
   const bool eq_form = options_.terminal == TerminalForm::kEquality;
@@ -261,7 +254,7 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
     for (int i = 2; i < np_; ++i) {
       if (T.Ns[i] == 0.0 && T.dNs[i] == 0.0) continue;
       for (int j = 0; j < nj_; ++j) {
-        U.col(j * nc_ + i - 2) = nu_dq.col(j) * T.Ns[i] + nu_dqs.col(j) * T.dNs[i];
+        U.col(spline_col(j, i)) = nu_dq.col(j) * T.Ns[i] + nu_dqs.col(j) * T.dNs[i];
       }
     }
   };
@@ -345,7 +338,7 @@ void TrajectoryProblem::evaluate(const double* x, bool with_gradient, Evaluation
         int i_end = 2;  // free control points [2, i_end) move the base at s_k
         for (int j = 0; j < nj_; ++j) {
           for (int i = 2; i < np_; ++i) {
-            const int z = j * nc_ + i - 2, zc = (i - 2) * njp_ + j;
+            const int z = spline_col(j, i), zc = chain_col(j, i);
             Vector6d d;
             d.head<3>() = dbase_[k].block<3, 1>(0, z);
             d.tail<3>() = rotation_perturbation(base_[k].q_W_Base, dbase_[k].block<4, 1>(3, z));
@@ -544,7 +537,7 @@ void TrajectoryProblem::evaluate_collision(bool with_gradient, Evaluation& out) 
   // The row's spline columns from S.acc (which then starts over at +0).
   auto write_row = [&](double* row) {
     for (int j = 0; j < nj_; ++j) {
-      for (int i = 2; i < np_; ++i) row[j * nc_ + i - 2] = S.acc[(i - 2) * njp_ + j];
+      for (int i = 2; i < np_; ++i) row[spline_col(j, i)] = S.acc[chain_col(j, i)];
     }
     std::fill(S.acc.data(), S.acc.data() + chain_ld_, 0.0);
   };
@@ -624,7 +617,7 @@ void TrajectoryProblem::base_sensitivity(int k, Matrix6Xd& D) const {
   const double* Dk = &S.D_chain[static_cast<size_t>(k) * 6 * chain_ld_];
   for (int j = 0; j < nj_; ++j) {
     for (int i = 2; i < np_; ++i) {
-      for (int c = 0; c < 6; ++c) D(c, j * nc_ + i - 2) = Dk[c * chain_ld_ + (i - 2) * njp_ + j];
+      for (int c = 0; c < 6; ++c) D(c, spline_col(j, i)) = Dk[c * chain_ld_ + chain_col(j, i)];
     }
   }
 }
@@ -746,7 +739,7 @@ void TrajectoryProblem::terminal_jacobian(double T, const TargetState& ts, const
     const Eigen::Vector3d Jv = S.J.block<3, 1>(0, j), Jw = S.J.block<3, 1>(3, j);
     const Eigen::Vector3d dR = L_E * Jw;
     for (int i = 2; i < np_; ++i) {
-      const int z = j * nc_ + i - 2;
+      const int z = spline_col(j, i);
       const double Nq = N_[k * np_ + i], Nd = dN_[k * np_ + i] / T;
       for (int c = 0; c < 3; ++c) {
         jac(c, z) += Jv[c] * Nq;

@@ -170,7 +170,7 @@ class TrajectoryProblem final : public SmoothProblem {
   // Per via point: the free control points' basis functions nonzero there are i in [lo, hi).
   std::vector<int> basis_lo_, basis_hi_;
   // Collision rows: per-via layout maps (k, pair) -> row; soft-min maps pair -> row.
-  std::vector<int> row_of_;          // nv * n_pairs, -1 when not enforced
+  std::vector<int> row_of_;          // per-via layout: nv * n_pairs, -1 when not enforced
   std::vector<int> pair_of_row_, via_of_row_;  // per collision row (via = -1 for soft-min)
   // Soft-min row c covers via points k in [1, via_end_[c]) (enforcement ends at a fraction of T).
   std::vector<int> via_end_;
@@ -178,6 +178,10 @@ class TrajectoryProblem final : public SmoothProblem {
   // row length n_ctrl * njp, and lane masks: revolute joints; per arm body the
   // joints that move it.
   int njp_, chain_ld_;
+  // Column of free control point i (>= 2) of joint j: in a row of n_x (joint-major, as
+  // SLSQP sees it) and in the chaining kernel's layout (i-major, collision_chain.h).
+  int spline_col(int j, int i) const { return j * nc_ + i - 2; }
+  int chain_col(int j, int i) const { return (i - 2) * njp_ + j; }
   LaneArray<long long> revolute_lanes_;  // njp
   LaneArray<long long> moves_lanes_;     // n_bodies * njp
   // Per pair and side (A, B): what carries the geometry, and its body.

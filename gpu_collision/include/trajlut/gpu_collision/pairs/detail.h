@@ -96,19 +96,13 @@ TRAJLUT_HD S max_abs(Vec3<S> v) {
 // as coincident is at most that bound.
 constexpr int kCoincidentUlps = 8;
 
+// `extent`: the rounding scale of how a and b were computed, beside their own
+// size: points built as p0 + s dA carry errors of about eps |dA| also where a
+// and b lie at the world origin, which a tolerance of |a| + |b| alone misses
+// there (collinear touching segments through the origin came out 6e-33 apart
+// with n along the segments).  extent = 0 adds exactly nothing.
 template <class S>
-TRAJLUT_HD bool nearly_coincident(Vec3<S> a, Vec3<S> b) {
-  const Vec3<S> ab = b - a;
-  const S tol = S(kCoincidentUlps) * ScalarTraits<S>::kEps * (max_abs(a) + max_abs(b));
-  return !normalizable(ab) || !(squared_norm(ab) > tol * tol);
-}
-// The same with the rounding scale of how a and b were computed: points
-// built as p0 + s dA carry errors of about eps |dA| also where a and b lie
-// at the world origin, which a tolerance of |a| + |b| alone misses there
-// (collinear touching segments through the origin came out 6e-33 apart
-// with n along the segments).
-template <class S>
-TRAJLUT_HD bool nearly_coincident(Vec3<S> a, Vec3<S> b, S extent) {
+TRAJLUT_HD bool nearly_coincident(Vec3<S> a, Vec3<S> b, S extent = S(0)) {
   const Vec3<S> ab = b - a;
   const S tol = S(kCoincidentUlps) * ScalarTraits<S>::kEps * ((max_abs(a) + max_abs(b)) + extent);
   return !normalizable(ab) || !(squared_norm(ab) > tol * tol);
