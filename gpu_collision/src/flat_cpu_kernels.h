@@ -159,11 +159,6 @@ M<S> all_lanes() {
   return splat<S>(0) == splat<S>(0);
 }
 template <class S>
-Mat3<V<S>> identity_v() {
-  const V<S> one = splat<S>(1), zero = splat<S>(0);
-  return {{{one, zero, zero}, {zero, one, zero}, {zero, zero, one}}};
-}
-template <class S>
 Result<S> body(const LanesOf<Sphere<S>>& a, const LanesOf<Sphere<S>>& b, M<S>& exact) {
   exact = all_lanes<S>();
   const V<S> zero = splat<S>(0);
@@ -182,7 +177,7 @@ Result<S> body(const LanesOf<Sphere<S>>& a, const LanesOf<Obb<S>>& b, M<S>& exac
 template <class S>
 Result<S> body(const LanesOf<Sphere<S>>& a, const LanesOf<Aabb<S>>& b, M<S>& exact) {
   exact = all_lanes<S>();
-  return inflate_v<S>(point_box_core_v<S>(a.center, b.center, identity_v<S>(), b.half), a.radius, splat<S>(0));
+  return inflate_v<S>(point_box_core_v<S>(a.center, b.center, pairs::IdentityRotation{}, b.half), a.radius, splat<S>(0));
 }
 template <class S>
 Result<S> body(const LanesOf<Capsule<S>>& a, const LanesOf<Capsule<S>>& b, M<S>& exact) {
@@ -195,7 +190,7 @@ Result<S> body(const LanesOf<Obb<S>>& a, const LanesOf<Obb<S>>& b, M<S>& exact) 
 }
 template <class S>
 Result<S> body(const LanesOf<Obb<S>>& a, const LanesOf<Aabb<S>>& b, M<S>& exact) {
-  return box_box_fast_v<S>(a.center, a.R, a.half, b.center, identity_v<S>(), b.half, exact);
+  return box_box_fast_v<S>(a.center, a.R, a.half, b.center, pairs::IdentityRotation{}, b.half, exact);
 }
 
 // The scalar body for pair i (the tail, and lanes the vector body leaves

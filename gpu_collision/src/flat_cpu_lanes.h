@@ -361,9 +361,10 @@ inline Result<S> segment_segment_core_v(const V3<S>& p0, const V3<S>& p1, const 
   return {sel<S>(coincident, splat<S>(0), len), cp.a, sel<S>(coincident, cp.a, b), n};
 }
 
-// pairs::point_box_local + point_box_core: point p against the box (center, R, half).
-template <class S>
-inline Result<S> point_box_core_v(const V3<S>& p, const V3<S>& center, const Mat3<V<S>>& R, const V3<S>& h) {
+// pairs::point_box_local + point_box_core: point p against the box (center,
+// R, half); Rot: Mat3<V<S>>, or pairs::IdentityRotation (an AABB).
+template <class S, class Rot>
+inline Result<S> point_box_core_v(const V3<S>& p, const V3<S>& center, const Rot& R, const V3<S>& h) {
   const V3<S> q = transpose_mul(R, p - center);
   const V3<S> c{clamp_v<S>(q.x, -h.x, h.x), clamp_v<S>(q.y, -h.y, h.y), clamp_v<S>(q.z, -h.z, h.z)};
   const M<S> inside = nearly_coincident_v<S>(c, q);
@@ -407,19 +408,35 @@ inline V3<S> clamp_to_box_v(const V3<S>& q, const V3<S>& h) {
   return {clamp_v<S>(q.x, -h.x, h.x), clamp_v<S>(q.y, -h.y, h.y), clamp_v<S>(q.z, -h.z, h.z)};
 }
 
-// The certified fast path of pairs::box_box_core (box A (cA, RA, hA) against
-// box B (cB, RB, hB)) on lanes: the 15-axis SAT, the support pair of the
-// kept axis (pairs::box_box_support_pair, all three axis classes computed
-// and the lane's one selected) and its certificate.  `certified` marks the
-// lanes whose result equals box_box_core's; the others would need its full
-// search (closest_box_box_local), which the caller runs with the scalar body.
+// pairs::rotation_A_B: RA^T RB by dot products of the columns, or RA^T for
+// B an AABB.
 template <class S>
-inline Result<S> box_box_fast_v(const V3<S>& cA, const Mat3<V<S>>& RA, const V3<S>& hA, const V3<S>& cB,
-                                const Mat3<V<S>>& RB, const V3<S>& hB, M<S>& certified) {
-  using Traits = pairs::ScalarTraits<S>;
+inline Mat3<V<S>> rotation_A_B_v(const Mat3<V<S>>& RA, const Mat3<V<S>>& RB) {
   Mat3<V<S>> R_AB;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) R_AB.m[i][j] = dot_v<S>(col_v<S>(RA, i), col_v<S>(RB, j));
+  return R_AB;
+}
+template <class S>
+inline Mat3<V<S>> rotation_A_B_v(const Mat3<V<S>>& RA, pairs::IdentityRotation) {
+  Mat3<V<S>> R_AB;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) R_AB.m[i][j] = RA.m[j][i];
+  return R_AB;
+}
+
+// The certified fast path of pairs::box_box_core (box A (cA, RA, hA) against
+// box B (cB, RB, hB); RotB: Mat3<V<S>>, or pairs::IdentityRotation for an
+// AABB) on lanes: the 15-axis SAT, the support pair of the kept axis
+// (pairs::box_box_support_pair, all three axis classes computed and the
+// lane's one selected) and its certificate.  `certified` marks the lanes
+// whose result equals box_box_core's; the others would need its full search
+// (closest_box_box_local), which the caller runs with the scalar body.
+template <class S, class RotB>
+inline Result<S> box_box_fast_v(const V3<S>& cA, const Mat3<V<S>>& RA, const V3<S>& hA, const V3<S>& cB,
+                                const RotB& RB, const V3<S>& hB, M<S>& certified) {
+  using Traits = pairs::ScalarTraits<S>;
+  const Mat3<V<S>> R_AB = rotation_A_B_v<S>(RA, RB);
   const V3<S> t = transpose_mul(RA, cB - cA);
   const auto radius = [&](const V3<S>& u) {
     const V3<S> uB = transpose_mul(R_AB, u);
@@ -429,34 +446,51 @@ inline Result<S> box_box_fast_v(const V3<S>& cA, const Mat3<V<S>>& RA, const V3<
   Mat3<V<S>> absR;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) absR.m[i][j] = abs_v<S>(R_AB.m[i][j]);
-  V<S> best = splat<S>(Traits::kMax), best_s = splat<S>(1), best_len = splat<S>(1);
-  V<S> best_id = splat<S>(-1);  // the axis id as a lane value (exact small integers)
-  const auto keep = [&](M<S> take, V<S> overlap, V<S> s, V<S> len, int id) {
-    best = sel<S>(take, overlap, best);
-    best_s = sel<S>(take, s, best_s);
-    best_len = sel<S>(take, len, best_len);
-    best_id = sel<S>(take, splat<S>(S(id)), best_id);
+  // The face axes, compared by their overlaps.
+  V<S> face = splat<S>(Traits::kMax), face_s = splat<S>(1);
+  V<S> face_id = splat<S>(-1);  // the axis id as a lane value (exact small integers)
+  const auto keep_face = [&](M<S> take, V<S> overlap, V<S> s, int id) {
+    face = sel<S>(take, overlap, face);
+    face_s = sel<S>(take, s, face_s);
+    face_id = sel<S>(take, splat<S>(S(id)), face_id);
   };
   const V<S> hA_[3] = {hA.x, hA.y, hA.z}, hB_[3] = {hB.x, hB.y, hB.z}, t_[3] = {t.x, t.y, t.z};
   for (int i = 0; i < 3; ++i) {
     const V<S> s = t_[i];
     const V<S> overlap = hA_[i] + (hB.x * absR.m[i][0] + hB.y * absR.m[i][1] + hB.z * absR.m[i][2]) - abs_v<S>(s);
-    keep(overlap < best, overlap, s, best_len, i);
+    keep_face(overlap < face, overlap, s, i);
   }
   for (int j = 0; j < 3; ++j) {
     const V<S> s = dot_v<S>(col_v<S>(R_AB, j), t);
     const V<S> overlap = (hA.x * absR.m[0][j] + hA.y * absR.m[1][j] + hA.z * absR.m[2][j]) + hB_[j] - abs_v<S>(s);
-    keep(overlap < best, overlap, s, best_len, 3 + j);
+    keep_face(overlap < face, overlap, s, 3 + j);
   }
+  // The cross axes unnormalised: pairs::sat_from_face, pairs::sat_consider_cross.
+  const S key_scale = pairs::kSatKeyScale<S>;
+  const V<S> face_rs = key_scale * face;
+  V<S> key = face_rs * abs_v<S>(face_rs), best_r = face, best_len2 = splat<S>(1), best_s = face_s;
+  V<S> best_id = face_id;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) {
       const V3<S> c = cross_unit_axis_v<S>(i, col_v<S>(R_AB, j));
       const V<S> len2 = squared_norm_v<S>(c);
-      const V<S> len = sqrt_v<S>(len2);
       const V<S> s = dot_v<S>(c, t);
       const V<S> r = radius(c) - abs_v<S>(s);
-      keep((len2 > Traits::kMinNormal) & (r < best * len), r / len, s, len, 6 + 3 * i + j);
+      const V<S> rs = key_scale * r;
+      const M<S> take = (len2 > Traits::kMinNormal) & (rs * abs_v<S>(rs) < key * len2);
+      // The division only for blocks where some lane keeps the axis.
+      if (!any_lane<S>(take)) continue;
+      key = sel<S>(take, (rs / len2) * abs_v<S>(rs), key);
+      best_r = sel<S>(take, r, best_r);
+      best_len2 = sel<S>(take, len2, best_len2);
+      best_s = sel<S>(take, s, best_s);
+      best_id = sel<S>(take, splat<S>(S(6 + 3 * i + j)), best_id);
     }
+  // pairs::sat_overlap on every lane: for a face axis |axis|^2 = 1, and
+  // r / sqrt(1) = r, 1 / sqrt(1) = 1 exactly, the scalar body's values.
+  const V<S> best_len = sqrt_v<S>(best_len2);
+  const V<S> inv_len = S(1) / best_len;
+  const V<S> best = best_r / best_len;
   // The kept axis, rebuilt (unit_axis, a column of R_AB, or the normalised cross axis).
   const V<S> one = splat<S>(1), zero = splat<S>(0);
   V3<S> n_axis{sel<S>(best_id == S(0), one, zero), sel<S>(best_id == S(1), one, zero),
@@ -464,7 +498,7 @@ inline Result<S> box_box_fast_v(const V3<S>& cA, const Mat3<V<S>>& RA, const V3<
   for (int j = 0; j < 3; ++j) n_axis = sel<S>(best_id == S(3 + j), col_v<S>(R_AB, j), n_axis);
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
-      n_axis = sel<S>(best_id == S(6 + 3 * i + j), scale_v<S>(S(1) / best_len, cross_unit_axis_v<S>(i, col_v<S>(R_AB, j))),
+      n_axis = sel<S>(best_id == S(6 + 3 * i + j), scale_v<S>(inv_len, cross_unit_axis_v<S>(i, col_v<S>(R_AB, j))),
                       n_axis);
   const V3<S> n = scale_v<S>(sign_pos_v<S>(best_s), n_axis);
   const V<S> tol = S(16) * Traits::kEps * (max_abs_v<S>(t) + hA.x + hA.y + hA.z + hB.x + hB.y + hB.z);

@@ -11,6 +11,7 @@ add_executable(test_gpu_collision_math
   brute_force_test.cc
   fast_path_test.cc
   sat_cross_axis_test.cc
+  sat_axis_choice_test.cc
   segment_segment_test.cc
 )
 target_link_libraries(test_gpu_collision_math PRIVATE trajlut::gpu_collision GTest::gtest_main)

@@ -2,10 +2,10 @@
 // segment_box_cross_axis) leave out the products with the axis' zero
 // component and the exactly-zero radius terms.  They must give the same bits
 // as the full 3-vector formulas (squared_norm, dot, transpose_mul, every
-// radius term) in the order the pair bodies wrote them before: kept overlap
-// r / |c|, |c|, |s| and sign(s) compared bitwise (s itself may differ in the
-// sign of a zero, which only |s| and sign_pos read), on random rotations and
-// on degenerate ones (axis permutations with +-0 entries, identity, tiny
+// radius term) offered to the same comparison (sat_consider_cross): kept
+// key, r, |c|^2, |s| and sign(s) compared bitwise (s itself may differ in
+// the sign of a zero, which only |s| and sign_pos read), on random rotations
+// and on degenerate ones (axis permutations with +-0 entries, identity, tiny
 // angles), random and zero (+-0) offsets, and zero half extents.  No
 // tolerance: the claim is bit equality, in float and double.
 #include <gtest/gtest.h>
@@ -20,11 +20,12 @@
 namespace trajlut::collision::test {
 namespace {
 
+// No axis kept yet: every considered axis is kept.
 template <class S>
-struct Kept {
-  S best = pairs::ScalarTraits<S>::kMax, best_s = S(1), best_len = S(1);
-  int id = -1;
-};
+pairs::SatBest<S> empty_state() {
+  const S big = pairs::ScalarTraits<S>::kMax;
+  return {big, big, S(1), S(1), -1};
+}
 
 template <class S>
 bool same_bits(S a, S b) {
@@ -33,43 +34,39 @@ bool same_bits(S a, S b) {
 
 // Kept state equal up to the sign of a zero s.
 template <class S>
-::testing::AssertionResult same_kept(const Kept<S>& x, const Kept<S>& y) {
-  if (x.id == y.id && same_bits(x.best, y.best) && same_bits(x.best_len, y.best_len) &&
-      same_bits(pairs::abs_s(x.best_s), pairs::abs_s(y.best_s)) &&
-      pairs::sign_pos(x.best_s) == pairs::sign_pos(y.best_s))
+::testing::AssertionResult same_kept(const pairs::SatBest<S>& x, const pairs::SatBest<S>& y) {
+  if (x.id == y.id && same_bits(x.key, y.key) && same_bits(x.r, y.r) && same_bits(x.len2, y.len2) &&
+      same_bits(pairs::abs_s(x.s), pairs::abs_s(y.s)) && pairs::sign_pos(x.s) == pairs::sign_pos(y.s))
     return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "id " << x.id << " vs " << y.id << ", overlap " << x.best << " vs "
-                                       << y.best << ", |c| " << x.best_len << " vs " << y.best_len << ", s "
-                                       << x.best_s << " vs " << y.best_s;
+  return ::testing::AssertionFailure() << "id " << x.id << " vs " << y.id << ", r " << x.r << " vs " << y.r
+                                       << ", |c|^2 " << x.len2 << " vs " << y.len2 << ", s " << x.s << " vs "
+                                       << y.s;
 }
 
-// The full formulas, as sat_consider's projections with an unnormalised axis.
+// The full formulas, with an unnormalised axis.
 template <class S>
-void full_box_box_axis(int i, int j, const Mat3<S>& R_AB, Vec3<S> t, Vec3<S> hA, Vec3<S> hB, Kept<S>& k) {
+void full_box_box_axis(int i, int j, const Mat3<S>& R_AB, Vec3<S> t, Vec3<S> hA, Vec3<S> hB,
+                       pairs::SatBest<S>& k) {
   const Vec3<S> c = pairs::cross_unit_axis(i, R_AB.col(j));
   const S len2 = squared_norm(c);
-  if (!(len2 > pairs::ScalarTraits<S>::kMinNormal)) return;
-  const S len = pairs::sqrt_s(len2);
+  if (!pairs::sat_cross_axis_ok(len2)) return;
   const S s = dot(c, t);
   const Vec3<S> uB = transpose_mul(R_AB, c);
   using pairs::abs_s;
   const S radius = hA.x * abs_s(c.x) + hA.y * abs_s(c.y) + hA.z * abs_s(c.z) + hB.x * abs_s(uB.x) +
                    hB.y * abs_s(uB.y) + hB.z * abs_s(uB.z);
-  const S r = radius - abs_s(s);
-  if (r < k.best * len) k = {r / len, s, len, 6 + 3 * i + j};
+  pairs::sat_consider_cross(k, radius - abs_s(s), len2, s, 6 + 3 * i + j);
 }
 
 template <class S>
-void full_segment_box_axis(int kk, Vec3<S> d, Vec3<S> t_AB, Vec3<S> half, Kept<S>& k) {
+void full_segment_box_axis(int kk, Vec3<S> d, Vec3<S> t_AB, Vec3<S> half, pairs::SatBest<S>& k) {
   const Vec3<S> c = -pairs::cross_unit_axis(kk, d);
   const S len2 = squared_norm(c);
-  if (!(len2 > pairs::ScalarTraits<S>::kMinNormal)) return;
-  const S len = pairs::sqrt_s(len2);
+  if (!pairs::sat_cross_axis_ok(len2)) return;
   const S s = dot(c, t_AB);
   using pairs::abs_s;
   const S radius = S(0.5) * abs_s(dot(c, d)) + half.x * abs_s(c.x) + half.y * abs_s(c.y) + half.z * abs_s(c.z);
-  const S r = radius - abs_s(s);
-  if (r < k.best * len) k = {r / len, s, len, 3 + kk};
+  pairs::sat_consider_cross(k, radius - abs_s(s), len2, s, 3 + kk);
 }
 
 template <class S>
@@ -101,7 +98,7 @@ std::vector<M> axis_rotations() {
 
 // The nine cross axes a_I x b_J in the order box_box uses them (I major).
 template <class S>
-using BoxCrossAxis = void (*)(const Mat3<S>&, Vec3<S>, Vec3<S>, Vec3<S>, S&, S&, S&, int&);
+using BoxCrossAxis = void (*)(const Mat3<S>&, Vec3<S>, Vec3<S>, Vec3<S>, pairs::SatBest<S>&);
 template <class S>
 constexpr BoxCrossAxis<S> kBoxCrossAxes[9] = {
     pairs::box_box_cross_axis<0, 0, S>, pairs::box_box_cross_axis<0, 1, S>, pairs::box_box_cross_axis<0, 2, S>,
@@ -110,27 +107,27 @@ constexpr BoxCrossAxis<S> kBoxCrossAxes[9] = {
 
 template <class S>
 void check_box_box(const Mat3<S>& R_AB, Vec3<S> t, Vec3<S> hA, Vec3<S> hB) {
-  Kept<S> full, cut;
+  pairs::SatBest<S> full = empty_state<S>(), cut = empty_state<S>();
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) full_box_box_axis(i, j, R_AB, t, hA, hB, full);
-  for (const auto axis : kBoxCrossAxes<S>) axis(R_AB, t, hA, hB, cut.best, cut.best_s, cut.best_len, cut.id);
+  for (const auto axis : kBoxCrossAxes<S>) axis(R_AB, t, hA, hB, cut);
   ASSERT_TRUE(same_kept(full, cut));
   // Each axis alone (from an empty state every considered axis is kept).
   for (int a = 0; a < 9; ++a) {
-    Kept<S> f1, c1;
+    pairs::SatBest<S> f1 = empty_state<S>(), c1 = empty_state<S>();
     full_box_box_axis(a / 3, a % 3, R_AB, t, hA, hB, f1);
-    kBoxCrossAxes<S>[a](R_AB, t, hA, hB, c1.best, c1.best_s, c1.best_len, c1.id);
+    kBoxCrossAxes<S>[a](R_AB, t, hA, hB, c1);
     ASSERT_TRUE(same_kept(f1, c1)) << "axis " << a;
   }
 }
 
 template <class S>
 void check_segment_box(Vec3<S> d, Vec3<S> t_AB, Vec3<S> half) {
-  Kept<S> full, cut;
+  pairs::SatBest<S> full = empty_state<S>(), cut = empty_state<S>();
   for (int k = 0; k < 3; ++k) full_segment_box_axis(k, d, t_AB, half, full);
-  pairs::segment_box_cross_axis<0>(d, t_AB, half, cut.best, cut.best_s, cut.best_len, cut.id);
-  pairs::segment_box_cross_axis<1>(d, t_AB, half, cut.best, cut.best_s, cut.best_len, cut.id);
-  pairs::segment_box_cross_axis<2>(d, t_AB, half, cut.best, cut.best_s, cut.best_len, cut.id);
+  pairs::segment_box_cross_axis<0>(d, t_AB, half, cut);
+  pairs::segment_box_cross_axis<1>(d, t_AB, half, cut);
+  pairs::segment_box_cross_axis<2>(d, t_AB, half, cut);
   ASSERT_TRUE(same_kept(full, cut));
 }
 

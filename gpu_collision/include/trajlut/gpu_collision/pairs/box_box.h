@@ -116,32 +116,89 @@ TRAJLUT_HD ClosestPair<S> box_box_support_pair(int id, Vec3<S> n, Vec3<S> hA, Ve
 }
 
 // Cross axis c = a_I x b_J of box_box_core_impl's SAT (I, J constants, so
-// no run-time indexing and the GPU compiler keeps everything in registers):
-// keeps it in (best, best_s, best_len, best_id) when its overlap
-// (rA + rB - |s|) / |c| is smaller.  c's component I is +0 (cross_unit_axis),
-// so the products with it are left out of |c|^2, s = c.t and rA = sum_k
-// hA_k |c_k|, and so is B's axis J term of rB = sum_m hB_m |b_m.c|, whose
-// b_J.c = b_J.(a_I x b_J) is exactly +-0 without fused multiply-adds
-// (b_J.c = (+-0 + -(p)) + p with p = the rounded product of b_J's other two
-// components).  Leaving out a term that is +0 (|.| clears the sign, see
-// abs_s) does not change an IEEE sum of non-negative terms, and a +-0 term
-// changes s or b_m.c at most in the sign of a zero, which |.| and sign_pos
-// ignore: the same bits as the full 3-vector formulas of sat_consider.
+// no run-time indexing and the GPU compiler keeps everything in registers),
+// offered to sat_consider_cross (unnormalised: r = rA + rB - |s|).  c's
+// component I is +0 (cross_unit_axis), so the products with it are left out
+// of |c|^2, s = c.t and rA = sum_k hA_k |c_k|, and so is B's axis J term of
+// rB = sum_m hB_m |b_m.c|, whose b_J.c = b_J.(a_I x b_J) is exactly +-0
+// without fused multiply-adds (b_J.c = (+-0 + -(p)) + p with p = the rounded
+// product of b_J's other two components).  Leaving out a term that is +0
+// (|.| clears the sign, see abs_s) does not change an IEEE sum of
+// non-negative terms, and a +-0 term changes s or b_m.c at most in the sign
+// of a zero, which |.| and sign_pos ignore: the same bits as the full
+// 3-vector formulas (tests/gpu_collision SatCrossAxes).
 template <int I, int J, class S>
-TRAJLUT_HD void box_box_cross_axis(const Mat3<S>& R_AB, Vec3<S> t, Vec3<S> hA, Vec3<S> hB, S& best, S& best_s,
-                                   S& best_len, int& best_id) {
+TRAJLUT_HD void box_box_cross_axis(const Mat3<S>& R_AB, Vec3<S> t, Vec3<S> hA, Vec3<S> hB, SatBest<S>& best) {
   constexpr int k1 = I == 0 ? 1 : 0, k2 = I == 2 ? 1 : 2;  // c's other components, in order
   constexpr int m1 = J == 0 ? 1 : 0, m2 = J == 2 ? 1 : 2;  // B's other axes, in order
   const Vec3<S> c = cross_unit_axis(I, R_AB.col(J));
   const S len2 = c[k1] * c[k1] + c[k2] * c[k2];
-  if (!(len2 > ScalarTraits<S>::kMinNormal)) return;
-  const S len = sqrt_s(len2);
+  if (!sat_cross_axis_ok(len2)) return;
   const S s = c[k1] * t[k1] + c[k2] * t[k2];
   const S uB1 = R_AB.m[k1][m1] * c[k1] + R_AB.m[k2][m1] * c[k2];  // b_m1.c, as transpose_mul
   const S uB2 = R_AB.m[k1][m2] * c[k1] + R_AB.m[k2][m2] * c[k2];
   const S r = hA[k1] * abs_s(c[k1]) + hA[k2] * abs_s(c[k2]) + hB[m1] * abs_s(uB1) + hB[m2] * abs_s(uB2) -
               abs_s(s);  // = overlap * |c|
-  if (r < best * len) best = r / len, best_s = s, best_len = len, best_id = 6 + 3 * I + J;
+  sat_consider_cross(best, r, len2, s, 6 + 3 * I + J);
+}
+
+// The SAT of box A (centred at 0, half hA, axis-aligned) against box B
+// (x_A = t + R_AB x_B, half hB): the axis of least overlap (id 0-2: A's
+// faces, 3-5: B's, 6-14: a_i x b_j, i-major; ties to the lower id, up to
+// rounding for the cross axes, see sat.h), unrolled with constant indices
+// (no run-time indexed arrays); the axis is kept as an id and rebuilt by the
+// caller.  Face axes are unit (B's to rounding), so their projections need
+// no normalisation; the cross axes are compared unnormalised (sat.h: no
+// square root or division per axis), skipped where |c|^2 is not a normal
+// number, and B's box is projected explicitly (no orthonormality shortcut
+// for cross axes).
+template <class S>
+TRAJLUT_HD SatBest<S> box_box_sat(const Mat3<S>& R_AB, Vec3<S> t, Vec3<S> hA, Vec3<S> hB) {
+  Mat3<S> absR;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) absR.m[i][j] = abs_s(R_AB.m[i][j]);
+  S face = ScalarTraits<S>::kMax, face_s = S(1);
+  int face_id = -1;
+  for (int i = 0; i < 3; ++i) {
+    const S s = t[i];
+    const S overlap = hA[i] + (hB.x * absR.m[i][0] + hB.y * absR.m[i][1] + hB.z * absR.m[i][2]) - abs_s(s);
+    if (overlap < face) face = overlap, face_s = s, face_id = i;
+  }
+  for (int j = 0; j < 3; ++j) {
+    const S s = dot(R_AB.col(j), t);
+    const S overlap = (hA.x * absR.m[0][j] + hA.y * absR.m[1][j] + hA.z * absR.m[2][j]) + hB[j] - abs_s(s);
+    if (overlap < face) face = overlap, face_s = s, face_id = 3 + j;
+  }
+  SatBest<S> best = sat_from_face(face, face_s, face_id);
+  box_box_cross_axis<0, 0>(R_AB, t, hA, hB, best);
+  box_box_cross_axis<0, 1>(R_AB, t, hA, hB, best);
+  box_box_cross_axis<0, 2>(R_AB, t, hA, hB, best);
+  box_box_cross_axis<1, 0>(R_AB, t, hA, hB, best);
+  box_box_cross_axis<1, 1>(R_AB, t, hA, hB, best);
+  box_box_cross_axis<1, 2>(R_AB, t, hA, hB, best);
+  box_box_cross_axis<2, 0>(R_AB, t, hA, hB, best);
+  box_box_cross_axis<2, 1>(R_AB, t, hA, hB, best);
+  box_box_cross_axis<2, 2>(R_AB, t, hA, hB, best);
+  return best;
+}
+
+// R_AB = RA^T RB (columns: B's axes in A's frame), entry by entry as dot
+// products of the columns; for B an AABB (RB = identity) that is RA^T,
+// whose entries are RA's without the products (same values up to the sign
+// of a zero, see IdentityRotation).
+template <class S>
+TRAJLUT_HD Mat3<S> rotation_A_B(const Mat3<S>& RA, const Mat3<S>& RB) {
+  Mat3<S> R_AB;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) R_AB.m[i][j] = dot(RA.col(i), RB.col(j));
+  return R_AB;
+}
+template <class S>
+TRAJLUT_HD Mat3<S> rotation_A_B(const Mat3<S>& RA, IdentityRotation) {
+  Mat3<S> R_AB;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) R_AB.m[i][j] = RA.m[j][i];
+  return R_AB;
 }
 
 // Core result of box A against box B, in W.
@@ -167,97 +224,67 @@ TRAJLUT_HD void box_box_cross_axis(const Mat3<S>& R_AB, Vec3<S> t, Vec3<S> hA, V
 // unset, where the certificate fails and the full search would run; with
 // kSearch = true it always returns true.  Same operations in the same order
 // either way, so a pair the fast path certifies gets the same bits from both.
-template <bool kSearch, class S>
-TRAJLUT_HD bool box_box_core_impl(Vec3<S> cA, const Mat3<S>& RA, Vec3<S> hA, Vec3<S> cB, const Mat3<S>& RB,
+// RotB: Mat3<S>, or IdentityRotation for B an AABB.
+template <bool kSearch, class S, class RotB>
+TRAJLUT_HD bool box_box_core_impl(Vec3<S> cA, const Mat3<S>& RA, Vec3<S> hA, Vec3<S> cB, const RotB& RB,
                                   Vec3<S> hB, DistanceResult<S>& out) {
-  Mat3<S> R_AB;  // columns: B's axes in A's frame
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) R_AB.m[i][j] = dot(RA.col(i), RB.col(j));
+  const Mat3<S> R_AB = rotation_A_B(RA, RB);  // columns: B's axes in A's frame
   const Vec3<S> t = transpose_mul(RA, cB - cA);
   const auto radius = [&](Vec3<S> u) {
     const Vec3<S> uB = transpose_mul(R_AB, u);
     return hA.x * abs_s(u.x) + hA.y * abs_s(u.y) + hA.z * abs_s(u.z) + hB.x * abs_s(uB.x) +
            hB.y * abs_s(uB.y) + hB.z * abs_s(uB.z);
   };
-  // SAT, unrolled with constant indices (no run-time indexed arrays), the
-  // axis kept as an id and rebuilt once after the search.  Face axes are
-  // unit (B's to rounding), so their projections need no normalisation;
-  // a cross axis c = a_i x b_j is projected unnormalised and compared as
-  // (r - |s|) < best * |c|, dividing by |c| only when it is kept.  Skipping
-  // and projections as in sat_consider (sat.h): cross axes with |c|^2 not a
-  // normal number are skipped, B's box is projected explicitly (no
-  // orthonormality shortcut for cross axes).
-  Mat3<S> absR;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) absR.m[i][j] = abs_s(R_AB.m[i][j]);
-  S best = ScalarTraits<S>::kMax, best_s = S(1), best_len = S(1);
-  int best_id = -1;
-  for (int i = 0; i < 3; ++i) {
-    const S s = t[i];
-    const S overlap = hA[i] + (hB.x * absR.m[i][0] + hB.y * absR.m[i][1] + hB.z * absR.m[i][2]) - abs_s(s);
-    if (overlap < best) best = overlap, best_s = s, best_id = i;
-  }
-  for (int j = 0; j < 3; ++j) {
-    const S s = dot(R_AB.col(j), t);
-    const S overlap = (hA.x * absR.m[0][j] + hA.y * absR.m[1][j] + hA.z * absR.m[2][j]) + hB[j] - abs_s(s);
-    if (overlap < best) best = overlap, best_s = s, best_id = 3 + j;
-  }
-  box_box_cross_axis<0, 0>(R_AB, t, hA, hB, best, best_s, best_len, best_id);
-  box_box_cross_axis<0, 1>(R_AB, t, hA, hB, best, best_s, best_len, best_id);
-  box_box_cross_axis<0, 2>(R_AB, t, hA, hB, best, best_s, best_len, best_id);
-  box_box_cross_axis<1, 0>(R_AB, t, hA, hB, best, best_s, best_len, best_id);
-  box_box_cross_axis<1, 1>(R_AB, t, hA, hB, best, best_s, best_len, best_id);
-  box_box_cross_axis<1, 2>(R_AB, t, hA, hB, best, best_s, best_len, best_id);
-  box_box_cross_axis<2, 0>(R_AB, t, hA, hB, best, best_s, best_len, best_id);
-  box_box_cross_axis<2, 1>(R_AB, t, hA, hB, best, best_s, best_len, best_id);
-  box_box_cross_axis<2, 2>(R_AB, t, hA, hB, best, best_s, best_len, best_id);
+  const SatBest<S> best = box_box_sat(R_AB, t, hA, hB);
+  S inv_len;
+  const S overlap = sat_overlap(best, best.id >= 6, &inv_len);
   Vec3<S> n_axis;
-  if (best_id < 3) n_axis = unit_axis<S>(best_id);
-  else if (best_id < 6) n_axis = R_AB.col(best_id - 3);
-  else n_axis = (S(1) / best_len) * cross_unit_axis((best_id - 6) / 3, R_AB.col((best_id - 6) % 3));
-  const SatBest<S> sat{best, sign_pos(best_s) * n_axis, best_id};
+  if (best.id < 3) n_axis = unit_axis<S>(best.id);
+  else if (best.id < 6) n_axis = R_AB.col(best.id - 3);
+  else n_axis = inv_len * cross_unit_axis((best.id - 6) / 3, R_AB.col((best.id - 6) % 3));
+  const Vec3<S> n_sat = sign_pos(best.s) * n_axis;
   const S tol = certificate_tol(max_abs(t) + hA.x + hA.y + hA.z + hB.x + hB.y + hB.z);
 
-  if (sat.overlap < S(0)) {
-    ClosestPair<S> cp = box_box_support_pair(sat.id, sat.n, hA, t, R_AB, hB);
-    S lower = -sat.overlap;
+  if (overlap < S(0)) {
+    ClosestPair<S> cp = box_box_support_pair(best.id, n_sat, hA, t, R_AB, hB);
+    S lower = -overlap;
     if (normalizable(cp.b - cp.a)) {
       const Vec3<S> m = normalized(cp.b - cp.a);
       lower = max_s(lower, dot(m, t) - radius(m));
     }
     if (!(sqrt_s(cp.dist2) - lower <= tol)) {
       if constexpr (!kSearch) return false;
-      else cp = closest_box_box_local(hA, t, R_AB, hB, sat.n);
+      else cp = closest_box_box_local(hA, t, R_AB, hB, n_sat);
     }
-    const DistanceResult<S> r = point_point(cp.a, cp.b, sat.n);
+    const DistanceResult<S> r = point_point(cp.a, cp.b, n_sat);
     out = {r.distance, cA + RA * r.p_A_W, cA + RA * r.p_B_W, RA * r.n_AB_W};
     return true;
   }
-  const S depth = sat.overlap;
+  const S depth = overlap;
   // B moved by +depth n touches A; a contact of that placement gives the witnesses.
-  const Vec3<S> shift = depth * sat.n;
-  ClosestPair<S> cp = box_box_support_pair(sat.id, sat.n, hA, t + shift, R_AB, hB);
+  const Vec3<S> shift = depth * n_sat;
+  ClosestPair<S> cp = box_box_support_pair(best.id, n_sat, hA, t + shift, R_AB, hB);
   if (!(cp.dist2 <= tol * tol)) {
     if constexpr (!kSearch) return false;
-    else cp = closest_box_box_local(hA, t + shift, R_AB, hB, sat.n);
+    else cp = closest_box_box_local(hA, t + shift, R_AB, hB, n_sat);
   }
   const Vec3<S> p_A = cp.a;          // on A
   const Vec3<S> p_B = p_A - shift;   // on B, up to rounding
-  out = {-depth, cA + RA * p_A, cA + RA * p_B, RA * sat.n};
+  out = {-depth, cA + RA * p_A, cA + RA * p_B, RA * n_sat};
   return true;
 }
 
-template <class S>
-TRAJLUT_HD DistanceResult<S> box_box_core(Vec3<S> cA, const Mat3<S>& RA, Vec3<S> hA, Vec3<S> cB,
-                                          const Mat3<S>& RB, Vec3<S> hB) {
+template <class S, class RotB>
+TRAJLUT_HD DistanceResult<S> box_box_core(Vec3<S> cA, const Mat3<S>& RA, Vec3<S> hA, Vec3<S> cB, const RotB& RB,
+                                          Vec3<S> hB) {
   DistanceResult<S> r{};
   box_box_core_impl<true>(cA, RA, hA, cB, RB, hB, r);
   return r;
 }
 
 // The fast path alone: false (r unset) where box_box_core would run the full search.
-template <class S>
-TRAJLUT_HD bool box_box_core_fast(Vec3<S> cA, const Mat3<S>& RA, Vec3<S> hA, Vec3<S> cB, const Mat3<S>& RB,
+template <class S, class RotB>
+TRAJLUT_HD bool box_box_core_fast(Vec3<S> cA, const Mat3<S>& RA, Vec3<S> hA, Vec3<S> cB, const RotB& RB,
                                   Vec3<S> hB, DistanceResult<S>& r) {
   return box_box_core_impl<false>(cA, RA, hA, cB, RB, hB, r);
 }

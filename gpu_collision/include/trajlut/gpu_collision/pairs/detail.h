@@ -49,6 +49,19 @@ TRAJLUT_HD Vec3<S> unit_axis(int k) {
   return {k == 0 ? S(1) : S(0), k == 1 ? S(1) : S(0), k == 2 ? S(1) : S(0)};
 }
 
+// R = identity as a type, for the AABB pairs: the OBB bodies (point_box,
+// segment_box, box_box) take the rotation as a template parameter, and with
+// this one R v and R^T v are v itself.  Mat3::identity() made them compute
+// 1 * x + 0 * y + 0 * z for every coordinate (IEEE forbids folding x * 0 and
+// x + 0: x * 0 is -0 for negative x and NaN for infinite x, and -0 + 0 is
+// +0), about 45 products and sums per rotation use.  The values are the same
+// except possibly the sign of a zero (-0 where the products gave +0); every
+// comparison, |.| and sign_pos treat -0 as +0, so only a result coordinate
+// that is exactly zero can show it.
+struct IdentityRotation {};
+template <class T> TRAJLUT_HD Vec3<T> operator*(IdentityRotation, Vec3<T> v) { return v; }
+template <class T> TRAJLUT_HD Vec3<T> transpose_mul(IdentityRotation, Vec3<T> v) { return v; }
+
 // True when v can be normalised with full relative precision: |v|^2 is a
 // normal number (not zero, not denormal), so v / |v| is unit to a few eps.
 template <class S>

@@ -69,8 +69,9 @@ TRAJLUT_HD PointBox<S> point_box_local(Vec3<S> q, Vec3<S> h) {
 }
 
 // Core result of point p (A) against box (center, R, half) (B), in W.
-template <class S>
-TRAJLUT_HD DistanceResult<S> point_box_core(Vec3<S> p, Vec3<S> center, const Mat3<S>& R, Vec3<S> half) {
+// Rot: Mat3<S>, or IdentityRotation for an AABB (detail.h).
+template <class S, class Rot>
+TRAJLUT_HD DistanceResult<S> point_box_core(Vec3<S> p, Vec3<S> center, const Rot& R, Vec3<S> half) {
   const PointBox<S> pb = point_box_local(transpose_mul(R, p - center), half);
   return {pb.phi, p, center + R * pb.boundary, -(R * pb.m)};
 }

@@ -8,18 +8,57 @@ namespace trajlut::collision::pairs {
 // unit axis u, where s is the projection of (centre of B - centre of A) and
 // rA, rB the projection radii: positive = how far B must move along n to
 // separate, negative = a proven separation of that size.  n = sign(s) u
-// (sign(0) = +1) points from A to B.  id: the caller's index of that axis
-// (which features it belongs to), -1 before the first axis.
+// (sign(0) = +1) points from A to B.
+//
+// The face axes are unit and compared by their overlaps directly.  A cross
+// axis c (edge x edge, or segment direction x box axis) has any length |c|:
+// its overlap is r / |c|, r = rA + rB - |s| projected on c unnormalised.  It
+// is compared without a square root or a division of its own (in double on
+// the GPU both are long instruction sequences; before, each of the up to 9
+// cross axes took a square root): with sq(x) = x |x|, which is increasing,
+//   r / |c| < kept overlap  iff  sq(r) < sq(kept overlap) |c|^2,
+// so the kept axis carries key = sq(kept overlap) and a test is three
+// products; an axis that is kept divides once (key = sq(r) / |c|^2), and
+// only the final one is normalised (sat_overlap; 1 / |c| for n).  When the
+// same axis wins, depth and n are bitwise what normalising every axis gave
+// (r / sqrt(|c|^2)); the choice itself can differ from that only between
+// axes whose overlaps agree to a few ulps (a tie up to rounding).
+// Rounding: each side is one or two rounded products, so the comparison is
+// right up to a few eps relative, except where a side is subnormal (|c|^2
+// near the smallest normal number).  r is therefore scaled by
+// kSatKeyScale = 1 / eps (a power of two: exact) before squaring, so both
+// sides stay normal down to |r| ~ 4e-170 (double) / 1e-26 (float), and
+// below that a side is off by at most half a subnormal ulp, i.e. by
+// eps^3 / 2 in sq(overlap) (divided by kSatKeyScale^2 |c|^2 >= smallest
+// normal / eps^2).  Rounding is monotonic, so a kept axis has the smaller
+// overlap to those bounds, and sides that round to equal values keep the
+// earlier axis (a tie, or an axis so degenerate that dropping it is
+// harmless by the argument at sat_cross_axis_ok).  The scale needs
+// |r| < ~3e138 (double) / 2e12 (float) for sq(kSatKeyScale r) not to
+// overflow (|r| <= |overlap| |c|, |c| <= 1 for box-box and <= |d| for
+// segment-box).  tests/gpu_collision SatAxisChoice checks the choice
+// against every axis' overlap in long double.
 template <class S>
 struct SatBest {
-  S overlap;
-  Vec3<S> n;
-  int id;
+  S key;   // sq(kSatKeyScale * overlap) of the kept axis
+  S r;     // overlap * |axis|: the overlap itself for a face axis
+  S len2;  // |axis|^2: 1 for a face axis
+  S s;     // projection of (centre of B - centre of A) on the unnormalised axis
+  int id;  // the caller's index of that axis (which features it belongs to)
 };
 
-// Considers axis `axis` (any length).  Axes whose |axis|^2 is not a normal
-// number (|axis| < ~1e-19 in float) are skipped: they are the cross
-// products of (nearly) parallel edge directions.
+template <class S> inline constexpr S kSatKeyScale = S(1) / ScalarTraits<S>::kEps;  // 2^52 / 2^23
+
+// The state after the face axes: the one of least overlap (face axes are
+// unit, so overlap = r and |axis|^2 = 1).
+template <class S>
+TRAJLUT_HD SatBest<S> sat_from_face(S overlap, S s, int id) {
+  const S rs = kSatKeyScale<S> * overlap;
+  return {rs * abs_s(rs), overlap, S(1), s, id};
+}
+
+// Cross axes whose |c|^2 is not a normal number (|c| < ~1e-19 in float) are
+// skipped: they are the cross products of (nearly) parallel edge directions.
 // Why that tolerance is enough:
 //  * keeping ANY unit direction is safe: every direction's overlap bounds
 //    the penetration depth from above (the depth is the minimum over all
@@ -31,18 +70,35 @@ struct SatBest {
 //  * skipping the cross axis of two edges at angle theta drops a "sliver"
 //    face of the Minkowski difference of width (edge length) * sin(theta),
 //    and the depth through a sliver face is never smaller than through its
-//    neighbours minus that width.  Here |axis| = |d| sin(theta) for a
-//    segment vector d (segment-box) and sin(theta) for unit box axes
-//    (box-box, width 2 h sin(theta)), so the skip costs < 1e-19 * size.
-// tests/gpu_collision NearlyParallelEdges checks angles down to 1e-7 and 0.
-// proj_radius(u) must return rA(u) + rB(u).
-template <class S, class ProjRadius>
-TRAJLUT_HD void sat_consider(SatBest<S>& best, Vec3<S> axis, int id, Vec3<S> t_AB, const ProjRadius& proj_radius) {
-  if (!normalizable(axis)) return;
-  const Vec3<S> u = normalized(axis);
-  const S s = dot(u, t_AB);
-  const S overlap = proj_radius(u) - abs_s(s);
-  if (overlap < best.overlap) best = {overlap, sign_pos(s) * u, id};
+//    neighbours minus that width.  Here |c| = |d| sin(theta) for a segment
+//    vector d (segment-box) and sin(theta) for unit box axes (box-box,
+//    width 2 h sin(theta)), so the skip costs < 1e-19 * size.
+// tests/gpu_collision NearlyParallelEdges checks angles down to 1e-7 and 0,
+// SatAxisChoice down to 1e-150 (double) and 1e-18 (float).
+template <class S>
+TRAJLUT_HD bool sat_cross_axis_ok(S len2) {
+  return len2 > ScalarTraits<S>::kMinNormal;
+}
+
+// Considers cross axis `id` (len2 = |c|^2, sat_cross_axis_ok; r = overlap *
+// |c|; s = c.t): kept when its overlap is smaller than the kept one.
+template <class S>
+TRAJLUT_HD void sat_consider_cross(SatBest<S>& best, S r, S len2, S s, int id) {
+  const S rs = kSatKeyScale<S> * r;
+  if (rs * abs_s(rs) < best.key * len2) best = {(rs / len2) * abs_s(rs), r, len2, s, id};
+}
+
+// The kept axis' overlap; *inv_len = 1 / |axis| for normalising it (1 for a
+// face axis, where neither is computed).
+template <class S>
+TRAJLUT_HD S sat_overlap(const SatBest<S>& best, bool cross, S* inv_len) {
+  if (!cross) {
+    *inv_len = S(1);
+    return best.r;
+  }
+  const S len = sqrt_s(best.len2);
+  *inv_len = S(1) / len;
+  return best.r / len;
 }
 
 // e_i x v for a constant i, written out so that no product with a zero

@@ -78,23 +78,44 @@ TRAJLUT_HD ClosestPair<S> segment_box_support_pair(int id, Vec3<S> n, Vec3<S> q0
 }
 
 // Cross axis c = d x e_K of segment_box_core_impl's SAT (K constant, see
-// box_box_cross_axis): keeps it when its overlap is smaller.  c's component
-// K is -0, so the products with it are left out of |c|^2, s = c.t_AB and the
-// box radius sum_k half_k |c_k|, and so is the segment's radius |c.d| / 2:
-// c.d = (d x e_K).d is exactly +-0 without fused multiply-adds (+-0 and two
-// opposite rounded products).  Same bits as radius(c) - |s| with the full
-// 3-vector formulas, by the argument of box_box_cross_axis.
+// box_box_cross_axis), offered to sat_consider_cross (unnormalised).  c's
+// component K is -0, so the products with it are left out of |c|^2,
+// s = c.t_AB and the box radius sum_k half_k |c_k|, and so is the segment's
+// radius |c.d| / 2: c.d = (d x e_K).d is exactly +-0 without fused
+// multiply-adds (+-0 and two opposite rounded products).  Same bits as
+// radius(c) - |s| with the full 3-vector formulas, by the argument of
+// box_box_cross_axis.
 template <int K, class S>
-TRAJLUT_HD void segment_box_cross_axis(Vec3<S> d, Vec3<S> t_AB, Vec3<S> half, S& best, S& best_s, S& best_len,
-                                       int& best_id) {
+TRAJLUT_HD void segment_box_cross_axis(Vec3<S> d, Vec3<S> t_AB, Vec3<S> half, SatBest<S>& best) {
   constexpr int k1 = K == 0 ? 1 : 0, k2 = K == 2 ? 1 : 2;  // c's other components, in order
   const Vec3<S> c = -cross_unit_axis(K, d);                // = d x e_K
   const S len2 = c[k1] * c[k1] + c[k2] * c[k2];
-  if (!(len2 > ScalarTraits<S>::kMinNormal)) return;
-  const S len = sqrt_s(len2);
+  if (!sat_cross_axis_ok(len2)) return;
   const S s = c[k1] * t_AB[k1] + c[k2] * t_AB[k2];
   const S r = half[k1] * abs_s(c[k1]) + half[k2] * abs_s(c[k2]) - abs_s(s);  // = overlap * |c|
-  if (r < best * len) best = r / len, best_s = s, best_len = len, best_id = 3 + K;
+  sat_consider_cross(best, r, len2, s, 3 + K);
+}
+
+// The SAT of a segment (vector d) against the box centred at the origin
+// with half extents `half`, t_AB = box centre - segment midpoint: the axis
+// of least overlap (id 0-2: the box's faces, 3-5: d x e_k; ties to the lower
+// id, up to rounding for the cross axes, see sat.h), with constant indices.
+// The box axes are unit, so no normalisation; the cross axes are compared
+// unnormalised (sat.h: no square root or division per axis).
+template <class S>
+TRAJLUT_HD SatBest<S> segment_box_sat(Vec3<S> d, Vec3<S> t_AB, Vec3<S> half) {
+  S face = ScalarTraits<S>::kMax, face_s = S(1);
+  int face_id = -1;
+  for (int k = 0; k < 3; ++k) {
+    const S s = t_AB[k];
+    const S overlap = S(0.5) * abs_s(d[k]) + half[k] - abs_s(s);
+    if (overlap < face) face = overlap, face_s = s, face_id = k;
+  }
+  SatBest<S> best = sat_from_face(face, face_s, face_id);
+  segment_box_cross_axis<0>(d, t_AB, half, best);
+  segment_box_cross_axis<1>(d, t_AB, half, best);
+  segment_box_cross_axis<2>(d, t_AB, half, best);
+  return best;
 }
 
 // Core result of segment [p0, p1] (A) against box (center, R, half) (B).
@@ -109,9 +130,10 @@ TRAJLUT_HD void segment_box_cross_axis(Vec3<S> d, Vec3<S> t_AB, Vec3<S> half, S&
 // axes: box axes x, y, z first, then the cross axes; along one axis, equal
 // centre projections give n = +axis).
 // kSearch: as box_box_core_impl (false = fast path alone, returning false
-// where the full search would run).
-template <bool kSearch, class S>
-TRAJLUT_HD bool segment_box_core_impl(Vec3<S> p0, Vec3<S> p1, Vec3<S> center, const Mat3<S>& R, Vec3<S> half,
+// where the full search would run).  Rot: Mat3<S>, or IdentityRotation for
+// an AABB.
+template <bool kSearch, class S, class Rot>
+TRAJLUT_HD bool segment_box_core_impl(Vec3<S> p0, Vec3<S> p1, Vec3<S> center, const Rot& R, Vec3<S> half,
                                       DistanceResult<S>& out) {
   const Vec3<S> q0 = transpose_mul(R, p0 - center), q1 = transpose_mul(R, p1 - center);
   const Vec3<S> d = q1 - q0;
@@ -124,29 +146,17 @@ TRAJLUT_HD bool segment_box_core_impl(Vec3<S> p0, Vec3<S> p1, Vec3<S> center, co
   const auto radius = [&](Vec3<S> u) {
     return S(0.5) * abs_s(dot(u, d)) + half.x * abs_s(u.x) + half.y * abs_s(u.y) + half.z * abs_s(u.z);
   };
-  // SAT as sat_consider (sat.h) with constant indices: the box axes are
-  // unit, so no normalisation; a cross axis c = d x e_k is projected
-  // unnormalised and compared as (r - |s|) < best * |c|, dividing by |c|
-  // only when it is kept.
   const Vec3<S> t_AB = -mid;
-  S best = ScalarTraits<S>::kMax, best_s = S(1), best_len = S(1);
-  int best_id = -1;
-  for (int k = 0; k < 3; ++k) {
-    const S s = t_AB[k];
-    const S overlap = S(0.5) * abs_s(d[k]) + half[k] - abs_s(s);
-    if (overlap < best) best = overlap, best_s = s, best_id = k;
-  }
-  segment_box_cross_axis<0>(d, t_AB, half, best, best_s, best_len, best_id);
-  segment_box_cross_axis<1>(d, t_AB, half, best, best_s, best_len, best_id);
-  segment_box_cross_axis<2>(d, t_AB, half, best, best_s, best_len, best_id);
-  const Vec3<S> n_axis =
-      best_id < 3 ? unit_axis<S>(best_id) : (S(1) / best_len) * -cross_unit_axis(best_id - 3, d);
-  const SatBest<S> sat{best, sign_pos(best_s) * n_axis, best_id};
+  const SatBest<S> best = segment_box_sat(d, t_AB, half);
+  S inv_len;
+  const S overlap = sat_overlap(best, best.id >= 3, &inv_len);
+  const Vec3<S> n_axis = best.id < 3 ? unit_axis<S>(best.id) : inv_len * -cross_unit_axis(best.id - 3, d);
+  const Vec3<S> n_sat = sign_pos(best.s) * n_axis;
   const S tol = certificate_tol(max_abs(q0) + max_abs(q1) + half.x + half.y + half.z);
 
-  if (sat.overlap < S(0)) {
-    ClosestPair<S> cp = segment_box_support_pair(sat.id, sat.n, q0, q1, half);
-    S lower = -sat.overlap;
+  if (overlap < S(0)) {
+    ClosestPair<S> cp = segment_box_support_pair(best.id, n_sat, q0, q1, half);
+    S lower = -overlap;
     if (normalizable(cp.b - cp.a)) {
       const Vec3<S> m = normalized(cp.b - cp.a);
       lower = max_s(lower, dot(m, t_AB) - radius(m));
@@ -155,35 +165,34 @@ TRAJLUT_HD bool segment_box_core_impl(Vec3<S> p0, Vec3<S> p1, Vec3<S> center, co
       if constexpr (!kSearch) return false;
       else cp = closest_segment_box_local(q0, q1, half);
     }
-    const DistanceResult<S> r = point_point(cp.a, cp.b, sat.n);
+    const DistanceResult<S> r = point_point(cp.a, cp.b, n_sat);
     out = {r.distance, center + R * r.p_A_W, center + R * r.p_B_W, R * r.n_AB_W};
     return true;
   }
-  const S depth = sat.overlap;
+  const S depth = overlap;
   // Moving the box by +depth n touches: in the box frame the segment moves by -depth n.
-  const Vec3<S> shift = depth * sat.n;
-  ClosestPair<S> cp = segment_box_support_pair(sat.id, sat.n, q0 - shift, q1 - shift, half);
+  const Vec3<S> shift = depth * n_sat;
+  ClosestPair<S> cp = segment_box_support_pair(best.id, n_sat, q0 - shift, q1 - shift, half);
   if (!(cp.dist2 <= tol * tol)) {
     if constexpr (!kSearch) return false;
     else cp = closest_segment_box_local(q0 - shift, q1 - shift, half);
   }
   const Vec3<S> p_B = cp.b;           // on the box
   const Vec3<S> p_A = p_B + shift;    // on the segment, up to rounding
-  out = {-depth, center + R * p_A, center + R * p_B, R * sat.n};
+  out = {-depth, center + R * p_A, center + R * p_B, R * n_sat};
   return true;
 }
 
-template <class S>
-TRAJLUT_HD DistanceResult<S> segment_box_core(Vec3<S> p0, Vec3<S> p1, Vec3<S> center, const Mat3<S>& R,
-                                              Vec3<S> half) {
+template <class S, class Rot>
+TRAJLUT_HD DistanceResult<S> segment_box_core(Vec3<S> p0, Vec3<S> p1, Vec3<S> center, const Rot& R, Vec3<S> half) {
   DistanceResult<S> r{};
   segment_box_core_impl<true>(p0, p1, center, R, half, r);
   return r;
 }
 
 // The fast path alone: false (r unset) where segment_box_core would run the full search.
-template <class S>
-TRAJLUT_HD bool segment_box_core_fast(Vec3<S> p0, Vec3<S> p1, Vec3<S> center, const Mat3<S>& R, Vec3<S> half,
+template <class S, class Rot>
+TRAJLUT_HD bool segment_box_core_fast(Vec3<S> p0, Vec3<S> p1, Vec3<S> center, const Rot& R, Vec3<S> half,
                                       DistanceResult<S>& r) {
   return segment_box_core_impl<false>(p0, p1, center, R, half, r);
 }
