@@ -24,12 +24,14 @@
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
 #include "trajlut/common/scenario.h"
 #include "trajlut/gpu_collision/batch.h"
 #include "trajlut/planner/cell_solver.h"
+#include "trajlut/planner/slsqp.h"
 #include "trajlut/planner/trajectory_check.h"
 
 namespace {
@@ -254,6 +256,157 @@ int run_eval(const std::string& path, int n_cells, int repeats, bool gpu) {
   return 0;
 }
 
+// Records every gradient evaluation (an SLSQP iteration) of a run: cost, feasibility, x.
+class TracedProblem final : public planner::SmoothProblem {
+ public:
+  struct Point {
+    double cost, violation;
+    bool feasible;
+    std::vector<double> x;
+  };
+  explicit TracedProblem(planner::SmoothProblem& inner) : inner_(inner) {}
+  int n_x() const override { return inner_.n_x(); }
+  int n_ineq() const override { return inner_.n_ineq(); }
+  int n_eq() const override { return inner_.n_eq(); }
+  const std::vector<double>& lower_bounds() const override { return inner_.lower_bounds(); }
+  const std::vector<double>& upper_bounds() const override { return inner_.upper_bounds(); }
+  const std::vector<double>& ineq_tolerance() const override { return inner_.ineq_tolerance(); }
+  const std::vector<double>& eq_tolerance() const override { return inner_.eq_tolerance(); }
+  std::string ineq_name(int i) const override { return inner_.ineq_name(i); }
+  std::string eq_name(int i) const override { return inner_.eq_name(i); }
+  void evaluate(const double* x, bool with_gradient, planner::Evaluation& out) override {
+    inner_.evaluate(x, with_gradient, out);
+    if (!with_gradient) return;
+    std::vector<double> xv(x, x + n_x());
+    trace.push_back({out.cost, planner::max_violation(inner_, xv, out), planner::is_feasible(inner_, xv, out), xv});
+  }
+  std::vector<Point> trace;
+
+ private:
+  planner::SmoothProblem& inner_;
+};
+
+// The study of task "why does a seeded cell need ~96 iterations": for N random interior
+// cells of the grid refined to P points per axis, the baseline (4 cold starts, best kept),
+// then one SLSQP run seeded from each axis neighbour's baseline solution and one from the
+// cell's own solution (the floor: re-confirming an optimum), each traced per iteration.
+int run_seed_study(const std::string& path, int n_cells, int points, int max_neighbours) {
+  trajlut::Scenario base = trajlut::load_scenario(path);
+  for (auto& a : base.axes) a.n = points;
+  auto sc = std::make_shared<const Scenario>(std::move(base));
+  planner::SolverConfig cold_cfg;
+  cold_cfg.use_seeds = false;
+  planner::CellSolver solver(sc, cold_cfg);
+  planner::TrajectoryProblem& problem = solver.problem();
+  planner::SlsqpSettings settings;
+  settings.max_evaluations = sc->solver.max_evaluations;
+  settings.ftol_rel = sc->solver.ftol_rel;
+  settings.xtol_rel = sc->solver.xtol_rel;
+  std::mt19937_64 rng(12345);
+  std::printf("# %s refined to %d points per axis (%lld cells); %d random interior cells; seeds: axis neighbours' "
+              "baseline solutions\n", path.c_str(), points, static_cast<long long>(sc->n_cells()), n_cells);
+  std::printf("# per run: it = SLSQP iterations; it_feas = first feasible iterate; it_1e3/it_1e6 = first feasible "
+              "iterate with cost within 1e-3/1e-6 rel of the run's end; same = end is the baseline's optimum "
+              "(cost 1e-6 rel, q_via 1e-4 rad)\n");
+  std::printf("%6s %-9s %6s | %5s %9s %9s | %4s %7s %6s %6s %6s | %9s %8s %8s %s\n", "cell", "seed", "from",
+              "iters", "cost0", "viol0", "it", "it_feas", "it_1e3", "it_1e6", "stat", "cost", "rel_base", "dq_base",
+              "same");
+  const int n_ax = static_cast<int>(sc->axes.size());
+  planner::Evaluation e = problem.make_evaluation();
+  long long sum_it[3] = {}, n_runs[3] = {}, n_same[3] = {};
+  for (int c = 0; c < n_cells; ++c) {
+    std::vector<int> idx(n_ax);
+    // Interior, and at least 2 from the lower end so the extrapolation has two cells before it.
+    for (auto& i : idx) i = std::min(points - 2, 2 + static_cast<int>(rng() % static_cast<unsigned>(points - 3)));
+    const std::int64_t id = sc->cell_id(idx);
+    const auto params = sc->cell_params(id);
+    const CellResult b = solver.solve(params, {});
+    std::printf("%6lld %-9s %6s | %5d %9s %9s | %4s %7s %6s %6s %6s | %9.5g %8s %8s %s\n", static_cast<long long>(id),
+                "baseline", "-", b.iterations, "-", "-", "-", "-", "-", "-", trajlut::to_string(b.status), b.cost, "-",
+                "-", "-");
+    sum_it[0] += b.iterations;
+    ++n_runs[0];
+    if (b.status != CellStatus::kConverged) continue;
+    std::vector<std::pair<std::string, CellResult>> sources;
+    sources.push_back({"self", b});
+    // Per axis: the -1 neighbour alone, the linear extrapolation 2 x(-1) - x(-2) from the
+    // two cells before it (a table swept from the corner has both solved), and the midpoint of
+    // the -1 and +1 neighbours.
+    auto combine = [](const CellResult& p, const CellResult& q, double wp, double wq) {
+      CellResult r = p;
+      for (size_t i = 0; i < r.coefficients.size(); ++i) r.coefficients[i] = wp * p.coefficients[i] + wq * q.coefficients[i];
+      r.T = wp * p.T + wq * q.T;
+      return r;
+    };
+    for (int a = 0; a < n_ax && static_cast<int>(sources.size()) <= max_neighbours; ++a) {
+      std::vector<int> ni = idx;
+      ni[a] = idx[a] - 1;
+      const CellResult m1 = solver.solve(sc->cell_params(sc->cell_id(ni)), {});
+      ni[a] = idx[a] + 1;
+      const CellResult p1 = solver.solve(sc->cell_params(sc->cell_id(ni)), {});
+      const std::string ax = sc->axes[a].name;
+      if (m1.status == CellStatus::kConverged) sources.push_back({ax + "-", m1});
+      if (idx[a] >= 2) {
+        ni[a] = idx[a] - 2;
+        const CellResult m2 = solver.solve(sc->cell_params(sc->cell_id(ni)), {});
+        if (m1.status == CellStatus::kConverged && m2.status == CellStatus::kConverged) {
+          sources.push_back({ax + "-ex", combine(m1, m2, 2.0, -1.0)});
+        }
+      }
+      if (m1.status == CellStatus::kConverged && p1.status == CellStatus::kConverged) {
+        sources.push_back({ax + "-mid", combine(m1, p1, 0.5, 0.5)});
+      }
+    }
+    const trajlut::TargetTrajectory target(sc->target, sc->motion, sc->target_initial_state(params), sc->T_max);
+    problem.set_target(&target);
+    for (const auto& [name, src] : sources) {
+      std::vector<double> x0 = src.coefficients;
+      x0.push_back(src.T);
+      // Into the bounds, as CellSolver and run_slsqp do (an extrapolated T can leave [T_min, T_max]).
+      for (size_t k = 0; k < x0.size(); ++k) x0[k] = std::clamp(x0[k], problem.lower_bounds()[k], problem.upper_bounds()[k]);
+      problem.evaluate(x0.data(), false, e);
+      const double cost0 = e.cost, viol0 = planner::max_violation(problem, x0, e);
+      TracedProblem traced(problem);
+      const planner::SlsqpRun run = planner::run_slsqp(traced, x0, settings);
+      problem.evaluate(run.x.data(), false, e);
+      const bool feasible = planner::is_feasible(problem, run.x, e);
+      const double cost_end = e.cost;
+      double dq = 0;
+      for (int k = 0; k < problem.n_via(); ++k) {
+        for (int j = 0; j < problem.n_joints(); ++j) {
+          dq = std::max(dq, std::abs(problem.q_via()[k][j] - b.q_via[static_cast<size_t>(k) * problem.n_joints() + j]));
+        }
+      }
+      const double rel = std::abs(cost_end - b.cost) / std::abs(b.cost);
+      const bool same = feasible && rel <= 1e-6 && dq <= 1e-4;
+      int it_feas = -1, it3 = -1, it6 = -1;
+      for (size_t i = 0; i < traced.trace.size(); ++i) {
+        const auto& p = traced.trace[i];
+        if (!p.feasible) continue;
+        if (it_feas < 0) it_feas = static_cast<int>(i);
+        const double r = std::abs(p.cost - cost_end) / std::abs(cost_end);
+        if (it3 < 0 && r <= 1e-3) it3 = static_cast<int>(i);
+        if (it6 < 0 && r <= 1e-6) it6 = static_cast<int>(i);
+      }
+      const int kind = name == "self" ? 1 : 2;
+      sum_it[kind] += run.gradient_evaluations;
+      ++n_runs[kind];
+      n_same[kind] += same;
+      std::printf("%6lld %-9s %6s | %5d %9.4g %9.2e | %4s %7d %6d %6d %6s | %9.5g %8.1e %8.1e %s  %s\n",
+                  static_cast<long long>(id), kind == 1 ? "self" : "neighbour", name.c_str(), run.gradient_evaluations,
+                  cost0, viol0, "", it_feas, it3, it6, feasible ? "feas" : "INFEAS", cost_end, rel, dq,
+                  same ? "same" : "other", run.reason.c_str());
+      std::fflush(stdout);
+    }
+    problem.set_target(nullptr);
+  }
+  std::printf("# mean SLSQP iterations: baseline cell %.1f (%lld cells); self-seeded run %.1f (%lld, same optimum %lld); "
+              "neighbour-seeded run %.1f (%lld, same optimum as the baseline %lld)\n",
+              double(sum_it[0]) / std::max(1LL, n_runs[0]), n_runs[0], double(sum_it[1]) / std::max(1LL, n_runs[1]),
+              n_runs[1], n_same[1], double(sum_it[2]) / std::max(1LL, n_runs[2]), n_runs[2], n_same[2]);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -283,11 +436,18 @@ int main(int argc, char** argv) {
   eval->add_option("--cells", n_cells);
   eval->add_option("--repeats", repeats)->check(CLI::PositiveNumber);
   eval->add_flag("--gpu", gpu, "GPU collision (double)");
+  int points = 5, neighbours = 4;
+  auto* seeds = app.add_subcommand("seeds", "Study: SLSQP iterations of runs seeded from neighbours vs cold, traced");
+  seeds->add_option("scenario", path)->required();
+  seeds->add_option("--cells", n_cells);
+  seeds->add_option("--points", points, "grid points per axis")->check(CLI::Range(3, 1000));
+  seeds->add_option("--neighbours", neighbours, "axis neighbours per cell");
   CLI11_PARSE(app, argc, argv);
   try {
     if (*cells) return run_cells(path, n_cells, fast, gpu, layout, starts, first);
     if (*lay) return run_layout(path, n_cells);
     if (*eval) return run_eval(path, n_cells, repeats, gpu);
+    if (*seeds) return run_seed_study(path, n_cells, points, neighbours);
     return run_agree(path, n_cells);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "trajlut-bench-planner: %s\n", e.what());

@@ -744,18 +744,59 @@ struct Coordinator::Impl {
     for (Issue& i : issues) send_to(i.identity, i.env);
   }
 
+  // Seeds for a cell, at most max_seeds, per axis and direction (axis order,
+  // -1 first): the linear extrapolation 2 x(near) - x(far) along the axis when
+  // the neighbour and the cell beyond it are both converged, then the
+  // neighbour itself.  Measured on capture.yaml refined to 5 points per axis
+  // (trajlut-bench-planner seeds): the neighbour's spline starts ~0.09 off the
+  // grasp orientation for one attitude step and the run takes 20-55 SLSQP
+  // iterations; along the attitude axes the extrapolation starts 1e-3..3e-2 off
+  // and takes 7-30.  Across a change of local optimum it is worse than the
+  // neighbour, so both go: the worker evaluates every seed once at the cell
+  // and runs the least violating first (CellSolver::solve).
   int add_seeds(JobState& job, std::int64_t cell_id, proto::Cell* msg) {
     if (config.max_seeds <= 0) return 0;
+    const auto converged = [&](std::int64_t c) {
+      return c >= 0 && job.cells[c].state == CellState::kDone && job.cells[c].status == proto::CELL_CONVERGED;
+    };
+    struct Candidate {
+      std::int64_t near, far;  // far = -1: the neighbour itself
+    };
+    std::vector<Candidate> candidates;
     std::vector<std::int64_t> solved;
-    for (const std::int64_t n : job.grid.neighbours(cell_id)) {
-      const CellRow& c = job.cells[n];
-      if (c.state == CellState::kDone && c.status == proto::CELL_CONVERGED) solved.push_back(n);
-      if (static_cast<int>(solved.size()) == config.max_seeds) break;
+    for (const Grid::AxisRay& ray : job.grid.rays(cell_id)) {
+      if (!converged(ray.near)) continue;
+      solved.push_back(ray.near);
+      if (config.extrapolated_seeds && converged(ray.far)) {
+        solved.push_back(ray.far);
+        candidates.push_back({ray.near, ray.far});
+      }
+      candidates.push_back({ray.near, -1});
     }
-    if (solved.empty()) return 0;
+    if (candidates.empty()) return 0;
+    std::sort(solved.begin(), solved.end());
+    solved.erase(std::unique(solved.begin(), solved.end()), solved.end());
+    std::map<std::int64_t, trajlut::Seed> splines;
+    for (auto& [c, seed] : store->converged_splines(job.id, solved)) splines.emplace(c, std::move(seed));
     int n = 0;
-    for (const auto& [neighbour, seed] : store->converged_splines(job.id, solved)) {
-      proto::to_proto(seed, msg->add_seeds());
+    for (const Candidate& cand : candidates) {
+      if (n == config.max_seeds) break;
+      const auto near = splines.find(cand.near);
+      if (near == splines.end()) continue;
+      if (cand.far < 0) {
+        proto::to_proto(near->second, msg->add_seeds());
+        ++n;
+        continue;
+      }
+      const auto far = splines.find(cand.far);
+      if (far == splines.end() || far->second.coefficients.size() != near->second.coefficients.size()) continue;
+      trajlut::Seed ex;
+      ex.T = 2.0 * near->second.T - far->second.T;  // may leave [T_min, T_max]: the worker clamps every seed
+      ex.coefficients.resize(near->second.coefficients.size());
+      for (std::size_t i = 0; i < ex.coefficients.size(); ++i) {
+        ex.coefficients[i] = 2.0 * near->second.coefficients[i] - far->second.coefficients[i];
+      }
+      proto::to_proto(ex, msg->add_seeds());
       ++n;
     }
     return n;

@@ -130,6 +130,16 @@ std::int64_t Grid::rank(std::int64_t cell) const {
   return r;
 }
 
+std::vector<Grid::AxisRay> Grid::rays(std::int64_t cell) const {
+  std::vector<AxisRay> out;
+  const std::vector<int> idx = indices(cell);
+  for (std::size_t i = 0; i < points_.size(); ++i) {
+    if (idx[i] > 0) out.push_back({cell - stride_[i], idx[i] > 1 ? cell - 2 * stride_[i] : -1});
+    if (idx[i] + 1 < points_[i]) out.push_back({cell + stride_[i], idx[i] + 2 < points_[i] ? cell + 2 * stride_[i] : -1});
+  }
+  return out;
+}
+
 std::vector<std::int64_t> Grid::neighbours(std::int64_t cell) const {
   std::vector<std::int64_t> out;
   const std::vector<int> idx = indices(cell);

@@ -29,6 +29,13 @@ class Grid {
   std::int64_t rank(std::int64_t cell) const;
   // Axis neighbours (+-1 along each axis), axis order, -1 before +1.
   std::vector<std::int64_t> neighbours(std::int64_t cell) const;
+  // Per axis and direction (axis order, -1 before +1) where the neighbour
+  // exists: the neighbour (one step) and the cell two steps away along the
+  // same axis (-1 when that is off the grid).
+  struct AxisRay {
+    std::int64_t near, far;
+  };
+  std::vector<AxisRay> rays(std::int64_t cell) const;
 
  private:
   std::vector<int> points_;

@@ -40,8 +40,11 @@ int main(int argc, char** argv) {
   app.add_option("--max-worker-losses", config.max_worker_losses,
                  "worker losses after which a cell is marked failed")
       ->capture_default_str()->check(CLI::Range(1, 1000));
-  app.add_option("--max-seeds", config.max_seeds, "solved neighbours sent as seeds with a cell")
+  app.add_option("--max-seeds", config.max_seeds, "seeds sent with a cell (converged axis neighbours and extrapolations from two along an axis)")
       ->capture_default_str()->check(CLI::Range(0, 64));
+  bool no_extrapolated_seeds = false;
+  app.add_flag("--no-extrapolated-seeds", no_extrapolated_seeds,
+               "seeds are the converged neighbours only (for A/B measurements of the extrapolation)");
   app.add_option("--max-message-bytes", config.max_message_bytes,
                  "largest accepted message; larger ones are rejected and counted")
       ->capture_default_str();
@@ -67,6 +70,7 @@ int main(int argc, char** argv) {
       return 2;
     }
     config.heartbeat_interval = std::chrono::milliseconds(heartbeat_ms);
+    config.extrapolated_seeds = !no_extrapolated_seeds;
     config.systemd_notify = true;  // no-op without NOTIFY_SOCKET
     trajlut::proto::mask_stop_signals(true);
     trajlut::coordinator::Coordinator coordinator(config);

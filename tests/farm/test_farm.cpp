@@ -506,6 +506,38 @@ TEST(FarmRobustness, BadInputIsRejectedAndCountedWhileAJobRuns) {
   }
 }
 
+// The coordinator's extrapolated seeds: on a line of three cells of
+// capture.yaml (rx with 3 points, the other axes at their lower bounds; all
+// three converge) one single-thread worker gets them in order, so cell 2 is
+// sent the extrapolation 2 x(1) - x(0) and its neighbour 1 (n_seeds 2), and
+// with --no-extrapolated-seeds only the neighbour (n_seeds 1).
+TEST(FarmSeeds, CellTwoStepsAlongAnAxisAlsoGetsTheExtrapolation) {
+  for (const bool extrapolate : {true, false}) {
+    SCOPED_TRACE(extrapolate ? "extrapolated seeds" : "--no-extrapolated-seeds");
+    TempDir dir;
+    Farm farm(dir);
+    farm.start_coordinator(extrapolate ? std::vector<std::string>{} : std::vector<std::string>{"--no-extrapolated-seeds"});
+    farm.start_worker("w1");
+    const proto::SubmitReply sub =
+        farm.client().submit(coordinator::make_job_spec(source_dir() + "/examples/capture.yaml", {3, 1, 1, 1, 1, 1}));
+    ASSERT_TRUE(wait_until([&] { return job_finished(farm, sub.job_id()); }, kJobTimeout));
+    expect_complete_table(farm.db, sub.job_id(), 3);
+    const Db db(farm.db);
+    std::vector<std::string> status(3);
+    std::vector<int> n_seeds(3);
+    for (const auto& row : db.rows("SELECT cell_id, status, n_seeds FROM cells ORDER BY cell_id")) {
+      status[std::stoi(row[0])] = row[1];
+      n_seeds[std::stoi(row[0])] = std::stoi(row[2]);
+    }
+    // Cells 0 and 1 converge (checked with `trajlut solve`): without them there is nothing to extrapolate.
+    ASSERT_EQ(status[0], "converged");
+    ASSERT_EQ(status[1], "converged");
+    EXPECT_EQ(n_seeds[0], 0);
+    EXPECT_EQ(n_seeds[1], 1);
+    EXPECT_EQ(n_seeds[2], extrapolate ? 2 : 1);
+  }
+}
+
 TEST(FarmSecurity, CurveRefusesWorkerWithoutAllowedKey) {
   TempDir dir;
   const auto server = proto::generate_curve_keypair();

@@ -33,4 +33,28 @@ TEST(FarmSpecHash, BinaryFileBytesCannotShiftFieldBoundaries) {
   EXPECT_NE(spec_hash(spec_with("ab", {2})), spec_hash(spec_with("a", {2}, {{"b", ""}})));
 }
 
+// The rays behind the extrapolated seeds: per axis and direction the
+// neighbour and the cell beyond it, -1 off the grid (row-major, last axis
+// fastest: on a 4 x 3 grid cell (1, 1) is 4, axis 0 has stride 3).
+TEST(FarmGrid, RaysPairEachNeighbourWithTheCellBeyondIt) {
+  const trajlut::coordinator::Grid grid({4, 3});
+  const auto rays = grid.rays(4);
+  ASSERT_EQ(rays.size(), 4u);
+  EXPECT_EQ(rays[0].near, 1);  // axis 0, -1: (0, 1); nothing at -2
+  EXPECT_EQ(rays[0].far, -1);
+  EXPECT_EQ(rays[1].near, 7);  // axis 0, +1: (2, 1), then (3, 1)
+  EXPECT_EQ(rays[1].far, 10);
+  EXPECT_EQ(rays[2].near, 3);  // axis 1, -1: (1, 0); nothing at -2
+  EXPECT_EQ(rays[2].far, -1);
+  EXPECT_EQ(rays[3].near, 5);  // axis 1, +1: (1, 2); nothing at +2
+  EXPECT_EQ(rays[3].far, -1);
+  // A corner: only the + directions, both with a cell beyond.
+  const auto corner = grid.rays(0);
+  ASSERT_EQ(corner.size(), 2u);
+  EXPECT_EQ(corner[0].near, 3);
+  EXPECT_EQ(corner[0].far, 6);
+  EXPECT_EQ(corner[1].near, 1);
+  EXPECT_EQ(corner[1].far, 2);
+}
+
 }  // namespace

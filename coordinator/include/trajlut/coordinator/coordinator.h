@@ -21,7 +21,13 @@ struct CoordinatorConfig {
   std::chrono::milliseconds heartbeat_interval{1000};
   int liveness = 3;           // a worker silent for liveness x interval is dead
   int max_worker_losses = 3;  // a cell whose worker died this often is marked failed
-  int max_seeds = 4;          // solved grid neighbours sent with a cell
+  // Seeds sent with a cell: converged axis neighbours and extrapolations along
+  // an axis from two of them (add_seeds in coordinator.cpp).  12 holds all of
+  // them for a 6-axis grid swept from the corner (6 neighbours before a cell,
+  // 6 extrapolations); the worker ranks them by one evaluation each.
+  int max_seeds = 12;
+  // false: neighbours only, no extrapolated seeds (for A/B measurements).
+  bool extrapolated_seeds = true;
   std::size_t max_message_bytes = 16u << 20;
 
   // CURVE: secret key file of the coordinator and the allow-list of worker /
