@@ -399,6 +399,20 @@ inline V3<S> cross_unit_axis_v(int i, const V3<S>& v) {
   if (i == 1) return {v.z, zero, -v.x};
   return {-v.y, v.x, zero};
 }
+// pairs::split_normal: x = m 2^e (x positive normal), m and 2^-e from x's bits.
+template <class S>
+inline void split_normal_v(V<S> x, V<S>& m, V<S>& inv_pow2) {
+  constexpr int kMant = std::is_same_v<S, double> ? 52 : 23;
+  constexpr long long kBias = std::is_same_v<S, double> ? 1023 : 127;
+  using E = decltype(M<S>{}[0] + 0);
+  M<S> b;
+  std::memcpy(&b, &x, sizeof b);
+  const M<S> mant = (b & ((E(1) << kMant) - 1)) | (E(kBias) << kMant);
+  // b >> kMant is the exponent field (x positive); logical and arithmetic shifts agree.
+  const M<S> pow2 = (E(2 * kBias) - (b >> kMant)) << kMant;
+  std::memcpy(&m, &mant, sizeof m);
+  std::memcpy(&inv_pow2, &pow2, sizeof inv_pow2);
+}
 template <class S>
 inline V3<S> col_v(const Mat3<V<S>>& R, int j) {
   return {R.m[0][j], R.m[1][j], R.m[2][j]};
@@ -468,8 +482,8 @@ inline Result<S> box_box_fast_v(const V3<S>& cA, const Mat3<V<S>>& RA, const V3<
   // The cross axes unnormalised: pairs::sat_from_face, pairs::sat_consider_cross.
   const S key_scale = pairs::kSatKeyScale<S>;
   const V<S> face_rs = key_scale * face;
-  V<S> key = face_rs * abs_v<S>(face_rs), best_r = face, best_len2 = splat<S>(1), best_s = face_s;
-  V<S> best_id = face_id;
+  V<S> key = face_rs * abs_v<S>(face_rs), best_m = splat<S>(1), best_r = face, best_len2 = splat<S>(1);
+  V<S> best_s = face_s, best_id = face_id;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) {
       const V3<S> c = cross_unit_axis_v<S>(i, col_v<S>(R_AB, j));
@@ -477,10 +491,13 @@ inline Result<S> box_box_fast_v(const V3<S>& cA, const Mat3<V<S>>& RA, const V3<
       const V<S> s = dot_v<S>(c, t);
       const V<S> r = radius(c) - abs_v<S>(s);
       const V<S> rs = key_scale * r;
-      const M<S> take = (len2 > Traits::kMinNormal) & (rs * abs_v<S>(rs) < key * len2);
-      // The division only for blocks where some lane keeps the axis.
-      if (!any_lane<S>(take)) continue;
-      key = sel<S>(take, (rs / len2) * abs_v<S>(rs), key);
+      const V<S> q = rs * abs_v<S>(rs);
+      const M<S> take = (len2 > Traits::kMinNormal) & (q * best_m < key * len2);
+      if (!any_lane<S>(take)) continue;  // nothing to update in this block
+      V<S> m, inv_pow2;
+      split_normal_v<S>(len2, m, inv_pow2);
+      key = sel<S>(take, q * inv_pow2, key);
+      best_m = sel<S>(take, m, best_m);
       best_r = sel<S>(take, r, best_r);
       best_len2 = sel<S>(take, len2, best_len2);
       best_s = sel<S>(take, s, best_s);

@@ -13,7 +13,8 @@
 //    overlaps differ by more than that must be the right one);
 //  * the returned overlap (sat_overlap) equals the kept axis' own overlap
 //    to the same tolerance.
-// And the pair functions at those tiny angles against the brute-force
+// split_normal (the exact split |c|^2 = m 2^e the comparison uses) over the
+// normal range.  And the pair functions at those tiny angles against the brute-force
 // signed distance (test_support.h), 1e-9 as in Properties.NearlyParallelEdges.
 #include <gtest/gtest.h>
 
@@ -201,6 +202,32 @@ void run_segment_box(const char* name) {
   std::printf("%s segment-box SAT: %d cases (cross axis kept in %d), worst excess %.2e, worst overlap error %.2e\n",
               name, w.n, w.cross_kept, w.choice, w.value);
   EXPECT_GT(w.cross_kept, 2000);
+}
+
+// split_normal: x = m 2^e exactly, m in [1, 2), over the whole normal range
+// (the kept axis' |c|^2 is any normal number).
+template <class S>
+void check_split_normal() {
+  Rng rng(20261217);
+  const S lo = pairs::ScalarTraits<S>::kMinNormal;
+  std::vector<S> xs = {lo, std::nextafter(lo, S(1)), S(1), std::nextafter(S(1), S(0)), S(2), S(0.75), S(1e30),
+                       pairs::ScalarTraits<S>::kMax / S(4)};
+  for (int i = 0; i < 10000; ++i) {
+    const int e = static_cast<int>(rng.gen() % (sizeof(S) == 8 ? 2040 : 250)) - (sizeof(S) == 8 ? 1020 : 124);
+    xs.push_back(std::ldexp(S(rng.uniform(1, 2)), e));
+  }
+  for (const S x : xs) {
+    S m, inv_pow2;
+    pairs::split_normal(x, m, inv_pow2);
+    int e;
+    const S fr = std::frexp(x, &e);  // x = fr 2^e, fr in [0.5, 1)
+    ASSERT_EQ(m, S(2) * fr) << x;
+    ASSERT_EQ(inv_pow2, std::ldexp(S(1), 1 - e)) << x;
+  }
+}
+TEST(SatAxisChoice, SplitNormalIsExact) {
+  check_split_normal<double>();
+  check_split_normal<float>();
 }
 
 TEST(SatAxisChoice, BoxBoxDouble) { run_box_box<double>("double"); }

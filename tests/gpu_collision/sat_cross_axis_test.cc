@@ -3,7 +3,7 @@
 // component and the exactly-zero radius terms.  They must give the same bits
 // as the full 3-vector formulas (squared_norm, dot, transpose_mul, every
 // radius term) offered to the same comparison (sat_consider_cross): kept
-// key, r, |c|^2, |s| and sign(s) compared bitwise (s itself may differ in
+// key, m, r, |c|^2, |s| and sign(s) compared bitwise (s itself may differ in
 // the sign of a zero, which only |s| and sign_pos read), on random rotations
 // and on degenerate ones (axis permutations with +-0 entries, identity, tiny
 // angles), random and zero (+-0) offsets, and zero half extents.  No
@@ -24,7 +24,7 @@ namespace {
 template <class S>
 pairs::SatBest<S> empty_state() {
   const S big = pairs::ScalarTraits<S>::kMax;
-  return {big, big, S(1), S(1), -1};
+  return {big, S(1), big, S(1), S(1), -1};
 }
 
 template <class S>
@@ -35,7 +35,8 @@ bool same_bits(S a, S b) {
 // Kept state equal up to the sign of a zero s.
 template <class S>
 ::testing::AssertionResult same_kept(const pairs::SatBest<S>& x, const pairs::SatBest<S>& y) {
-  if (x.id == y.id && same_bits(x.key, y.key) && same_bits(x.r, y.r) && same_bits(x.len2, y.len2) &&
+  if (x.id == y.id && same_bits(x.key, y.key) && same_bits(x.m, y.m) && same_bits(x.r, y.r) &&
+      same_bits(x.len2, y.len2) &&
       same_bits(pairs::abs_s(x.s), pairs::abs_s(y.s)) && pairs::sign_pos(x.s) == pairs::sign_pos(y.s))
     return ::testing::AssertionSuccess();
   return ::testing::AssertionFailure() << "id " << x.id << " vs " << y.id << ", r " << x.r << " vs " << y.r

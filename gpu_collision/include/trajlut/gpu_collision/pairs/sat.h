@@ -1,5 +1,8 @@
 #pragma once
 // Separating-axis bookkeeping shared by segment-box and box-box.
+#include <cstdint>
+#include <cstring>
+
 #include "trajlut/gpu_collision/pairs/detail.h"
 
 namespace trajlut::collision::pairs {
@@ -13,34 +16,36 @@ namespace trajlut::collision::pairs {
 // The face axes are unit and compared by their overlaps directly.  A cross
 // axis c (edge x edge, or segment direction x box axis) has any length |c|:
 // its overlap is r / |c|, r = rA + rB - |s| projected on c unnormalised.  It
-// is compared without a square root or a division of its own (in double on
-// the GPU both are long instruction sequences; before, each of the up to 9
-// cross axes took a square root): with sq(x) = x |x|, which is increasing,
-//   r / |c| < kept overlap  iff  sq(r) < sq(kept overlap) |c|^2,
-// so the kept axis carries key = sq(kept overlap) and a test is three
-// products; an axis that is kept divides once (key = sq(r) / |c|^2), and
-// only the final one is normalised (sat_overlap; 1 / |c| for n).  When the
-// same axis wins, depth and n are bitwise what normalising every axis gave
-// (r / sqrt(|c|^2)); the choice itself can differ from that only between
-// axes whose overlaps agree to a few ulps (a tie up to rounding).
-// Rounding: each side is one or two rounded products, so the comparison is
-// right up to a few eps relative, except where a side is subnormal (|c|^2
-// near the smallest normal number).  r is therefore scaled by
-// kSatKeyScale = 1 / eps (a power of two: exact) before squaring, so both
-// sides stay normal down to |r| ~ 4e-170 (double) / 1e-26 (float), and
-// below that a side is off by at most half a subnormal ulp, i.e. by
-// eps^3 / 2 in sq(overlap) (divided by kSatKeyScale^2 |c|^2 >= smallest
-// normal / eps^2).  Rounding is monotonic, so a kept axis has the smaller
-// overlap to those bounds, and sides that round to equal values keep the
-// earlier axis (a tie, or an axis so degenerate that dropping it is
-// harmless by the argument at sat_cross_axis_ok).  The scale needs
-// |r| < ~3e138 (double) / 2e12 (float) for sq(kSatKeyScale r) not to
-// overflow (|r| <= |overlap| |c|, |c| <= 1 for box-box and <= |d| for
-// segment-box).  tests/gpu_collision SatAxisChoice checks the choice
-// against every axis' overlap in long double.
+// is compared without a square root or a division (in double on the GPU
+// both are long instruction sequences; before, each of the up to 9 cross
+// axes took a square root, and each one kept a division): with
+// sq(x) = x |x|, which is increasing, and |c|^2 = L,
+//   r / |c| < r_k / |c_k|  iff  sq(r) L_k < sq(r_k) L.
+// The kept axis k carries L_k split exactly into m_k 2^e_k (m_k in [1, 2),
+// by bit operations: split_normal) and key = sq(r_k) 2^-e_k, so the test is
+//   sq(r) m_k < key L,
+// four products, both sides of the size of sq(r) (no product of two small
+// |c|^2).  Only the winner is normalised (sat_overlap; 1 / |c| for n), so
+// when the same axis wins, depth and n are bitwise what normalising every
+// axis gave (r / sqrt(L)); the choice itself can differ from that only
+// between axes whose overlaps agree to a few ulps (a tie up to rounding).
+// Rounding: each side is two rounded products, so the comparison is right
+// up to a few eps relative, except where a side is subnormal (L near the
+// smallest normal number).  r is therefore scaled by kSatKeyScale = 1 / eps
+// (a power of two: exact) before squaring, so the sides stay normal down to
+// |r| ~ 4e-170 (double) / 1e-26 (float), and below that a side is off by at
+// most half a subnormal ulp, i.e. by eps^3 / 2 in sq(overlap) (divided by
+// kSatKeyScale^2 L >= smallest normal / eps^2).  Rounding is monotonic, so a
+// kept axis has the smaller overlap to those bounds, and sides that round to
+// equal values keep the earlier axis.  The scale needs |r| < ~3e138
+// (double) / 2e12 (float) for sq(kSatKeyScale r) not to overflow
+// (|r| <= |overlap| |c|, |c| <= 1 for box-box and <= |d| for segment-box).
+// tests/gpu_collision SatAxisChoice checks the choice against every axis'
+// overlap in long double.
 template <class S>
 struct SatBest {
-  S key;   // sq(kSatKeyScale * overlap) of the kept axis
+  S key;   // sq(kSatKeyScale * r) 2^-e of the kept axis (|axis|^2 = m 2^e)
+  S m;     // |axis|^2 / 2^e in [1, 2): 1 for a face axis
   S r;     // overlap * |axis|: the overlap itself for a face axis
   S len2;  // |axis|^2: 1 for a face axis
   S s;     // projection of (centre of B - centre of A) on the unnormalised axis
@@ -49,12 +54,50 @@ struct SatBest {
 
 template <class S> inline constexpr S kSatKeyScale = S(1) / ScalarTraits<S>::kEps;  // 2^52 / 2^23
 
+// x = m 2^e for a positive normal x: m in [1, 2) and 2^-e, exactly, from
+// x's bits (exponent field E, bias B: m = x with E set to B, 2^-e = the
+// number with exponent field 2B - E; both normal for E in [1, 2B - 1]).
+TRAJLUT_HD void split_normal(double x, double& m, double& inv_pow2) {
+#if defined(__CUDA_ARCH__)
+  const std::uint64_t b = static_cast<std::uint64_t>(__double_as_longlong(x));
+#else
+  std::uint64_t b;
+  std::memcpy(&b, &x, sizeof b);
+#endif
+  const std::uint64_t mant = (b & ((std::uint64_t(1) << 52) - 1)) | (std::uint64_t(1023) << 52);
+  const std::uint64_t pow2 = (std::uint64_t(2046) - (b >> 52)) << 52;
+#if defined(__CUDA_ARCH__)
+  m = __longlong_as_double(static_cast<long long>(mant));
+  inv_pow2 = __longlong_as_double(static_cast<long long>(pow2));
+#else
+  std::memcpy(&m, &mant, sizeof m);
+  std::memcpy(&inv_pow2, &pow2, sizeof inv_pow2);
+#endif
+}
+TRAJLUT_HD void split_normal(float x, float& m, float& inv_pow2) {
+#if defined(__CUDA_ARCH__)
+  const std::uint32_t b = static_cast<std::uint32_t>(__float_as_int(x));
+#else
+  std::uint32_t b;
+  std::memcpy(&b, &x, sizeof b);
+#endif
+  const std::uint32_t mant = (b & ((std::uint32_t(1) << 23) - 1)) | (std::uint32_t(127) << 23);
+  const std::uint32_t pow2 = (std::uint32_t(254) - (b >> 23)) << 23;
+#if defined(__CUDA_ARCH__)
+  m = __int_as_float(static_cast<int>(mant));
+  inv_pow2 = __int_as_float(static_cast<int>(pow2));
+#else
+  std::memcpy(&m, &mant, sizeof m);
+  std::memcpy(&inv_pow2, &pow2, sizeof inv_pow2);
+#endif
+}
+
 // The state after the face axes: the one of least overlap (face axes are
-// unit, so overlap = r and |axis|^2 = 1).
+// unit: r = overlap, |axis|^2 = 1 = 1 * 2^0).
 template <class S>
 TRAJLUT_HD SatBest<S> sat_from_face(S overlap, S s, int id) {
   const S rs = kSatKeyScale<S> * overlap;
-  return {rs * abs_s(rs), overlap, S(1), s, id};
+  return {rs * abs_s(rs), S(1), overlap, S(1), s, id};
 }
 
 // Cross axes whose |c|^2 is not a normal number (|c| < ~1e-19 in float) are
@@ -85,7 +128,12 @@ TRAJLUT_HD bool sat_cross_axis_ok(S len2) {
 template <class S>
 TRAJLUT_HD void sat_consider_cross(SatBest<S>& best, S r, S len2, S s, int id) {
   const S rs = kSatKeyScale<S> * r;
-  if (rs * abs_s(rs) < best.key * len2) best = {(rs / len2) * abs_s(rs), r, len2, s, id};
+  const S q = rs * abs_s(rs);
+  if (q * best.m < best.key * len2) {
+    S m, inv_pow2;
+    split_normal(len2, m, inv_pow2);
+    best = {q * inv_pow2, m, r, len2, s, id};
+  }
 }
 
 // The kept axis' overlap; *inv_len = 1 / |axis| for normalising it (1 for a
