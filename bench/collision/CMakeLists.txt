@@ -17,4 +17,8 @@ if(TRAJLUT_HAVE_CUDA)
   # trajlut::common: the scenario loader and kinematics for the check on a real collision model.
   target_link_libraries(trajlut-gpu-check PRIVATE trajlut::gpu_collision trajlut::common)
   target_compile_options(trajlut-gpu-check PRIVATE -fno-math-errno)
+  # Where a planner-sized CUDA call's time goes, per call plan (batch_cuda.h).
+  add_executable(trajlut-bench-gpu-call gpu_call.cpp)
+  target_include_directories(trajlut-bench-gpu-call PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../../tests/collision_batch)
+  target_link_libraries(trajlut-bench-gpu-call PRIVATE trajlut::gpu_collision trajlut::common)
 endif()

@@ -6,29 +6,31 @@
 // 1. Flat lists: N (default 10 M) random pairs per pair type, float and
 //    double; GPU output poisoned with NaN before each launch.
 // 2. Trajectory layout through the CUDA BatchEvaluator (full, distances,
-//    per-frame minimum): a random 12-body, 48-geometry model over F frames,
-//    and the collision model of a scenario (default examples/capture.yaml)
-//    at F random joint configurations; four evaluators used at once from
-//    four threads.
+//    per-frame minimum) with each call plan (per-group kernels with copies,
+//    the frame-row kernel in place in pinned memory and with copies): a
+//    random 12-body, 48-geometry model over F frames, and the collision model
+//    of a scenario (default examples/capture.yaml) at F random joint
+//    configurations; four evaluators used at once from four threads; a
+//    planner-like sequence of calls of the default plan.
 // Double must be bit-identical to the CPU (the planner's GPU and CPU runs
 // reach the same optimum only so): every field of every result, 0 ulp; the
 // mismatches are counted and any one fails the check.  Float keeps the
 // tolerances below (nvcc contracts into fused multiply-adds there).
 // Exit code 0 only when every check passes.
-#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "random_scene.h"
-#include "trajlut/common/robot.h"
+#include "scenario_frames.h"
 #include "trajlut/common/scenario.h"
 #include "trajlut/gpu_collision/batch.h"
 #include "trajlut/gpu_collision/batch_cuda.h"
@@ -237,13 +239,23 @@ void check_all_flat(std::size_t n) {
   check_flat<Aabb<S>, Aabb<S>>("aabb-aabb", n, 10);
 }
 
+// The CUDA evaluator's call plans (batch_cuda.h): the per-group kernels
+// with copies (what make_evaluator gives above kFrameRowsMaxFrames frames),
+// the frame-row kernel reading and writing pinned host memory in place (what
+// it gives at the planner's frame counts), and the frame-row kernel with copies.
+// The CUDA evaluator's call plans (batch_cuda.h): the per-group kernels with
+// copies (the default above kFrameRowsMaxFrames frames), the frame-row kernel
+// in place in pinned host memory (the default at the planner's frame counts)
+// and the frame-row kernel with copies.
+constexpr const char* kPlans[] = {"per-group/copy", "frame-rows/mapped", "frame-rows/copy"};
+
 template <class S>
 void check_trajectory(const std::string& what, const tc::CollisionModel& model, const std::vector<tc::Pose<double>>& X,
-                      int n_frames) {
+                      int n_frames, const char* plan) {
   const tc::Precision prec = std::is_same_v<S, float> ? tc::Precision::kFloat : tc::Precision::kDouble;
-  const std::string p = std::is_same_v<S, float> ? " float" : " double bitwise";
+  const std::string p = std::string(std::is_same_v<S, float> ? " float " : " double bitwise ") + plan;
   auto cpu = tc::make_evaluator(model, tc::Backend::kCpu, prec, tc::EvaluatorOptions{0});
-  auto gpu = tc::make_evaluator(model, tc::Backend::kCuda, prec);
+  auto gpu = std::make_unique<tc::cuda::CudaEvaluator<S>>(model, tc::cuda::parse_call_plan(plan));
   std::vector<tc::DistanceResult<double>> rc, rg;
   std::vector<double> dg;
   std::vector<tc::FrameMinimum> mc, mg;
@@ -310,7 +322,7 @@ void check_trajectory(const std::string& what, const tc::CollisionModel& model, 
   for (int t = 0; t < 4; ++t)
     threads.emplace_back([&, t] {
       try {
-        auto e = tc::make_evaluator(model, tc::Backend::kCuda, prec);
+        auto e = std::make_unique<tc::cuda::CudaEvaluator<S>>(model, tc::cuda::parse_call_plan(plan));
         for (int rep = 0; rep < 3; ++rep) e->evaluate_distances(X, n_frames, per_thread[t]);
       } catch (const std::exception& ex) {
         errors[t] = ex.what();
@@ -324,7 +336,8 @@ void check_trajectory(const std::string& what, const tc::CollisionModel& model, 
                  std::memcmp(per_thread[t].data(), dg.data(), dg.size() * sizeof(double)) == 0;
   }
   g_all_pass = g_all_pass && threads_ok;
-  std::printf("trajectory 4 evaluators on 4 threads bit-identical to one: %s\n", threads_ok ? "PASS" : "FAIL");
+  std::printf("trajectory %s: 4 evaluators on 4 threads bit-identical to one: %s\n", plan,
+              threads_ok ? "PASS" : "FAIL");
 }
 
 // The CUDA evaluator keeps its buffers and the model's scratch between calls
@@ -371,32 +384,6 @@ void check_call_sequence(const std::string& what, const tc::CollisionModel& mode
               what.c_str(), std::is_same_v<S, float> ? " float" : " double", mismatched, calls, ok ? "PASS" : "FAIL");
 }
 
-// The scenario's collision model at n_frames random states: joints uniform
-// within their limits, the base near its initial pose, the target at a
-// random attitude around its nominal place (so arm-target pairs come close).
-std::vector<tc::Pose<double>> scenario_frames(const trajlut::Scenario& sc, const trajlut::ScenarioCollision& col,
-                                              int n_frames) {
-  RandomScene rng(4242);
-  trajlut::RobotData data(sc.robot);
-  const Eigen::VectorXd lo = sc.robot.lower_limits(), hi = sc.robot.upper_limits();
-  const Eigen::Isometry3d X_W_Base0 = sc.base_pose.isometry();
-  // Nominal target place: the arm mount's reach (examples/capture.yaml: COM
-  // 1.45 m ahead of and 0.5 m above the mount); a random pose around it.
-  const Eigen::Vector3d p_target_nominal = (X_W_Base0 * sc.robot.X_Base_Root()).translation() +
-                                           Eigen::Vector3d(1.45, 0, 0.5);
-  std::vector<tc::Pose<double>> X(static_cast<std::size_t>(n_frames) * col.model.n_bodies);
-  Eigen::VectorXd q(sc.robot.n_joints());
-  for (int f = 0; f < n_frames; ++f) {
-    for (int j = 0; j < q.size(); ++j) q[j] = rng.uniform(lo[j], hi[j]);
-    Eigen::Isometry3d X_W_Base = X_W_Base0 * trajlut::from_collision_pose(rng.pose(0.05));
-    Eigen::Isometry3d X_W_Target = trajlut::from_collision_pose(rng.pose(0.4));
-    X_W_Target.translation() += p_target_nominal;
-    sc.robot.forward_kinematics(X_W_Base, q, data);
-    sc.fill_collision_poses(data, data.X_W_Base, X_W_Target, X.data() + static_cast<std::size_t>(f) * col.model.n_bodies);
-  }
-  return X;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -429,15 +416,19 @@ int main(int argc, char** argv) {
       RandomScene scene(77);
       const tc::CollisionModel model = scene.model(12, 48);
       const std::vector<tc::Pose<double>> X = scene.frames(frames, model.n_bodies);
-      check_trajectory<float>("random", model, X, frames);
-      check_trajectory<double>("random", model, X, frames);
+      for (const char* plan : kPlans) {
+        check_trajectory<float>("random", model, X, frames, plan);
+        check_trajectory<double>("random", model, X, frames, plan);
+      }
     }
     {
       const trajlut::Scenario sc = trajlut::load_scenario(scenario);
       const trajlut::ScenarioCollision col = sc.collision();
-      const std::vector<tc::Pose<double>> X = scenario_frames(sc, col, frames);
-      check_trajectory<float>(scenario, col.model, X, frames);
-      check_trajectory<double>(scenario, col.model, X, frames);
+      const std::vector<tc::Pose<double>> X = tc::testing::scenario_frames(sc, col, frames);
+      for (const char* plan : kPlans) {
+        check_trajectory<float>(scenario, col.model, X, frames, plan);
+        check_trajectory<double>(scenario, col.model, X, frames, plan);
+      }
       check_call_sequence<float>(scenario, col.model, X, frames);
       check_call_sequence<double>(scenario, col.model, X, frames);
     }

@@ -1,99 +1,244 @@
 // CUDA backend of BatchEvaluator: a resident DeviceModel, one stream, and
-// pinned host / device buffers that grow on demand and are reused.
-#include <limits>
+// pinned host / device buffers that grow on demand and are reused.  A call
+// of the default plan on the planner's sizes is one kernel and one
+// synchronize: the kernel reads the poses from and writes the results to
+// pinned host memory (batch_cuda.h, CallPlan).
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
 #include <memory>
 #include <string>
+#include <stdexcept>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "batch_impl.h"
 #include "trajlut/gpu_collision/batch_cuda.h"
 
 namespace trajlut::collision {
+namespace cuda {
 namespace {
 
-template <class S>
-class CudaEvaluator final : public BatchEvaluator {
- public:
-  explicit CudaEvaluator(const CollisionModel& model) : model_(model) { TRAJLUT_CUDA_CHECK(cudaGetDevice(&device_)); }
-
-  void evaluate(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
-                std::vector<DistanceResult<double>>& out) override {
-    const std::size_t n = upload(X_W_bodies, n_frames) * model_.n_pairs();
-    d_full_.reserve(n);
-    h_full_.reserve(n);
-    model_.launch_full(d_poses_.data(), n_frames, d_full_.data(), stream_.get());
-    download(h_full_, d_full_, n);
-    out.resize(n);
-    for (std::size_t i = 0; i < n; ++i) out[i] = to_double(h_full_.data()[i]);
-  }
-
-  void evaluate_distances(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
-                          std::vector<double>& out) override {
-    const std::size_t n = upload(X_W_bodies, n_frames) * model_.n_pairs();
-    d_dist_.reserve(n);
-    h_dist_.reserve(n);
-    model_.launch_distances(d_poses_.data(), n_frames, d_dist_.data(), stream_.get());
-    download(h_dist_, d_dist_, n);
-    out.assign(h_dist_.data(), h_dist_.data() + n);
-  }
-
-  void evaluate_min_per_frame(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
-                              std::vector<FrameMinimum>& out) override {
-    const std::size_t n = upload(X_W_bodies, n_frames) * model_.n_groups();
-    d_min_.reserve(n);
-    h_min_.reserve(n);
-    model_.launch_min_per_frame(d_poses_.data(), n_frames, d_min_.data(), stream_.get());
-    download(h_min_, d_min_, n);
-    cuda::merge_group_minima(h_min_.data(), model_.n_groups(), n_frames, out);
-  }
-
-  int n_pairs() const override { return model_.n_pairs(); }
-  Backend backend() const override { return Backend::kCuda; }
-  Precision precision() const override { return std::is_same_v<S, float> ? Precision::kFloat : Precision::kDouble; }
-  std::string device_name() const override { return cuda::device_properties(device_).name; }
-
- private:
-  // Copies the poses (in S) to the device on the stream; returns n_frames.
-  std::size_t upload(const std::vector<Pose<double>>& X_W_bodies, int n_frames) {
-    detail::check_pose_count(X_W_bodies.size(), n_frames, model_.n_bodies());
-    TRAJLUT_CUDA_CHECK(cudaSetDevice(device_));  // the calling thread may not be the constructing one
-    const std::size_t n = X_W_bodies.size();
-    h_poses_.reserve(n);
-    d_poses_.reserve(n);
-    for (std::size_t i = 0; i < n; ++i) h_poses_.data()[i] = cast_pose<S>(X_W_bodies[i]);
-    if (n > 0)
-      TRAJLUT_CUDA_CHECK(cudaMemcpyAsync(d_poses_.data(), h_poses_.data(), n * sizeof(Pose<S>),
-                                         cudaMemcpyHostToDevice, stream_.get()));
-    return static_cast<std::size_t>(n_frames);
-  }
-
-  template <class T>
-  void download(cuda::PinnedBuffer<T>& host, const cuda::DeviceBuffer<T>& device, std::size_t n) {
-    if (n > 0)
-      TRAJLUT_CUDA_CHECK(
-          cudaMemcpyAsync(host.data(), device.data(), n * sizeof(T), cudaMemcpyDeviceToHost, stream_.get()));
-    stream_.synchronize();
-  }
-
-  const cuda::DeviceModel<S> model_;  // first: throws before anything else is allocated when no GPU
-  int device_ = 0;
-  const cuda::Stream stream_;
-  cuda::PinnedBuffer<Pose<S>> h_poses_;
-  cuda::DeviceBuffer<Pose<S>> d_poses_;
-  cuda::PinnedBuffer<DistanceResult<S>> h_full_;
-  cuda::DeviceBuffer<DistanceResult<S>> d_full_;
-  cuda::PinnedBuffer<S> h_dist_;
-  cuda::DeviceBuffer<S> d_dist_;
-  cuda::PinnedBuffer<detail::MinCandidate<S>> h_min_;
-  cuda::DeviceBuffer<detail::MinCandidate<S>> d_min_;
-};
+double us_between(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+  return std::chrono::duration<double, std::micro>(b - a).count();
+}
 
 }  // namespace
 
+using Clock = std::chrono::steady_clock;
+
+template <class S>
+CudaEvaluator<S>::CudaEvaluator(const CollisionModel& model, CallPlan plan) : model_(model), plan_(plan) {
+  TRAJLUT_CUDA_CHECK(cudaGetDevice(&device_));
+  const cudaDeviceProp& props = device_properties(device_);
+  can_map_ = props.canMapHostMemory != 0 && props.unifiedAddressing != 0;
+  if (plan_.io == CallIo::kMapped && !can_map_)
+    throw std::runtime_error(std::string("CudaEvaluator: CallIo::kMapped asked for, but ") + props.name +
+                             " cannot read and write pinned host memory in place (no unified addressing)");
+  if (plan_.kernels == CallKernels::kFrameRows && !model_.frame_rows_fit())
+    throw std::runtime_error("CudaEvaluator: CallKernels::kFrameRows asked for, but one frame of this model needs " +
+                             std::to_string(model_.frame_row_layout().shared_bytes(sizeof(DistanceResult<S>))) +
+                             " bytes of shared memory, more than a block may have");
+}
+
+template <class S>
+Precision CudaEvaluator<S>::precision() const {
+  return std::is_same_v<S, float> ? Precision::kFloat : Precision::kDouble;
+}
+
+template <class S>
+std::string CudaEvaluator<S>::device_name() const {
+  return device_properties(device_).name;
+}
+
+template <class S>
+typename CudaEvaluator<S>::Resolved CudaEvaluator<S>::resolve(int n_frames, bool rows_possible) const {
+  bool rows = false;
+  switch (plan_.kernels) {
+    case CallKernels::kPerGroup: rows = false; break;
+    case CallKernels::kFrameRows: rows = rows_possible; break;
+    case CallKernels::kAuto: rows = rows_possible && model_.frame_rows_fit() && n_frames <= kFrameRowsMaxFrames; break;
+  }
+  bool mapped = false;
+  switch (plan_.io) {
+    case CallIo::kCopy: mapped = false; break;
+    case CallIo::kMapped: mapped = true; break;
+    case CallIo::kAuto: mapped = rows && can_map_; break;
+  }
+  return {rows, mapped};
+}
+
+template <class S>
+void CudaEvaluator<S>::mark(int stage) {
+  if (profiling_) stage_[stage].record(stream_.get());
+}
+
+// Casts the poses (to S) into the pinned buffer and, unless the kernels read
+// them there in place, copies them to the device on the stream.  Returns
+// the poses' address for the kernels.
+template <class S>
+const Pose<S>* CudaEvaluator<S>::upload(const std::vector<Pose<double>>& X_W_bodies, int n_frames, bool mapped) {
+  const auto t0 = Clock::now();
+  detail::check_pose_count(X_W_bodies.size(), n_frames, model_.n_bodies());
+  TRAJLUT_CUDA_CHECK(cudaSetDevice(device_));  // the calling thread may not be the constructing one
+  const std::size_t n = X_W_bodies.size();
+  h_poses_.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) h_poses_.data()[i] = cast_pose<S>(X_W_bodies[i]);
+  enqueue_start_ = Clock::now();
+  profile_.prepare_us = us_between(t0, enqueue_start_);
+  profile_.bytes_up = n * sizeof(Pose<S>);
+  mark(0);
+  const Pose<S>* poses = h_poses_.device_data();
+  if (!mapped) {
+    d_poses_.reserve(n);
+    if (n > 0) {
+      TRAJLUT_CUDA_CHECK(cudaMemcpyAsync(d_poses_.data(), h_poses_.data(), n * sizeof(Pose<S>),
+                                         cudaMemcpyHostToDevice, stream_.get()));
+      ++profile_.operations;
+    }
+    poses = d_poses_.data();
+  }
+  mark(1);
+  return poses;
+}
+
+// Copies the results down (unless the kernels wrote them in place) and waits
+// for the stream.
+template <class S>
+template <class T>
+void CudaEvaluator<S>::download(PinnedBuffer<T>& host, const DeviceBuffer<T>& device, std::size_t n, bool mapped) {
+  mark(2);
+  if (!mapped && n > 0) {
+    TRAJLUT_CUDA_CHECK(
+        cudaMemcpyAsync(host.data(), device.data(), n * sizeof(T), cudaMemcpyDeviceToHost, stream_.get()));
+    ++profile_.operations;
+  }
+  mark(3);
+  profile_.bytes_down = n * sizeof(T);
+  const auto t0 = Clock::now();
+  profile_.enqueue_us = us_between(enqueue_start_, t0);
+  stream_.synchronize();
+  profile_.wait_us = us_between(t0, Clock::now());
+  if (profiling_) {
+    profile_.upload_us = 1e3f * stage_[1].elapsed_ms_since(stage_[0]);
+    profile_.kernels_us = 1e3f * stage_[2].elapsed_ms_since(stage_[1]);
+    profile_.download_us = 1e3f * stage_[3].elapsed_ms_since(stage_[2]);
+  } else {
+    profile_.upload_us = profile_.kernels_us = profile_.download_us = -1;
+  }
+}
+
+template <class S>
+void CudaEvaluator<S>::evaluate(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+                                std::vector<DistanceResult<double>>& out) {
+  const Resolved how = resolve(n_frames, true);
+  profile_ = {how.rows ? CallKernels::kFrameRows : CallKernels::kPerGroup, how.mapped ? CallIo::kMapped : CallIo::kCopy};
+  const Pose<S>* poses = upload(X_W_bodies, n_frames, how.mapped);
+  const std::size_t n = static_cast<std::size_t>(n_frames) * model_.n_pairs();
+  h_full_.reserve(n);
+  if (!how.mapped) d_full_.reserve(n);
+  DistanceResult<S>* results = how.mapped ? h_full_.device_data() : d_full_.data();
+  profile_.operations += how.rows ? model_.launch_rows_full(poses, n_frames, results, stream_.get())
+                                  : model_.launch_full(poses, n_frames, results, stream_.get());
+  download(h_full_, d_full_, n, how.mapped);
+  const auto t1 = Clock::now();
+  out.resize(n);
+  if constexpr (std::is_same_v<S, double>) {
+    if (n > 0) std::memcpy(out.data(), h_full_.data(), n * sizeof(DistanceResult<double>));
+  } else {
+    for (std::size_t i = 0; i < n; ++i) out[i] = to_double(h_full_.data()[i]);
+  }
+  profile_.finish_us = us_between(t1, Clock::now());
+}
+
+template <class S>
+void CudaEvaluator<S>::evaluate_distances(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+                                          std::vector<double>& out) {
+  const Resolved how = resolve(n_frames, true);
+  profile_ = {how.rows ? CallKernels::kFrameRows : CallKernels::kPerGroup, how.mapped ? CallIo::kMapped : CallIo::kCopy};
+  const Pose<S>* poses = upload(X_W_bodies, n_frames, how.mapped);
+  const std::size_t n = static_cast<std::size_t>(n_frames) * model_.n_pairs();
+  h_dist_.reserve(n);
+  if (!how.mapped) d_dist_.reserve(n);
+  S* distances = how.mapped ? h_dist_.device_data() : d_dist_.data();
+  profile_.operations += how.rows ? model_.launch_rows_distances(poses, n_frames, distances, stream_.get())
+                                  : model_.launch_distances(poses, n_frames, distances, stream_.get());
+  download(h_dist_, d_dist_, n, how.mapped);
+  const auto t1 = Clock::now();
+  out.assign(h_dist_.data(), h_dist_.data() + n);
+  profile_.finish_us = us_between(t1, Clock::now());
+}
+
+template <class S>
+void CudaEvaluator<S>::evaluate_min_per_frame(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+                                              std::vector<FrameMinimum>& out) {
+  const Resolved how = resolve(n_frames, false);  // the per-group kernels' reduction
+  profile_ = {CallKernels::kPerGroup, how.mapped ? CallIo::kMapped : CallIo::kCopy};
+  const Pose<S>* poses = upload(X_W_bodies, n_frames, how.mapped);
+  const std::size_t n = static_cast<std::size_t>(n_frames) * model_.n_groups();
+  h_min_.reserve(n);
+  if (!how.mapped) d_min_.reserve(n);
+  detail::MinCandidate<S>* minima = how.mapped ? h_min_.device_data() : d_min_.data();
+  profile_.operations += model_.launch_min_per_frame(poses, n_frames, minima, stream_.get());
+  download(h_min_, d_min_, n, how.mapped);
+  const auto t1 = Clock::now();
+  merge_group_minima(h_min_.data(), model_.n_groups(), n_frames, out);
+  profile_.finish_us = us_between(t1, Clock::now());
+}
+
+template class CudaEvaluator<float>;
+template class CudaEvaluator<double>;
+
+namespace {
+constexpr std::pair<const char*, CallKernels> kKernelNames[] = {
+    {"auto", CallKernels::kAuto}, {"per-group", CallKernels::kPerGroup}, {"frame-rows", CallKernels::kFrameRows}};
+constexpr std::pair<const char*, CallIo> kIoNames[] = {
+    {"auto", CallIo::kAuto}, {"copy", CallIo::kCopy}, {"mapped", CallIo::kMapped}};
+}  // namespace
+
+CallPlan parse_call_plan(const std::string& name) {
+  const std::size_t slash = name.find('/');
+  const std::string kernels = name.substr(0, slash);
+  const std::string io = slash == std::string::npos ? "auto" : name.substr(slash + 1);
+  CallPlan plan;
+  bool kernels_ok = false, io_ok = false;
+  for (const auto& [word, k] : kKernelNames)
+    if (kernels == word) plan.kernels = k, kernels_ok = true;
+  for (const auto& [word, i] : kIoNames)
+    if (io == word) plan.io = i, io_ok = true;
+  if (!kernels_ok || !io_ok)
+    throw std::invalid_argument("CUDA call plan '" + name +
+                                "': expected KERNELS/IO with KERNELS auto, per-group or frame-rows and IO auto, copy "
+                                "or mapped (\"auto\" alone: auto/auto)");
+  return plan;
+}
+
+std::string call_plan_name(const CallPlan& plan) {
+  std::string out;
+  for (const auto& [word, k] : kKernelNames)
+    if (plan.kernels == k) out = word;
+  for (const auto& [word, i] : kIoNames)
+    if (plan.io == i) out += std::string("/") + word;
+  return out;
+}
+
+CallPlan default_call_plan() {
+  const char* env = std::getenv("TRAJLUT_CUDA_CALL");
+  if (env == nullptr || *env == '\0') return {};
+  try {
+    return parse_call_plan(env);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("TRAJLUT_CUDA_CALL: ") + e.what());
+  }
+}
+
+}  // namespace cuda
+
 std::unique_ptr<BatchEvaluator> make_cuda_evaluator(const CollisionModel& model, Precision precision) {
-  if (precision == Precision::kFloat) return std::make_unique<CudaEvaluator<float>>(model);
-  return std::make_unique<CudaEvaluator<double>>(model);
+  const cuda::CallPlan plan = cuda::default_call_plan();
+  if (precision == Precision::kFloat) return std::make_unique<cuda::CudaEvaluator<float>>(model, plan);
+  return std::make_unique<cuda::CudaEvaluator<double>>(model, plan);
 }
 
 }  // namespace trajlut::collision

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "fast_path.cuh"
+#include "frame_row_kernels.cuh"
 #include "trajlut/gpu_collision/batch_cuda.h"
 
 namespace trajlut::collision::cuda {
@@ -257,13 +258,68 @@ DeviceModel<S>::DeviceModel(const CollisionModel& model) : tables_(build_tables(
     upload(g.pairs, d.pairs);
     groups_.push_back(std::move(d));
   }
+  if (groups_.size() > static_cast<std::size_t>(kernels::kMaxRowGroups))
+    throw std::logic_error("DeviceModel: more pair groups than canonical pair types");
+  rows_ = collision::frame_row_layout<S>(tables_);
+  const std::size_t rows_shared = rows_.shared_bytes(sizeof(DistanceResult<S>));  // the larger of the two rows
+  rows_fit_ = rows_shared <= device_properties(device_).sharedMemPerBlockOptin;
+  if (rows_fit_ && rows_shared > kernels::kDefaultSharedBytes) {
+    // Once per model, not per call: the attribute is the kernel's, for this device.
+    TRAJLUT_CUDA_CHECK(cudaFuncSetAttribute(kernels::frame_row_kernel<S, DistanceResult<S>>,
+                                            cudaFuncAttributeMaxDynamicSharedMemorySize, static_cast<int>(rows_shared)));
+    TRAJLUT_CUDA_CHECK(cudaFuncSetAttribute(kernels::frame_row_kernel<S, S>,
+                                            cudaFuncAttributeMaxDynamicSharedMemorySize, static_cast<int>(rows_shared)));
+  }
+}
+
+template <class S>
+template <class Out>
+int DeviceModel<S>::launch_rows(const Pose<S>* X_W_bodies, int n_frames, Out* out, cudaStream_t stream) const {
+  if (n_frames < 0) throw std::invalid_argument("DeviceModel::launch_rows: n_frames < 0");
+  if (n_frames == 0 || groups_.empty()) return 0;
+  if (X_W_bodies == nullptr || out == nullptr) throw std::invalid_argument("DeviceModel::launch_rows: null pointer");
+  if (!rows_fit_)
+    throw std::runtime_error("DeviceModel::launch_rows: one frame of this model (" + std::to_string(tables_.n_bodies) +
+                             " bodies, " + std::to_string(tables_.n_pairs) + " pairs) needs " +
+                             std::to_string(rows_.shared_bytes(sizeof(DistanceResult<S>))) +
+                             " bytes of shared memory, more than the device allows a block; use the per-group kernels");
+  TRAJLUT_CUDA_CHECK(cudaSetDevice(device_));
+  kernels::RowArgs<S> args{};
+  args.X_W_bodies = X_W_bodies;
+  args.n_frames = n_frames;
+  args.n_bodies = tables_.n_bodies;
+  args.n_pairs = tables_.n_pairs;
+  args.n_groups = static_cast<int>(groups_.size());
+  args.n_warps = rows_.n_warps;
+  args.row_offset = static_cast<unsigned>(rows_.row_offset);
+  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
+    const Group& g = groups_[gi];
+    const FrameRowGroup& r = rows_.groups[gi];
+    args.groups[gi] = {g.geoms_a.data(), g.geoms_b.data(), g.pairs.data(), g.n_a, g.n_b, g.n_p, r.warp_begin,
+                       static_cast<unsigned>(r.placed_a), static_cast<unsigned>(r.placed_b), g.type_a, g.type_b};
+  }
+  const int threads = std::min(kernels::kRowThreads, rows_.n_warps * kFrameRowWarp);
+  const unsigned grid = static_cast<unsigned>(n_frames);  // a block per frame
+  kernels::frame_row_kernel<S, Out><<<grid, threads, rows_.shared_bytes(sizeof(Out)), stream>>>(args, out);
+  TRAJLUT_CUDA_CHECK(cudaGetLastError());
+  return 1;
+}
+
+template <class S>
+int DeviceModel<S>::launch_rows_full(const Pose<S>* X_W_bodies, int n_frames, DistanceResult<S>* out,
+                                     cudaStream_t stream) const {
+  return launch_rows(X_W_bodies, n_frames, out, stream);
+}
+template <class S>
+int DeviceModel<S>::launch_rows_distances(const Pose<S>* X_W_bodies, int n_frames, S* out, cudaStream_t stream) const {
+  return launch_rows(X_W_bodies, n_frames, out, stream);
 }
 
 template <class S>
 template <int kMode>
-void DeviceModel<S>::launch(const Pose<S>* d_X_W_bodies, int n_frames, void* d_out, cudaStream_t stream) const {
+int DeviceModel<S>::launch(const Pose<S>* d_X_W_bodies, int n_frames, void* d_out, cudaStream_t stream) const {
   if (n_frames < 0) throw std::invalid_argument("DeviceModel::launch: n_frames < 0");
-  if (n_frames == 0 || groups_.empty()) return;
+  if (n_frames == 0 || groups_.empty()) return 0;
   if (d_X_W_bodies == nullptr || d_out == nullptr)
     throw std::invalid_argument("DeviceModel::launch: null device pointer");
   TRAJLUT_CUDA_CHECK(cudaSetDevice(device_));
@@ -284,7 +340,11 @@ void DeviceModel<S>::launch(const Pose<S>* d_X_W_bodies, int n_frames, void* d_o
         deferred_capacity = std::max(deferred_capacity, n);
       }
     });
-  if (deferred_capacity > 0) deferred_.prepare(deferred_capacity, static_cast<int>(groups_.size()), stream);
+  int operations = 0;
+  if (deferred_capacity > 0) {
+    deferred_.prepare(deferred_capacity, static_cast<int>(groups_.size()), stream);
+    ++operations;
+  }
   for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
     const Group& g = groups_[gi];
     visit_pair_type<S>(g.type_a, g.type_b, [&](auto pa, auto pb) {
@@ -323,6 +383,7 @@ void DeviceModel<S>::launch(const Pose<S>* d_X_W_bodies, int n_frames, void* d_o
       const unsigned grid = static_cast<unsigned>((n_frames + fpb - 1) / fpb);
       kernel<<<grid, threads, shared, stream>>>(args, static_cast<Out*>(d_out));
       TRAJLUT_CUDA_CHECK(cudaGetLastError());
+      ++operations;
       if constexpr (kernels::kTwoPass<A, B>) {
         // Two blocks per SM: the deferred pairs are few (a few in 1e5), and
         // the grid-stride loop covers any number.
@@ -330,25 +391,27 @@ void DeviceModel<S>::launch(const Pose<S>* d_X_W_bodies, int n_frames, void* d_o
         kernels::deferred_kernel<A, B, kMode, Out><<<grid2, kernels::kTrajBlock, 0, stream>>>(args,
                                                                                                 static_cast<Out*>(d_out));
         TRAJLUT_CUDA_CHECK(cudaGetLastError());
+        ++operations;
       }
     });
   }
+  return operations;
 }
 
 template <class S>
-void DeviceModel<S>::launch_full(const Pose<S>* d_X_W_bodies, int n_frames, DistanceResult<S>* d_out,
-                                 cudaStream_t stream) const {
-  launch<kernels::kModeFull>(d_X_W_bodies, n_frames, d_out, stream);
+int DeviceModel<S>::launch_full(const Pose<S>* d_X_W_bodies, int n_frames, DistanceResult<S>* d_out,
+                                cudaStream_t stream) const {
+  return launch<kernels::kModeFull>(d_X_W_bodies, n_frames, d_out, stream);
 }
 template <class S>
-void DeviceModel<S>::launch_distances(const Pose<S>* d_X_W_bodies, int n_frames, S* d_out,
-                                      cudaStream_t stream) const {
-  launch<kernels::kModeDistance>(d_X_W_bodies, n_frames, d_out, stream);
+int DeviceModel<S>::launch_distances(const Pose<S>* d_X_W_bodies, int n_frames, S* d_out,
+                                     cudaStream_t stream) const {
+  return launch<kernels::kModeDistance>(d_X_W_bodies, n_frames, d_out, stream);
 }
 template <class S>
-void DeviceModel<S>::launch_min_per_frame(const Pose<S>* d_X_W_bodies, int n_frames,
-                                          detail::MinCandidate<S>* d_out, cudaStream_t stream) const {
-  launch<kernels::kModeMin>(d_X_W_bodies, n_frames, d_out, stream);
+int DeviceModel<S>::launch_min_per_frame(const Pose<S>* d_X_W_bodies, int n_frames,
+                                         detail::MinCandidate<S>* d_out, cudaStream_t stream) const {
+  return launch<kernels::kModeMin>(d_X_W_bodies, n_frames, d_out, stream);
 }
 
 template <class S>

@@ -6,9 +6,12 @@
 // Pointers named d_* are device memory; calls are asynchronous on `stream`.
 #include <cuda_runtime_api.h>
 
+#include <chrono>
 #include <cstddef>
+#include <string>
 #include <vector>
 
+#include "trajlut/gpu_collision/batch.h"
 #include "trajlut/gpu_collision/batch_detail.h"
 #include "trajlut/gpu_collision/batch_groups.h"
 #include "trajlut/gpu_collision/cuda_support.h"
@@ -71,15 +74,29 @@ class DeviceModel {
   int n_groups() const { return static_cast<int>(groups_.size()); }
   const ModelTables& tables() const { return tables_; }
 
+  // The per-group kernels (throughput: each group's own launch shape, the
+  // box pairs in two passes).  Each returns the number of operations it
+  // enqueued (kernels and the deferred counters' reset).
   // d_X_W_bodies: n_frames * n_bodies poses, frame-major.
   // d_out[f * n_pairs + k]: pair k at frame f.
-  void launch_full(const Pose<S>* d_X_W_bodies, int n_frames, DistanceResult<S>* d_out, cudaStream_t stream) const;
-  void launch_distances(const Pose<S>* d_X_W_bodies, int n_frames, S* d_out, cudaStream_t stream) const;
+  int launch_full(const Pose<S>* d_X_W_bodies, int n_frames, DistanceResult<S>* d_out, cudaStream_t stream) const;
+  int launch_distances(const Pose<S>* d_X_W_bodies, int n_frames, S* d_out, cudaStream_t stream) const;
   // d_out[g * n_frames + f]: the closest pair of group g at frame f (pair =
   // model pair index; tie-break: lowest index).  merge_group_minima() gives
   // the per-frame minimum over all groups.
-  void launch_min_per_frame(const Pose<S>* d_X_W_bodies, int n_frames, detail::MinCandidate<S>* d_out,
-                            cudaStream_t stream) const;
+  int launch_min_per_frame(const Pose<S>* d_X_W_bodies, int n_frames, detail::MinCandidate<S>* d_out,
+                           cudaStream_t stream) const;
+
+  // The frame-row kernel (latency: one launch for the whole model, one block
+  // per frame; src/frame_row_kernels.cuh), same output layout and bits as
+  // launch_full / launch_distances.  The pointers may be pinned host memory
+  // (PinnedBuffer::device_data(): zero-copy, no separate copy operation).
+  // Throws std::runtime_error when !frame_rows_fit() (a frame's poses,
+  // primitives and row exceed the block's shared memory).  One operation.
+  int launch_rows_full(const Pose<S>* X_W_bodies, int n_frames, DistanceResult<S>* out, cudaStream_t stream) const;
+  int launch_rows_distances(const Pose<S>* X_W_bodies, int n_frames, S* out, cudaStream_t stream) const;
+  bool frame_rows_fit() const { return rows_fit_; }
+  const FrameRowLayout& frame_row_layout() const { return rows_; }
 
  private:
   struct Group {
@@ -93,13 +110,17 @@ class DeviceModel {
     DeviceBuffer<PairRef> pairs;
   };
   template <int kMode>
-  void launch(const Pose<S>* d_X_W_bodies, int n_frames, void* d_out, cudaStream_t stream) const;
+  int launch(const Pose<S>* d_X_W_bodies, int n_frames, void* d_out, cudaStream_t stream) const;
+  template <class Out>
+  int launch_rows(const Pose<S>* X_W_bodies, int n_frames, Out* out, cudaStream_t stream) const;
 
   ModelTables tables_;
   std::vector<Group> groups_;
   int device_;
   // Two-pass groups' deferred work: a counter per group, one list reused group after group.
   mutable DeferredList deferred_;
+  FrameRowLayout rows_;
+  bool rows_fit_ = false;  // both row kernels' shared memory within the device's per-block limit
 };
 
 // out[f] = the best of group_minima[g * n_frames + f] over groups g, in the
@@ -107,5 +128,110 @@ class DeviceModel {
 template <class S>
 void merge_group_minima(const detail::MinCandidate<S>* group_minima, int n_groups, int n_frames,
                         std::vector<FrameMinimum>& out);
+
+// How a CUDA evaluator's call runs.  The planner's calls (30-40 frames) are
+// latency-bound: every operation on the stream (a kernel, a copy, a reset)
+// and the final synchronize costs microseconds whatever its size.
+//  kernels: kPerGroup: a launch per pair group (box pairs: a counter reset
+//           and two passes), the throughput layout; kFrameRows: one launch
+//           for the whole model (DeviceModel::launch_rows_*); kAuto:
+//           frame rows up to kFrameRowsMaxFrames frames when they fit, else
+//           per group.  Per-frame minima always run per group.
+//  io:      kCopy: the poses copied up and the results copied down on the
+//           stream; kMapped: the kernels read the poses from and write the
+//           results to pinned host memory in place (no copy operations; with
+//           the frame rows every block writes one contiguous row); kAuto:
+//           mapped with frame rows, copies with per-group kernels (whose
+//           scattered stores would cross PCIe piecemeal).
+enum class CallKernels { kAuto, kPerGroup, kFrameRows };
+enum class CallIo { kAuto, kCopy, kMapped };
+struct CallPlan {
+  CallKernels kernels = CallKernels::kAuto;
+  CallIo io = CallIo::kAuto;
+};
+// Plan names "KERNELS/IO" with KERNELS auto, per-group or frame-rows and IO
+// auto, copy or mapped ("auto" alone: auto/auto), for benchmarks and the
+// environment variable below.  parse_call_plan throws std::invalid_argument
+// naming the valid words.
+CallPlan parse_call_plan(const std::string& name);
+std::string call_plan_name(const CallPlan& plan);
+// The plan of the evaluators make_evaluator(kCuda) makes: that of the
+// environment variable TRAJLUT_CUDA_CALL when it is set and not empty (to
+// A/B whole programs, e.g. the planner, on one build:
+// bench/collision/gpu-call-ab.sh), else the default CallPlan{}.
+CallPlan default_call_plan();
+
+// Up to this many frames a frame-row launch is a few waves of blocks on an
+// H100 (132 SMs); beyond, the per-group kernels (8 pairs a thread, the box
+// fast path alone in the first pass) give more pairs per second.
+inline constexpr int kFrameRowsMaxFrames = 512;
+
+// What one call did and where its time went (host clocks; the device stages
+// from CUDA events only with set_profiling(true), which adds those events'
+// cost to the call).
+struct CallProfile {
+  CallKernels kernels = CallKernels::kAuto;  // as resolved for this call
+  CallIo io = CallIo::kAuto;
+  int operations = 0;  // enqueued on the stream: copies, resets and kernels
+  std::size_t bytes_up = 0, bytes_down = 0;  // copied or read/written in place across PCIe
+  double prepare_us = 0;  // host: poses cast into the pinned buffer
+  double enqueue_us = 0;  // host: the CUDA calls that queue the work
+  double wait_us = 0;     // host: in cudaStreamSynchronize
+  double finish_us = 0;   // host: results out of the pinned buffer into the caller's vector
+  float upload_us = -1, kernels_us = -1, download_us = -1;  // device (events), -1 when not profiled
+};
+
+// The CUDA BatchEvaluator (make_evaluator(kCuda) makes one with the default
+// plan), public for benchmarks and checks that pick the plan or read the
+// profile.
+template <class S>
+class CudaEvaluator final : public BatchEvaluator {
+ public:
+  explicit CudaEvaluator(const CollisionModel& model, CallPlan plan = {});
+
+  void evaluate(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+                std::vector<DistanceResult<double>>& out) override;
+  void evaluate_distances(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+                          std::vector<double>& out) override;
+  void evaluate_min_per_frame(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+                              std::vector<FrameMinimum>& out) override;
+  int n_pairs() const override { return model_.n_pairs(); }
+  Backend backend() const override { return Backend::kCuda; }
+  Precision precision() const override;
+  std::string device_name() const override;
+
+  void set_profiling(bool on) { profiling_ = on; }
+  const CallProfile& last_profile() const { return profile_; }
+  const DeviceModel<S>& device_model() const { return model_; }
+
+ private:
+  struct Resolved {
+    bool rows;
+    bool mapped;
+  };
+  Resolved resolve(int n_frames, bool rows_possible) const;
+  const Pose<S>* upload(const std::vector<Pose<double>>& X_W_bodies, int n_frames, bool mapped);
+  template <class T>
+  void download(PinnedBuffer<T>& host, const DeviceBuffer<T>& device, std::size_t n, bool mapped);
+  void mark(int stage);
+
+  const DeviceModel<S> model_;  // first: throws before anything else is allocated when no GPU
+  const CallPlan plan_;
+  int device_ = 0;
+  bool can_map_ = false;  // the device reads and writes pinned host memory in place
+  const Stream stream_;
+  PinnedBuffer<Pose<S>> h_poses_;
+  DeviceBuffer<Pose<S>> d_poses_;
+  PinnedBuffer<DistanceResult<S>> h_full_;
+  DeviceBuffer<DistanceResult<S>> d_full_;
+  PinnedBuffer<S> h_dist_;
+  DeviceBuffer<S> d_dist_;
+  PinnedBuffer<detail::MinCandidate<S>> h_min_;
+  DeviceBuffer<detail::MinCandidate<S>> d_min_;
+  bool profiling_ = false;
+  CallProfile profile_;
+  std::chrono::steady_clock::time_point enqueue_start_;  // the poses cast, the first CUDA call next
+  Event stage_[4];  // before upload, after upload, after kernels, after download (profiling only)
+};
 
 }  // namespace trajlut::collision::cuda

@@ -4,6 +4,7 @@
 // batch path and the trajectory kernels loop over.  A pair listed as
 // (capsule, sphere) joins the sphere-capsule group with swap = 1 and its
 // result is swapped back.
+#include <cstddef>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -110,6 +111,56 @@ void visit_pair_type(ShapeType a, ShapeType b, F&& f) {
     case ShapeType::kAabb: return with_b(Aabb<S>{});
   }
   throw std::invalid_argument("trajlut::collision: unknown shape type");
+}
+
+// The frame-row kernel's plan (src/frame_row_kernels.cuh): one block per
+// frame computes every pair of the model at that frame, so a call is one
+// launch whatever the number of groups.  The block's warps are split among
+// the groups (ceil(n_p / 32) consecutive warps each, so no warp mixes two
+// pair types), and its shared memory holds the frame's body poses, every
+// group's placed primitives and the output row, staged so that the block
+// writes its row [f * n_pairs, (f + 1) * n_pairs) contiguously (full-width
+// stores, also when the row goes straight to pinned host memory).
+struct FrameRowGroup {
+  int warp_begin;        // the group's first warp in the block's warp space
+  int n_warps;           // ceil(n_p / kFrameRowWarp)
+  std::size_t placed_a;  // byte offsets of the placed A and B primitives in shared memory
+  std::size_t placed_b;
+};
+inline constexpr int kFrameRowWarp = 32;
+// Every region starts on 16 bytes: the widest member of any record is 8.
+inline constexpr std::size_t kFrameRowAlign = 16;
+struct FrameRowLayout {
+  std::vector<FrameRowGroup> groups;  // parallel to ModelTables::groups
+  int n_warps = 0;
+  int n_pairs = 0;
+  std::size_t row_offset = 0;  // the staged output row; the poses start at 0
+  // Shared bytes of a block whose row holds `bytes_per_pair` per pair.
+  std::size_t shared_bytes(std::size_t bytes_per_pair) const {
+    return row_offset + static_cast<std::size_t>(n_pairs) * bytes_per_pair;
+  }
+};
+
+inline std::size_t align_up(std::size_t n, std::size_t a) { return (n + a - 1) / a * a; }
+
+template <class S>
+FrameRowLayout frame_row_layout(const ModelTables& t) {
+  FrameRowLayout out;
+  out.n_pairs = t.n_pairs;
+  std::size_t at = align_up(static_cast<std::size_t>(t.n_bodies) * sizeof(Pose<S>), kFrameRowAlign);
+  for (const PairGroup& g : t.groups) {
+    FrameRowGroup r{out.n_warps, static_cast<int>((g.pairs.size() + kFrameRowWarp - 1) / kFrameRowWarp), 0, 0};
+    visit_pair_type<S>(g.type_a, g.type_b, [&](auto pa, auto pb) {
+      r.placed_a = at;
+      at = align_up(at + g.geoms_a.size() * sizeof(pa), kFrameRowAlign);
+      r.placed_b = at;
+      at = align_up(at + g.geoms_b.size() * sizeof(pb), kFrameRowAlign);
+    });
+    out.n_warps += r.n_warps;
+    out.groups.push_back(r);
+  }
+  out.row_offset = at;
+  return out;
 }
 
 }  // namespace trajlut::collision

@@ -66,6 +66,8 @@ class DeviceBuffer {
 };
 
 // Page-locked host memory (fast, truly asynchronous copies), grow-only.
+// Kernels may also read and write it in place (zero-copy: their loads and
+// stores cross PCIe) through device_data().
 template <class T>
 class PinnedBuffer {
  public:
@@ -90,6 +92,12 @@ class PinnedBuffer {
     cap_ = n;
   }
   T* data() const { return p_; }
+  // The same memory addressed from kernels.  Under unified addressing (every
+  // 64-bit process; the caller checks cudaDeviceProp::unifiedAddressing)
+  // memory from cudaMallocHost is accessible from every device at the host's
+  // pointer value (CUDA runtime API, "Unified Addressing": automatic mapping
+  // of host allocated host memory), so no cudaHostGetDevicePointer call.
+  T* device_data() const { return p_; }
   std::size_t capacity() const { return cap_; }
 
  private:
