@@ -28,6 +28,14 @@
 // for the cells solved with neighbour seeds (n_seeds > 0) and without (cold): seconds per cell
 // rise either with more work per cell (starts, iterations) or with slower iterations (busy
 // cores, hyperthreads), and these columns tell which.
+// Of the "other optimum" cells, those within the solver's stopping accuracy (cost 1e-4 relative,
+// every via-point joint within 3e-2 rad) are counted apart: SLSQP stops when the cost changes by
+// less than ftol_rel between iterates, not when it is within ftol_rel of the optimum, so two runs
+// into one basin end apart.  Measured (trajlut-bench-planner seeds, capture.yaml at 5 points per
+// axis, 78 neighbour-seeded runs of 6 cells against each cell's cold result): runs ending in the
+// cold result's basin were 1e-8..1e-4 relative in cost and 1e-4..2.7e-2 rad from it; runs ending
+// elsewhere were >= 1.5e-3 in cost (most >= 8e-2 and 0.2-3 rad).  The strict verdict stays the
+// headline; this count says how much of "other optimum" is stopping accuracy, not another basin.
 // Cost of B against A among cells converged in both: how often B's cost is lower / higher than
 // A's by more than the 1e-6 relative tolerance (a seeded table may settle in another local
 // optimum, better or worse).
@@ -53,6 +61,8 @@ constexpr int kSchemaVersion = 1;     // the store's PRAGMA user_version this to
 constexpr double kParamTol = 1e-9;    // see the header comment
 constexpr double kCostRelTol = 1e-6;  // the solver's ftol_rel
 constexpr double kJointTol = 1e-4;    // rad
+constexpr double kNearCostRelTol = 1e-4;  // the solver's stopping accuracy, see the header comment
+constexpr double kNearJointTol = 3e-2;    // rad
 
 // '[1.5,-2,3e-4]' -> numbers; throws on anything else (a corrupt table is an error, not skipped).
 std::vector<double> parse_json_numbers(const char* text, const std::string& what) {
@@ -383,6 +393,7 @@ struct Summary {
   int common = 0, same = 0, other = 0, same_status = 0, status_differs = 0, a_converged = 0;
   int b_lower = 0, b_higher = 0;  // both converged, cost outside the tolerance
   int identical = 0;              // Pair::identical
+  int near = 0;                   // other optimum, but within the stopping accuracy (kNear*)
   double worst_rel_cost = 0, worst_dq = 0, worst_dT = 0;
   const Pair* worst_rel_cost_at = nullptr;
   const Pair* worst_dq_at = nullptr;
@@ -396,7 +407,10 @@ Summary summarize(const std::vector<Pair>& pairs) {
     if (p.a->status == "converged") ++s.a_converged;
     switch (p.verdict) {
       case Verdict::kSame: ++s.same; break;
-      case Verdict::kOther: ++s.other; break;
+      case Verdict::kOther:
+        ++s.other;
+        if (p.rel_cost <= kNearCostRelTol && p.max_dq <= kNearJointTol) ++s.near;
+        break;
       case Verdict::kSameStatus: ++s.same_status; break;
       case Verdict::kStatusDiffers: ++s.status_differs; break;
     }
@@ -505,6 +519,9 @@ void print_summary(const Table& a, const Table& b, const Summary& s, double rati
               pct(s.status_differs, s.common), kCostRelTol, kJointTol);
   std::printf("bit-identical results (status, cost, T, joint trajectory): %d of %d common cells (%.1f%%)\n", s.identical,
               s.common, pct(s.identical, s.common));
+  std::printf("same optimum within the solver's stopping accuracy [cost %.0e rel, q_via %.0e rad]: %d (%.1f%%) = %d same "
+              "+ %d of the other optimum\n",
+              kNearCostRelTol, kNearJointTol, s.same + s.near, pct(s.same + s.near, s.common), s.same, s.near);
   if (s.worst_rel_cost_at) {
     std::printf("worst among both converged: rel dcost %.2e, max |dq| %.2e rad, |dT| %.3g s; cost of B lower than A "
                 "in %d cells, higher in %d\n",
@@ -545,10 +562,12 @@ int run(const std::string& path_a, const std::string& path_b, std::int64_t job_a
     std::printf(",\"throughput_ratio_b_over_a\":%s,\"tolerances\":{\"cost_rel\":%g,\"joint_rad\":%g,\"param_abs\":%g},"
                 "\"agreement\":{\"common\":%d,\"same_optimum\":%d,\"other_optimum\":%d,\"same_status\":%d,"
                 "\"status_differs\":%d,\"a_converged\":%d,\"b_cost_lower\":%d,\"b_cost_higher\":%d,\"identical\":%d,"
+                "\"other_within_stopping_accuracy\":%d,"
                 "\"same_optimum_pct\":%s,\"status_differs_pct\":%s,"
                 "\"worst_rel_cost\":%s,\"worst_max_dq\":%s,\"worst_dT\":%s},\"cells\":[",
                 jnum(ratio).c_str(), kCostRelTol, kJointTol, kParamTol, s.common, s.same, s.other, s.same_status,
-                s.status_differs, s.a_converged, s.b_lower, s.b_higher, s.identical, jnum(pct(s.same, s.common)).c_str(),
+                s.status_differs, s.a_converged, s.b_lower, s.b_higher, s.identical, s.near,
+                jnum(pct(s.same, s.common)).c_str(),
                 jnum(pct(s.status_differs, s.common)).c_str(), jnum(s.worst_rel_cost).c_str(),
                 jnum(s.worst_dq).c_str(), jnum(s.worst_dT).c_str());
     for (std::size_t i = 0; i < pairs.size(); ++i) {
@@ -572,6 +591,8 @@ int run(const std::string& path_a, const std::string& path_b, std::int64_t job_a
               s.same, pct(s.same, s.common), kCostRelTol, kJointTol);
   std::printf("  other optimum        %4d  %5.1f%%   (both converged, outside a tolerance)\n", s.other,
               pct(s.other, s.common));
+  std::printf("    of them within the solver's stopping accuracy %4d  (|dcost| <= %.0e relative, max |dq_via| <= %.0e rad)\n",
+              s.near, kNearCostRelTol, kNearJointTol);
   std::printf("  same non-converged   %4d  %5.1f%%   (both infeasible or both failed)\n", s.same_status,
               pct(s.same_status, s.common));
   std::printf("  status differs       %4d  %5.1f%%\n", s.status_differs, pct(s.status_differs, s.common));

@@ -26,7 +26,8 @@
 #      and the planner's own check, `trajlut-bench-planner agree` on $AGREE_CELLS of them
 #      (a subset: both tools spread cells with the same formula, 48 is a multiple of 6).
 #  Phase 2, alone on the machine:
-#  (c) full system, for each WORKERSxTHREADS of $FULL_CONFIGS (default "4x4 16x1": one process
+#  (c) full system, for each WORKERSxTHREADS[-noex] of $FULL_CONFIGS (-noex: the coordinator with
+#      --no-extrapolated-seeds, neighbours only; default "4x4 16x1": one process
 #      of 4 solver threads per 4 cores, and one single-thread process per core, which tells what
 #      threads sharing one process cost): trajlut-coordinator + WORKERS trajlut-worker processes
 #      x THREADS solver threads (GPU collision when there is one, sharing it through CUDA MPS
@@ -89,7 +90,7 @@ NCORES=$(nproc)
 if [[ $SMOKE == 1 ]]; then
   SCENARIO=examples/catch.yaml
   BASE_CELLS=7; BASE_CAP_S=60; AGREE_CELLS=3; PROBE_S=3
-  FULL_CONFIGS="2x1 1x2"; FULL_CAP_S=120
+  FULL_CONFIGS=${FULL_CONFIGS:-"2x1 1x2"}; FULL_CAP_S=120
 else
   SCENARIO=examples/capture.yaml
   if [[ -n $POINTS ]]; then
@@ -107,7 +108,7 @@ else
   FULL_CAP_S=${FULL_CAP_S:-120}
 fi
 for cfg in $FULL_CONFIGS; do
-  [[ $cfg =~ ^[1-9][0-9]*x[1-9][0-9]*$ ]] || { echo "run-node-bench.sh: FULL_CONFIGS entry '$cfg' is not WORKERSxTHREADS" >&2; exit 2; }
+  [[ $cfg =~ ^[1-9][0-9]*x[1-9][0-9]*(-noex)?$ ]] || { echo "run-node-bench.sh: FULL_CONFIGS entry '$cfg' is not WORKERSxTHREADS[-noex]" >&2; exit 2; }
 done
 
 mkdir -p "$OUTDIR/logs"
@@ -239,11 +240,13 @@ declare -A FULL_STATE
 
 # run_full WORKERS THREADS: the whole table through the daemons -> $OUTDIR/full-WxT.sqlite.
 run_full() {
-  local workers=$1 threads=$2 tag="$1x$2"
+  local workers=$1 threads=${2%-noex} tag="$1x$2" coord_args=()
+  # WxT-noex: the coordinator sends neighbours only, no extrapolated seeds (the A/B of fd7e401).
+  [[ $2 == *-noex ]] && coord_args=(--no-extrapolated-seeds)
   log "phase 2 ($tag): full system, $workers workers x $threads threads, $([[ $HAVE_GPU == 1 ]] && echo GPU || echo CPU) collision, cap ${FULL_CAP_S}s"
   rm -f "$WORK/coordinator.out"
   "${RUNENV[@]}" "$BIN/trajlut-coordinator" --endpoint 'tcp://127.0.0.1:*' --db "$OUTDIR/full-$tag.sqlite" --log-level warn \
-    > "$WORK/coordinator.out" 2> "$OUTDIR/logs/coordinator-$tag.err" &
+    "${coord_args[@]}" > "$WORK/coordinator.out" 2> "$OUTDIR/logs/coordinator-$tag.err" &
   local coord_pid=$!; PIDS+=("$coord_pid")
   local ep=""
   for _ in $(seq 100); do
@@ -291,7 +294,7 @@ run_full() {
   [[ -e $OUTDIR/full-$tag.sqlite-wal ]] && log "note: full-$tag.sqlite-wal left beside the table"
   return 0
 }
-for cfg in $FULL_CONFIGS; do run_full "${cfg%x*}" "${cfg#*x}"; done
+for cfg in $FULL_CONFIGS; do run_full "${cfg%%x*}" "${cfg#*x}"; done
 HEAD_CFG=${FULL_CONFIGS%% *}
 
 # ---- (d), (e) agreement; (f) summary ----------------------------------------------------------
@@ -308,7 +311,8 @@ COLLISION=$([[ $HAVE_GPU == 1 ]] && echo "GPU collision$([[ $MPS_STARTED == 1 ]]
   echo "scenario: $SCENARIO"
   grep -A8 '^task_space:' "$SCENARIO" | grep 'param:'
   for cfg in $FULL_CONFIGS; do
-    echo "full system $cfg: ${cfg%x*} trajlut-worker x ${cfg#*x} threads, $COLLISION, neighbour seeds; ended: ${FULL_STATE[$cfg]}"
+    t=${cfg#*x}
+    echo "full system $cfg: ${cfg%%x*} trajlut-worker x ${t%-noex} threads, $COLLISION, neighbour seeds$([[ $cfg == *-noex ]] && echo ' (neighbours only, no extrapolations)' || echo ' and extrapolations'); ended: ${FULL_STATE[$cfg]}"
   done
   echo
   echo "-- (p) parallel capacity: one single-thread process alone (A) vs one of $NCORES at once (B), ${PROBE_S}s each, cold, CPU"
