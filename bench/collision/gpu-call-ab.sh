@@ -45,13 +45,15 @@ rc=0
 note "step call"
 timeout 40 "${E[@]}" "$B/trajlut-bench-gpu-call" --sweep > "$OUTDIR/gpu-call.txt" 2>&1
 r=$?
-note "call: exit $r ($(grep RESULT "$OUTDIR/gpu-call.txt"))"
+note "call: exit $r ($(grep -E "RESULT|ERROR" "$OUTDIR/gpu-call.txt" | head -2))"
 ((r == 0)) || rc=1
 grep -E '^(## |# floors|per-group/copy|frame-rows|auto)' "$OUTDIR/gpu-call.txt" >> "$S"
 
 note "step eval"
 P=$OUTDIR/planner-eval-ab.txt
 : > "$P"
+# $4 unquoted: no flag at all for the CPU run.
+# shellcheck disable=SC2086
 eval_run() {  # label, plan ('' = default), scenario, extra flags
   echo "## $1 $3 $4 (TRAJLUT_CUDA_CALL=${2:-unset}), load $(cut -d' ' -f1-3 /proc/loadavg)" >> "$P"
   if [[ -n $2 ]]; then
@@ -64,8 +66,8 @@ eval_run() {  # label, plan ('' = default), scenario, extra flags
 }
 for ex in capture catch; do
   for run in 1 2; do
-    eval_run before per-group/copy "$ex" --gpu
-    eval_run after "" "$ex" --gpu
+    eval_run "before (run $run)" per-group/copy "$ex" --gpu
+    eval_run "after (run $run)" "" "$ex" --gpu
   done
   eval_run cpu "" "$ex" ""
 done
@@ -75,7 +77,7 @@ grep -E '^(## |# mean)' "$P" >> "$S"
 note "step check"
 timeout 35 "${E[@]}" "$B/trajlut-gpu-check" --pairs 1000000 --frames 5000 > "$OUTDIR/gpu-check.txt" 2>&1
 r=$?
-note "check: exit $r ($(grep -c FAIL "$OUTDIR/gpu-check.txt") FAIL lines; $(grep RESULT "$OUTDIR/gpu-check.txt"))"
+note "check: exit $r ($(grep -c FAIL "$OUTDIR/gpu-check.txt") FAIL lines; $(grep -E "RESULT|ERROR" "$OUTDIR/gpu-check.txt" | head -2))"
 ((r == 0)) || rc=1
 note "done, exit $rc"
 exit "$rc"
