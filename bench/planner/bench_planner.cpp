@@ -286,11 +286,60 @@ class TracedProblem final : public planner::SmoothProblem {
   planner::SmoothProblem& inner_;
 };
 
+// x = s .* y: SLSQP sees y (its first quasi-Newton Hessian is the identity in y), the
+// problem x.  For the study of variable scaling only (the planner runs unscaled).
+class ScaledProblem final : public planner::SmoothProblem {
+ public:
+  ScaledProblem(planner::SmoothProblem& inner, std::vector<double> scale)
+      : inner_(inner), s_(std::move(scale)), x_(s_.size()), lb_(s_.size()), ub_(s_.size()) {
+    for (size_t i = 0; i < s_.size(); ++i) {
+      lb_[i] = inner.lower_bounds()[i] / s_[i];
+      ub_[i] = inner.upper_bounds()[i] / s_[i];
+    }
+  }
+  int n_x() const override { return inner_.n_x(); }
+  int n_ineq() const override { return inner_.n_ineq(); }
+  int n_eq() const override { return inner_.n_eq(); }
+  const std::vector<double>& lower_bounds() const override { return lb_; }
+  const std::vector<double>& upper_bounds() const override { return ub_; }
+  const std::vector<double>& ineq_tolerance() const override { return inner_.ineq_tolerance(); }
+  const std::vector<double>& eq_tolerance() const override { return inner_.eq_tolerance(); }
+  std::string ineq_name(int i) const override { return inner_.ineq_name(i); }
+  std::string eq_name(int i) const override { return inner_.eq_name(i); }
+  void evaluate(const double* y, bool with_gradient, planner::Evaluation& out) override {
+    const size_t n = s_.size();
+    for (size_t i = 0; i < n; ++i) x_[i] = s_[i] * y[i];
+    inner_.evaluate(x_.data(), with_gradient, out);
+    if (!with_gradient) return;
+    for (size_t i = 0; i < n; ++i) out.cost_grad[i] *= s_[i];
+    for (size_t r = 0; r < out.ineq.size(); ++r)
+      for (size_t i = 0; i < n; ++i) out.ineq_jac[r * n + i] *= s_[i];
+    for (size_t r = 0; r < out.eq.size(); ++r)
+      for (size_t i = 0; i < n; ++i) out.eq_jac[r * n + i] *= s_[i];
+  }
+  std::vector<double> to_y(const std::vector<double>& x) const {
+    std::vector<double> y(x.size());
+    for (size_t i = 0; i < x.size(); ++i) y[i] = x[i] / s_[i];
+    return y;
+  }
+  std::vector<double> to_x(const std::vector<double>& y) const {
+    std::vector<double> x(y.size());
+    for (size_t i = 0; i < y.size(); ++i) x[i] = s_[i] * y[i];
+    return x;
+  }
+
+ private:
+  planner::SmoothProblem& inner_;
+  std::vector<double> s_;
+  std::vector<double> x_, lb_, ub_;
+};
+
 // The study of task "why does a seeded cell need ~96 iterations": for N random interior
 // cells of the grid refined to P points per axis, the baseline (4 cold starts, best kept),
 // then one SLSQP run seeded from each axis neighbour's baseline solution and one from the
 // cell's own solution (the floor: re-confirming an optimum), each traced per iteration.
-int run_seed_study(const std::string& path, int n_cells, int points, int max_neighbours) {
+int run_seed_study(const std::string& path, int n_cells, int points, int max_neighbours, double scale_ctrl,
+                   double scale_T) {
   trajlut::Scenario base = trajlut::load_scenario(path);
   for (auto& a : base.axes) a.n = points;
   auto sc = std::make_shared<const Scenario>(std::move(base));
@@ -304,7 +353,8 @@ int run_seed_study(const std::string& path, int n_cells, int points, int max_nei
   settings.xtol_rel = sc->solver.xtol_rel;
   std::mt19937_64 rng(12345);
   std::printf("# %s refined to %d points per axis (%lld cells); %d random interior cells; seeds: axis neighbours' "
-              "baseline solutions\n", path.c_str(), points, static_cast<long long>(sc->n_cells()), n_cells);
+              "baseline solutions; seeded runs see x = s y with s = %g (control points), %g (T)\n",
+              path.c_str(), points, static_cast<long long>(sc->n_cells()), n_cells, scale_ctrl, scale_T);
   std::printf("# per run: it = SLSQP iterations; it_feas = first feasible iterate; it_1e3/it_1e6 = first feasible "
               "iterate with cost within 1e-3/1e-6 rel of the run's end; same = end is the baseline's optimum "
               "(cost 1e-6 rel, q_via 1e-4 rad)\n");
@@ -366,8 +416,13 @@ int run_seed_study(const std::string& path, int n_cells, int points, int max_nei
       for (size_t k = 0; k < x0.size(); ++k) x0[k] = std::clamp(x0[k], problem.lower_bounds()[k], problem.upper_bounds()[k]);
       problem.evaluate(x0.data(), false, e);
       const double cost0 = e.cost, viol0 = planner::max_violation(problem, x0, e);
-      TracedProblem traced(problem);
-      const planner::SlsqpRun run = planner::run_slsqp(traced, x0, settings);
+      std::vector<double> scale(x0.size(), scale_ctrl);
+      scale.back() = scale_T;
+      ScaledProblem scaled(problem, scale);
+      TracedProblem traced(scaled);
+      planner::SlsqpRun run = planner::run_slsqp(traced, scaled.to_y(x0), settings);
+      run.x = scaled.to_x(run.x);
+      for (auto& p : traced.trace) p.x = scaled.to_x(p.x);
       problem.evaluate(run.x.data(), false, e);
       const bool feasible = planner::is_feasible(problem, run.x, e);
       const double cost_end = e.cost;
@@ -442,12 +497,15 @@ int main(int argc, char** argv) {
   seeds->add_option("--cells", n_cells);
   seeds->add_option("--points", points, "grid points per axis")->check(CLI::Range(3, 1000));
   seeds->add_option("--neighbours", neighbours, "axis neighbours per cell");
+  double scale_ctrl = 1.0, scale_T = 1.0;
+  seeds->add_option("--scale-ctrl", scale_ctrl, "seeded runs: SLSQP's variable = control point / this")->check(CLI::PositiveNumber);
+  seeds->add_option("--scale-T", scale_T, "seeded runs: SLSQP's variable = T / this")->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
   try {
     if (*cells) return run_cells(path, n_cells, fast, gpu, layout, starts, first);
     if (*lay) return run_layout(path, n_cells);
     if (*eval) return run_eval(path, n_cells, repeats, gpu);
-    if (*seeds) return run_seed_study(path, n_cells, points, neighbours);
+    if (*seeds) return run_seed_study(path, n_cells, points, neighbours, scale_ctrl, scale_T);
     return run_agree(path, n_cells);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "trajlut-bench-planner: %s\n", e.what());
