@@ -493,7 +493,9 @@ inline Result<S> box_box_fast_v(const V3<S>& cA, const Mat3<V<S>>& RA, const V3<
       const V<S> rs = key_scale * r;
       const V<S> q = rs * abs_v<S>(rs);
       const M<S> take = (len2 > Traits::kMinNormal) & (q * best_m < key * len2);
-      if (!any_lane<S>(take)) continue;  // nothing to update in this block
+      // No skip for blocks where no lane keeps the axis: that branch is
+      // data-dependent (mispredicted about once an axis, which cost more than
+      // the few bit operations and selects it saved).
       V<S> m, inv_pow2;
       split_normal_v<S>(len2, m, inv_pow2);
       key = sel<S>(take, q * inv_pow2, key);
