@@ -10,7 +10,9 @@
 // function the CPU path runs: the same bits in double.  The block stages its
 // row in shared memory and writes it contiguously, so the row may go
 // straight to pinned host memory (zero-copy) in full-width stores.
+#include <algorithm>
 #include <cstddef>
+#include <stdexcept>
 #include <type_traits>
 
 #include "trajlut/gpu_collision/batch_cuda.h"
@@ -49,6 +51,43 @@ struct RowArgs {
   unsigned row_offset;
   RowGroupArgs<S> groups[kMaxRowGroups];
 };
+
+// A group's tables as the kernel reads them (device memory for a launch).
+template <class S>
+struct RowGroupTables {
+  const detail::GeometryRecord<S>* geoms_a;
+  const detail::GeometryRecord<S>* geoms_b;
+  const PairRef* pairs;
+};
+
+// The kernel's arguments from the model's tables, its layout and each
+// group's tables (tables[gi] for ModelTables::groups[gi]).
+template <class S>
+RowArgs<S> row_args(const ModelTables& t, const FrameRowLayout& layout, const RowGroupTables<S>* tables,
+                    const Pose<S>* X_W_bodies, int n_frames) {
+  if (t.groups.size() > static_cast<std::size_t>(kMaxRowGroups))
+    throw std::logic_error("row_args: more pair groups than canonical pair types");
+  RowArgs<S> args{};
+  args.X_W_bodies = X_W_bodies;
+  args.n_frames = n_frames;
+  args.n_bodies = t.n_bodies;
+  args.n_pairs = t.n_pairs;
+  args.n_groups = static_cast<int>(t.groups.size());
+  args.n_warps = layout.n_warps;
+  args.row_offset = static_cast<unsigned>(layout.row_offset);
+  for (std::size_t gi = 0; gi < t.groups.size(); ++gi) {
+    const PairGroup& g = t.groups[gi];
+    const FrameRowGroup& r = layout.groups[gi];
+    args.groups[gi] = {tables[gi].geoms_a, tables[gi].geoms_b, tables[gi].pairs,
+                       static_cast<int>(g.geoms_a.size()), static_cast<int>(g.geoms_b.size()),
+                       static_cast<int>(g.pairs.size()), r.warp_begin, static_cast<unsigned>(r.placed_a),
+                       static_cast<unsigned>(r.placed_b), g.type_a, g.type_b};
+  }
+  return args;
+}
+
+// Threads of a block: the layout's warps, at most kRowThreads (more warps loop).
+inline int row_threads(const FrameRowLayout& layout) { return std::min(kRowThreads, layout.n_warps * kFrameRowWarp); }
 
 // Calls f(A{}, B{}) for the canonical pair type (a, b) (device twin of
 // visit_pair_type; the host checked that every type of the model exists).

@@ -258,6 +258,8 @@ DeviceModel<S>::DeviceModel(const CollisionModel& model) : tables_(build_tables(
     upload(g.pairs, d.pairs);
     groups_.push_back(std::move(d));
   }
+  // At most one group per canonical pair type (build_tables): the frame-row
+  // kernel's argument block has room for every one.
   if (groups_.size() > static_cast<std::size_t>(kernels::kMaxRowGroups))
     throw std::logic_error("DeviceModel: more pair groups than canonical pair types");
   rows_ = collision::frame_row_layout<S>(tables_);
@@ -284,23 +286,13 @@ int DeviceModel<S>::launch_rows(const Pose<S>* X_W_bodies, int n_frames, Out* ou
                              std::to_string(rows_.shared_bytes(sizeof(DistanceResult<S>))) +
                              " bytes of shared memory, more than the device allows a block; use the per-group kernels");
   TRAJLUT_CUDA_CHECK(cudaSetDevice(device_));
-  kernels::RowArgs<S> args{};
-  args.X_W_bodies = X_W_bodies;
-  args.n_frames = n_frames;
-  args.n_bodies = tables_.n_bodies;
-  args.n_pairs = tables_.n_pairs;
-  args.n_groups = static_cast<int>(groups_.size());
-  args.n_warps = rows_.n_warps;
-  args.row_offset = static_cast<unsigned>(rows_.row_offset);
-  for (std::size_t gi = 0; gi < groups_.size(); ++gi) {
-    const Group& g = groups_[gi];
-    const FrameRowGroup& r = rows_.groups[gi];
-    args.groups[gi] = {g.geoms_a.data(), g.geoms_b.data(), g.pairs.data(), g.n_a, g.n_b, g.n_p, r.warp_begin,
-                       static_cast<unsigned>(r.placed_a), static_cast<unsigned>(r.placed_b), g.type_a, g.type_b};
-  }
-  const int threads = std::min(kernels::kRowThreads, rows_.n_warps * kFrameRowWarp);
+  kernels::RowGroupTables<S> tables[kernels::kMaxRowGroups];
+  for (std::size_t gi = 0; gi < groups_.size(); ++gi)
+    tables[gi] = {groups_[gi].geoms_a.data(), groups_[gi].geoms_b.data(), groups_[gi].pairs.data()};
+  const kernels::RowArgs<S> args = kernels::row_args(tables_, rows_, tables, X_W_bodies, n_frames);
   const unsigned grid = static_cast<unsigned>(n_frames);  // a block per frame
-  kernels::frame_row_kernel<S, Out><<<grid, threads, rows_.shared_bytes(sizeof(Out)), stream>>>(args, out);
+  kernels::frame_row_kernel<S, Out><<<grid, kernels::row_threads(rows_), rows_.shared_bytes(sizeof(Out)), stream>>>(
+      args, out);
   TRAJLUT_CUDA_CHECK(cudaGetLastError());
   return 1;
 }

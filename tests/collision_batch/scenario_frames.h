@@ -1,6 +1,7 @@
 #pragma once
 // A scenario's collision model at random states, for the GPU programs of
-// bench/collision (trajlut-gpu-check, trajlut-bench-gpu-call).
+// bench/collision (trajlut-gpu-check, trajlut-bench-gpu-call) and the
+// frame-row kernel's emulation test.
 #include <Eigen/Geometry>
 #include <cstddef>
 #include <vector>
