@@ -47,7 +47,7 @@ timeout 40 "${E[@]}" "$B/trajlut-bench-gpu-call" --sweep > "$OUTDIR/gpu-call.txt
 r=$?
 note "call: exit $r ($(grep -E "RESULT|ERROR" "$OUTDIR/gpu-call.txt" | head -2))"
 ((r == 0)) || rc=1
-grep -E '^(## |# floors|per-group/copy|frame-rows|auto)' "$OUTDIR/gpu-call.txt" >> "$S"
+grep -E '^(## |# floors|per-group/copy|frame-rows|auto|  [a-z]+-[a-z]+ [0-9]+ pairs)' "$OUTDIR/gpu-call.txt" >> "$S"
 
 note "step eval"
 P=$OUTDIR/planner-eval-ab.txt

@@ -17,7 +17,9 @@
 //     buffer) and, in a second run with CUDA events between the stages, the
 //     device time of upload / kernels / download; and whether the double
 //     results are bit-identical to the CPU evaluator's (they must be);
-//  3. with --sweep, the same plans at 30 .. 8192 frames (full results): where
+//  3. the kernel time of each pair group alone (which pair type sets the
+//     latency);
+//  4. with --sweep, the same plans at 30 .. 8192 frames (full results): where
 //     the frame-row kernel stops paying (kFrameRowsMaxFrames).
 // Exit code 0 when every plan's double results equal the CPU's bit for bit.
 #include <algorithm>
@@ -197,6 +199,19 @@ void run_scenario(const std::string& path, int frames_arg, int calls, bool sweep
     td.bits_ok = same_bits(dist, ref_d);
     print_row(p, "dist", td);
     g_all_identical = g_all_identical && tf.bits_ok && td.bits_ok;
+  }
+  // The kernel time of each pair group alone (the model's geometries, that
+  // group's pairs): the frame-row kernel lasts as long as its slowest warp,
+  // so this says which pair type sets the call's latency.
+  std::printf("# per pair group alone, frame-rows/copy, full results: device us of the kernel (CUDA events, mean)\n");
+  for (const tc::PairGroup& g : tables.groups) {
+    tc::CollisionModel sub = model;
+    sub.pairs.clear();
+    for (const tc::PairRef& r : g.pairs) sub.pairs.push_back(model.pairs[r.pair]);
+    cu::CudaEvaluator<double> gpu(sub, cu::parse_call_plan("frame-rows/copy"));
+    const Timing t = time_calls(gpu, calls / 4, [&] { gpu.evaluate(X, frames, full); });
+    std::printf("  %s-%s %zu pairs: kernels %.1f us, call median %.1f us\n", tc::detail::shape_name(g.type_a),
+                tc::detail::shape_name(g.type_b), g.pairs.size(), t.mean.kernels_us, t.wall.median);
   }
   if (!sweep) return;
   std::printf("# sweep, full results (double): median us per call, and M pairs/s\n%8s", "frames");
