@@ -280,16 +280,23 @@ void check_rows(const std::string& file, CollisionLayout layout) {
       std::vector<double> soft_e(nv);
       for (int p = 0; p < n_pairs; ++p) {
         double m = std::numeric_limits<double>::infinity();
-        bool any = false;
+        int k_min = -1;
         for (int k = 1; k < nv; ++k) {
           if (!enforced(k, p)) continue;
-          any = true;
-          m = std::min(m, results[static_cast<size_t>(k) * n_pairs + p].distance);
+          const double d = results[static_cast<size_t>(k) * n_pairs + p].distance;
+          if (d < m) {
+            m = d;
+            k_min = k;
+          }
         }
-        if (!any) continue;
-        double sum = 0;
+        if (k_min < 0) continue;
+        // The first minimum's term first, then every other enforced via in order,
+        // each exp computed: the planner skips the terms below e^-37, and these
+        // bits say that skipping them changes nothing.
+        soft_e[k_min] = std::exp(0.0);
+        double sum = soft_e[k_min];
         for (int k = 1; k < nv; ++k) {
-          if (!enforced(k, p)) continue;
+          if (!enforced(k, p) || k == k_min) continue;
           soft_e[k] = std::exp(-beta * (results[static_cast<size_t>(k) * n_pairs + p].distance - m));
           sum += soft_e[k];
         }

@@ -576,15 +576,25 @@ void TrajectoryProblem::evaluate_collision(bool with_gradient, Evaluation& out) 
       const int k_end = via_end_[c];
       const double* d = &S.dist[static_cast<size_t>(p) * nv_];
       double m = std::numeric_limits<double>::infinity();
-      for (int k = 1; k < k_end; ++k) m = std::min(m, d[k]);
-      double sum = 0;
+      int k_min = 1;
       for (int k = 1; k < k_end; ++k) {
+        if (d[k] < m) {
+          m = d[k];
+          k_min = k;
+        }
+      }
+      // The minimum's own term (exp(0) = 1) first, then the others in order:
+      // with the sum >= 1 from the start, every term below 2^-53 leaves it
+      // unchanged (round to nearest; e^-37 = 8.5e-17 < 2^-53 = 1.1e-16, exp
+      // within 1 ulp) and has a gradient weight below 1e-12 (skipped below), so
+      // none of them needs its exp call (summing in via order computed those
+      // before the minimum's via: about half of them).
+      double sum = 1.0;
+      S.soft_e[k_min] = 1.0;
+      for (int k = 1; k < k_end; ++k) {
+        if (k == k_min) continue;
         const double x = -beta * (d[k] - m);
-        // Once the sum holds the minimum's own term (1), a term below 2^-53
-        // cannot change it (round to nearest; e^-37 = 8.5e-17 < 2^-53 = 1.1e-16,
-        // exp within 1 ulp) and its gradient weight is below 1e-12 (skipped
-        // below as before): the same bits without the exp call.
-        if (sum >= 1.0 && x < -37.0) {
+        if (x < -37.0) {
           S.soft_e[k] = 0.0;
           continue;
         }
