@@ -406,6 +406,19 @@ int run_seed_study(const std::string& path, int n_cells, int points, int max_nei
       if (m1.status == CellStatus::kConverged && p1.status == CellStatus::kConverged) {
         sources.push_back({ax + "-mid", combine(m1, p1, 0.5, 0.5)});
       }
+      // Quadratic extrapolation 3 x(-1) - 3 x(-2) + x(-3) where three cells lie before it.
+      if (idx[a] >= 3 && m1.status == CellStatus::kConverged) {
+        ni[a] = idx[a] - 2;
+        const CellResult m2 = solver.solve(sc->cell_params(sc->cell_id(ni)), {});
+        ni[a] = idx[a] - 3;
+        const CellResult m3 = solver.solve(sc->cell_params(sc->cell_id(ni)), {});
+        if (m2.status == CellStatus::kConverged && m3.status == CellStatus::kConverged) {
+          CellResult q = combine(m1, m2, 3.0, -3.0);
+          for (size_t i = 0; i < q.coefficients.size(); ++i) q.coefficients[i] += m3.coefficients[i];
+          q.T += m3.T;
+          sources.push_back({ax + "-ex2", q});
+        }
+      }
     }
     const trajlut::TargetTrajectory target(sc->target, sc->motion, sc->target_initial_state(params), sc->T_max);
     problem.set_target(&target);
