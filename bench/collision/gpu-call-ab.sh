@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # bench/collision/gpu-call-ab.sh — the planner's CUDA collision call before (per-group kernels with
-# copies, "per-group/copy") and after (the default plan: at the planner's sizes one frame-row kernel
-# reading and writing pinned host memory in place, "frame-rows/mapped"), on capture and catch, from
-# one build, in one device call of about 2 minutes.
+# copies, "per-group/copy", what programs run by default) and after (the auto plan,
+# TRAJLUT_CUDA_CALL=auto: at the planner's sizes one frame-row kernel reading and writing pinned host
+# memory in place, "frame-rows/mapped"), on capture and catch, from one build, in one device call of
+# about 2 minutes.
 #
 # Pack here, from the repository root (build-h2: CUDA, sm_90):
 #   cmake --build build-h2 --target trajlut-bench-gpu-call trajlut-gpu-check trajlut-bench-planner -j1
@@ -15,7 +16,7 @@
 #          (median/p10/p90), operations enqueued, host stages and device stages (CUDA events),
 #          double bits vs the CPU evaluator; the frame sweep 30 .. 8192                    cap 40 s
 #   eval   trajlut-bench-planner eval (us per NLP evaluation: dynamics / batch / rows), both
-#          examples, --gpu with TRAJLUT_CUDA_CALL=per-group/copy (before) and unset (after),
+#          examples, --gpu with TRAJLUT_CUDA_CALL unset (before: per-group/copy) and auto (after),
 #          interleaved, twice each; then once on the CPU                                 cap 75 s
 #   check  trajlut-gpu-check --pairs 1000000 --frames 5000: every plan's double results
 #          bit-identical to the CPU's (flat lists, random model, capture.yaml, call sequence) cap 35 s
@@ -66,8 +67,8 @@ eval_run() {  # label, plan ('' = default), scenario, extra flags
 }
 for ex in capture catch; do
   for run in 1 2; do
-    eval_run "before (run $run)" per-group/copy "$ex" --gpu
-    eval_run "after (run $run)" "" "$ex" --gpu
+    eval_run "before (run $run)" "" "$ex" --gpu
+    eval_run "after (run $run)" auto "$ex" --gpu
   done
   eval_run cpu "" "$ex" ""
 done

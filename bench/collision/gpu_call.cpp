@@ -10,7 +10,7 @@
 //     4-byte memset; the poses' upload; the results' download; four memsets
 //     in a row), so a call's time can be read as operations x floor;
 //  2. per plan (per-group/copy = the call before the frame-row kernel;
-//     frame-rows/copy; frame-rows/mapped = the default at these sizes), full
+//     frame-rows/copy; frame-rows/mapped = the auto plan at these sizes), full
 //     results and distances only: the host wall time per call (median, 10th
 //     and 90th percentile of N calls), the operations it enqueued, its host
 //     stages (poses cast, enqueue, synchronize, results out of the pinned
@@ -45,7 +45,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 // The call before the frame-row kernel, the frame-row kernel with copies and
-// in place, and the default (at these sizes frame-rows/mapped).
+// in place, and auto (at these sizes frame-rows/mapped).
 constexpr const char* kPlans[] = {"per-group/copy", "frame-rows/copy", "frame-rows/mapped", "auto"};
 
 struct Percentiles {

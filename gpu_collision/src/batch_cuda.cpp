@@ -1,8 +1,9 @@
 // CUDA backend of BatchEvaluator: a resident DeviceModel, one stream, and
 // pinned host / device buffers that grow on demand and are reused.  A call
-// of the default plan on the planner's sizes is one kernel and one
-// synchronize: the kernel reads the poses from and writes the results to
-// pinned host memory (batch_cuda.h, CallPlan).
+// of the auto plan on the planner's sizes is one kernel and one synchronize:
+// the kernel reads the poses from and writes the results to pinned host
+// memory (batch_cuda.h, CallPlan).  Programs run the per-group plan until
+// the auto plan has been checked and timed on a GPU (default_call_plan).
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
@@ -225,7 +226,7 @@ std::string call_plan_name(const CallPlan& plan) {
 
 CallPlan default_call_plan() {
   const char* env = std::getenv("TRAJLUT_CUDA_CALL");
-  if (env == nullptr || *env == '\0') return {};
+  if (env == nullptr || *env == '\0') return kVerifiedCallPlan;
   try {
     return parse_call_plan(env);
   } catch (const std::invalid_argument& e) {

@@ -48,10 +48,13 @@ TEST(CudaCallPlan, EnvironmentVariable) {
   EXPECT_EQ(call_plan_name(default_call_plan()), "per-group/copy");
   ASSERT_EQ(setenv("TRAJLUT_CUDA_CALL", "frame-rows/sideways", 1), 0);
   EXPECT_THROW(default_call_plan(), std::invalid_argument);
-  ASSERT_EQ(setenv("TRAJLUT_CUDA_CALL", "", 1), 0);  // empty: the default
+  ASSERT_EQ(setenv("TRAJLUT_CUDA_CALL", "auto", 1), 0);
   EXPECT_EQ(call_plan_name(default_call_plan()), "auto/auto");
+  // Empty or unset: the plan that has run on a GPU, not the frame rows.
+  ASSERT_EQ(setenv("TRAJLUT_CUDA_CALL", "", 1), 0);
+  EXPECT_EQ(call_plan_name(default_call_plan()), "per-group/copy");
   ASSERT_EQ(unsetenv("TRAJLUT_CUDA_CALL"), 0);
-  EXPECT_EQ(call_plan_name(default_call_plan()), "auto/auto");
+  EXPECT_EQ(call_plan_name(default_call_plan()), "per-group/copy");
 }
 
 }  // namespace

@@ -155,10 +155,16 @@ struct CallPlan {
 // naming the valid words.
 CallPlan parse_call_plan(const std::string& name);
 std::string call_plan_name(const CallPlan& plan);
+// The plan that has run on a GPU (H100, sessions 1-4: trajlut-gpu-check
+// bit-identical, the planner's GPU-vs-CPU agreement).  The frame-row kernel
+// and the mapped io (auto/auto) are checked only by FrameRowEmulation.* on the
+// CPU so far, so programs opt in to them with TRAJLUT_CUDA_CALL=auto until
+// bench/collision/gpu-call-ab.sh has measured them on a GPU.
+inline constexpr CallPlan kVerifiedCallPlan{CallKernels::kPerGroup, CallIo::kCopy};
 // The plan of the evaluators make_evaluator(kCuda) makes: that of the
 // environment variable TRAJLUT_CUDA_CALL when it is set and not empty (to
 // A/B whole programs, e.g. the planner, on one build:
-// bench/collision/gpu-call-ab.sh), else the default CallPlan{}.
+// bench/collision/gpu-call-ab.sh), else kVerifiedCallPlan.
 CallPlan default_call_plan();
 
 // Up to this many frames a frame-row launch is a few waves of blocks on an
