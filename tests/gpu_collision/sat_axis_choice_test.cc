@@ -121,20 +121,6 @@ void check_choice(const AxisOverlaps& axes, const pairs::SatBest<S>& best, int f
   w.cross_kept += best.id >= first_cross_id;
 }
 
-// Rotations with exact zeros: the 24 axis permutations with signs (-0 where a negated zero falls).
-std::vector<M> axis_rotations() {
-  std::vector<M> out;
-  const int perms[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
-  for (const auto& p : perms)
-    for (int signs = 0; signs < 8; ++signs) {
-      M R;
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) R.m[i][j] = ((signs >> i) & 1 ? -1.0 : 1.0) * (p[i] == j ? 1.0 : 0.0);
-      out.push_back(R);
-    }
-  return out;
-}
-
 template <class S>
 std::vector<double> tiny_angles() {
   if constexpr (sizeof(S) == 8) return {1e-3, 1e-7, 1e-12, 1e-18, 1e-40, 1e-100, 1e-150, 1e-153, 1e-160};

@@ -79,24 +79,6 @@ Mat3<S> R_AB_of(const M& RA, const M& RB) {
   return R;
 }
 
-// Rotations with exact zeros: the 24 axis permutations with signs, written
-// with -0 where a negated zero falls.
-std::vector<M> axis_rotations() {
-  std::vector<M> out;
-  const int perms[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
-  for (const auto& p : perms)
-    for (int signs = 0; signs < 8; ++signs) {
-      M R;
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) {
-          const double sign = (signs >> i) & 1 ? -1.0 : 1.0;
-          R.m[i][j] = sign * (p[i] == j ? 1.0 : 0.0);
-        }
-      out.push_back(R);
-    }
-  return out;
-}
-
 // The nine cross axes a_I x b_J in the order box_box uses them (I major).
 template <class S>
 using BoxCrossAxis = void (*)(const Mat3<S>&, Vec3<S>, Vec3<S>, Vec3<S>, pairs::SatBest<S>&);

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include "trajlut/gpu_collision/signed_distance.h"
 
@@ -55,6 +56,22 @@ inline Aabb<double> transformed(const Pose<double>& X, const Aabb<double>& b) {
 }
 
 inline Obb<double> as_obb(const Aabb<double>& b) { return {b.center, M::identity(), b.half}; }
+
+// Rotations with exact zeros: the 48 signed axis permutations (6 permutations
+// x 8 sign patterns; -0 where a negated zero falls), for the SAT tests' exactly
+// parallel and exactly perpendicular edges.
+inline std::vector<M> axis_rotations() {
+  std::vector<M> out;
+  const int perms[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+  for (const auto& p : perms)
+    for (int signs = 0; signs < 8; ++signs) {
+      M R;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) R.m[i][j] = ((signs >> i) & 1 ? -1.0 : 1.0) * (p[i] == j ? 1.0 : 0.0);
+      out.push_back(R);
+    }
+  return out;
+}
 
 // Scalar casts of the primitives (double -> float for the float-vs-double tests).
 template <class T> Vec3<T> cast(V v) { return {T(v.x), T(v.y), T(v.z)}; }
