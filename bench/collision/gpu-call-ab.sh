@@ -16,7 +16,8 @@
 #          (median/p10/p90), operations enqueued, host stages and device stages (CUDA events),
 #          double bits vs the CPU evaluator; the frame sweep 30 .. 8192                    cap 40 s
 #   eval   trajlut-bench-planner eval (us per NLP evaluation: dynamics / batch / rows), both
-#          examples, --gpu with TRAJLUT_CUDA_CALL unset (before: per-group/copy) and auto (after),
+#          examples, --gpu with TRAJLUT_CUDA_CALL=per-group/copy (before; named, not the default,
+#          so a pack from before 9c8a5ae, whose default was auto, compares the same) and auto (after),
 #          interleaved, twice each; then once on the CPU                                 cap 75 s
 #   check  trajlut-gpu-check --pairs 1000000 --frames 5000: every plan's double results
 #          bit-identical to the CPU's (flat lists, random model, capture.yaml, call sequence) cap 35 s
@@ -67,7 +68,7 @@ eval_run() {  # label, plan ('' = default), scenario, extra flags
 }
 for ex in capture catch; do
   for run in 1 2; do
-    eval_run "before (run $run)" "" "$ex" --gpu
+    eval_run "before (run $run)" per-group/copy "$ex" --gpu
     eval_run "after (run $run)" auto "$ex" --gpu
   done
   eval_run cpu "" "$ex" ""
