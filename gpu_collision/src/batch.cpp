@@ -1,4 +1,5 @@
-// Host API entry points: backend choice, and whether a GPU can be used.
+// Host API entry points: backend choice, whether a GPU can be used, and the
+// two-phase call's state checks (BatchEvaluator::begin_evaluate / finish).
 #include <stdexcept>
 #include <string>
 
@@ -46,6 +47,54 @@ std::string cuda_device_name() {
 #else
   throw std::runtime_error("cuda_device_name(): this trajlut build has no CUDA path (configured without nvcc)");
 #endif
+}
+
+namespace {
+const char* mode_name(ResultMode mode) { return mode == ResultMode::kFull ? "ResultMode::kFull" : "ResultMode::kDistances"; }
+}  // namespace
+
+void BatchEvaluator::check_idle(const char* what) const {
+  if (pending_)
+    throw std::logic_error(std::string("BatchEvaluator::") + what + ": a two-phase call (begin_evaluate, " +
+                           mode_name(call_.mode) + ") is pending; finish() it first");
+}
+
+void BatchEvaluator::begin_evaluate(const std::vector<Pose<double>>& X_W_bodies, int n_frames, ResultMode mode) {
+  check_idle("begin_evaluate");
+  const PendingCall call{&X_W_bodies, n_frames, mode};
+  start(call);  // throws to refuse the call: nothing pending then
+  call_ = call;
+  pending_ = true;
+}
+
+// The call is over before the hook runs (it may throw, and the defaults call
+// evaluate*(), which must not see a pending call).
+void BatchEvaluator::finish(std::vector<DistanceResult<double>>& out) {
+  if (!pending_) throw std::logic_error("BatchEvaluator::finish: no call pending (begin_evaluate first)");
+  if (call_.mode != ResultMode::kFull)
+    throw std::logic_error("BatchEvaluator::finish: the pending call is ResultMode::kDistances; finish it into a "
+                           "std::vector<double>, not DistanceResults");
+  pending_ = false;
+  complete_full(call_, out);
+}
+
+void BatchEvaluator::finish(std::vector<double>& out) {
+  if (!pending_) throw std::logic_error("BatchEvaluator::finish: no call pending (begin_evaluate first)");
+  if (call_.mode != ResultMode::kDistances)
+    throw std::logic_error("BatchEvaluator::finish: the pending call is ResultMode::kFull; finish it into a "
+                           "std::vector<DistanceResult<double>>, not distances");
+  pending_ = false;
+  complete_distances(call_, out);
+}
+
+void BatchEvaluator::start(const PendingCall&) {}
+
+void BatchEvaluator::complete_full(const PendingCall& call, std::vector<DistanceResult<double>>& out) {
+  evaluate(*call.X_W_bodies, call.n_frames, out);
+}
+
+void BatchEvaluator::complete_distances(const PendingCall& call, std::vector<double>& out) {
+  evaluate_distances(*call.X_W_bodies, call.n_frames, out);
 }
 
 std::unique_ptr<BatchEvaluator> make_evaluator(const CollisionModel& model, Backend backend,

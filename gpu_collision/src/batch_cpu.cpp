@@ -64,6 +64,7 @@ class CpuEvaluator final : public BatchEvaluator {
 
   void evaluate(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
                 std::vector<DistanceResult<double>>& out) override {
+    check_idle("evaluate");
     const std::size_t n_pairs = tables_.n_pairs;
     out.resize(checked_frames(X_W_bodies, n_frames) * n_pairs);
     run(X_W_bodies, n_frames, [&](const GroupPlan&, const auto& g, std::size_t r0, std::vector<double>&) {
@@ -73,6 +74,7 @@ class CpuEvaluator final : public BatchEvaluator {
 
   void evaluate_distances(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
                           std::vector<double>& out) override {
+    check_idle("evaluate_distances");
     const std::size_t n_pairs = tables_.n_pairs;
     out.resize(checked_frames(X_W_bodies, n_frames) * n_pairs);
     run(X_W_bodies, n_frames, [&](const GroupPlan&, const auto& g, std::size_t r0, std::vector<double>&) {
@@ -82,6 +84,7 @@ class CpuEvaluator final : public BatchEvaluator {
 
   void evaluate_min_per_frame(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
                               std::vector<FrameMinimum>& out) override {
+    check_idle("evaluate_min_per_frame");
     out.assign(checked_frames(X_W_bodies, n_frames), FrameMinimum{std::numeric_limits<double>::infinity(), -1});
     // The run's distances go to a per-thread scratch (slot k: frame-major,
     // k = f * n_group_pairs + j), then into the frames' minima.  float ->
@@ -109,6 +112,11 @@ class CpuEvaluator final : public BatchEvaluator {
   Backend backend() const override { return Backend::kCpu; }
   Precision precision() const override { return std::is_same_v<S, float> ? Precision::kFloat : Precision::kDouble; }
   std::string device_name() const override { return "cpu (" + std::to_string(threads_) + " threads requested)"; }
+
+ protected:
+  // Two-phase call: begin_evaluate only checks the pose count; finish
+  // computes through evaluate*() (the base's complete_* hooks; batch.h says why).
+  void start(const PendingCall& call) override { checked_frames(*call.X_W_bodies, call.n_frames); }
 
  private:
   std::size_t checked_frames(const std::vector<Pose<double>>& X_W_bodies, int n_frames) const {

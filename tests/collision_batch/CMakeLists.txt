@@ -10,7 +10,9 @@ gtest_discover_tests(trajlut_collision_batch_tests DISCOVERY_TIMEOUT 60 PROPERTI
 # static checks that they exist.
 # frame_row_emulation_test: the CUDA frame-row kernel's source run as host
 # code (needs the CUDA headers, so only where CUDA is configured).
-add_executable(trajlut_collision_trajectory_tests trajectory_kernels_test.cpp)
+# batch_two_phase_test: begin_evaluate / finish against evaluate() on the
+# capture and catch models (hence also here).
+add_executable(trajlut_collision_trajectory_tests trajectory_kernels_test.cpp batch_two_phase_test.cpp)
 if(TRAJLUT_HAVE_CUDA)
   target_sources(trajlut_collision_trajectory_tests PRIVATE frame_row_emulation_test.cpp)
 endif()

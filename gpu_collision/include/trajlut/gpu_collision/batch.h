@@ -37,6 +37,9 @@ struct CollisionModel {
 
 enum class Backend { kCpu, kCuda };
 enum class Precision { kFloat, kDouble };
+// What a two-phase call (BatchEvaluator::begin_evaluate) computes: full
+// results (evaluate()) or signed distances only (evaluate_distances()).
+enum class ResultMode { kFull, kDistances };
 
 // The closest pair of one frame (reduction over all pairs of the model).
 // Tie-break: the lowest pair index among equal distances.  A model without
@@ -72,6 +75,65 @@ class BatchEvaluator {
   virtual Backend backend() const = 0;
   virtual Precision precision() const = 0;
   virtual std::string device_name() const = 0;
+
+  // Two-phase call, so the caller can do CPU work while a GPU computes:
+  //   begin_evaluate(X, n, ResultMode::kFull);      ... other work ...  finish(results);
+  //   begin_evaluate(X, n, ResultMode::kDistances); ... other work ...  finish(distances);
+  // finish() blocks until the results are there and fills `out` exactly as
+  // evaluate() / evaluate_distances() on the same poses would (same size,
+  // same bits: on every backend those two ARE begin_evaluate + finish, or
+  // finish runs them).  Who computes when:
+  //  - CUDA: begin_evaluate casts the poses into a pinned buffer and queues the
+  //    whole call on the evaluator's stream (every call plan), then returns;
+  //    finish synchronizes and converts.  The poses are not read after
+  //    begin_evaluate returns.
+  //  - CPU: begin_evaluate only checks and records the call; finish computes
+  //    (one thread cannot overlap anyway, so computing in finish costs
+  //    nothing, writes straight into `out` with no staging buffer or copy, and
+  //    reads the poses as late as any backend may).
+  // Caller's duties (not checked): X_W_bodies stays alive and unchanged from
+  // begin_evaluate until finish returns (the CPU reads it in finish), and `out`
+  // is not read by anyone during finish.
+  // Misuse throws, and a call that throws std::logic_error changes nothing:
+  //  - begin_evaluate while a call is pending: std::logic_error;
+  //  - finish with nothing pending, or with the other mode's vector (a
+  //    kDistances call finished into DistanceResults or the reverse):
+  //    std::logic_error (the pending call stays pending);
+  //  - evaluate*, evaluate_min_per_frame while a call is pending:
+  //    std::logic_error (on the evaluators make_evaluator makes);
+  //  - X_W_bodies.size() != n_frames * n_bodies, n_frames < 0:
+  //    std::invalid_argument from begin_evaluate, and nothing is pending.
+  // An error while computing (CUDA) is thrown by finish; the call is over
+  // then (pending() is false).
+  void begin_evaluate(const std::vector<Pose<double>>& X_W_bodies, int n_frames, ResultMode mode);
+  void finish(std::vector<DistanceResult<double>>& out);
+  void finish(std::vector<double>& out);
+  // True between a begin_evaluate that returned and its finish.
+  bool pending() const { return pending_; }
+
+ protected:
+  // The recorded call, for the backends' hooks below.
+  struct PendingCall {
+    const std::vector<Pose<double>>* X_W_bodies;
+    int n_frames;
+    ResultMode mode;
+  };
+  // Backend hooks of the two-phase call, called by begin_evaluate / finish
+  // after their state checks.  start: check the call (throw to refuse it,
+  // nothing becomes pending) and queue it; the default checks nothing (a
+  // wrong pose count then surfaces from finish).  complete_*: wait and fill
+  // `out`; called with nothing pending any more, so they may call
+  // evaluate*(); the defaults do (the synchronous backends' two-phase call).
+  virtual void start(const PendingCall& call);
+  virtual void complete_full(const PendingCall& call, std::vector<DistanceResult<double>>& out);
+  virtual void complete_distances(const PendingCall& call, std::vector<double>& out);
+  // Throws std::logic_error naming `what` while a two-phase call is pending
+  // (for the backends' synchronous calls).
+  void check_idle(const char* what) const;
+
+ private:
+  bool pending_ = false;
+  PendingCall call_{nullptr, 0, ResultMode::kFull};
 };
 
 // Creates the evaluator; kCuda throws a clear std::runtime_error when no GPU
