@@ -3,7 +3,8 @@
 # copies, "per-group/copy", what programs run by default) and after (the auto plan,
 # TRAJLUT_CUDA_CALL=auto: at the planner's sizes one frame-row kernel reading and writing pinned host
 # memory in place, "frame-rows/mapped"), on capture and catch, from one build, in one device call of
-# about 2 minutes.
+# about 2 minutes.  Also the two-phase call (begin_evaluate / finish) with CPU work in between:
+# how much of a call hides behind the planner's own work (overlap rows).
 #
 # Pack here, from the repository root (build-h2: CUDA, sm_90):
 #   cmake --build build-h2 --target trajlut-bench-gpu-call trajlut-gpu-check trajlut-bench-planner -j1
@@ -11,10 +12,12 @@
 #   strip .devrun-k1/bin/* && gzip .devrun-k1/bin/* .devrun-k1/lib/*
 # On the GPU machine, from the repository root (carry .devrun-k1):
 #   bash bench/collision/gpu-call-ab.sh .devrun-k1
-# Steps, each capped (worst case 150 s, typically ~100 s):
+# Steps, each capped (worst case 170 s, typically ~110 s):
 #   call   trajlut-bench-gpu-call --sweep: one operation + sync floors; per plan the us per call
 #          (median/p10/p90), operations enqueued, host stages and device stages (CUDA events),
-#          double bits vs the CPU evaluator; the frame sweep 30 .. 8192                    cap 40 s
+#          double bits vs the CPU evaluator; overlap rows (begin_evaluate, 0/20/50/100 us of CPU
+#          spin, finish: wall per call, finish's wait, the part hidden) per plan and mode; the frame
+#          sweep 30 .. 8192                                                               cap 60 s
 #   eval   trajlut-bench-planner eval (us per NLP evaluation: dynamics / batch / rows), both
 #          examples, --gpu with TRAJLUT_CUDA_CALL=per-group/copy (before; named, not the default,
 #          so a pack from before 9c8a5ae, whose default was auto, compares the same) and auto (after),
@@ -45,11 +48,11 @@ note() { echo "[$(date -u +%H:%M:%S) +$((SECONDS - T0))s] $*" | tee -a "$S"; }
 rc=0
 
 note "step call"
-timeout 40 "${E[@]}" "$B/trajlut-bench-gpu-call" --sweep > "$OUTDIR/gpu-call.txt" 2>&1
+timeout 60 "${E[@]}" "$B/trajlut-bench-gpu-call" --sweep > "$OUTDIR/gpu-call.txt" 2>&1
 r=$?
 note "call: exit $r ($(grep -E "RESULT|ERROR" "$OUTDIR/gpu-call.txt" | head -2))"
 ((r == 0)) || rc=1
-grep -E '^(## |# floors|per-group/copy|frame-rows|auto|  [a-z]+-[a-z]+ [0-9]+ pairs)' "$OUTDIR/gpu-call.txt" >> "$S"
+grep -E '^(## |# floors|# overlap|overlap |per-group/copy|frame-rows|auto|  [a-z]+-[a-z]+ [0-9]+ pairs)' "$OUTDIR/gpu-call.txt" >> "$S"
 
 note "step eval"
 P=$OUTDIR/planner-eval-ab.txt

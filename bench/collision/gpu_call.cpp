@@ -17,9 +17,13 @@
 //     buffer) and, in a second run with CUDA events between the stages, the
 //     device time of upload / kernels / download; and whether the double
 //     results are bit-identical to the CPU evaluator's (they must be);
-//  3. the kernel time of each pair group alone (which pair type sets the
+//  3. overlap: per plan and mode the two-phase call (begin_evaluate, S us of
+//     CPU spinning for S = 0, 20, 50, 100, finish): wall per call, the time
+//     finish waited, and how much of the call the CPU work hid; the CPU
+//     evaluator's time per call for scale;
+//  4. the kernel time of each pair group alone (which pair type sets the
 //     latency);
-//  4. with --sweep, the same plans at 30 .. 8192 frames (full results): where
+//  5. with --sweep, the same plans at 30 .. 8192 frames (full results): where
 //     the frame-row kernel stops paying (kFrameRowsMaxFrames).
 // Exit code 0 when every plan's double results equal the CPU's bit for bit.
 #include <algorithm>
@@ -161,6 +165,80 @@ void print_row(const char* plan, const char* mode, const Timing& t) {
 
 bool g_all_identical = true;
 
+// Busy CPU work for `us` microseconds (the planner's cost and constraint rows
+// between begin_evaluate and finish).
+void spin_for(double us) {
+  const auto end = Clock::now() + std::chrono::duration<double, std::micro>(us);
+  while (Clock::now() < end) {
+  }
+}
+
+// The two-phase call with CPU work in between: begin_evaluate, `spin_us` of
+// spinning, finish.  Per plan and mode: the wall time per call (median), the
+// time finish spent waiting for the GPU (mean of the profile's wait_us), and
+// how much of the call the spinning hid: hidden = wall(0) + spin - wall(spin)
+// (the whole call's wall(0) when the GPU's part fits in the spin).  The
+// results of the last call must equal the CPU's bit for bit.
+void print_overlap(const tc::CollisionModel& model, const std::vector<tc::Pose<double>>& X, int frames, int calls,
+                   const std::vector<tc::DistanceResult<double>>& ref, const std::vector<double>& ref_d) {
+  constexpr double kSpinsUs[] = {0, 20, 50, 100};
+  auto cpu1 = tc::make_evaluator(model, tc::Backend::kCpu, tc::Precision::kDouble);
+  std::vector<tc::DistanceResult<double>> full;
+  std::vector<double> dist;
+  const auto cpu_us = [&](auto&& call) {
+    for (int i = 0; i < 20; ++i) call();
+    std::vector<double> t(calls);
+    for (int i = 0; i < calls; ++i) {
+      const auto t0 = Clock::now();
+      call();
+      t[i] = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+    }
+    return percentiles(t).median;
+  };
+  std::printf("# overlap: begin_evaluate, S us of CPU spin, finish (double, median of %d calls): wall per call, "
+              "wall - S, finish's wait for the GPU (mean), hidden = wall(0) + S - wall(S); the CPU evaluator "
+              "(1 thread, the planner's) for scale: full %.1f us, dist %.1f us per call\n",
+              calls, cpu_us([&] { cpu1->evaluate(X, frames, full); }),
+              cpu_us([&] { cpu1->evaluate_distances(X, frames, dist); }));
+  for (const char* p : kPlans) {
+    cu::CudaEvaluator<double> gpu(model, cu::parse_call_plan(p));
+    for (const tc::ResultMode mode : {tc::ResultMode::kFull, tc::ResultMode::kDistances}) {
+      const bool is_full = mode == tc::ResultMode::kFull;
+      double wall0 = 0;
+      for (const double spin : kSpinsUs) {
+        const auto call = [&] {
+          gpu.begin_evaluate(X, frames, mode);
+          spin_for(spin);
+          if (is_full) {
+            gpu.finish(full);
+          } else {
+            gpu.finish(dist);
+          }
+        };
+        for (int i = 0; i < 20; ++i) call();
+        std::vector<double> wall(calls);
+        double wait = 0;
+        for (int i = 0; i < calls; ++i) {
+          const auto t0 = Clock::now();
+          call();
+          wall[i] = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+          wait += gpu.last_profile().wait_us;
+        }
+        const double median = percentiles(wall).median;
+        if (spin == 0) wall0 = median;
+        const bool ok = is_full ? same_bits(full, ref) : same_bits(dist, ref_d);
+        g_all_identical = g_all_identical && ok;
+        const std::string used = cu::call_plan_name({gpu.last_profile().kernels, gpu.last_profile().io});
+        std::printf("overlap %-18s %-4s (%-17s) spin %5.0f us: wall %7.1f, wall-spin %7.1f, wait %7.1f, hidden %7.1f us"
+                    " | %s\n",
+                    p, is_full ? "full" : "dist", used.c_str(), spin, median, median - spin, wait / calls,
+                    wall0 + spin - median, ok ? "identical" : "DIFFERENT");
+        std::fflush(stdout);
+      }
+    }
+  }
+}
+
 void run_scenario(const std::string& path, int frames_arg, int calls, bool sweep) {
   const trajlut::Scenario sc = trajlut::load_scenario(path);
   const trajlut::ScenarioCollision col = sc.collision();
@@ -200,6 +278,7 @@ void run_scenario(const std::string& path, int frames_arg, int calls, bool sweep
     print_row(p, "dist", td);
     g_all_identical = g_all_identical && tf.bits_ok && td.bits_ok;
   }
+  print_overlap(model, X, frames, calls / 2, ref, ref_d);
   // The kernel time of each pair group alone (the model's geometries, that
   // group's pairs): the frame-row kernel lasts as long as its slowest warp,
   // so this says which pair type sets the call's latency.

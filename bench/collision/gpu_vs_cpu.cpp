@@ -11,7 +11,9 @@
 //    random 12-body, 48-geometry model over F frames, and the collision model
 //    of a scenario (default examples/capture.yaml) at F random joint
 //    configurations; four evaluators used at once from four threads; a
-//    planner-like sequence of calls of the default plan.
+//    planner-like sequence of calls of the default plan; the two-phase call
+//    (begin_evaluate / finish) of each plan at 40 frames with the caller's
+//    poses overwritten between the two, and its misuse errors.
 // Double must be bit-identical to the CPU (the planner's GPU and CPU runs
 // reach the same optimum only so): every field of every result, 0 ulp; the
 // mismatches are counted and any one fails the check.  Float keeps the
@@ -239,10 +241,6 @@ void check_all_flat(std::size_t n) {
   check_flat<Aabb<S>, Aabb<S>>("aabb-aabb", n, 10);
 }
 
-// The CUDA evaluator's call plans (batch_cuda.h): the per-group kernels
-// with copies (what make_evaluator gives above kFrameRowsMaxFrames frames),
-// the frame-row kernel reading and writing pinned host memory in place (what
-// it gives at the planner's frame counts), and the frame-row kernel with copies.
 // The CUDA evaluator's call plans (batch_cuda.h): the per-group kernels with
 // copies (the default above kFrameRowsMaxFrames frames), the frame-row kernel
 // in place in pinned host memory (the default at the planner's frame counts)
@@ -384,6 +382,78 @@ void check_call_sequence(const std::string& what, const tc::CollisionModel& mode
               what.c_str(), std::is_same_v<S, float> ? " float" : " double", mismatched, calls, ok ? "PASS" : "FAIL");
 }
 
+// The two-phase call (begin_evaluate, CPU work, finish) of every plan, both
+// modes, at the planner's frame count, bit for bit against the CPU
+// evaluator's evaluate() / evaluate_distances() on the same poses, with the
+// caller's pose vector overwritten right after begin (the CUDA evaluator
+// reads it only in begin_evaluate: batch_cuda.h); then the misuse errors
+// (batch.h) on the GPU evaluator, each leaving it usable, and an evaluator
+// destroyed with a call in flight.
+void check_two_phase(const std::string& what, const tc::CollisionModel& model, const std::vector<tc::Pose<double>>& X,
+                     int n_frames) {
+  const std::size_t nb = static_cast<std::size_t>(model.n_bodies);
+  const std::vector<tc::Pose<double>> Xi(X.begin(), X.begin() + static_cast<std::ptrdiff_t>(n_frames * nb));
+  auto cpu = tc::make_evaluator(model, tc::Backend::kCpu, tc::Precision::kDouble);
+  std::vector<tc::DistanceResult<double>> rc, rg;
+  std::vector<double> dc, dg;
+  cpu->evaluate(Xi, n_frames, rc);
+  cpu->evaluate_distances(Xi, n_frames, dc);
+  for (const char* plan : kPlans) {
+    tc::cuda::CudaEvaluator<double> gpu(model, tc::cuda::parse_call_plan(plan));
+    int calls = 0, mismatched = 0;
+    for (int rep = 0; rep < 3; ++rep) {
+      std::vector<tc::Pose<double>> scratch = Xi;
+      gpu.begin_evaluate(scratch, n_frames, tc::ResultMode::kFull);
+      std::fill(scratch.begin(), scratch.end(), tc::Pose<double>{});
+      gpu.finish(rg);
+      scratch = Xi;
+      gpu.begin_evaluate(scratch, n_frames, tc::ResultMode::kDistances);
+      std::fill(scratch.begin(), scratch.end(), tc::Pose<double>{});
+      gpu.finish(dg);
+      calls += 2;
+      mismatched += rg.size() != rc.size() || std::memcmp(rg.data(), rc.data(), rc.size() * sizeof rc[0]) != 0;
+      mismatched += dg.size() != dc.size() || std::memcmp(dg.data(), dc.data(), dc.size() * sizeof dc[0]) != 0;
+    }
+    // Misuse: each must throw its exception type and leave the evaluator as batch.h says.
+    int misuse_failed = 0;
+    const auto expect_throw = [&](auto&& f, auto exception_tag) {
+      using E = decltype(exception_tag);
+      try {
+        f();
+        ++misuse_failed;
+      } catch (const E&) {
+      } catch (...) {
+        ++misuse_failed;
+      }
+    };
+    std::vector<tc::FrameMinimum> mins;
+    expect_throw([&] { gpu.finish(rg); }, std::logic_error(""));
+    gpu.begin_evaluate(Xi, n_frames, tc::ResultMode::kFull);
+    expect_throw([&] { gpu.begin_evaluate(Xi, n_frames, tc::ResultMode::kDistances); }, std::logic_error(""));
+    expect_throw([&] { gpu.evaluate(Xi, n_frames, rg); }, std::logic_error(""));
+    expect_throw([&] { gpu.evaluate_distances(Xi, n_frames, dg); }, std::logic_error(""));
+    expect_throw([&] { gpu.evaluate_min_per_frame(Xi, n_frames, mins); }, std::logic_error(""));
+    expect_throw([&] { gpu.finish(dg); }, std::logic_error(""));
+    misuse_failed += !gpu.pending();
+    gpu.finish(rg);
+    mismatched += std::memcmp(rg.data(), rc.data(), rc.size() * sizeof rc[0]) != 0;
+    ++calls;
+    expect_throw([&] { gpu.begin_evaluate(Xi, n_frames + 1, tc::ResultMode::kFull); }, std::invalid_argument(""));
+    misuse_failed += gpu.pending();
+    gpu.evaluate_distances(Xi, n_frames, dg);
+    mismatched += std::memcmp(dg.data(), dc.data(), dc.size() * sizeof dc[0]) != 0;
+    ++calls;
+    {
+      tc::cuda::CudaEvaluator<double> abandoned(model, tc::cuda::parse_call_plan(plan));
+      abandoned.begin_evaluate(Xi, n_frames, tc::ResultMode::kFull);
+    }  // destroyed in flight: must wait, not crash
+    const bool ok = mismatched == 0 && misuse_failed == 0;
+    g_all_pass = g_all_pass && ok;
+    std::printf("two-phase %s double bitwise %s: %d of %d calls differ from the CPU's; %d misuse checks failed  %s\n",
+                what.c_str(), plan, mismatched, calls, misuse_failed, ok ? "PASS" : "FAIL");
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -420,6 +490,7 @@ int main(int argc, char** argv) {
         check_trajectory<float>("random", model, X, frames, plan);
         check_trajectory<double>("random", model, X, frames, plan);
       }
+      check_two_phase("random", model, X, std::min(frames, 40));
     }
     {
       const trajlut::Scenario sc = trajlut::load_scenario(scenario);
@@ -431,6 +502,7 @@ int main(int argc, char** argv) {
       }
       check_call_sequence<float>(scenario, col.model, X, frames);
       check_call_sequence<double>(scenario, col.model, X, frames);
+      check_two_phase(scenario, col.model, X, std::min(frames, 40));
     }
   } catch (const std::exception& e) {
     std::printf("ERROR: %s\n", e.what());

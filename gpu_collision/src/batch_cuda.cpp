@@ -1,9 +1,12 @@
 // CUDA backend of BatchEvaluator: a resident DeviceModel, one stream, and
-// pinned host / device buffers that grow on demand and are reused.  A call
-// of the auto plan on the planner's sizes is one kernel and one synchronize:
-// the kernel reads the poses from and writes the results to pinned host
-// memory (batch_cuda.h, CallPlan).  Programs run the per-group plan until
-// the auto plan has been checked and timed on a GPU (default_call_plan).
+// pinned host / device buffers that grow on demand and are reused.
+// begin_evaluate (start) queues a whole call and finish (complete_*) waits
+// for it, so the caller may work in between; evaluate() is the two back to
+// back.  A call of the auto plan on the planner's sizes is one kernel and
+// one synchronize: the kernel reads the poses from and writes the results to
+// pinned host memory (batch_cuda.h, CallPlan).  Programs run the per-group
+// plan until the auto plan has been checked and timed on a GPU
+// (default_call_plan).
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
@@ -104,11 +107,11 @@ const Pose<S>* CudaEvaluator<S>::upload(const std::vector<Pose<double>>& X_W_bod
   return poses;
 }
 
-// Copies the results down (unless the kernels wrote them in place) and waits
-// for the stream.
+// Queues the results' copy down (unless the kernels write them in place).
 template <class S>
 template <class T>
-void CudaEvaluator<S>::download(PinnedBuffer<T>& host, const DeviceBuffer<T>& device, std::size_t n, bool mapped) {
+void CudaEvaluator<S>::enqueue_download(PinnedBuffer<T>& host, const DeviceBuffer<T>& device, std::size_t n,
+                                        bool mapped) {
   mark(2);
   if (!mapped && n > 0) {
     TRAJLUT_CUDA_CHECK(
@@ -117,8 +120,13 @@ void CudaEvaluator<S>::download(PinnedBuffer<T>& host, const DeviceBuffer<T>& de
   }
   mark(3);
   profile_.bytes_down = n * sizeof(T);
+  profile_.enqueue_us = us_between(enqueue_start_, Clock::now());
+}
+
+// Waits for the stream: the queued call is done, its results in the pinned buffer.
+template <class S>
+void CudaEvaluator<S>::wait() {
   const auto t0 = Clock::now();
-  profile_.enqueue_us = us_between(enqueue_start_, t0);
   stream_.synchronize();
   profile_.wait_us = us_between(t0, Clock::now());
   if (profiling_) {
@@ -131,19 +139,39 @@ void CudaEvaluator<S>::download(PinnedBuffer<T>& host, const DeviceBuffer<T>& de
 }
 
 template <class S>
-void CudaEvaluator<S>::evaluate(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
-                                std::vector<DistanceResult<double>>& out) {
-  const Resolved how = resolve(n_frames, true);
+CudaEvaluator<S>::~CudaEvaluator() {
+  cudaStreamSynchronize(stream_.get());  // nothing to report an error to from a destructor
+}
+
+// The whole call on the stream; nothing waits for it here.
+template <class S>
+void CudaEvaluator<S>::start(const PendingCall& call) {
+  const Resolved how = resolve(call.n_frames, true);
   profile_ = {how.rows ? CallKernels::kFrameRows : CallKernels::kPerGroup, how.mapped ? CallIo::kMapped : CallIo::kCopy};
-  const Pose<S>* poses = upload(X_W_bodies, n_frames, how.mapped);
-  const std::size_t n = static_cast<std::size_t>(n_frames) * model_.n_pairs();
-  h_full_.reserve(n);
-  if (!how.mapped) d_full_.reserve(n);
-  DistanceResult<S>* results = how.mapped ? h_full_.device_data() : d_full_.data();
-  profile_.operations += how.rows ? model_.launch_rows_full(poses, n_frames, results, stream_.get())
-                                  : model_.launch_full(poses, n_frames, results, stream_.get());
-  download(h_full_, d_full_, n, how.mapped);
+  const Pose<S>* poses = upload(*call.X_W_bodies, call.n_frames, how.mapped);  // checks the pose count
+  const std::size_t n = static_cast<std::size_t>(call.n_frames) * model_.n_pairs();
+  if (call.mode == ResultMode::kFull) {
+    h_full_.reserve(n);
+    if (!how.mapped) d_full_.reserve(n);
+    DistanceResult<S>* results = how.mapped ? h_full_.device_data() : d_full_.data();
+    profile_.operations += how.rows ? model_.launch_rows_full(poses, call.n_frames, results, stream_.get())
+                                    : model_.launch_full(poses, call.n_frames, results, stream_.get());
+    enqueue_download(h_full_, d_full_, n, how.mapped);
+  } else {
+    h_dist_.reserve(n);
+    if (!how.mapped) d_dist_.reserve(n);
+    S* distances = how.mapped ? h_dist_.device_data() : d_dist_.data();
+    profile_.operations += how.rows ? model_.launch_rows_distances(poses, call.n_frames, distances, stream_.get())
+                                    : model_.launch_distances(poses, call.n_frames, distances, stream_.get());
+    enqueue_download(h_dist_, d_dist_, n, how.mapped);
+  }
+}
+
+template <class S>
+void CudaEvaluator<S>::complete_full(const PendingCall& call, std::vector<DistanceResult<double>>& out) {
+  wait();
   const auto t1 = Clock::now();
+  const std::size_t n = static_cast<std::size_t>(call.n_frames) * model_.n_pairs();
   out.resize(n);
   if constexpr (std::is_same_v<S, double>) {
     if (n > 0) std::memcpy(out.data(), h_full_.data(), n * sizeof(DistanceResult<double>));
@@ -154,26 +182,34 @@ void CudaEvaluator<S>::evaluate(const std::vector<Pose<double>>& X_W_bodies, int
 }
 
 template <class S>
-void CudaEvaluator<S>::evaluate_distances(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
-                                          std::vector<double>& out) {
-  const Resolved how = resolve(n_frames, true);
-  profile_ = {how.rows ? CallKernels::kFrameRows : CallKernels::kPerGroup, how.mapped ? CallIo::kMapped : CallIo::kCopy};
-  const Pose<S>* poses = upload(X_W_bodies, n_frames, how.mapped);
-  const std::size_t n = static_cast<std::size_t>(n_frames) * model_.n_pairs();
-  h_dist_.reserve(n);
-  if (!how.mapped) d_dist_.reserve(n);
-  S* distances = how.mapped ? h_dist_.device_data() : d_dist_.data();
-  profile_.operations += how.rows ? model_.launch_rows_distances(poses, n_frames, distances, stream_.get())
-                                  : model_.launch_distances(poses, n_frames, distances, stream_.get());
-  download(h_dist_, d_dist_, n, how.mapped);
+void CudaEvaluator<S>::complete_distances(const PendingCall& call, std::vector<double>& out) {
+  wait();
   const auto t1 = Clock::now();
+  const std::size_t n = static_cast<std::size_t>(call.n_frames) * model_.n_pairs();
   out.assign(h_dist_.data(), h_dist_.data() + n);
   profile_.finish_us = us_between(t1, Clock::now());
 }
 
 template <class S>
+void CudaEvaluator<S>::evaluate(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+                                std::vector<DistanceResult<double>>& out) {
+  check_idle("evaluate");
+  begin_evaluate(X_W_bodies, n_frames, ResultMode::kFull);
+  finish(out);
+}
+
+template <class S>
+void CudaEvaluator<S>::evaluate_distances(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+                                          std::vector<double>& out) {
+  check_idle("evaluate_distances");
+  begin_evaluate(X_W_bodies, n_frames, ResultMode::kDistances);
+  finish(out);
+}
+
+template <class S>
 void CudaEvaluator<S>::evaluate_min_per_frame(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
                                               std::vector<FrameMinimum>& out) {
+  check_idle("evaluate_min_per_frame");
   const Resolved how = resolve(n_frames, false);  // the per-group kernels' reduction
   profile_ = {CallKernels::kPerGroup, how.mapped ? CallIo::kMapped : CallIo::kCopy};
   const Pose<S>* poses = upload(X_W_bodies, n_frames, how.mapped);
@@ -182,7 +218,8 @@ void CudaEvaluator<S>::evaluate_min_per_frame(const std::vector<Pose<double>>& X
   if (!how.mapped) d_min_.reserve(n);
   detail::MinCandidate<S>* minima = how.mapped ? h_min_.device_data() : d_min_.data();
   profile_.operations += model_.launch_min_per_frame(poses, n_frames, minima, stream_.get());
-  download(h_min_, d_min_, n, how.mapped);
+  enqueue_download(h_min_, d_min_, n, how.mapped);
+  wait();
   const auto t1 = Clock::now();
   merge_group_minima(h_min_.data(), model_.n_groups(), n_frames, out);
   profile_.finish_us = us_between(t1, Clock::now());

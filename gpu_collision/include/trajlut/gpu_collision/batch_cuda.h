@@ -189,11 +189,21 @@ struct CallProfile {
 
 // The CUDA BatchEvaluator (make_evaluator(kCuda) makes one with the default
 // plan), public for benchmarks and checks that pick the plan or read the
-// profile.
+// profile.  Two-phase calls (BatchEvaluator::begin_evaluate): begin casts
+// the poses into the pinned buffer and queues the whole call on the stream
+// (upload, kernels, download, for every plan) and returns; finish
+// synchronizes and converts.  evaluate() / evaluate_distances() are
+// begin_evaluate + finish.  The profile's enqueue_us is begin's CUDA calls,
+// wait_us the time finish spent in the synchronize (what the caller's own
+// work between the two did not hide).
 template <class S>
 class CudaEvaluator final : public BatchEvaluator {
  public:
   explicit CudaEvaluator(const CollisionModel& model, CallPlan plan = {});
+  // Waits for a call still in flight (one begun and never finished, or one
+  // whose begin threw after queueing work): its kernels write the pinned
+  // buffers freed next.
+  ~CudaEvaluator() override;
 
   void evaluate(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
                 std::vector<DistanceResult<double>>& out) override;
@@ -210,6 +220,11 @@ class CudaEvaluator final : public BatchEvaluator {
   const CallProfile& last_profile() const { return profile_; }
   const DeviceModel<S>& device_model() const { return model_; }
 
+ protected:
+  void start(const PendingCall& call) override;
+  void complete_full(const PendingCall& call, std::vector<DistanceResult<double>>& out) override;
+  void complete_distances(const PendingCall& call, std::vector<double>& out) override;
+
  private:
   struct Resolved {
     bool rows;
@@ -218,7 +233,8 @@ class CudaEvaluator final : public BatchEvaluator {
   Resolved resolve(int n_frames, bool rows_possible) const;
   const Pose<S>* upload(const std::vector<Pose<double>>& X_W_bodies, int n_frames, bool mapped);
   template <class T>
-  void download(PinnedBuffer<T>& host, const DeviceBuffer<T>& device, std::size_t n, bool mapped);
+  void enqueue_download(PinnedBuffer<T>& host, const DeviceBuffer<T>& device, std::size_t n, bool mapped);
+  void wait();
   void mark(int stage);
 
   const DeviceModel<S> model_;  // first: throws before anything else is allocated when no GPU
