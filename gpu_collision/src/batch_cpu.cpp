@@ -47,6 +47,25 @@ void parallel_for(std::size_t n, int n_threads, const std::function<void(std::si
   if (first_error) std::rethrow_exception(first_error);
 }
 
+namespace detail {
+
+std::vector<BlockRuns> block_runs(const int* a, const int* b, const int* slot, const int* swap, std::size_t n) {
+  std::vector<BlockRuns> runs(n);
+  const auto longer = [](std::uint8_t next) { return static_cast<std::uint8_t>(std::min(next + 1, kRunCap)); };
+  for (std::size_t k = n; k-- > 0;) {
+    const bool last = k + 1 == n;
+    const BlockRuns next = last ? BlockRuns{} : runs[k + 1];
+    const auto slot_at = [&](std::size_t i) { return slot ? static_cast<std::size_t>(slot[i]) : i; };
+    runs[k].same_a = !last && a[k + 1] == a[k] ? longer(next.same_a) : 1;
+    runs[k].next_b = !last && b[k + 1] == b[k] + 1 ? longer(next.next_b) : 1;
+    runs[k].next_slot = !last && slot_at(k + 1) == slot_at(k) + 1 ? longer(next.next_slot) : 1;
+    runs[k].no_swap = swap[k] != 0 ? 0 : !last && swap[k + 1] == 0 ? longer(next.no_swap) : 1;
+  }
+  return runs;
+}
+
+}  // namespace detail
+
 namespace {
 
 template <class S>
@@ -130,6 +149,7 @@ class CpuEvaluator final : public BatchEvaluator {
     const PairGroup* group;
     std::size_t run_frames;
     std::vector<int> a, b, slot, swap;
+    std::vector<detail::BlockRuns> runs;
   };
   // Runs of about kRunPairs evaluations: a small group still fills whole
   // lane blocks, and a run's placed geometries stay in cache between
@@ -138,7 +158,7 @@ class CpuEvaluator final : public BatchEvaluator {
   static std::vector<GroupPlan> make_plans(const ModelTables& tables) {
     std::vector<GroupPlan> plans;
     for (const PairGroup& g : tables.groups) {
-      GroupPlan p{&g, std::max<std::size_t>(1, kRunPairs / std::max<std::size_t>(g.pairs.size(), 1)), {}, {}, {}, {}};
+      GroupPlan p{&g, std::max<std::size_t>(1, kRunPairs / std::max<std::size_t>(g.pairs.size(), 1)), {}, {}, {}, {}, {}};
       for (std::size_t f = 0; f < p.run_frames; ++f)
         for (const PairRef& r : g.pairs) {
           p.a.push_back(static_cast<int>(f * g.geoms_a.size()) + r.a);
@@ -146,6 +166,7 @@ class CpuEvaluator final : public BatchEvaluator {
           p.slot.push_back(static_cast<int>(f * tables.n_pairs) + r.pair);
           p.swap.push_back(r.swap);
         }
+      p.runs = detail::block_runs(p.a.data(), p.b.data(), p.slot.data(), p.swap.data(), p.a.size());
       plans.push_back(std::move(p));
     }
     return plans;
@@ -201,9 +222,9 @@ class CpuEvaluator final : public BatchEvaluator {
                 placed_b[f * n_b + i] = detail::place<B>(rec, X_W[rec.body]);
               }
             }
-            const detail::GroupRun<A, B> g{placed_a,       placed_b,          plan.a.data(),
-                                           plan.b.data(),  plan.slot.data(),  plan.swap.data(),
-                                           frames * group.pairs.size()};
+            const detail::GroupRun<A, B> g{placed_a,         placed_b,         plan.a.data(),
+                                           plan.b.data(),    plan.slot.data(), plan.swap.data(),
+                                           plan.runs.data(), frames * group.pairs.size()};
             emit(plan, g, r0, ws.scratch);
           }
         });

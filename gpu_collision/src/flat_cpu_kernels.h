@@ -91,47 +91,50 @@ inline void gather_fields(const Rec& rec, V<S> (&out)[N]) {
   for (int f = 0; f < N; ++f) out[f] = gather_field<S>(rec, f);
 }
 
-// LanesOf<P>::load(rec): the lanes of the records rec(0) .. rec(kWidth - 1);
-// load_consecutive(p): of p[0] .. p[kWidth - 1].
+// load_lanes<P>(rec): the lanes of the records rec(0) .. rec(kWidth - 1);
+// broadcast_lanes<P>(p): every lane the record p (a lane block against
+// one geometry, as in the trajectory layout's link-against-targets runs);
+// load_consecutive(p): of p[0] .. p[kWidth - 1].  Each takes the record's
+// fields as lanes (from_fields: f[0 .. kFields - 1]), bits only moved.
 template <class P>
 struct LanesOf;
+template <class P, class Rec>
+inline LanesOf<P> load_lanes(const Rec& rec) {
+  V<scalar_t<P>> f[kFields<P>];
+  gather_fields<scalar_t<P>>(rec, f);
+  return LanesOf<P>::from_fields(f);
+}
+template <class P>
+inline LanesOf<P> broadcast_lanes(const scalar_t<P>* p) {
+  using S = scalar_t<P>;
+  V<S> f[kFields<P>];
+  for (int i = 0; i < kFields<P>; ++i) f[i] = splat<S>(p[i]);
+  return LanesOf<P>::from_fields(f);
+}
 template <class P>
 inline LanesOf<P> load_consecutive(const P* p) {
   using S = scalar_t<P>;
   const S* raw = reinterpret_cast<const S*>(p);
-  return LanesOf<P>::load([raw](int l) { return raw + l * kFields<P>; });
+  return load_lanes<P>([raw](int l) { return raw + l * kFields<P>; });
 }
 template <class S>
 struct LanesOf<Sphere<S>> {
   V3<S> center;
   V<S> radius;
-  template <class Rec>
-  static LanesOf load(const Rec& rec) {
-    V<S> f[4];
-    gather_fields<S>(rec, f);
-    return {{f[0], f[1], f[2]}, f[3]};
-  }
+  static LanesOf from_fields(const V<S>* f) { return {{f[0], f[1], f[2]}, f[3]}; }
 };
 template <class S>
 struct LanesOf<Capsule<S>> {
   V3<S> p0, p1;
   V<S> radius;
-  template <class Rec>
-  static LanesOf load(const Rec& rec) {
-    V<S> f[7];
-    gather_fields<S>(rec, f);
-    return {{f[0], f[1], f[2]}, {f[3], f[4], f[5]}, f[6]};
-  }
+  static LanesOf from_fields(const V<S>* f) { return {{f[0], f[1], f[2]}, {f[3], f[4], f[5]}, f[6]}; }
 };
 template <class S>
 struct LanesOf<Obb<S>> {
   V3<S> center;
   Mat3<V<S>> R;
   V3<S> half;
-  template <class Rec>
-  static LanesOf load(const Rec& rec) {
-    V<S> f[15];
-    gather_fields<S>(rec, f);
+  static LanesOf from_fields(const V<S>* f) {
     LanesOf o;
     o.center = {f[0], f[1], f[2]};
     for (int i = 0; i < 3; ++i)
@@ -143,12 +146,7 @@ struct LanesOf<Obb<S>> {
 template <class S>
 struct LanesOf<Aabb<S>> {
   V3<S> center, half;
-  template <class Rec>
-  static LanesOf load(const Rec& rec) {
-    V<S> f[6];
-    gather_fields<S>(rec, f);
-    return {{f[0], f[1], f[2]}, {f[3], f[4], f[5]}};
-  }
+  static LanesOf from_fields(const V<S>* f) { return {{f[0], f[1], f[2]}, {f[3], f[4], f[5]}}; }
 };
 
 // The pair bodies of pairs/*.h on lanes.  `exact` marks the lanes whose

@@ -326,15 +326,24 @@ inline SegmentPairV<S> closest_segment_segment_v(const V3<S>& p0, const V3<S>& p
   return closest_on_segments_v<S>(segment_axes_v<S>(p0, p1, q0, q1), p0, q0);
 }
 
-// pairs::segment_segment_core.
+// pairs::segment_segment_core in two steps: segment_segment_untied_v is
+// the whole result except the tie-break normal (n = d / |d| on every lane;
+// `touching` marks the lanes whose normal is the tie-break's instead),
+// segment_segment_tie_break_v puts that normal in.  Two steps so that two
+// lane blocks' main parts can be scheduled together, in one basic block
+// (trajectory_cpu_kernels.h); the distance and witnesses are final after
+// the first.
 template <class S>
-inline Result<S> segment_segment_core_v(const V3<S>& p0, const V3<S>& p1, const V3<S>& q0, const V3<S>& q1) {
-  const S min_normal = pairs::ScalarTraits<S>::kMinNormal;
+inline M<S> crossing_axis_ok_v(const SegmentAxesV<S>& ax) {
+  return (ax.c2 > pairs::ScalarTraits<S>::kMinNormal) & (ax.c2 > pairs::ScalarTraits<S>::kEps * (ax.a * ax.e));
+}
+template <class S>
+inline Result<S> segment_segment_untied_v(const V3<S>& p0, const V3<S>& p1, const V3<S>& q0, const V3<S>& q1,
+                                          M<S>& touching) {
   const SegmentAxesV<S> ax = segment_axes_v<S>(p0, p1, q0, q1);
   const SegmentPairV<S> cp = closest_on_segments_v<S>(ax, p0, q0);
   const M<S> inside_A = (cp.s > S(0)) & (cp.s < S(1)), inside_B = (cp.t > S(0)) & (cp.t < S(1));
-  // pairs::crossing_axis_ok.
-  const M<S> c_ok = (ax.c2 > min_normal) & (ax.c2 > pairs::ScalarTraits<S>::kEps * (ax.a * ax.e));
+  const M<S> c_ok = crossing_axis_ok_v<S>(ax);
   const V3<S> ab = cp.b - cp.a;
   // The noise component removed (both inside: ab kept along c; one inside:
   // rejected from its direction).  Nested as in the scalar body, and u by
@@ -349,16 +358,28 @@ inline Result<S> segment_segment_core_v(const V3<S>& p0, const V3<S>& p1, const 
   const V3<S> ab_kept = sel<S>(inside_A, sel<S>(along_c, scale_v<S>(k, u), rejected), rejected);
   const V3<S> b = cp.a + ab_kept;
   // Touching: distance 0, both witnesses cp.a, n = unit_or_z(w); else d / |d|.
-  const M<S> coincident = nearly_coincident_v<S>(cp.a, b, max_abs_v<S>(ax.dA) + max_abs_v<S>(ax.dB));
+  touching = nearly_coincident_v<S>(cp.a, b, max_abs_v<S>(ax.dA) + max_abs_v<S>(ax.dB));
   const V3<S> d = b - cp.a;
   const V<S> len = norm_v<S>(d);
-  V3<S> n = scale_v<S>(S(1) / len, d);
-  if (any_lane<S>(coincident)) {
-    // The tie-break direction, only for blocks with a touching pair (rare).
-    const V3<S> w = sel<S>(c_ok, ax.c, perpendicular_direction_v<S>(sel<S>(ax.a > min_normal, ax.dA, ax.dB)));
-    n = sel<S>(coincident, unit_or_z_v<S>(w), n);
-  }
-  return {sel<S>(coincident, splat<S>(0), len), cp.a, sel<S>(coincident, cp.a, b), n};
+  return {sel<S>(touching, splat<S>(0), len), cp.a, sel<S>(touching, cp.a, b), scale_v<S>(S(1) / len, d)};
+}
+template <class S>
+inline void segment_segment_tie_break_v(const V3<S>& p0, const V3<S>& p1, const V3<S>& q0, const V3<S>& q1,
+                                        M<S> touching, Result<S>& r) {
+  if (!any_lane<S>(touching)) return;  // rare: only blocks with a touching pair
+  const S min_normal = pairs::ScalarTraits<S>::kMinNormal;
+  const SegmentAxesV<S> ax = segment_axes_v<S>(p0, p1, q0, q1);  // the same values as in segment_segment_untied_v
+  const V3<S> w = sel<S>(crossing_axis_ok_v<S>(ax), ax.c,
+                         perpendicular_direction_v<S>(sel<S>(ax.a > min_normal, ax.dA, ax.dB)));
+  r.n = sel<S>(touching, unit_or_z_v<S>(w), r.n);
+}
+// pairs::segment_segment_core.
+template <class S>
+inline Result<S> segment_segment_core_v(const V3<S>& p0, const V3<S>& p1, const V3<S>& q0, const V3<S>& q1) {
+  M<S> touching;
+  Result<S> r = segment_segment_untied_v<S>(p0, p1, q0, q1, touching);
+  segment_segment_tie_break_v<S>(p0, p1, q0, q1, touching, r);
+  return r;
 }
 
 // pairs::point_box_local + point_box_core: point p against the box (center,

@@ -6,19 +6,38 @@
 // scalar loop of group_full / group_distance below (tests/collision_batch
 // TrajectoryKernels* check it bit for bit).
 #include <cstddef>
+#include <cstdint>
 #include <type_traits>
 #include <utility>
+#include <vector>
 
 #include "trajlut/gpu_collision/batch_flat.h"
 #include "trajlut/gpu_collision/batch_groups.h"
 
 namespace trajlut::collision::detail {
 
+// How far the index pattern of a run continues from evaluation k, counting
+// k itself (capped at kRunCap, more than any lane block): same_a, the
+// evaluations k, k + 1, ... with a[k'] = a[k]; next_b, with b[k'] = b[k] +
+// (k' - k); next_slot, likewise for slot; no_swap, with swap[k'] = 0.  A
+// lane block of W evaluations starting at k whose runs reach W loads its A
+// lanes as one record broadcast, its B lanes as W consecutive records, and
+// stores to W consecutive slots; the others gather and scatter by index.
+// Only the loads and stores differ, not the arithmetic.
+struct BlockRuns {
+  std::uint8_t same_a, next_b, next_slot, no_swap;
+};
+inline constexpr int kRunCap = 255;
+// runs[k] for the index arrays of n evaluations (slot may be null: k itself).
+std::vector<BlockRuns> block_runs(const int* a, const int* b, const int* slot, const int* swap, std::size_t n);
+
 // Evaluation k of a run (k in [0, n)) is the pair of placed_a[a[k]] and
 // placed_b[b[k]]; its result goes to out[slot[k]] (out[k] when slot is
-// null), swapped() when swap[k] = 1 (the model lists the pair as (B, A)).
-// batch_cpu.cpp builds the index arrays once per pair group: frame-major,
-// a[k] = f * n_a + PairRef::a for k = f * n_group_pairs + j.
+// null), swapped() when swap[k] = 1 (the model lists the pair as (B, A));
+// runs = block_runs of the arrays (over these n or more evaluations: a
+// prefix of a longer plan keeps its values wherever a block fits in the
+// prefix).  batch_cpu.cpp builds the arrays once per pair group:
+// frame-major, a[k] = f * n_a + PairRef::a for k = f * n_group_pairs + j.
 template <class A, class B>
 struct GroupRun {
   const A* placed_a;
@@ -27,6 +46,7 @@ struct GroupRun {
   const int* b;
   const int* slot;
   const int* swap;
+  const BlockRuns* runs;
   std::size_t n;
 };
 

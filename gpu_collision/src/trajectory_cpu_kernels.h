@@ -3,9 +3,11 @@
 // cpu_kernels_isa.cpp): the (frame, pair) evaluations of one pair group, kWidth at a
 // time, through the lane bodies of the flat kernels.  A block's lanes are
 // gathered from the placed geometries by the pairs' indices (a block may
-// span two frames), evaluated, and scattered to the pairs' output slots in
-// the output precision (double), swapped where the model lists the pair as
-// (B, A).  Lanes the lane body leaves uncertified (box pairs) and the tail
+// span two frames; one A geometry against consecutive B geometries, the
+// common pattern, loads as a broadcast and consecutive records: see
+// BlockRuns), evaluated, and scattered to the pairs' output slots in the
+// output precision (double; one block copy where the slots are
+// consecutive), swapped where the model lists the pair as (B, A).  Lanes the lane body leaves uncertified (box pairs) and the tail
 // run the scalar body.  Compiled like the flat kernels (see
 // flat_cpu_kernels.h): one translation unit per ISA, -ffp-contract=off.
 #pragma once
@@ -51,79 +53,157 @@ inline void scatter_double(double* raw, int f, V<S> v) {
   for (int l = 0; l < kWidth<S>; ++l) raw[l * 10 + f] = d[l];
 }
 
-template <class A, class B, bool kFull, class Out>
-inline void run(const GroupRun<A, B>& g, Out* out) {
+// Block k's lanes: A as one broadcast record and B as consecutive records
+// where the runs allow (fast_block: the link-against-targets pattern of a
+// collision matrix), else both gathered by index; the same body either way.
+template <class A, class B>
+inline bool fast_block(const GroupRun<A, B>& g, std::size_t k, int blocks) {
+  const int lanes = blocks * kWidth<scalar_t<A>>;
+  return g.runs[k].same_a >= lanes && g.runs[k].next_b >= lanes;
+}
+// A fast block's lanes: A's record k broadcast, B's records from b[k] on.
+template <class A, class B>
+inline LanesOf<A> broadcast_a(const GroupRun<A, B>& g, std::size_t k) {
+  return flat_lanes::broadcast_lanes<A>(reinterpret_cast<const scalar_t<A>*>(g.placed_a) +
+                                        static_cast<std::size_t>(g.a[k]) * kFields<A>);
+}
+template <class A, class B>
+inline LanesOf<B> consecutive_b(const GroupRun<A, B>& g, std::size_t k) {
+  const scalar_t<B>* b0 = reinterpret_cast<const scalar_t<B>*>(g.placed_b) + static_cast<std::size_t>(g.b[k]) * kFields<B>;
+  return flat_lanes::load_lanes<B>([b0](int l) { return b0 + l * kFields<B>; });
+}
+template <class A, class B>
+inline Result<scalar_t<A>> block_body(const GroupRun<A, B>& g, std::size_t k, M<scalar_t<A>>& exact) {
   using S = scalar_t<A>;
-  constexpr int W = kWidth<S>;
+  if (fast_block(g, k, 1)) return body<S>(broadcast_a(g, k), consecutive_b(g, k), exact);
   const S* raw_a = reinterpret_cast<const S*>(g.placed_a);
   const S* raw_b = reinterpret_cast<const S*>(g.placed_b);
-  const auto slot = [&](std::size_t k) { return g.slot ? static_cast<std::size_t>(g.slot[k]) : k; };
-  std::size_t k = 0;
-  for (; k + W <= g.n; k += W) {
-    const int* ia = g.a + k;
-    const int* ib = g.b + k;
-    M<S> exact;
-    const Result<S> r = body<S>(LanesOf<A>::load([&](int l) { return raw_a + ia[l] * kFields<A>; }),
-                                LanesOf<B>::load([&](int l) { return raw_b + ib[l] * kFields<B>; }), exact);
-    // The block's slots, when consecutive, take one block copy.
-    const std::size_t s0 = slot(k);
-    bool consecutive = true;
-    if (g.slot)
-      for (int l = 0; l < W; ++l) consecutive &= g.slot[k + l] == g.slot[k] + l;
-    if constexpr (kFull) {
-      // swapped(): witnesses exchanged, the normal negated (skipped for a
-      // block without swapped pairs, e.g. every same-type group).
-      int any_swap = 0;
-      for (int l = 0; l < W; ++l) any_swap |= g.swap[k + l];
-      V3<S> p_A = r.p_A, p_B = r.p_B, n_AB = r.n;
-      if (any_swap) {
-        M<S> swap;
-        for (int l = 0; l < W; ++l) swap[l] = -static_cast<decltype(swap[0] + 0)>(g.swap[k + l]);
-        p_A = sel<S>(swap, r.p_B, r.p_A);
-        p_B = sel<S>(swap, r.p_A, r.p_B);
-        n_AB = sel<S>(swap, -r.n, r.n);
-      }
-      const V<S> fields[10] = {r.distance, p_A.x, p_A.y, p_A.z, p_B.x, p_B.y, p_B.z, n_AB.x, n_AB.y, n_AB.z};
-      if constexpr (sizeof(typename DoubleLanes<S>::type) % sizeof(flat_lanes::D8) == 0 &&
-                    TRAJLUT_LANE_BYTES == sizeof(flat_lanes::D8)) {
-        // 8 lanes a register-wide transpose (a float block: two of them).
-        constexpr int kHalves = W / 8;
-        typename DoubleLanes<S>::type d[10];
-        for (int c = 0; c < 10; ++c) d[c] = to_double_lanes<S>(fields[c]);
-        for (int h = 0; h < kHalves; ++h) {
-          flat_lanes::D8 f[10];
-          for (int c = 0; c < 10; ++c) std::memcpy(&f[c], reinterpret_cast<const double*>(&d[c]) + 8 * h, sizeof(f[c]));
-          flat_lanes::store_records8(f, [&](int l) {
-            return consecutive ? &out[s0 + 8 * h + l].distance : &out[slot(k + 8 * h + l)].distance;
-          });
-        }
-      } else {
-        alignas(64) double raw[10 * W];
-        for (int c = 0; c < 10; ++c) scatter_double<S>(raw, c, fields[c]);
-        if (consecutive) {
-          std::memcpy(&out[s0].distance, raw, sizeof(raw));
-        } else {
-          for (int l = 0; l < W; ++l) std::memcpy(&out[slot(k + l)].distance, raw + 10 * l, 10 * sizeof(double));
-        }
-      }
-      for (int l = 0; l < W; ++l)
-        if (!exact[l]) out[slot(k + l)] = scalar_full(g.placed_a[ia[l]], g.placed_b[ib[l]], g.swap[k + l]);
-    } else {
-      const typename DoubleLanes<S>::type d = to_double_lanes<S>(r.distance);
-      if (consecutive) {
-        std::memcpy(out + s0, &d, sizeof(d));
-      } else {
-        for (int l = 0; l < W; ++l) out[slot(k + l)] = d[l];
-      }
-      for (int l = 0; l < W; ++l)
-        if (!exact[l]) out[slot(k + l)] = scalar_distance(g.placed_a[ia[l]], g.placed_b[ib[l]]);
+  const int* ia = g.a + k;
+  const int* ib = g.b + k;
+  return body<S>(flat_lanes::load_lanes<A>([&](int l) { return raw_a + ia[l] * kFields<A>; }),
+                 flat_lanes::load_lanes<B>([&](int l) { return raw_b + ib[l] * kFields<B>; }), exact);
+}
+
+// Block k's results into their slots (one block copy where the slots are
+// consecutive), the lanes the body left uncertified through the scalar body.
+template <class A, class B, bool kFull, class Out>
+inline void store_block(const GroupRun<A, B>& g, std::size_t k, const Result<scalar_t<A>>& r,
+                        M<scalar_t<A>> exact, Out* out) {
+  using S = scalar_t<A>;
+  constexpr int W = kWidth<S>;
+  const bool consecutive = !g.slot || g.runs[k].next_slot >= W;
+  Out* const out0 = out + (g.slot ? static_cast<std::size_t>(g.slot[k]) : k);
+  if constexpr (kFull) {
+    // swapped(): witnesses exchanged, the normal negated (skipped for a
+    // block without swapped pairs, e.g. every same-type group).
+    V3<S> p_A = r.p_A, p_B = r.p_B, n_AB = r.n;
+    if (g.runs[k].no_swap < W) {
+      M<S> swap;
+      for (int l = 0; l < W; ++l) swap[l] = -static_cast<decltype(swap[0] + 0)>(g.swap[k + l]);
+      p_A = sel<S>(swap, r.p_B, r.p_A);
+      p_B = sel<S>(swap, r.p_A, r.p_B);
+      n_AB = sel<S>(swap, -r.n, r.n);
     }
+    const V<S> fields[10] = {r.distance, p_A.x, p_A.y, p_A.z, p_B.x, p_B.y, p_B.z, n_AB.x, n_AB.y, n_AB.z};
+    if constexpr (sizeof(typename DoubleLanes<S>::type) % sizeof(flat_lanes::D8) == 0 &&
+                  TRAJLUT_LANE_BYTES == sizeof(flat_lanes::D8)) {
+      // 8 lanes a register-wide transpose (a float block: two of them).
+      constexpr int kHalves = W / 8;
+      typename DoubleLanes<S>::type d[10];
+      for (int c = 0; c < 10; ++c) d[c] = to_double_lanes<S>(fields[c]);
+      for (int h = 0; h < kHalves; ++h) {
+        flat_lanes::D8 f[10];
+        for (int c = 0; c < 10; ++c) std::memcpy(&f[c], reinterpret_cast<const double*>(&d[c]) + 8 * h, sizeof(f[c]));
+        if (consecutive) {
+          flat_lanes::store_records8(f, [&](int l) { return &out0[8 * h + l].distance; });
+        } else {
+          flat_lanes::store_records8(f, [&](int l) { return &out[g.slot[k + 8 * h + l]].distance; });
+        }
+      }
+    } else {
+      alignas(64) double raw[10 * W];
+      for (int c = 0; c < 10; ++c) scatter_double<S>(raw, c, fields[c]);
+      if (consecutive) {
+        std::memcpy(&out0->distance, raw, sizeof(raw));
+      } else {
+        for (int l = 0; l < W; ++l) std::memcpy(&out[g.slot[k + l]].distance, raw + 10 * l, 10 * sizeof(double));
+      }
+    }
+  } else {
+    const typename DoubleLanes<S>::type d = to_double_lanes<S>(r.distance);
+    if (consecutive) {
+      std::memcpy(out0, &d, sizeof(d));
+    } else {
+      for (int l = 0; l < W; ++l) out[g.slot[k + l]] = d[l];
+    }
+  }
+  if (any_lane<S>(~exact))
+    for (int l = 0; l < W; ++l)
+      if (!exact[l]) {
+        const std::size_t kl = k + l;
+        Out& o = out[g.slot ? g.slot[kl] : kl];
+        if constexpr (kFull) o = scalar_full(g.placed_a[g.a[kl]], g.placed_b[g.b[kl]], g.swap[kl]);
+        else o = scalar_distance(g.placed_a[g.a[kl]], g.placed_b[g.b[kl]]);
+      }
+}
+
+// Capsule-capsule: two fast blocks k and k + W with their main parts in
+// one basic block, scheduled by the compiler's first scheduling pass
+// (-fschedule-insns with register pressure, which GCC leaves off on x86)
+// so that their instructions interleave.  One block's body is a dependency
+// chain of about 140 cycles (three clamped projections, the noise
+// rejection, a square root) but only about 60 cycles of issue, and the
+// out-of-order window overlapped consecutive blocks little (a block about
+// every 107 cycles on the dev VM's Zen 5).  The tie-break normals (a
+// branch, rare) come after both main parts; distances do not need them.
+// Scheduling reorders independent instructions only: every value is the
+// same IEEE operation on the same operands, so the bits are those of
+// block_body's (tests/collision_batch TrajectoryKernels.*).
+template <class S, bool kFull, class Out>
+__attribute__((noinline, flatten, optimize("schedule-insns", "sched-pressure"))) void capsule_block_pair(
+    const GroupRun<Capsule<S>, Capsule<S>> g, std::size_t k, Out* out) {  // g by value: as in run
+  constexpr int W = kWidth<S>;
+  const LanesOf<Capsule<S>> a = broadcast_a(g, k), b0 = consecutive_b(g, k), b1 = consecutive_b(g, k + W);
+  M<S> touching0, touching1;
+  Result<S> r0 = segment_segment_untied_v<S>(a.p0, a.p1, b0.p0, b0.p1, touching0);
+  Result<S> r1 = segment_segment_untied_v<S>(a.p0, a.p1, b1.p0, b1.p1, touching1);
+  // flat_lanes::body of a capsule pair: inflate_v of the core.  Block 0
+  // finished and stored before block 1's tie-break: fewer values live
+  // across the branches (the full results spilled otherwise).
+  const M<S> exact = flat_lanes::all_lanes<S>();
+  if constexpr (kFull) segment_segment_tie_break_v<S>(a.p0, a.p1, b0.p0, b0.p1, touching0, r0);
+  store_block<Capsule<S>, Capsule<S>, kFull>(g, k, inflate_v<S>(r0, a.radius, b0.radius), exact, out);
+  if constexpr (kFull) segment_segment_tie_break_v<S>(a.p0, a.p1, b1.p0, b1.p1, touching1, r1);
+  store_block<Capsule<S>, Capsule<S>, kFull>(g, k + W, inflate_v<S>(r1, a.radius, b1.radius), exact, out);
+}
+
+template <class A, class B, bool kFull, class Out>
+inline void run(const GroupRun<A, B>& run_in, Out* out) {
+  using S = scalar_t<A>;
+  constexpr int W = kWidth<S>;
+  // A local copy: the stores to out cannot then change its fields, which
+  // the compiler would otherwise reload after every store.
+  const GroupRun<A, B> g = run_in;
+  std::size_t k = 0;
+  while (k + W <= g.n) {
+    if constexpr (std::is_same_v<A, Capsule<S>> && std::is_same_v<B, Capsule<S>>) {
+      if (k + 2 * W <= g.n && fast_block(g, k, 2)) {
+        capsule_block_pair<S, kFull>(g, k, out);
+        k += 2 * W;
+        continue;
+      }
+    }
+    M<S> exact;
+    const Result<S> r = block_body(g, k, exact);
+    store_block<A, B, kFull>(g, k, r, exact, out);
+    k += W;
   }
   for (; k < g.n; ++k) {
     const A& a = g.placed_a[g.a[k]];
     const B& b = g.placed_b[g.b[k]];
-    if constexpr (kFull) out[slot(k)] = scalar_full(a, b, g.swap[k]);
-    else out[slot(k)] = scalar_distance(a, b);
+    Out& o = out[g.slot ? g.slot[k] : k];
+    if constexpr (kFull) o = scalar_full(a, b, g.swap[k]);
+    else o = scalar_distance(a, b);
   }
 }
 

@@ -260,6 +260,90 @@ TEST(TrajectoryKernels, ComparisonSeesOneUlp) {
   EXPECT_EQ(first_mismatch(zero, minus_zero), 0);
 }
 
+// detail::block_runs on hand-made index arrays: each count is how far its
+// pattern continues from k, k included.
+TEST(TrajectoryKernels, BlockRunsCountThePatterns) {
+  const std::vector<int> a{3, 3, 3, 4, 4, 5};
+  const std::vector<int> b{0, 1, 2, 0, 1, 7};
+  const std::vector<int> slot{10, 11, 20, 21, 22, 23};
+  const std::vector<int> swap{0, 0, 1, 0, 0, 0};
+  const std::vector<detail::BlockRuns> r = detail::block_runs(a.data(), b.data(), slot.data(), swap.data(), a.size());
+  ASSERT_EQ(r.size(), 6u);
+  const int same_a[] = {3, 2, 1, 2, 1, 1}, next_b[] = {3, 2, 1, 2, 1, 1}, next_slot[] = {2, 1, 4, 3, 2, 1},
+            no_swap[] = {2, 1, 0, 3, 2, 1};
+  for (int k = 0; k < 6; ++k) {
+    EXPECT_EQ(r[k].same_a, same_a[k]) << k;
+    EXPECT_EQ(r[k].next_b, next_b[k]) << k;
+    EXPECT_EQ(r[k].next_slot, next_slot[k]) << k;
+    EXPECT_EQ(r[k].no_swap, no_swap[k]) << k;
+  }
+  // No slot array: the slots are k itself.  Long runs stop at kRunCap.
+  const std::size_t n = 300;
+  const std::vector<int> zeros(n, 0);
+  std::vector<int> iota(n);
+  for (std::size_t k = 0; k < n; ++k) iota[k] = static_cast<int>(k);
+  const std::vector<detail::BlockRuns> long_runs = detail::block_runs(zeros.data(), iota.data(), nullptr, zeros.data(), n);
+  EXPECT_EQ(long_runs[0].same_a, detail::kRunCap);
+  EXPECT_EQ(long_runs[0].next_b, detail::kRunCap);
+  EXPECT_EQ(long_runs[0].next_slot, detail::kRunCap);
+  EXPECT_EQ(long_runs[n - 10].next_slot, 10);
+}
+
+// The collision matrix's common pattern, every link geometry against every
+// target geometry: lane blocks against one A geometry with consecutive B
+// geometries load A as a broadcast and B as consecutive records (capsule
+// pairs: two such blocks scheduled together), the others by index.  37
+// targets (not a multiple of any lane width) make blocks of both kinds and
+// blocks that span two links or two frames; all 16 ordered type pairs (the
+// reversed ones are swapped groups); the first targets copy the first link
+// geometries, so the frames where all bodies share one pose give touching
+// and coincident pairs (the tie-break normals) inside the fast blocks.
+TEST(TrajectoryKernels, LinkAgainstTargetsBlocksBitIdentical) {
+  constexpr int kTargets = 37;
+  for (int ta = 0; ta < 4; ++ta)
+    for (int tb = 0; tb < 4; ++tb) {
+      SCOPED_TRACE(std::string(detail::shape_name(static_cast<ShapeType>(ta))) + "-" +
+                   detail::shape_name(static_cast<ShapeType>(tb)));
+      RandomScene scene(51 + 4 * ta + tb);
+      CollisionModel m;
+      m.n_bodies = 9;
+      std::vector<int> links, targets;
+      const auto add = [&](int type, int body, const GeometrySpec* copy) {
+        GeometrySpec g{static_cast<ShapeType>(type), body, scene.pose(0.3)};
+        g.radius = scene.uniform(0.05, 0.2);
+        g.half_length = scene.integer(0, 5) == 0 ? 0.0 : 0.15;
+        g.half = {scene.uniform(0.05, 0.3), scene.uniform(0.05, 0.3), scene.uniform(0.05, 0.3)};
+        if (copy != nullptr && copy->type == g.type) {
+          g = *copy;
+          g.body = body;
+        }
+        m.geometries.push_back(g);
+        return static_cast<int>(m.geometries.size()) - 1;
+      };
+      for (int body = 0; body < 8; ++body)
+        for (int k = 0; k < 2; ++k) links.push_back(add(ta, body, nullptr));
+      for (int k = 0; k < kTargets; ++k) {
+        const GeometrySpec link = m.geometries[links[k % 4]];
+        targets.push_back(add(tb, 8, k < 4 ? &link : nullptr));
+      }
+      for (const int a : links)
+        for (const int b : targets) m.pairs.push_back({a, b});
+      const int n_frames = 48;
+      const std::vector<Pose<double>> X = degenerate_frames(scene, n_frames, m.n_bodies);
+      check_evaluator_equals_scalar<double>(m, X, n_frames);
+      check_evaluator_equals_scalar<float>(m, X, n_frames);
+    }
+  // The pattern gives fast block pairs at the widest lanes (16 floats): the
+  // runs of one link's 37 pairs hold two 16-lane blocks each.
+  std::vector<int> a, b, slot, swap;
+  for (int l = 0; l < 16; ++l)
+    for (int t = 0; t < kTargets; ++t) a.push_back(l), b.push_back(t), slot.push_back(l * kTargets + t), swap.push_back(0);
+  const std::vector<detail::BlockRuns> runs = detail::block_runs(a.data(), b.data(), slot.data(), swap.data(), a.size());
+  int pairs_of_16 = 0;
+  for (std::size_t k = 0; k + 32 <= a.size(); k += 16) pairs_of_16 += runs[k].same_a >= 32 && runs[k].next_b >= 32;
+  EXPECT_GT(pairs_of_16, 3);
+}
+
 // examples/capture.yaml's collision model (arm links, base, target boxes) at
 // random joint states and target poses near the arm.
 TEST(TrajectoryKernels, CaptureModelBitIdentical) {
