@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # bench/collision/gpu-call-ab.sh — the planner's CUDA collision call before (per-group kernels with
-# copies, "per-group/copy", what programs run by default) and after (the auto plan,
+# copies, "per-group/copy", the plan before session 6) and after (the auto plan, the default since,
 # TRAJLUT_CUDA_CALL=auto: at the planner's sizes one frame-row kernel reading and writing pinned host
 # memory in place, "frame-rows/mapped"), on capture and catch, from one build, in one device call of
 # about 2 minutes.  Also the two-phase call (begin_evaluate / finish) with CPU work in between:

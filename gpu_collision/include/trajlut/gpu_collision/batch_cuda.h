@@ -155,12 +155,13 @@ struct CallPlan {
 // naming the valid words.
 CallPlan parse_call_plan(const std::string& name);
 std::string call_plan_name(const CallPlan& plan);
-// The plan that has run on a GPU (H100, sessions 1-4: trajlut-gpu-check
-// bit-identical, the planner's GPU-vs-CPU agreement).  The frame-row kernel
-// and the mapped io (auto/auto) are checked only by FrameRowEmulation.* on the
-// CPU so far, so programs opt in to them with TRAJLUT_CUDA_CALL=auto until
-// bench/collision/gpu-call-ab.sh has measured them on a GPU.
-inline constexpr CallPlan kVerifiedCallPlan{CallKernels::kPerGroup, CallIo::kCopy};
+// The programs' plan, auto/auto (one frame-row kernel with mapped io up to
+// kFrameRowsMaxFrames frames, per-group kernels beyond): checked on an H100 in
+// session 6 (bench/results/h100-2026-12-15b: trajlut-gpu-check bit-identical
+// in double for every plan, the planner's GPU-vs-CPU agreement at 100%
+// bit-identical cells) and faster at the planner's sizes (capture's call
+// 52.9 -> 33.0 us, catch 52.3 -> 25.9).
+inline constexpr CallPlan kVerifiedCallPlan{CallKernels::kAuto, CallIo::kAuto};
 // The plan of the evaluators make_evaluator(kCuda) makes: that of the
 // environment variable TRAJLUT_CUDA_CALL when it is set and not empty (to
 // A/B whole programs, e.g. the planner, on one build:
