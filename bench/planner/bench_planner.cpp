@@ -16,6 +16,9 @@
 // its line search), split into dynamics, the collision batch call (on the GPU: launch, copies and
 // synchronisation of one via-point grid) and the planner's collision rows and gradient chaining,
 // at each cell's cold-start solution (a realistic set of near-active pairs); R repeats per cell.
+// The call is overlapped with the CPU work that does not need it (as the planner runs); each
+// evaluation is also timed with the call finished at once, so the table shows how much of the
+// call the CPU work hid (on the CPU path nothing: the CPU evaluator computes in finish).
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -202,19 +205,32 @@ int run_eval(const std::string& path, int n_cells, int repeats, bool gpu) {
   config.use_seeds = false;
   config.max_starts = 1;
   if (gpu) config.backend = trajlut::collision::Backend::kCuda;
+  // The planner as it runs (the collision call overlapped with the CPU work
+  // that does not need its results) and the same problem with the call
+  // finished right after it is begun (its whole latency exposed): same bits,
+  // so the difference of their batch times is the part of the call hidden.
   planner::CellSolver solver(sc, config);
-  planner::TrajectoryProblem& problem = solver.problem();
-  planner::Evaluation e = problem.make_evaluation();
+  planner::ProblemOptions sequential_options;
+  sequential_options.overlap_collision = false;
+  planner::CellSolver sequential(sc, config, sequential_options);
+  planner::TrajectoryProblem* problems[2] = {&solver.problem(), &sequential.problem()};
+  planner::Evaluation e = problems[0]->make_evaluation();
   std::printf("# %s: us per evaluation at each cell's one-start solution, %s collision (double), %d repeats, "
               "%d pairs, %d via points, %d collision rows\n",
               path.c_str(), gpu ? "GPU" : "CPU", repeats, static_cast<int>(solver.collision_model().model.pairs.size()),
-              problem.n_via(), problem.n_collision_rows());
+              problems[0]->n_via(), problems[0]->n_collision_rows());
   std::printf("# grad: with gradient (an SLSQP iteration); value: without (a line-search step).  batch = the collision "
-              "evaluate() call; rows = collision rows + chaining (collision - batch); terms = distance gradients "
-              "chained per evaluation\n");
-  std::printf("%6s %-10s | %8s %8s %8s %8s %6s %7s | %8s %8s %8s %8s\n", "cell", "status", "grad", "dyn", "batch",
-              "rows", "terms", "coll%", "value", "dyn", "batch", "rows");
-  double sum[2][4] = {};
+              "call on the caller's thread (begin_evaluate + finish); rows = collision rows + chaining (collision - "
+              "batch); wait = blocked in finish (GPU); window = CPU work between begin and finish (the call runs "
+              "meanwhile); seq = the same evaluation with the call finished at once (seqbatch: its whole time); "
+              "hidden = seqbatch - batch; terms = distance gradients chained per evaluation; coll% = (batch + rows) / "
+              "grad\n");
+  std::printf("%6s %-10s | %8s %8s %8s %8s %8s %8s %6s %7s | %8s %8s %8s | %8s %8s %8s %8s %8s | %8s %8s\n", "cell",
+              "status", "grad", "dyn", "batch", "wait", "window", "rows", "terms", "coll%", "seq", "seqbatch",
+              "hidden", "value", "dyn", "batch", "wait", "rows", "seq", "seqbatch");
+  // Per kind (0 grad, 1 value) and mode (0 overlapped, 1 sequential): wall, dyn, batch, wait, window, rows.
+  constexpr int kCols = 6;
+  double sum[2][2][kCols] = {};
   int n = 0;
   for (const auto id : spread_cells(*sc, n_cells)) {
     const auto params = sc->cell_params(id);
@@ -223,36 +239,48 @@ int run_eval(const std::string& path, int n_cells, int repeats, bool gpu) {
     std::vector<double> x = r.coefficients;
     x.push_back(r.T);
     const trajlut::TargetTrajectory target(sc->target, sc->motion, sc->target_initial_state(params), sc->T_max);
-    problem.set_target(&target);
-    double row[2][4];
+    double row[2][2][kCols];
     long long terms = 0;
+    for (planner::TrajectoryProblem* p : problems) p->set_target(&target);
     for (int g = 0; g < 2; ++g) {
-      problem.evaluate(x.data(), g == 0, e);  // warm-up (first GPU call of a shape, caches)
-      problem.timers().reset();
-      const auto t0 = std::chrono::steady_clock::now();
-      for (int i = 0; i < repeats; ++i) problem.evaluate(x.data(), g == 0, e);
-      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      const planner::ProblemTimers& tm = problem.timers();
-      const double us = 1e6 / repeats;
-      row[g][0] = wall * us;
-      row[g][1] = tm.dynamics_s * us;
-      row[g][2] = tm.batch_s * us;
-      row[g][3] = (tm.collision_s - tm.batch_s) * us;
-      if (g == 0) terms = tm.distance_gradients / repeats;
-      for (int c = 0; c < 4; ++c) sum[g][c] += row[g][c];
+      for (int m = 0; m < 2; ++m) {
+        planner::TrajectoryProblem& problem = *problems[m];
+        problem.evaluate(x.data(), g == 0, e);  // warm-up (first GPU call of a shape, caches)
+        problem.timers().reset();
+        const auto t0 = std::chrono::steady_clock::now();
+        for (int i = 0; i < repeats; ++i) problem.evaluate(x.data(), g == 0, e);
+        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const planner::ProblemTimers& tm = problem.timers();
+        const double us = 1e6 / repeats;
+        const double cols[kCols] = {wall, tm.dynamics_s, tm.batch_s, tm.gpu_wait_s, tm.overlap_s,
+                                    tm.collision_s - tm.batch_s};
+        for (int c = 0; c < kCols; ++c) {
+          row[g][m][c] = cols[c] * us;
+          sum[g][m][c] += row[g][m][c];
+        }
+        if (g == 0 && m == 0) terms = tm.distance_gradients / repeats;
+      }
     }
-    problem.set_target(nullptr);
+    for (planner::TrajectoryProblem* p : problems) p->set_target(nullptr);
     ++n;
-    std::printf("%6lld %-10s | %8.1f %8.1f %8.1f %8.1f %6lld %6.1f%% | %8.1f %8.1f %8.1f %8.1f\n",
-                static_cast<long long>(id), trajlut::to_string(r.status), row[0][0], row[0][1], row[0][2], row[0][3],
-                terms, 100.0 * (row[0][2] + row[0][3]) / row[0][0], row[1][0], row[1][1], row[1][2], row[1][3]);
+    const auto& G = row[0];
+    const auto& V = row[1];
+    std::printf("%6lld %-10s | %8.1f %8.1f %8.1f %8.1f %8.1f %8.1f %6lld %6.1f%% | %8.1f %8.1f %8.1f | %8.1f %8.1f %8.1f "
+                "%8.1f %8.1f | %8.1f %8.1f\n",
+                static_cast<long long>(id), trajlut::to_string(r.status), G[0][0], G[0][1], G[0][2], G[0][3], G[0][4],
+                G[0][5], terms, 100.0 * (G[0][2] + G[0][5]) / G[0][0], G[1][0], G[1][2], G[1][2] - G[0][2], V[0][0],
+                V[0][1], V[0][2], V[0][3], V[0][5], V[1][0], V[1][2]);
     std::fflush(stdout);
   }
   if (n == 0) throw std::runtime_error("eval: every cell failed");
-  std::printf("# mean over %d cells: grad %.1f us = dyn %.1f + batch %.1f + rows %.1f (collision %.1f%%); value %.1f "
-              "us = dyn %.1f + batch %.1f + rows %.1f\n",
-              n, sum[0][0] / n, sum[0][1] / n, sum[0][2] / n, sum[0][3] / n,
-              100.0 * (sum[0][2] + sum[0][3]) / sum[0][0], sum[1][0] / n, sum[1][1] / n, sum[1][2] / n, sum[1][3] / n);
+  const auto mean = [&](int g, int m, int c) { return sum[g][m][c] / n; };
+  std::printf("# mean over %d cells: grad %.1f us = dyn %.1f + batch %.1f (wait %.1f) + rows %.1f (collision %.1f%%), "
+              "window %.1f; sequential grad %.1f, batch %.1f: hidden %.1f us per evaluation; value %.1f us = dyn %.1f + "
+              "batch %.1f (wait %.1f) + rows %.1f; sequential value %.1f, batch %.1f\n",
+              n, mean(0, 0, 0), mean(0, 0, 1), mean(0, 0, 2), mean(0, 0, 3), mean(0, 0, 5),
+              100.0 * (mean(0, 0, 2) + mean(0, 0, 5)) / mean(0, 0, 0), mean(0, 0, 4), mean(0, 1, 0), mean(0, 1, 2),
+              mean(0, 1, 2) - mean(0, 0, 2), mean(1, 0, 0), mean(1, 0, 1), mean(1, 0, 2), mean(1, 0, 3), mean(1, 0, 5),
+              mean(1, 1, 0), mean(1, 1, 2));
   return 0;
 }
 

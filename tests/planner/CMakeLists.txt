@@ -1,5 +1,5 @@
 # Planner tests: B-spline basis, gradients vs finite differences, the collision rows' chaining
-# kernel vs the scalar chaining, solved cells
+# kernel vs the scalar chaining, the overlapped collision call vs the sequential one, solved cells
 # re-checked on a finer grid, determinism, allocation-free evaluation.
 add_executable(test_planner
   test_bspline.cpp
@@ -7,6 +7,7 @@ add_executable(test_planner
   test_chaining.cpp
   test_cells.cpp
   test_no_alloc.cpp
+  test_overlap.cpp
 )
 target_link_libraries(test_planner PRIVATE trajlut::planner GTest::gtest_main)
 # test_no_alloc.cpp counts malloc/calloc/realloc calls of the statically linked libraries (Eigen).

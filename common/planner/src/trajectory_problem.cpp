@@ -333,22 +333,6 @@ void TrajectoryProblem::evaluate(const double* x, bool with_gradient, Evaluation
     if (with_gradient) {
       integrate_base_with_sensitivity(sc_.robot, S.data_term, sc_.base_pose, S.plain, S.chain, nz_, s_via_,
                                       options_.base_substeps, base_, dbase_);
-      for (int k = 0; k < nv_; ++k) {
-        double* D = &S.D_chain[static_cast<size_t>(k) * 6 * chain_ld_];
-        int i_end = 2;  // free control points [2, i_end) move the base at s_k
-        for (int j = 0; j < nj_; ++j) {
-          for (int i = 2; i < np_; ++i) {
-            const int z = spline_col(j, i), zc = chain_col(j, i);
-            Vector6d d;
-            d.head<3>() = dbase_[k].block<3, 1>(0, z);
-            d.tail<3>() = rotation_perturbation(base_[k].q_W_Base, dbase_[k].block<4, 1>(3, z));
-            for (int c = 0; c < 6; ++c) D[c * chain_ld_ + zc] = d[c];
-            if (!(d.array() == 0.0).all()) i_end = std::max(i_end, i + 1);
-            if (k == nv_ - 1) S.D_base_T.col(z) = d;
-          }
-        }
-        S.base_cols[k] = (i_end - 2) * njp_;
-      }
     } else {
       integrate_base(sc_.robot, S.data_term, sc_.base_pose, S.plain, s_via_, options_.base_substeps, base_);
     }
@@ -362,7 +346,62 @@ void TrajectoryProblem::evaluate(const double* x, bool with_gradient, Evaluation
     target_->state_at(s_via_[k] * T, S.target[k]);
     sc_.fill_collision_poses(S.data[k], X_W_Base, S.target[k].X_WB(), &S.poses[static_cast<size_t>(k) * nb]);
   }
+  timers_.dynamics_s += seconds_since(t_dyn0);
 
+  // The collision call starts as soon as the poses are known; on a GPU it runs
+  // while the CPU does everything below that does not need its results (the
+  // base sensitivity's chaining layout, cost, velocity and terminal rows, the
+  // joints' lanes).  From here until finish, S.poses must not change (the CPU
+  // evaluator reads them in finish) and S.results / S.distances are not read.
+  // Nothing in between throws (arithmetic on presized buffers), so the call
+  // cannot be left pending.
+  const auto t_begin0 = Clock::now();
+  evaluator_.begin_evaluate(S.poses, nv_, with_gradient ? collision::ResultMode::kFull
+                                                        : collision::ResultMode::kDistances);
+  const double begin_s = seconds_since(t_begin0);
+  timers_.batch_s += begin_s;
+  timers_.collision_s += begin_s;
+  if (!options_.overlap_collision) finish_collision(with_gradient);
+
+  const auto t_cpu0 = Clock::now();
+  if (free_base_ && with_gradient) base_chain_layout();
+  evaluate_cost_and_velocity(T, with_gradient, out);
+  evaluate_terminal(x, with_gradient, out);
+  timers_.dynamics_s += seconds_since(t_cpu0);
+  if (with_gradient) {
+    const auto t_lanes0 = Clock::now();
+    chain_lanes();
+    timers_.collision_s += seconds_since(t_lanes0);
+  }
+  if (options_.overlap_collision) {
+    timers_.overlap_s += seconds_since(t_cpu0);
+    finish_collision(with_gradient);
+  }
+  collision_rows(with_gradient, out);
+}
+
+void TrajectoryProblem::base_chain_layout() {
+  Scratch& S = *scratch_;
+  for (int k = 0; k < nv_; ++k) {
+    double* D = &S.D_chain[static_cast<size_t>(k) * 6 * chain_ld_];
+    int i_end = 2;  // free control points [2, i_end) move the base at s_k
+    for (int j = 0; j < nj_; ++j) {
+      for (int i = 2; i < np_; ++i) {
+        const int z = spline_col(j, i), zc = chain_col(j, i);
+        Vector6d d;
+        d.head<3>() = dbase_[k].block<3, 1>(0, z);
+        d.tail<3>() = rotation_perturbation(base_[k].q_W_Base, dbase_[k].block<4, 1>(3, z));
+        for (int c = 0; c < 6; ++c) D[c * chain_ld_ + zc] = d[c];
+        if (!(d.array() == 0.0).all()) i_end = std::max(i_end, i + 1);
+        if (k == nv_ - 1) S.D_base_T.col(z) = d;
+      }
+    }
+    S.base_cols[k] = (i_end - 2) * njp_;
+  }
+}
+
+void TrajectoryProblem::evaluate_cost_and_velocity(double T, bool with_gradient, Evaluation& out) {
+  Scratch& S = *scratch_;
   // Cost: joint accelerations (exact) and base attitude.
   const double w_acc = sc_.weights.joint_acceleration;
   const auto& G = basis_.second_derivative_gram();
@@ -390,7 +429,8 @@ void TrajectoryProblem::evaluate(const double* x, bool with_gradient, Evaluation
     }
   }
 
-  // Velocity rows (linear).
+  // Velocity rows (linear).  The whole inequality Jacobian starts at zero here:
+  // the collision rows add their T column into it.
   const Eigen::VectorXd& vmax = S.vmax;
   if (with_gradient) std::fill(out.ineq_jac.begin(), out.ineq_jac.end(), 0.0);
   for (int j = 0; j < nj_; ++j) {
@@ -415,29 +455,47 @@ void TrajectoryProblem::evaluate(const double* x, bool with_gradient, Evaluation
       }
     }
   }
-  timers_.dynamics_s += seconds_since(t_dyn0);
-
-  evaluate_collision(with_gradient, out);
-
-  const auto t_term0 = Clock::now();
-  evaluate_terminal(x, with_gradient, out);
-  timers_.dynamics_s += seconds_since(t_term0);
 }
 
-void TrajectoryProblem::evaluate_collision(bool with_gradient, Evaluation& out) {
+void TrajectoryProblem::chain_lanes() {
+  Scratch& S = *scratch_;
+  // The joints' axes and origins per via point in the kernel's lanes.
+  for (int k = 0; k < nv_; ++k) {
+    const RobotData& data = S.data[k];
+    double* axis = &S.axis_lanes[static_cast<size_t>(k) * 3 * njp_];
+    double* origin = &S.origin_lanes[static_cast<size_t>(k) * 3 * njp_];
+    for (int j = 0; j < nj_; ++j) {
+      for (int c = 0; c < 3; ++c) {
+        axis[c * njp_ + j] = data.axis_W(c, j);
+        origin[c * njp_ + j] = data.p_W_J(c, j);
+      }
+    }
+  }
+}
+
+void TrajectoryProblem::finish_collision(bool with_gradient) {
   Scratch& S = *scratch_;
   const auto t0 = Clock::now();
   // A value-only evaluation needs no witness points: distances alone (the same
   // bits as the full results' distances, tests/collision_batch; a tenth of the
   // bytes from a GPU).
   if (with_gradient) {
-    evaluator_.evaluate(S.poses, nv_, S.results);
+    evaluator_.finish(S.results);
   } else {
-    evaluator_.evaluate_distances(S.poses, nv_, S.distances);
+    evaluator_.finish(S.distances);
   }
-  const double batch_s = seconds_since(t0);
-  timers_.batch_s += batch_s;
-  if (evaluator_.backend() == collision::Backend::kCuda) timers_.gpu_wait_s += batch_s;
+  const double wait_s = seconds_since(t0);
+  timers_.batch_s += wait_s;
+  timers_.collision_s += wait_s;
+  // Time blocked until a GPU's results are there (what the CPU work since
+  // begin_evaluate did not hide).  The CPU evaluator computes in finish: that
+  // is collision work, not waiting.
+  if (evaluator_.backend() == collision::Backend::kCuda) timers_.gpu_wait_s += wait_s;
+}
+
+void TrajectoryProblem::collision_rows(bool with_gradient, Evaluation& out) {
+  Scratch& S = *scratch_;
+  const auto t0 = Clock::now();
   if (with_gradient) {
     for (size_t i = 0; i < S.results.size(); ++i) S.distances[i] = S.results[i].distance;
   }
@@ -445,21 +503,6 @@ void TrajectoryProblem::evaluate_collision(bool with_gradient, Evaluation& out) 
   const int n_pairs = static_cast<int>(col_.model.pairs.size());
   const double margin = sc_.safety_margin;
   const int row0 = 2 * nj_ * nc_;
-
-  if (with_gradient) {
-    // The joints' axes and origins per via point in the kernel's lanes.
-    for (int k = 0; k < nv_; ++k) {
-      const RobotData& data = S.data[k];
-      double* axis = &S.axis_lanes[static_cast<size_t>(k) * 3 * njp_];
-      double* origin = &S.origin_lanes[static_cast<size_t>(k) * 3 * njp_];
-      for (int j = 0; j < nj_; ++j) {
-        for (int c = 0; c < 3; ++c) {
-          axis[c * njp_ + j] = data.axis_W(c, j);
-          origin[c * njp_ + j] = data.p_W_J(c, j);
-        }
-      }
-    }
-  }
 
   // Sets S.term up for pair p: its sides on arm bodies (the per-term fields follow in add_gradient).
   auto start_pair = [&](int p) {

@@ -82,14 +82,23 @@ struct ProblemOptions {
   // log(K)/beta (5 mm at K = 40, beta = 750).
   double softmin_beta = 750.0;
   int base_substeps = 1;  // RK4 steps per via interval for the free-floating base
+  // The collision call is begun as soon as the poses are known and finished
+  // after the CPU work that does not need its results (base sensitivity
+  // layout, cost, velocity and terminal rows, the joints' lanes), so a GPU
+  // computes while the CPU works.  false: finished right after it is begun
+  // (the call's whole latency in the wait; same results, bit for bit: the
+  // reference of PlannerOverlap.* and the comparison of trajlut-bench-planner eval).
+  bool overlap_collision = true;
 };
 
 // Time spent inside evaluate(), by kind (accumulated until reset).
 struct ProblemTimers {
-  double collision_s = 0;   // batch evaluate() + chaining distance gradients
-  double gpu_wait_s = 0;    // part of collision_s inside a CUDA evaluate()
-  double batch_s = 0;       // part of collision_s inside evaluate() of any backend (the rest: rows, chaining)
-  double dynamics_s = 0;    // spline, base integration, FK, target, terminal terms
+  double collision_s = 0;   // the batch call (begin_evaluate + finish) + lanes, rows and chaining
+  double gpu_wait_s = 0;    // part of collision_s blocked in a CUDA finish() (the call's time not hidden)
+  double batch_s = 0;       // part of collision_s in begin_evaluate + finish, any backend (the rest: rows, chaining)
+  double overlap_s = 0;     // CPU work between begin_evaluate and finish (in dynamics_s and collision_s):
+                            // the window in which a GPU computes the call (0 without overlap_collision)
+  double dynamics_s = 0;    // spline, base integration, FK, target, cost, velocity and terminal terms
   long long distance_gradients = 0;  // (pair, via point) distance gradients chained into rows
   void reset() { *this = ProblemTimers{}; }
 };
@@ -149,7 +158,12 @@ class TrajectoryProblem final : public SmoothProblem {
 
  private:
   struct Scratch;
-  void evaluate_collision(bool with_gradient, Evaluation& out);
+  // The parts of evaluate(), in the order it runs them (see overlap_collision).
+  void base_chain_layout();
+  void evaluate_cost_and_velocity(double T, bool with_gradient, Evaluation& out);
+  void chain_lanes();
+  void finish_collision(bool with_gradient);
+  void collision_rows(bool with_gradient, Evaluation& out);
   void evaluate_terminal(const double* x, bool with_gradient, Evaluation& out);
   void terminal_jacobian(double T, const TargetState& ts, const Eigen::Matrix3d& M, const Eigen::Vector3d& v_E,
                          const Eigen::Vector3d& r_E, const Vector6d& nu_local);
