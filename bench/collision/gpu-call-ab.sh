@@ -25,7 +25,8 @@
 #   check  trajlut-gpu-check --pairs 1000000 --frames 5000: every plan's double results
 #          bit-identical to the CPU's (flat lists, random model, capture.yaml, call sequence) cap 35 s
 # Output in $OUT (default /tmp/gpu-call-ab): gpu-call-ab.txt (what ran, the card, the summary
-# lines), gpu-call.txt, planner-eval-ab.txt, gpu-check.txt.  Exit code: 0 when every step passed.
+# lines, the SM clock during the call and eval steps), gpu-call.txt, planner-eval-ab.txt, gpu-check.txt,
+# clocks.txt (nvidia-smi samples every 100 ms).  Exit code: 0 when every step passed.
 set -uo pipefail
 PACK=${1:?usage: bench/collision/gpu-call-ab.sh PACK}
 [[ -f examples/capture.yaml ]] || { echo "gpu-call-ab.sh: run from the repository root" >&2; exit 2; }
@@ -47,9 +48,31 @@ note() { echo "[$(date -u +%H:%M:%S) +$((SECONDS - T0))s] $*" | tee -a "$S"; }
 } > "$S" 2>&1
 rc=0
 
+# The SM clock while a step runs (sampled every 100 ms): latency-bound calls of a few microseconds may
+# not raise the clock from idle, which would lengthen every dependent instruction chain of a kernel.
+C=$OUTDIR/clocks.txt
+clock_start() {  # step name
+  echo "## $1" >> "$C"
+  nvidia-smi --query-gpu=clocks.sm,clocks.max.sm,power.draw,utilization.gpu --format=csv,noheader,nounits \
+    -lms 100 >> "$C" 2>&1 &
+  CLOCK_PID=$!
+}
+clock_stop() {  # step name: a summary line into the summary
+  kill "$CLOCK_PID" 2>/dev/null
+  wait "$CLOCK_PID" 2>/dev/null
+  # Samples "sm, max sm, power, util" of this step, sorted by SM clock.
+  awk -F', *' -v step="$1" '/^## /{on = ($0 == "## " step)} on && $1 ~ /^[0-9]+$/' "$C" | sort -t, -k1,1n |
+    awk -F', *' -v step="$1" '{n++; sm[n] = $1; m = $2; u += $4}
+      END {if (!n) {print "# clocks " step ": no samples"; exit}
+           printf "# clocks %s: SM MHz min %d / median %d / max %d (max possible %s) over %d samples, mean util %.0f%%\n",
+           step, sm[1], sm[int((n + 1) / 2)], sm[n], m, n, u / n}' >> "$S"
+}
+
 note "step call"
+clock_start call
 timeout 60 "${E[@]}" "$B/trajlut-bench-gpu-call" --sweep > "$OUTDIR/gpu-call.txt" 2>&1
 r=$?
+clock_stop call
 note "call: exit $r ($(grep -E "RESULT|ERROR" "$OUTDIR/gpu-call.txt" | head -2))"
 ((r == 0)) || rc=1
 grep -E '^(## |# floors|# overlap|overlap |per-group/copy|frame-rows|auto|  [a-z]+-[a-z]+ [0-9]+ pairs)' "$OUTDIR/gpu-call.txt" >> "$S"
@@ -69,6 +92,7 @@ eval_run() {  # label, plan ('' = default), scenario, extra flags
   local r=$?
   ((r == 0)) || { echo "rc $r" >> "$P"; rc=1; }
 }
+clock_start eval
 for ex in capture catch; do
   for run in 1 2; do
     eval_run "before (run $run)" per-group/copy "$ex" --gpu
@@ -76,6 +100,7 @@ for ex in capture catch; do
   done
   eval_run cpu "" "$ex" ""
 done
+clock_stop eval
 note "eval: done"
 grep -E '^(## |# mean)' "$P" >> "$S"
 
