@@ -2,7 +2,7 @@
 # bench/node/run-node-bench.sh — table throughput on one node (SPEC §5), one command.
 #
 #   bench/node/run-node-bench.sh [--smoke] [--probe-only] [--bin DIR] [--out DIR] [--no-mps] [--pack]
-#                                [--points K]
+#                                [--no-tables] [--points K]
 #
 # Run from the repository root.  Programs come from --bin (default .devrun/bin, run through
 # .devrun/env when that exists: see /work/shared/GPU.md, `gpu-pack`); results go to --out
@@ -42,6 +42,8 @@
 #      iterations, ms per iteration; seeded and cold cells apart).
 # --pack: leave only summary.txt, run.log and node-bench.tar.gz (every table, text and log) in
 # the output folder, for the GPU machine, which returns at most 8 files.
+# --no-tables: delete the SQLite tables at the end (the comparison texts made from them stay):
+#  a 6^6 table is a few hundred MB, too large to come back from the GPU machine.
 # --probe-only: (a) and (p) alone (about 2 x PROBE_S s + start-up), into summary.txt: whether
 #  the machine runs $NCORES busy single-thread solvers as fast as one (the node question of issue 5)
 #  when there is no time for the rest.
@@ -55,6 +57,7 @@ BIN=.devrun/bin
 OUTDIR=${OUT:-/tmp/node-bench}
 USE_MPS=1
 PACK=0
+NO_TABLES=0
 POINTS=
 while [[ $# -gt 0 ]]; do
   case "$1" in
@@ -64,8 +67,9 @@ while [[ $# -gt 0 ]]; do
     --out) OUTDIR=$2; shift ;;
     --no-mps) USE_MPS=0 ;;
     --pack) PACK=1 ;;
+    --no-tables) NO_TABLES=1 ;;
     --points) POINTS=$2; shift ;;
-    -h|--help) sed -n '2,45p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,51p' "$0"; exit 0 ;;
     *) echo "run-node-bench.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
   shift
@@ -342,4 +346,5 @@ for db in "$OUTDIR"/*.sqlite "$OUTDIR"/probe/*.sqlite; do
   if [[ -e $db-wal && ! -s $db-wal ]]; then rm -f "$db-wal" "$db-shm"; fi
 done
 rm -rf "$WORK"
+if [[ $NO_TABLES == 1 ]]; then find "$OUTDIR" -name '*.sqlite*' -delete; fi
 if [[ $PACK == 1 ]]; then pack_outputs; fi
