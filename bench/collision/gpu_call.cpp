@@ -22,7 +22,8 @@
 //     finish waited, and how much of the call the CPU work hid; the CPU
 //     evaluator's time per call for scale;
 //  4. the kernel time of each pair group alone (which pair type sets the
-//     latency);
+//     latency), in the frame-row kernel at the scenario's frames and at one
+//     frame, and in that group's per-group kernels;
 //  5. with --sweep, the same plans at 30 .. 8192 frames (full results): where
 //     the frame-row kernel stops paying (kFrameRowsMaxFrames).
 // Exit code 0 when every plan's double results equal the CPU's bit for bit.
@@ -282,15 +283,24 @@ void run_scenario(const std::string& path, int frames_arg, int calls, bool sweep
   // The kernel time of each pair group alone (the model's geometries, that
   // group's pairs): the frame-row kernel lasts as long as its slowest warp,
   // so this says which pair type sets the call's latency.
-  std::printf("# per pair group alone, frame-rows/copy, full results: device us of the kernel (CUDA events, mean)\n");
+  std::printf("# per pair group alone, full results: device us of the kernels (CUDA events, mean) of frame-rows/copy "
+              "at %d frames and at 1 frame (one block: its latency without other blocks), and of per-group/copy at %d "
+              "frames (that group's own kernels and, for box pairs, the counter reset and second pass)\n",
+              frames, frames);
+  const std::vector<tc::Pose<double>> X1(X.begin(), X.begin() + model.n_bodies);
   for (const tc::PairGroup& g : tables.groups) {
     tc::CollisionModel sub = model;
     sub.pairs.clear();
     for (const tc::PairRef& r : g.pairs) sub.pairs.push_back(model.pairs[r.pair]);
-    cu::CudaEvaluator<double> gpu(sub, cu::parse_call_plan("frame-rows/copy"));
-    const Timing t = time_calls(gpu, calls / 4, [&] { gpu.evaluate(X, frames, full); });
-    std::printf("  %s-%s %zu pairs: kernels %.1f us, call median %.1f us\n", tc::detail::shape_name(g.type_a),
-                tc::detail::shape_name(g.type_b), g.pairs.size(), t.mean.kernels_us, t.wall.median);
+    cu::CudaEvaluator<double> rows(sub, cu::parse_call_plan("frame-rows/copy"));
+    const Timing t = time_calls(rows, calls / 4, [&] { rows.evaluate(X, frames, full); });
+    const Timing t1 = time_calls(rows, calls / 4, [&] { rows.evaluate(X1, 1, full); });
+    cu::CudaEvaluator<double> per_group(sub, cu::parse_call_plan("per-group/copy"));
+    const Timing tg = time_calls(per_group, calls / 4, [&] { per_group.evaluate(X, frames, full); });
+    std::printf("  %s-%s %zu pairs: kernels %.1f us, call median %.1f us; 1 frame: kernels %.1f us; per-group: "
+                "kernels %.1f us (%d ops), call median %.1f us\n",
+                tc::detail::shape_name(g.type_a), tc::detail::shape_name(g.type_b), g.pairs.size(), t.mean.kernels_us,
+                t.wall.median, t1.mean.kernels_us, tg.mean.kernels_us, tg.last.operations, tg.wall.median);
   }
   if (!sweep) return;
   std::printf("# sweep, full results (double): median us per call, and M pairs/s\n%8s", "frames");
