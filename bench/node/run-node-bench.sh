@@ -26,8 +26,9 @@
 #      and the planner's own check, `trajlut-bench-planner agree` on $AGREE_CELLS of them
 #      (a subset: both tools spread cells with the same formula, 48 is a multiple of 6).
 #  Phase 2, alone on the machine:
-#  (c) full system, for each WORKERSxTHREADS[-noex] of $FULL_CONFIGS (-noex: the coordinator with
-#      --no-extrapolated-seeds, neighbours only; default "4x4 16x1": one process
+#  (c) full system, for each WORKERSxTHREADS[-noex][-sN] of $FULL_CONFIGS (-noex: the coordinator with
+#      --no-extrapolated-seeds, neighbours only; -sN: workers with --seeded-starts N, at most N starts
+#      for a cell that has seeds; default "4x4 16x1": one process
 #      of 4 solver threads per 4 cores, and one single-thread process per core, which tells what
 #      threads sharing one process cost): trajlut-coordinator + WORKERS trajlut-worker processes
 #      x THREADS solver threads (GPU collision when there is one, sharing it through CUDA MPS
@@ -112,7 +113,7 @@ else
   FULL_CAP_S=${FULL_CAP_S:-120}
 fi
 for cfg in $FULL_CONFIGS; do
-  [[ $cfg =~ ^[1-9][0-9]*x[1-9][0-9]*(-noex)?$ ]] || { echo "run-node-bench.sh: FULL_CONFIGS entry '$cfg' is not WORKERSxTHREADS[-noex]" >&2; exit 2; }
+  [[ $cfg =~ ^[1-9][0-9]*x[1-9][0-9]*(-noex)?(-s[1-9][0-9]*)?$ ]] || { echo "run-node-bench.sh: FULL_CONFIGS entry '$cfg' is not WORKERSxTHREADS[-noex][-sN]" >&2; exit 2; }
 done
 
 mkdir -p "$OUTDIR/logs"
@@ -244,9 +245,11 @@ declare -A FULL_STATE
 
 # run_full WORKERS THREADS: the whole table through the daemons -> $OUTDIR/full-WxT.sqlite.
 run_full() {
-  local workers=$1 threads=${2%-noex} tag="$1x$2" coord_args=()
+  local workers=$1 threads=${2%%-*} tag="$1x$2" coord_args=() worker_args=()
   # WxT-noex: the coordinator sends neighbours only, no extrapolated seeds (the A/B of fd7e401).
-  [[ $2 == *-noex ]] && coord_args=(--no-extrapolated-seeds)
+  [[ $2 == *-noex* ]] && coord_args=(--no-extrapolated-seeds)
+  # WxT-sN: at most N starts for a cell with seeds (the worker's --seeded-starts).
+  [[ $2 =~ -s([0-9]+)$ ]] && worker_args=(--seeded-starts "${BASH_REMATCH[1]}")
   log "phase 2 ($tag): full system, $workers workers x $threads threads, $([[ $HAVE_GPU == 1 ]] && echo GPU || echo CPU) collision, cap ${FULL_CAP_S}s"
   rm -f "$WORK/coordinator.out"
   "${RUNENV[@]}" "$BIN/trajlut-coordinator" --endpoint 'tcp://127.0.0.1:*' --db "$OUTDIR/full-$tag.sqlite" --log-level warn \
@@ -265,7 +268,7 @@ run_full() {
   local worker_pids=()
   for i in $(seq "$workers"); do
     "${WORKER_ENV[@]}" "${RUNENV[@]}" "$BIN/trajlut-worker" --endpoint "$ep" --threads "$threads" --name "w$i" \
-      "${WORKER_FLAGS[@]}" --log-level warn 2> "$OUTDIR/logs/worker-$tag-$i.err" &
+      "${WORKER_FLAGS[@]}" "${worker_args[@]}" --log-level warn 2> "$OUTDIR/logs/worker-$tag-$i.err" &
     worker_pids+=($!); PIDS+=($!)
   done
   local t_full state=running status
@@ -316,7 +319,7 @@ COLLISION=$([[ $HAVE_GPU == 1 ]] && echo "GPU collision$([[ $MPS_STARTED == 1 ]]
   grep -A8 '^task_space:' "$SCENARIO" | grep 'param:'
   for cfg in $FULL_CONFIGS; do
     t=${cfg#*x}
-    echo "full system $cfg: ${cfg%%x*} trajlut-worker x ${t%-noex} threads, $COLLISION, neighbour seeds$([[ $cfg == *-noex ]] && echo ' (neighbours only, no extrapolations)' || echo ' and extrapolations'); ended: ${FULL_STATE[$cfg]}"
+    echo "full system $cfg: ${cfg%%x*} trajlut-worker x ${t%%-*} threads, $COLLISION, neighbour seeds$([[ $cfg == *-noex* ]] && echo ' (neighbours only, no extrapolations)' || echo ' and extrapolations')$([[ $cfg =~ -s([0-9]+)$ ]] && echo ", at most ${BASH_REMATCH[1]} starts per seeded cell"); ended: ${FULL_STATE[$cfg]}"
   done
   echo
   echo "-- (p) parallel capacity: one single-thread process alone (A) vs one of $NCORES at once (B), ${PROBE_S}s each, cold, CPU"

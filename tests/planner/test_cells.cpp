@@ -160,6 +160,41 @@ TEST(PlannerCells, SeedsAreRankedAtTheCellBestFirst) {
   EXPECT_EQ(seeded.evaluations, alone.evaluations + 1);
 }
 
+TEST(PlannerCells, SeededStartsBoundTheStartsOfASeededCellOnly) {
+  const auto sc = test::load_example("catch.yaml");
+  const auto params = sc->cell_params(13);
+  ASSERT_EQ(sc->solver.starts, 4);
+  // Every start runs (no stop at the converged seed), so the counts show the budget.
+  SolverConfig every_start;
+  every_start.stop_at_converged_seed = false;
+  CellSolver solver(sc, every_start);
+  const CellResult cold = solver.solve(params, {});
+  ASSERT_EQ(cold.status, CellStatus::kConverged) << cold.reason;
+  Seed s0{cold.T, cold.coefficients}, s1 = s0, s2 = s0;
+  for (double& c : s1.coefficients) c += 0.1;
+  for (double& c : s2.coefficients) c -= 0.1;
+  // Default: three seeds (starts - 1) and one heuristic guess.
+  EXPECT_EQ(solver.solve(params, {s0, s1, s2}).starts, 4);
+  SolverConfig two = every_start;
+  two.max_seeded_starts = 2;
+  CellSolver bounded(sc, two);
+  // Two starts: the best-ranked seed, then one heuristic guess; its first start
+  // is the default's first start, bit for bit (the same seed, ranked the same).
+  const CellResult r = bounded.solve(params, {s0, s1, s2});
+  EXPECT_EQ(r.starts, 2);
+  EXPECT_EQ(r.status, CellStatus::kConverged);
+  SolverConfig one_start = every_start;
+  one_start.max_starts = 1;
+  CellSolver first_only(sc, one_start);
+  const CellResult first = first_only.solve(params, {s0, s1, s2});
+  EXPECT_EQ(first.starts, 1);
+  EXPECT_LE(r.cost, first.cost);  // the best of two starts, one of them the same run
+  // A cell without seeds keeps every start of the scenario.
+  const CellResult unseeded = bounded.solve(params, {});
+  EXPECT_EQ(unseeded.starts, 4);
+  EXPECT_TRUE(bit_identical(unseeded, cold));
+}
+
 TEST(PlannerCells, BadInputIsAClearError) {
   const auto sc = test::load_example("catch.yaml");
   CellSolver solver(sc, SolverConfig{});

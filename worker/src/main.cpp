@@ -40,6 +40,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 1023))
       ->excludes(cpu);
   app.add_option("--name", config.name, "worker name in status and the table (default host:pid)");
+  app.add_option("--seeded-starts", config.max_seeded_starts,
+                 "starts of a cell that has seeds (at most this - 1 seeds, then heuristic guesses); "
+                 "default: the scenario's starts, as for a cell without seeds")
+      ->check(CLI::Range(1, 1000));
   app.add_option("--heartbeat-ms", heartbeat_ms, "heartbeat interval [ms]")
       ->capture_default_str()->check(CLI::Range(1, 600000));
   app.add_option("--liveness", config.liveness,

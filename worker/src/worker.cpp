@@ -206,6 +206,7 @@ struct Worker::Impl {
           if (!solver || solver_job != task.job_id) {
             planner::SolverConfig sc;
             sc.backend = backend;
+            sc.max_seeded_starts = config.max_seeded_starts;
             solver.reset();
             solver = std::make_unique<planner::CellSolver>(task.scenario, sc);
             solver_job = task.job_id;

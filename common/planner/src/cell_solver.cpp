@@ -90,10 +90,14 @@ CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::
     problem.set_target(&target);
 
     // Initial guesses: seeds first (when allowed), then heuristics.
-    const int max_starts = impl_->config.max_starts > 0 ? impl_->config.max_starts : sc.solver.starts;
+    const bool seeded = impl_->config.use_seeds && !seeds.empty();
+    const int scenario_starts = impl_->config.max_starts > 0 ? impl_->config.max_starts : sc.solver.starts;
+    const int max_starts = seeded && impl_->config.max_seeded_starts > 0
+                               ? std::min(scenario_starts, impl_->config.max_seeded_starts)
+                               : scenario_starts;
     std::vector<std::vector<double>> starts;
     const int n_z = problem.n_joints() * problem.n_ctrl();
-    if (impl_->config.use_seeds && !seeds.empty()) {
+    if (seeded) {
       // Best seed first, judged at this cell: every seed is evaluated once
       // (no gradient) and they run in order of raw constraint violation,
       // then cost.  All axis neighbours are one grid step away, so distance

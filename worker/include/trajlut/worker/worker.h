@@ -23,6 +23,9 @@ struct WorkerConfig {
   // force_cpu.
   int gpu = -1;
   std::string name;         // "" -> hostname:pid
+  // Starts of a cell that comes with seeds (planner::SolverConfig::max_seeded_starts);
+  // -1: the scenario's starts, as a cell without seeds.
+  int max_seeded_starts = -1;
 
   std::chrono::milliseconds heartbeat_interval{1000};
   int liveness = 3;  // coordinator silent for liveness x interval: reconnect

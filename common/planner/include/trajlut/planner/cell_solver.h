@@ -19,6 +19,9 @@ struct SolverConfig {
   collision::Precision precision = collision::Precision::kDouble;
   bool use_seeds = true;     // false: cold starts only (the thesis's serial baseline)
   int max_starts = -1;       // -1: the scenario's setting
+  // Starts of a cell that has seeds (seeds and heuristics together), when
+  // fewer than max_starts: at most this - 1 seeds then heuristics.  -1: max_starts.
+  int max_seeded_starts = -1;
   // Warm starts: once a seed converges, the remaining starts (further seeds,
   // heuristics) are skipped (a solved neighbour is the thesis's warm start;
   // the heuristics exist for cells without one).  Cold starts always run
