@@ -32,6 +32,7 @@ struct RunOptions {
   int workers = 0;  // 0: one per GPU, or one CPU worker when there is no GPU
   int threads = 0;  // 0: all cores, split over the workers
   bool cpu = false;
+  int seeded_starts = -1;  // -1: the scenario's starts (worker::WorkerConfig::max_seeded_starts)
   double log_interval_s = 10;
   double heartbeat_s = 1;
   std::string log_level = "warn";
@@ -117,6 +118,7 @@ void run_embedded(const RunOptions& o) {
       wc.endpoint = endpoint;
       wc.threads = threads;
       wc.force_cpu = !use_cuda;
+      wc.max_seeded_starts = o.seeded_starts;
       if (use_cuda) wc.gpu = i % n_gpus;
       wc.heartbeat_interval = cc.heartbeat_interval;
       wc.name = "run-" + std::to_string(::getpid()) + "/" + std::to_string(i);
@@ -192,6 +194,10 @@ void add_run_command(CLI::App& app) {
                   "Solver threads per worker (default: all cores split over the workers)")
       ->check(CLI::Range(0, 4096));
   sub->add_flag("--cpu", o->cpu, "CPU collision even when a GPU is available");
+  sub->add_option("--seeded-starts", o->seeded_starts,
+                  "Starts of a cell that has seeds (at most this - 1 seeds, then heuristic guesses; "
+                  "default: the scenario's starts, as for a cell without seeds)")
+      ->check(CLI::Range(1, 1000));
   sub->add_option("--endpoint", o->endpoint,
                   "Loopback endpoint of the in-process coordinator")
       ->capture_default_str();

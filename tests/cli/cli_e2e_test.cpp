@@ -320,6 +320,44 @@ TEST_F(CliEndToEnd, SubmitStatusCancelAgainstTheDaemon) {
   EXPECT_EQ(stopped.exit_code, 0) << stopped.err;
 }
 
+// --seeded-starts reaches the embedded workers: on the whole catch grid (27 cells, some
+// infeasible, whose seeds all fail) no seeded cell runs more than 2 starts and the
+// infeasible seeded ones run exactly 2 (the default would run 3 seeds + 1 heuristic),
+// while cells without seeds keep the scenario's 4 cold starts.
+TEST_F(CliEndToEnd, RunSeededStartsBoundsSeededCells) {
+  // One solver thread: cells are handed out and finished one at a time, so which
+  // cells have seeds (converged neighbours) is the same on every run.
+  const std::vector<std::string> args = {"run", kCatch, "--db", db_, "--grid-points", "3", "--threads", "1",
+                                         "--log-interval", "0", "--cpu", "--seeded-starts", "2"};
+  const ChildResult r = trajlut(args);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open_v2(db_.c_str(), &db, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+  sqlite3_stmt* s = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(db, "SELECT n_seeds, status, starts FROM cells WHERE state = 'done'", -1, &s, nullptr),
+            SQLITE_OK);
+  int cells = 0, seeded_infeasible = 0;
+  while (sqlite3_step(s) == SQLITE_ROW) {
+    ++cells;
+    const int n_seeds = sqlite3_column_int(s, 0), starts = sqlite3_column_int(s, 2);
+    const std::string status = reinterpret_cast<const char*>(sqlite3_column_text(s, 1));
+    if (n_seeds == 0) {
+      EXPECT_EQ(starts, 4);
+    } else {
+      EXPECT_LE(starts, 2);
+      if (status == "infeasible") {
+        EXPECT_EQ(starts, 2);
+        ++seeded_infeasible;
+      }
+    }
+  }
+  sqlite3_finalize(s);
+  sqlite3_close(db);
+  EXPECT_EQ(cells, 27);
+  // The grid has infeasible cells next to converged ones: the bound is exercised.
+  EXPECT_GT(seeded_infeasible, 0);
+}
+
 TEST_F(CliEndToEnd, InterruptedRunResumesWithoutRecomputing) {
   // 3 x 2 x 1 = 6 cells, one solver thread so the run is still going when interrupted.
   std::vector<std::string> args = {kTrajlut, "run", kCatch, "--db", db_, "--grid-points", "3,2,1",
