@@ -75,16 +75,16 @@ typename CudaEvaluator<S>::Resolved CudaEvaluator<S>::resolve(int n_frames, bool
 
 template <class S>
 void CudaEvaluator<S>::mark(int stage) {
-  if (profiling_) stage_[stage].record(stream_.get());
+  if (call_profiled_) stage_[stage].record(stream_.get());
 }
 
 // Casts the poses (to S) into the pinned buffer and, unless the kernels read
 // them there in place, copies them to the device on the stream.  Returns
-// the poses' address for the kernels.
+// the poses' address for the kernels.  The caller has checked the pose count.
 template <class S>
-const Pose<S>* CudaEvaluator<S>::upload(const std::vector<Pose<double>>& X_W_bodies, int n_frames, bool mapped) {
+const Pose<S>* CudaEvaluator<S>::upload(const std::vector<Pose<double>>& X_W_bodies, bool mapped) {
   const auto t0 = Clock::now();
-  detail::check_pose_count(X_W_bodies.size(), n_frames, model_.n_bodies());
+  call_profiled_ = profiling_;
   TRAJLUT_CUDA_CHECK(cudaSetDevice(device_));  // the calling thread may not be the constructing one
   const std::size_t n = X_W_bodies.size();
   h_poses_.reserve(n);
@@ -129,7 +129,7 @@ void CudaEvaluator<S>::wait() {
   const auto t0 = Clock::now();
   stream_.synchronize();
   profile_.wait_us = us_between(t0, Clock::now());
-  if (profiling_) {
+  if (call_profiled_) {
     profile_.upload_us = 1e3f * stage_[1].elapsed_ms_since(stage_[0]);
     profile_.kernels_us = 1e3f * stage_[2].elapsed_ms_since(stage_[1]);
     profile_.download_us = 1e3f * stage_[3].elapsed_ms_since(stage_[2]);
@@ -143,12 +143,31 @@ CudaEvaluator<S>::~CudaEvaluator() {
   cudaStreamSynchronize(stream_.get());  // nothing to report an error to from a destructor
 }
 
+// A CUDA call failed after part of a call was queued: let the queued part end
+// before the exception leaves, so that no later call's host writes (the poses'
+// cast, a buffer's reserve) race with it.  Its own error is the one reported.
+template <class S>
+void CudaEvaluator<S>::drain_stream() noexcept {
+  cudaStreamSynchronize(stream_.get());
+}
+
 // The whole call on the stream; nothing waits for it here.
 template <class S>
 void CudaEvaluator<S>::start(const PendingCall& call) {
+  detail::check_pose_count(call.X_W_bodies->size(), call.n_frames, model_.n_bodies());  // before profile_ changes
+  try {
+    enqueue(call);
+  } catch (...) {
+    drain_stream();
+    throw;
+  }
+}
+
+template <class S>
+void CudaEvaluator<S>::enqueue(const PendingCall& call) {
   const Resolved how = resolve(call.n_frames, true);
   profile_ = {how.rows ? CallKernels::kFrameRows : CallKernels::kPerGroup, how.mapped ? CallIo::kMapped : CallIo::kCopy};
-  const Pose<S>* poses = upload(*call.X_W_bodies, call.n_frames, how.mapped);  // checks the pose count
+  const Pose<S>* poses = upload(*call.X_W_bodies, how.mapped);
   const std::size_t n = static_cast<std::size_t>(call.n_frames) * model_.n_pairs();
   if (call.mode == ResultMode::kFull) {
     h_full_.reserve(n);
@@ -210,15 +229,21 @@ template <class S>
 void CudaEvaluator<S>::evaluate_min_per_frame(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
                                               std::vector<FrameMinimum>& out) {
   check_idle("evaluate_min_per_frame");
+  detail::check_pose_count(X_W_bodies.size(), n_frames, model_.n_bodies());  // before profile_ changes
   const Resolved how = resolve(n_frames, false);  // the per-group kernels' reduction
-  profile_ = {CallKernels::kPerGroup, how.mapped ? CallIo::kMapped : CallIo::kCopy};
-  const Pose<S>* poses = upload(X_W_bodies, n_frames, how.mapped);
   const std::size_t n = static_cast<std::size_t>(n_frames) * model_.n_groups();
-  h_min_.reserve(n);
-  if (!how.mapped) d_min_.reserve(n);
-  detail::MinCandidate<S>* minima = how.mapped ? h_min_.device_data() : d_min_.data();
-  profile_.operations += model_.launch_min_per_frame(poses, n_frames, minima, stream_.get());
-  enqueue_download(h_min_, d_min_, n, how.mapped);
+  try {
+    profile_ = {CallKernels::kPerGroup, how.mapped ? CallIo::kMapped : CallIo::kCopy};
+    const Pose<S>* poses = upload(X_W_bodies, how.mapped);
+    h_min_.reserve(n);
+    if (!how.mapped) d_min_.reserve(n);
+    detail::MinCandidate<S>* minima = how.mapped ? h_min_.device_data() : d_min_.data();
+    profile_.operations += model_.launch_min_per_frame(poses, n_frames, minima, stream_.get());
+    enqueue_download(h_min_, d_min_, n, how.mapped);
+  } catch (...) {
+    drain_stream();
+    throw;
+  }
   wait();
   const auto t1 = Clock::now();
   merge_group_minima(h_min_.data(), model_.n_groups(), n_frames, out);

@@ -159,8 +159,15 @@ inline void store_block(const GroupRun<A, B>& g, std::size_t k, const Result<sca
 // Scheduling reorders independent instructions only: every value is the
 // same IEEE operation on the same operands, so the bits are those of
 // block_body's (tests/collision_batch TrajectoryKernels.*).
+// GCC's first scheduling pass on this function alone; other compilers have no
+// such attribute (clang warns on it) and schedule as they do.
+#if defined(__GNUC__) && !defined(__clang__)
+#define TRAJLUT_SCHEDULE_FIRST_PASS __attribute__((noinline, flatten, optimize("schedule-insns", "sched-pressure")))
+#else
+#define TRAJLUT_SCHEDULE_FIRST_PASS __attribute__((noinline, flatten))
+#endif
 template <class S, bool kFull, class Out>
-__attribute__((noinline, flatten, optimize("schedule-insns", "sched-pressure"))) void capsule_block_pair(
+TRAJLUT_SCHEDULE_FIRST_PASS void capsule_block_pair(
     const GroupRun<Capsule<S>, Capsule<S>> g, std::size_t k, Out* out) {  // g by value: as in run
   constexpr int W = kWidth<S>;
   const LanesOf<Capsule<S>> a = broadcast_a(g, k), b0 = consecutive_b(g, k), b1 = consecutive_b(g, k + W);

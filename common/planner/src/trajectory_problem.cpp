@@ -353,8 +353,10 @@ void TrajectoryProblem::evaluate(const double* x, bool with_gradient, Evaluation
   // base sensitivity's chaining layout, cost, velocity and terminal rows, the
   // joints' lanes).  From here until finish, S.poses must not change (the CPU
   // evaluator reads them in finish) and S.results / S.distances are not read.
-  // Nothing in between throws (arithmetic on presized buffers), so the call
-  // cannot be left pending.
+  // The work in between is arithmetic on presized buffers, but the terminal
+  // rows call argument-checking robot functions: if one throws, the call is
+  // finished before the exception leaves, so the evaluator (reused for every
+  // start and cell) is not left pending.
   const auto t_begin0 = Clock::now();
   evaluator_.begin_evaluate(S.poses, nv_, with_gradient ? collision::ResultMode::kFull
                                                         : collision::ResultMode::kDistances);
@@ -364,9 +366,14 @@ void TrajectoryProblem::evaluate(const double* x, bool with_gradient, Evaluation
   if (!options_.overlap_collision) finish_collision(with_gradient);
 
   const auto t_cpu0 = Clock::now();
-  if (free_base_ && with_gradient) base_chain_layout();
-  evaluate_cost_and_velocity(T, with_gradient, out);
-  evaluate_terminal(x, with_gradient, out);
+  try {
+    if (free_base_ && with_gradient) base_chain_layout();
+    evaluate_cost_and_velocity(T, with_gradient, out);
+    evaluate_terminal(x, with_gradient, out);
+  } catch (...) {
+    if (evaluator_.pending()) finish_collision(with_gradient);
+    throw;
+  }
   timers_.dynamics_s += seconds_since(t_cpu0);
   if (with_gradient) {
     const auto t_lanes0 = Clock::now();

@@ -232,7 +232,9 @@ class CudaEvaluator final : public BatchEvaluator {
     bool mapped;
   };
   Resolved resolve(int n_frames, bool rows_possible) const;
-  const Pose<S>* upload(const std::vector<Pose<double>>& X_W_bodies, int n_frames, bool mapped);
+  void enqueue(const PendingCall& call);  // start's body
+  void drain_stream() noexcept;
+  const Pose<S>* upload(const std::vector<Pose<double>>& X_W_bodies, bool mapped);
   template <class T>
   void enqueue_download(PinnedBuffer<T>& host, const DeviceBuffer<T>& device, std::size_t n, bool mapped);
   void wait();
@@ -252,6 +254,10 @@ class CudaEvaluator final : public BatchEvaluator {
   PinnedBuffer<detail::MinCandidate<S>> h_min_;
   DeviceBuffer<detail::MinCandidate<S>> d_min_;
   bool profiling_ = false;
+  // profiling_ as it was when the call in flight was queued: wait() reads the
+  // events only if they were recorded (set_profiling between begin_evaluate
+  // and finish changes the next call, not this one).
+  bool call_profiled_ = false;
   CallProfile profile_;
   std::chrono::steady_clock::time_point enqueue_start_;  // the poses cast, the first CUDA call next
   Event stage_[4];  // before upload, after upload, after kernels, after download (profiling only)

@@ -20,7 +20,8 @@ struct SolverConfig {
   bool use_seeds = true;     // false: cold starts only (the thesis's serial baseline)
   int max_starts = -1;       // -1: the scenario's setting
   // Starts of a cell that has seeds (seeds and heuristics together), when
-  // fewer than max_starts: at most this - 1 seeds then heuristics.  -1: max_starts.
+  // fewer than max_starts: at most max(1, this - 1) seeds, then heuristics
+  // (1: the best seed alone).  -1: max_starts.
   int max_seeded_starts = -1;
   // Warm starts: once a seed converges, the remaining starts (further seeds,
   // heuristics) are skipped (a solved neighbour is the thesis's warm start;
