@@ -48,6 +48,8 @@ struct GroupRun {
   const int* swap;
   const BlockRuns* runs;
   std::size_t n;
+  // Where evaluation k's result goes.
+  std::size_t slot_of(std::size_t k) const { return slot ? static_cast<std::size_t>(slot[k]) : k; }
 };
 
 // Full results: out[slot[k]] = to_double(swap[k] ? swapped(r) : r).

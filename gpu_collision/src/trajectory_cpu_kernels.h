@@ -1,14 +1,14 @@
 // Vectorized CPU kernels of the trajectory layout (declared in
 // trajectory_cpu.h, instantiated per ISA and precision in
-// cpu_kernels_isa.cpp): the (frame, pair) evaluations of one pair group, kWidth at a
-// time, through the lane bodies of the flat kernels.  A block's lanes are
-// gathered from the placed geometries by the pairs' indices (a block may
-// span two frames; one A geometry against consecutive B geometries, the
-// common pattern, loads as a broadcast and consecutive records: see
-// BlockRuns), evaluated, and scattered to the pairs' output slots in the
-// output precision (double; one block copy where the slots are
-// consecutive), swapped where the model lists the pair as (B, A).  Lanes the lane body leaves uncertified (box pairs) and the tail
-// run the scalar body.  Compiled like the flat kernels (see
+// cpu_kernels_isa.cpp): the (frame, pair) evaluations of one pair group,
+// kWidth at a time, through the lane bodies of the flat kernels.  A block's
+// lanes are gathered from the placed geometries by the pairs' indices (a
+// block may span two frames; one A geometry against consecutive B
+// geometries, the common pattern, loads as a broadcast and consecutive
+// records: see BlockRuns), evaluated, and scattered to the pairs' output
+// slots in the output precision (double; one block copy where the slots are
+// consecutive), swapped where the model lists the pair as (B, A).  Lanes the
+// lane body leaves uncertified (box pairs) and the tail run the scalar body.  Compiled like the flat kernels (see
 // flat_cpu_kernels.h): one translation unit per ISA, -ffp-contract=off.
 #pragma once
 #include <cstring>
@@ -92,7 +92,7 @@ inline void store_block(const GroupRun<A, B>& g, std::size_t k, const Result<sca
   using S = scalar_t<A>;
   constexpr int W = kWidth<S>;
   const bool consecutive = !g.slot || g.runs[k].next_slot >= W;
-  Out* const out0 = out + (g.slot ? static_cast<std::size_t>(g.slot[k]) : k);
+  Out* const out0 = out + g.slot_of(k);
   if constexpr (kFull) {
     // swapped(): witnesses exchanged, the normal negated (skipped for a
     // block without swapped pairs, e.g. every same-type group).
@@ -141,11 +141,19 @@ inline void store_block(const GroupRun<A, B>& g, std::size_t k, const Result<sca
     for (int l = 0; l < W; ++l)
       if (!exact[l]) {
         const std::size_t kl = k + l;
-        Out& o = out[g.slot ? g.slot[kl] : kl];
+        Out& o = out[g.slot_of(kl)];
         if constexpr (kFull) o = scalar_full(g.placed_a[g.a[kl]], g.placed_b[g.b[kl]], g.swap[kl]);
         else o = scalar_distance(g.placed_a[g.a[kl]], g.placed_b[g.b[kl]]);
       }
 }
+
+// GCC's first scheduling pass on one function (capsule_block_pair); other
+// compilers have no such attribute (clang warns on it) and schedule as they do.
+#if defined(__GNUC__) && !defined(__clang__)
+#define TRAJLUT_SCHEDULE_FIRST_PASS __attribute__((noinline, flatten, optimize("schedule-insns", "sched-pressure")))
+#else
+#define TRAJLUT_SCHEDULE_FIRST_PASS __attribute__((noinline, flatten))
+#endif
 
 // Capsule-capsule: two fast blocks k and k + W with their main parts in
 // one basic block, scheduled by the compiler's first scheduling pass
@@ -159,13 +167,6 @@ inline void store_block(const GroupRun<A, B>& g, std::size_t k, const Result<sca
 // Scheduling reorders independent instructions only: every value is the
 // same IEEE operation on the same operands, so the bits are those of
 // block_body's (tests/collision_batch TrajectoryKernels.*).
-// GCC's first scheduling pass on this function alone; other compilers have no
-// such attribute (clang warns on it) and schedule as they do.
-#if defined(__GNUC__) && !defined(__clang__)
-#define TRAJLUT_SCHEDULE_FIRST_PASS __attribute__((noinline, flatten, optimize("schedule-insns", "sched-pressure")))
-#else
-#define TRAJLUT_SCHEDULE_FIRST_PASS __attribute__((noinline, flatten))
-#endif
 template <class S, bool kFull, class Out>
 TRAJLUT_SCHEDULE_FIRST_PASS void capsule_block_pair(
     const GroupRun<Capsule<S>, Capsule<S>> g, std::size_t k, Out* out) {  // g by value: as in run
@@ -208,7 +209,7 @@ inline void run(const GroupRun<A, B>& run_in, Out* out) {
   for (; k < g.n; ++k) {
     const A& a = g.placed_a[g.a[k]];
     const B& b = g.placed_b[g.b[k]];
-    Out& o = out[g.slot ? g.slot[k] : k];
+    Out& o = out[g.slot_of(k)];
     if constexpr (kFull) o = scalar_full(a, b, g.swap[k]);
     else o = scalar_distance(a, b);
   }
