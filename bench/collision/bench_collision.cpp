@@ -2,6 +2,7 @@
 //
 //   trajlut-bench-collision [--json FILE] [--gpu-pairs N] [--cpu-pairs N] [--fcl-pairs N] [--frames F]
 //                           [--only PAIR]   (PAIR: e.g. capsule-capsule; the rows of that pair type only)
+//                           [--traj-frames F]  (frames a CPU trajectory call, default 64)
 //
 // Rows, all measured in this one run on this machine:
 //   cpu1    the CPU batch path (flat_cpu) on one core, full results or
@@ -36,6 +37,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <fstream>
 #include <functional>
@@ -429,11 +431,12 @@ tc::CollisionModel pair_type_model(tc::ShapeType link, tc::ShapeType target) {
 }
 
 // The CPU evaluator (trajectory layout) on one core: full results,
-// distances, minimum per frame.  Each call evaluates kTrajFrames frames (one
-// planner evaluation: tens to a hundred via points), so its outputs stay in
-// cache as the planner's do; the calls cycle through 32 such batches, and
-// as many calls are timed as fill about 0.3 s.
-constexpr int kTrajFrames = 64;
+// distances, minimum per frame.  Each call evaluates g_traj_frames frames
+// (--traj-frames, default 64: one planner evaluation has tens to a hundred
+// via points); the calls cycle through 32 such batches, and as many calls
+// are timed as fill about 0.3 s.  (4 to 64 frames a call, i.e. outputs from
+// L2-sized to 2.6 MB, gave the same rates within noise on the dev VM.)
+int g_traj_frames = 64;
 template <class S>
 void bench_cpu_trajectory(const char* name, const tc::CollisionModel& model) {
   const tc::Precision p = std::is_same_v<S, float> ? tc::Precision::kFloat : tc::Precision::kDouble;
@@ -442,16 +445,16 @@ void bench_cpu_trajectory(const char* name, const tc::CollisionModel& model) {
   constexpr int kBatches = 32;
   RandomScene scene(32);
   std::vector<std::vector<tc::Pose<double>>> X(kBatches);
-  for (auto& batch : X) batch = scene.frames(kTrajFrames, model.n_bodies);
+  for (auto& batch : X) batch = scene.frames(g_traj_frames, model.n_bodies);
   std::vector<tc::DistanceResult<double>> full;
   std::vector<double> dist;
   std::vector<tc::FrameMinimum> mins;
   // Calls for about 0.3 s, from a probe of 4 (at least 4).
   const auto t0 = std::chrono::steady_clock::now();
-  for (int c = 0; c < 4; ++c) e->evaluate(X[c], kTrajFrames, full);
+  for (int c = 0; c < 4; ++c) e->evaluate(X[c], g_traj_frames, full);
   const double probe_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const std::size_t calls = std::clamp<std::size_t>(static_cast<std::size_t>(0.3 * 4 / std::max(probe_s, 1e-9)), 4, 100'000);
-  const double total = double(calls) * kTrajFrames * n_pairs;
+  const double total = double(calls) * g_traj_frames * n_pairs;
   const std::string prec = prec_name(std::is_same_v<S, float>);
   const double pose_bytes = double(model.n_bodies) * sizeof(tc::Pose<double>) / n_pairs;  // per pair
   const auto rate = [&](const std::function<void(const std::vector<tc::Pose<double>>&)>& call) {
@@ -460,12 +463,12 @@ void bench_cpu_trajectory(const char* name, const tc::CollisionModel& model) {
            }, 5);
   };
   add_row({"trajcpu", name, prec, "traj, full result",
-           rate([&](const auto& Xb) { e->evaluate(Xb, kTrajFrames, full); }),
+           rate([&](const auto& Xb) { e->evaluate(Xb, g_traj_frames, full); }),
            pose_bytes + sizeof(tc::DistanceResult<double>)});
   add_row({"trajcpu", name, prec, "traj, distances",
-           rate([&](const auto& Xb) { e->evaluate_distances(Xb, kTrajFrames, dist); }), pose_bytes + sizeof(double)});
+           rate([&](const auto& Xb) { e->evaluate_distances(Xb, g_traj_frames, dist); }), pose_bytes + sizeof(double)});
   add_row({"trajcpu", name, prec, "traj, min per frame",
-           rate([&](const auto& Xb) { e->evaluate_min_per_frame(Xb, kTrajFrames, mins); }),
+           rate([&](const auto& Xb) { e->evaluate_min_per_frame(Xb, g_traj_frames, mins); }),
            pose_bytes + sizeof(tc::FrameMinimum) / double(n_pairs)});
 }
 
@@ -585,10 +588,11 @@ int main(int argc, char** argv) {
     else if (arg == "--fcl-pairs" && has_value) fcl_pairs = std::stoull(argv[++i]);
     else if (arg == "--frames" && has_value) frames = std::stoi(argv[++i]);
     else if (arg == "--only" && has_value) g_only = argv[++i];
+    else if (arg == "--traj-frames" && has_value && std::atoi(argv[i + 1]) > 0) g_traj_frames = std::atoi(argv[++i]);
     else {
       std::fprintf(stderr,
                    "usage: %s [--json FILE] [--gpu-pairs N] [--cpu-pairs N] [--fcl-pairs N] [--frames F] "
-                   "[--only PAIR]\n",
+                   "[--only PAIR] [--traj-frames F]\n",
                    argv[0]);
       return 2;
     }

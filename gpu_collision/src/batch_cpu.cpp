@@ -177,7 +177,7 @@ class CpuEvaluator final : public BatchEvaluator {
   // with the group; it only grows, so after the first call of a given model
   // the single-threaded path (the planner's) allocates nothing.
   struct Workspace {
-    std::vector<std::max_align_t> placed_a, placed_b;
+    std::vector<std::max_align_t> placed_a, placed_b, soa_a, soa_b;
     std::vector<double> scratch;
     template <class T>
     static T* storage(std::vector<std::max_align_t>& bytes, std::size_t n) {
@@ -209,6 +209,10 @@ class CpuEvaluator final : public BatchEvaluator {
           const std::size_t run_frames = std::min(plan.run_frames, f1 - f0);
           A* placed_a = Workspace::template storage<A>(ws.placed_a, run_frames * n_a);
           B* placed_b = Workspace::template storage<B>(ws.placed_b, run_frames * n_b);
+          using SA = detail::scalar_t<A>;
+          using SB = detail::scalar_t<B>;
+          SA* soa_a = Workspace::template storage<SA>(ws.soa_a, detail::kSoaFields<A> * detail::soa_stride(run_frames * n_a));
+          SB* soa_b = Workspace::template storage<SB>(ws.soa_b, detail::kSoaFields<B> * detail::soa_stride(run_frames * n_b));
           for (std::size_t r0 = f0; r0 < f1; r0 += run_frames) {
             const std::size_t frames = std::min(run_frames, f1 - r0);
             for (std::size_t f = 0; f < frames; ++f) {
@@ -222,9 +226,10 @@ class CpuEvaluator final : public BatchEvaluator {
                 placed_b[f * n_b + i] = detail::place<B>(rec, X_W[rec.body]);
               }
             }
-            const detail::GroupRun<A, B> g{placed_a,         placed_b,         plan.a.data(),
-                                           plan.b.data(),    plan.slot.data(), plan.swap.data(),
-                                           plan.runs.data(), frames * group.pairs.size()};
+            const detail::GroupRun<A, B> g{placed_a,      placed_b,         frames * n_a,     frames * n_b,
+                                           soa_a,         soa_b,            plan.a.data(),    plan.b.data(),
+                                           plan.slot.data(), plan.swap.data(), plan.runs.data(),
+                                           frames * group.pairs.size()};
             emit(plan, g, r0, ws.scratch);
           }
         });

@@ -242,6 +242,37 @@ inline void store_records8(const D8 (&f)[10], const Dst& dst) {
   }
 }
 
+// The same records, 8 consecutive ones (80 doubles from dst): the transpose
+// of store_records8, then each 64-byte piece of the output assembled from at
+// most three of its vectors (12 more shuffles) and stored whole: 10 stores
+// where store_records8 makes 16 (8 of them 64 bytes, most across a cache line).
+inline void store_records8_consecutive(const D8 (&f)[10], double* dst) {
+  const auto sh = [](D8 a, D8 b, I8 m) { return __builtin_shuffle(a, b, m); };
+  const I8 lo2{0, 8, 2, 10, 4, 12, 6, 14}, hi2{1, 9, 3, 11, 5, 13, 7, 15};
+  const I8 lo4{0, 1, 8, 9, 4, 5, 12, 13}, hi4{2, 3, 10, 11, 6, 7, 14, 15};
+  const I8 lo8{0, 1, 2, 3, 8, 9, 10, 11}, hi8{4, 5, 6, 7, 12, 13, 14, 15};
+  D8 u[8];
+  for (int k = 0; k < 8; k += 2) u[k] = sh(f[k], f[k + 1], lo2), u[k + 1] = sh(f[k], f[k + 1], hi2);
+  const D8 v[4] = {sh(u[0], u[2], lo4), sh(u[1], u[3], lo4), sh(u[0], u[2], hi4), sh(u[1], u[3], hi4)};
+  const D8 w[4] = {sh(u[4], u[6], lo4), sh(u[5], u[7], lo4), sh(u[4], u[6], hi4), sh(u[5], u[7], hi4)};
+  // rec[l]: fields 0-7 of record l; t[0]: fields 8, 9 of records 0-3, t[1]: of records 4-7.
+  D8 rec[8];
+  for (int i = 0; i < 4; ++i) rec[i] = sh(v[i], w[i], lo8), rec[i + 4] = sh(v[i], w[i], hi8);
+  const D8 t[2] = {sh(f[8], f[9], I8{0, 8, 1, 9, 2, 10, 3, 11}), sh(f[8], f[9], I8{4, 12, 5, 13, 6, 14, 7, 15})};
+  // Records 4h .. 4h + 3 are the 40 doubles from 40h: five 64-byte pieces.
+  for (int h = 0; h < 2; ++h) {
+    const D8* r = rec + 4 * h;
+    const D8 piece[5] = {
+        r[0],
+        sh(t[h], r[1], I8{0, 1, 8, 9, 10, 11, 12, 13}),
+        sh(sh(r[1], t[h], I8{6, 7, 10, 11, 0, 0, 0, 0}), r[2], I8{0, 1, 2, 3, 8, 9, 10, 11}),
+        sh(sh(r[2], t[h], I8{4, 5, 6, 7, 12, 13, 0, 0}), r[3], I8{0, 1, 2, 3, 4, 5, 8, 9}),
+        sh(r[3], t[h], I8{2, 3, 4, 5, 6, 7, 14, 15}),
+    };
+    for (int j = 0; j < 5; ++j) std::memcpy(dst + 40 * h + 8 * j, &piece[j], sizeof(piece[j]));
+  }
+}
+
 // kFull: DistanceResult records (swapped() ones when kSwap: the (B, A)
 // query), else distances only.  The tail of fewer than kWidth pairs runs the
 // scalar body itself.

@@ -294,12 +294,28 @@ struct SegmentAxesV {
   V3<S> dA, dB, c;
   V<S> a, e, c2, inv_a, inv_e, inv_c2;
 };
+// The terms of one segment [p0, p1]: d = p1 - p0, sq = |d|^2, inv = 1 / sq
+// (the trajectory kernels compute them once per placed capsule).
+template <class S>
+struct SegmentV {
+  V3<S> d;
+  V<S> sq, inv;
+};
+template <class S>
+inline SegmentV<S> segment_v(const V3<S>& p0, const V3<S>& p1) {
+  const V3<S> d = p1 - p0;
+  const V<S> sq = squared_norm_v<S>(d);
+  return {d, sq, S(1) / sq};
+}
+template <class S>
+inline SegmentAxesV<S> segment_axes_v(const SegmentV<S>& A, const SegmentV<S>& B) {
+  const V3<S> c = cross(A.d, B.d);
+  const V<S> c2 = squared_norm_v<S>(c);
+  return {A.d, B.d, c, A.sq, B.sq, c2, A.inv, B.inv, S(1) / c2};
+}
 template <class S>
 inline SegmentAxesV<S> segment_axes_v(const V3<S>& p0, const V3<S>& p1, const V3<S>& q0, const V3<S>& q1) {
-  const V3<S> dA = p1 - p0, dB = q1 - q0;
-  const V3<S> c = cross(dA, dB);
-  const V<S> a = squared_norm_v<S>(dA), e = squared_norm_v<S>(dB), c2 = squared_norm_v<S>(c);
-  return {dA, dB, c, a, e, c2, S(1) / a, S(1) / e, S(1) / c2};
+  return segment_axes_v<S>(segment_v<S>(p0, p1), segment_v<S>(q0, q1));
 }
 // pairs::SegmentPair, pairs::closest_on_segments, pairs::closest_segment_segment.
 template <class S>
@@ -338,9 +354,8 @@ inline M<S> crossing_axis_ok_v(const SegmentAxesV<S>& ax) {
   return (ax.c2 > pairs::ScalarTraits<S>::kMinNormal) & (ax.c2 > pairs::ScalarTraits<S>::kEps * (ax.a * ax.e));
 }
 template <class S>
-inline Result<S> segment_segment_untied_v(const V3<S>& p0, const V3<S>& p1, const V3<S>& q0, const V3<S>& q1,
+inline Result<S> segment_segment_untied_v(const SegmentAxesV<S>& ax, const V3<S>& p0, const V3<S>& q0,
                                           M<S>& touching) {
-  const SegmentAxesV<S> ax = segment_axes_v<S>(p0, p1, q0, q1);
   const SegmentPairV<S> cp = closest_on_segments_v<S>(ax, p0, q0);
   const M<S> inside_A = (cp.s > S(0)) & (cp.s < S(1)), inside_B = (cp.t > S(0)) & (cp.t < S(1));
   const M<S> c_ok = crossing_axis_ok_v<S>(ax);
@@ -364,14 +379,25 @@ inline Result<S> segment_segment_untied_v(const V3<S>& p0, const V3<S>& p1, cons
   return {sel<S>(touching, splat<S>(0), len), cp.a, sel<S>(touching, cp.a, b), scale_v<S>(S(1) / len, d)};
 }
 template <class S>
-inline void segment_segment_tie_break_v(const V3<S>& p0, const V3<S>& p1, const V3<S>& q0, const V3<S>& q1,
-                                        M<S> touching, Result<S>& r) {
+inline Result<S> segment_segment_untied_v(const V3<S>& p0, const V3<S>& p1, const V3<S>& q0, const V3<S>& q1,
+                                          M<S>& touching) {
+  return segment_segment_untied_v<S>(segment_axes_v<S>(p0, p1, q0, q1), p0, q0, touching);
+}
+// The segments' terms A, B: as given to segment_segment_untied_v.
+template <class S>
+inline void segment_segment_tie_break_v(const SegmentV<S>& A, const SegmentV<S>& B, M<S> touching, Result<S>& r) {
   if (!any_lane<S>(touching)) return;  // rare: only blocks with a touching pair
   const S min_normal = pairs::ScalarTraits<S>::kMinNormal;
-  const SegmentAxesV<S> ax = segment_axes_v<S>(p0, p1, q0, q1);  // the same values as in segment_segment_untied_v
+  const SegmentAxesV<S> ax = segment_axes_v<S>(A, B);  // the same values as in segment_segment_untied_v
   const V3<S> w = sel<S>(crossing_axis_ok_v<S>(ax), ax.c,
                          perpendicular_direction_v<S>(sel<S>(ax.a > min_normal, ax.dA, ax.dB)));
   r.n = sel<S>(touching, unit_or_z_v<S>(w), r.n);
+}
+template <class S>
+inline void segment_segment_tie_break_v(const V3<S>& p0, const V3<S>& p1, const V3<S>& q0, const V3<S>& q1,
+                                        M<S> touching, Result<S>& r) {
+  if (!any_lane<S>(touching)) return;
+  segment_segment_tie_break_v<S>(segment_v<S>(p0, p1), segment_v<S>(q0, q1), touching, r);
 }
 // pairs::segment_segment_core.
 template <class S>

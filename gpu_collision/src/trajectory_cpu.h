@@ -31,6 +31,22 @@ inline constexpr int kRunCap = 255;
 // runs[k] for the index arrays of n evaluations (slot may be null: k itself).
 std::vector<BlockRuns> block_runs(const int* a, const int* b, const int* slot, const int* swap, std::size_t n);
 
+// The struct-of-arrays copy of a run's placed geometries that the kernels
+// read their fast blocks from (trajectory_cpu_kernels.h): field f of record
+// i at soa[f * soa_stride(n_records) + i], so that W consecutive records'
+// field f is one vector load instead of W record loads and a transpose.
+// Capsules carry kSoaDerived more fields after their own: the segment's
+// direction p1 - p0, its squared length and that length's reciprocal, the
+// per-segment terms of the segment-segment body, computed once per placed
+// capsule instead of once per pair.
+template <class P>
+inline constexpr int kSoaOwnFields = sizeof(P) / sizeof(scalar_t<P>);
+template <class P>
+inline constexpr int kSoaDerived = std::is_same_v<P, Capsule<scalar_t<P>>> ? 5 : 0;
+template <class P>
+inline constexpr int kSoaFields = kSoaOwnFields<P> + kSoaDerived<P>;
+inline std::size_t soa_stride(std::size_t n_records) { return (n_records + 15) / 16 * 16; }
+
 // Evaluation k of a run (k in [0, n)) is the pair of placed_a[a[k]] and
 // placed_b[b[k]]; its result goes to out[slot[k]] (out[k] when slot is
 // null), swapped() when swap[k] = 1 (the model lists the pair as (B, A));
@@ -38,10 +54,16 @@ std::vector<BlockRuns> block_runs(const int* a, const int* b, const int* slot, c
 // prefix of a longer plan keeps its values wherever a block fits in the
 // prefix).  batch_cpu.cpp builds the arrays once per pair group:
 // frame-major, a[k] = f * n_a + PairRef::a for k = f * n_group_pairs + j.
+// soa_a / soa_b: room for kSoaFields * soa_stride(n_placed) scalars each,
+// which the vectorized kernel fills from placed_a / placed_b (the scalar
+// loop ignores them).
 template <class A, class B>
 struct GroupRun {
   const A* placed_a;
   const B* placed_b;
+  std::size_t n_placed_a, n_placed_b;
+  scalar_t<A>* soa_a;
+  scalar_t<B>* soa_b;
   const int* a;
   const int* b;
   const int* slot;

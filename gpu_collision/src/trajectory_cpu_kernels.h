@@ -67,10 +67,57 @@ inline LanesOf<A> broadcast_a(const GroupRun<A, B>& g, std::size_t k) {
   return flat_lanes::broadcast_lanes<A>(reinterpret_cast<const scalar_t<A>*>(g.placed_a) +
                                         static_cast<std::size_t>(g.a[k]) * kFields<A>);
 }
+// ... and B's records from b[k] on, from the run's struct-of-arrays copy:
+// one vector load per field.
 template <class A, class B>
 inline LanesOf<B> consecutive_b(const GroupRun<A, B>& g, std::size_t k) {
-  const scalar_t<B>* b0 = reinterpret_cast<const scalar_t<B>*>(g.placed_b) + static_cast<std::size_t>(g.b[k]) * kFields<B>;
-  return flat_lanes::load_lanes<B>([b0](int l) { return b0 + l * kFields<B>; });
+  using S = scalar_t<B>;
+  const S* base = g.soa_b + g.b[k];
+  const std::size_t stride = soa_stride(g.n_placed_b);
+  V<S> f[kSoaOwnFields<B>];
+  for (int i = 0; i < kSoaOwnFields<B>; ++i) std::memcpy(&f[i], base + i * stride, sizeof(f[i]));
+  return LanesOf<B>::from_fields(f);
+}
+// The segment terms of capsule A's record k broadcast, of B's from b[k] on.
+template <class S>
+inline SegmentV<S> broadcast_segment(const GroupRun<Capsule<S>, Capsule<S>>& g, std::size_t k) {
+  const S* base = g.soa_a + g.a[k] + kSoaOwnFields<Capsule<S>> * soa_stride(g.n_placed_a);
+  const std::size_t stride = soa_stride(g.n_placed_a);
+  return {{splat<S>(base[0]), splat<S>(base[stride]), splat<S>(base[2 * stride])}, splat<S>(base[3 * stride]),
+          splat<S>(base[4 * stride])};
+}
+template <class S>
+inline SegmentV<S> consecutive_segment(const GroupRun<Capsule<S>, Capsule<S>>& g, std::size_t k) {
+  const std::size_t stride = soa_stride(g.n_placed_b);
+  const S* base = g.soa_b + g.b[k] + kSoaOwnFields<Capsule<S>> * stride;
+  V<S> f[5];
+  for (int i = 0; i < 5; ++i) std::memcpy(&f[i], base + i * stride, sizeof(f[i]));
+  return {{f[0], f[1], f[2]}, f[3], f[4]};
+}
+
+// Fills a run's struct-of-arrays copy (trajectory_cpu.h, soa_stride) from
+// its n placed records: their fields, and for a capsule its segment terms,
+// by the IEEE operations of segment_v in its order (so the bits the body
+// would compute on lanes).  Called at the start of each run.
+template <class P>
+inline void fill_soa(const P* placed, std::size_t n, scalar_t<P>* soa) {
+  using S = scalar_t<P>;
+  const std::size_t stride = soa_stride(n);
+  const S* raw = reinterpret_cast<const S*>(placed);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int f = 0; f < kSoaOwnFields<P>; ++f) soa[f * stride + i] = raw[i * kSoaOwnFields<P> + f];
+  if constexpr (kSoaDerived<P> > 0) {
+    S* derived = soa + kSoaOwnFields<P> * stride;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec3<S> d = placed[i].p1 - placed[i].p0;
+      const S sq = d.x * d.x + d.y * d.y + d.z * d.z;  // squared_norm_v: (x x + y y) + z z
+      derived[i] = d.x;
+      derived[stride + i] = d.y;
+      derived[2 * stride + i] = d.z;
+      derived[3 * stride + i] = sq;
+      derived[4 * stride + i] = S(1) / sq;
+    }
+  }
 }
 template <class A, class B>
 inline Result<scalar_t<A>> block_body(const GroupRun<A, B>& g, std::size_t k, M<scalar_t<A>>& exact) {
@@ -114,7 +161,11 @@ inline void store_block(const GroupRun<A, B>& g, std::size_t k, const Result<sca
       for (int h = 0; h < kHalves; ++h) {
         flat_lanes::D8 f[10];
         for (int c = 0; c < 10; ++c) std::memcpy(&f[c], reinterpret_cast<const double*>(&d[c]) + 8 * h, sizeof(f[c]));
-        if (consecutive) {
+        if (consecutive && std::is_same_v<S, float>) {
+          // Measured (dev VM, Zen 5): float blocks 1.2-1.3x faster this way,
+          // double blocks 1.1x slower (shuffle-bound there).
+          flat_lanes::store_records8_consecutive(f, &out0[8 * h].distance);
+        } else if (consecutive) {
           flat_lanes::store_records8(f, [&](int l) { return &out0[8 * h + l].distance; });
         } else {
           flat_lanes::store_records8(f, [&](int l) { return &out[g.slot[k + 8 * h + l]].distance; });
@@ -172,16 +223,17 @@ TRAJLUT_SCHEDULE_FIRST_PASS void capsule_block_pair(
     const GroupRun<Capsule<S>, Capsule<S>> g, std::size_t k, Out* out) {  // g by value: as in run
   constexpr int W = kWidth<S>;
   const LanesOf<Capsule<S>> a = broadcast_a(g, k), b0 = consecutive_b(g, k), b1 = consecutive_b(g, k + W);
+  const SegmentV<S> sa = broadcast_segment(g, k), sb0 = consecutive_segment(g, k), sb1 = consecutive_segment(g, k + W);
   M<S> touching0, touching1;
-  Result<S> r0 = segment_segment_untied_v<S>(a.p0, a.p1, b0.p0, b0.p1, touching0);
-  Result<S> r1 = segment_segment_untied_v<S>(a.p0, a.p1, b1.p0, b1.p1, touching1);
+  Result<S> r0 = segment_segment_untied_v<S>(segment_axes_v<S>(sa, sb0), a.p0, b0.p0, touching0);
+  Result<S> r1 = segment_segment_untied_v<S>(segment_axes_v<S>(sa, sb1), a.p0, b1.p0, touching1);
   // flat_lanes::body of a capsule pair: inflate_v of the core.  Block 0
   // finished and stored before block 1's tie-break: fewer values live
   // across the branches (the full results spilled otherwise).
   const M<S> exact = flat_lanes::all_lanes<S>();
-  if constexpr (kFull) segment_segment_tie_break_v<S>(a.p0, a.p1, b0.p0, b0.p1, touching0, r0);
+  if constexpr (kFull) segment_segment_tie_break_v<S>(sa, sb0, touching0, r0);
   store_block<Capsule<S>, Capsule<S>, kFull>(g, k, inflate_v<S>(r0, a.radius, b0.radius), exact, out);
-  if constexpr (kFull) segment_segment_tie_break_v<S>(a.p0, a.p1, b1.p0, b1.p1, touching1, r1);
+  if constexpr (kFull) segment_segment_tie_break_v<S>(sa, sb1, touching1, r1);
   store_block<Capsule<S>, Capsule<S>, kFull>(g, k + W, inflate_v<S>(r1, a.radius, b1.radius), exact, out);
 }
 
@@ -192,6 +244,8 @@ inline void run(const GroupRun<A, B>& run_in, Out* out) {
   // A local copy: the stores to out cannot then change its fields, which
   // the compiler would otherwise reload after every store.
   const GroupRun<A, B> g = run_in;
+  fill_soa(g.placed_a, g.n_placed_a, g.soa_a);
+  fill_soa(g.placed_b, g.n_placed_b, g.soa_b);
   std::size_t k = 0;
   while (k + W <= g.n) {
     if constexpr (std::is_same_v<A, Capsule<S>> && std::is_same_v<B, Capsule<S>>) {
