@@ -222,24 +222,31 @@ typedef long long I8 __attribute__((vector_size(64)));
 template <class Dst>
 inline void store_records8(const D8 (&f)[10], const Dst& dst) {
   const auto sh = [](D8 a, D8 b, I8 m) { return __builtin_shuffle(a, b, m); };
+  // e[k / 2]: fields k, k + 1 of the even lanes, one 128-bit unit per lane
+  // pair (vunpcklpd); o[k / 2]: of the odd lanes (vunpckhpd).
   const I8 lo2{0, 8, 2, 10, 4, 12, 6, 14}, hi2{1, 9, 3, 11, 5, 13, 7, 15};
-  const I8 lo4{0, 1, 8, 9, 4, 5, 12, 13}, hi4{2, 3, 10, 11, 6, 7, 14, 15};
-  const I8 lo8{0, 1, 2, 3, 8, 9, 10, 11}, hi8{4, 5, 6, 7, 12, 13, 14, 15};
-  // u[k], k even: fields k, k+1 of the even lanes; u[k + 1]: of the odd lanes.
-  D8 u[8];
-  for (int k = 0; k < 8; k += 2) u[k] = sh(f[k], f[k + 1], lo2), u[k + 1] = sh(f[k], f[k + 1], hi2);
-  // v[i]: fields 0-3 of lanes i and i + 4; w[i]: fields 4-7.
-  const D8 v[4] = {sh(u[0], u[2], lo4), sh(u[1], u[3], lo4), sh(u[0], u[2], hi4), sh(u[1], u[3], hi4)};
-  const D8 w[4] = {sh(u[4], u[6], lo4), sh(u[5], u[7], lo4), sh(u[4], u[6], hi4), sh(u[5], u[7], hi4)};
-  // Fields 8, 9 of lanes 0-3 (p) and 4-7 (q), lane by lane.
-  const D8 p = sh(f[8], f[9], I8{0, 8, 1, 9, 2, 10, 3, 11}), q = sh(f[8], f[9], I8{4, 12, 5, 13, 6, 14, 7, 15});
-  for (int i = 0; i < 4; ++i) {
-    const D8 lo = sh(v[i], w[i], lo8), hi = sh(v[i], w[i], hi8);
-    std::memcpy(dst(i), &lo, sizeof(lo));
-    std::memcpy(dst(i + 4), &hi, sizeof(hi));
-    std::memcpy(dst(i) + 8, reinterpret_cast<const double*>(&p) + 2 * i, 2 * sizeof(double));
-    std::memcpy(dst(i + 4) + 8, reinterpret_cast<const double*>(&q) + 2 * i, 2 * sizeof(double));
-  }
+  D8 e[5], o[5];
+  for (int k = 0; k < 10; k += 2) e[k / 2] = sh(f[k], f[k + 1], lo2), o[k / 2] = sh(f[k], f[k + 1], hi2);
+  // 128-bit units 0, 2 / 1, 3 of a, then of b (vshuff64x2).
+  const I8 even{0, 1, 4, 5, 8, 9, 12, 13}, odd{2, 3, 6, 7, 10, 11, 14, 15};
+  // From e (lanes 0, 2, 4, 6) and o (1, 3, 5, 7): lane l = 4h + 2i + odd(l)
+  // has units (e|o)[c].u(2h + i)... two vshuff64x2 steps gather its four
+  // units of fields 0-7: w = units i, i + 2 of fields (0,1), (2,3) and of
+  // (4,5), (6,7); then units 0, 2 (h = 0) or 1, 3 (h = 1) of both.
+  const auto records = [&](const D8 (&x)[5], int lane0) {
+    for (int i = 0; i < 2; ++i) {
+      const I8& m = i == 0 ? even : odd;
+      const D8 w01 = sh(x[0], x[1], m), w23 = sh(x[2], x[3], m);
+      const D8 r0 = sh(w01, w23, even), r1 = sh(w01, w23, odd);
+      // x units: lane lane0 + 2u; m picked units i, i + 2: lanes lane0 + 2i, lane0 + 2i + 4.
+      std::memcpy(dst(lane0 + 2 * i), &r0, sizeof(r0));
+      std::memcpy(dst(lane0 + 2 * i + 4), &r1, sizeof(r1));
+    }
+    // Fields 8, 9: unit u of x[4] is lane lane0 + 2u's.
+    for (int u = 0; u < 4; ++u) std::memcpy(dst(lane0 + 2 * u) + 8, reinterpret_cast<const double*>(&x[4]) + 2 * u, 16);
+  };
+  records(e, 0);
+  records(o, 1);
 }
 
 // The same records, 8 consecutive ones (80 doubles from dst): the transpose
