@@ -76,7 +76,9 @@ void check_layout(const CollisionModel& model) {
   EXPECT_EQ(l.shared_bytes(sizeof(S)), l.row_offset + static_cast<std::size_t>(t.n_pairs) * sizeof(S));
   for (std::size_t i = 0; i < regions.size(); ++i) {
     EXPECT_EQ(regions[i].begin % kFrameRowAlign, 0u) << "region " << i;
-    if (i > 0) EXPECT_GE(regions[i].begin, regions[i - 1].end) << "region " << i << " overlaps the one before";
+    if (i > 0) {
+      EXPECT_GE(regions[i].begin, regions[i - 1].end) << "region " << i << " overlaps the one before";
+    }
   }
   // No padding beyond the alignment: the layout wastes < 16 bytes a region.
   EXPECT_LT(l.row_offset, regions[regions.size() - 2].end + kFrameRowAlign);

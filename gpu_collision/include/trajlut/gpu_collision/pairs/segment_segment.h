@@ -45,7 +45,7 @@ TRAJLUT_HD bool interior_closest_segment_segment(Vec3<S> p0, Vec3<S> p1, Vec3<S>
   const S t = dot(c, cross(dA, r)) / c2;
   if (!(s >= S(0) && s <= S(1) && t >= S(0) && t <= S(1))) return false;
   const Vec3<S> a = p0 + s * dA, b = q0 + t * dB;
-  out = {a, b, squared_norm(b - a), s, t};
+  out = {a, b, squared_norm(b - a), s, t, s};  // interior: the lines' closest approach is s itself
   return true;
 }
 
