@@ -213,59 +213,56 @@ inline void prefetch_bytes(const void* p, std::size_t bytes, bool for_write) {
   }
 }
 
-// Result records of 10 doubles, 8 lanes at a time: dst(l) receives f[0][l]
-// .. f[9][l] (distance, p_A, p_B, n).  A three-stage 8 x 8 transpose of
-// fields 0-7 in registers (26 shuffles, 16 stores) instead of 80 scalar
-// stores; bits are only moved.  Used where 8 doubles are one register.
+// Result records of 10 doubles, 8 lanes at a time, from the 10 field
+// vectors f (distance, p_A, p_B, n; lane l = record l): record(l, r) gets
+// r = fields 0-7 of record l, record by record as the transpose produces
+// them; tail[p] = fields 8, 9 of records p, p + 2, p + 4, p + 6 (a 128-bit
+// unit each).  Bits are only moved:
+// vunpcklpd / vunpckhpd pair the fields (128-bit units, one per lane pair),
+// then two vshuff64x2 steps gather each record's four units (24 shuffles).
+// Used where 8 doubles are one register.
 typedef double D8 __attribute__((vector_size(64)));
 typedef long long I8 __attribute__((vector_size(64)));
-template <class Dst>
-inline void store_records8(const D8 (&f)[10], const Dst& dst) {
+template <class Record>
+inline void transpose_records8(const D8 (&f)[10], const Record& record, D8 (&tail)[2]) {
   const auto sh = [](D8 a, D8 b, I8 m) { return __builtin_shuffle(a, b, m); };
-  // e[k / 2]: fields k, k + 1 of the even lanes, one 128-bit unit per lane
-  // pair (vunpcklpd); o[k / 2]: of the odd lanes (vunpckhpd).
+  // e[c]: fields 2c, 2c + 1 of lanes 0, 2, 4, 6 (unit u: lane 2u); o[c]: of lanes 1, 3, 5, 7.
   const I8 lo2{0, 8, 2, 10, 4, 12, 6, 14}, hi2{1, 9, 3, 11, 5, 13, 7, 15};
   D8 e[5], o[5];
-  for (int k = 0; k < 10; k += 2) e[k / 2] = sh(f[k], f[k + 1], lo2), o[k / 2] = sh(f[k], f[k + 1], hi2);
-  // 128-bit units 0, 2 / 1, 3 of a, then of b (vshuff64x2).
+  for (int c = 0; c < 5; ++c) e[c] = sh(f[2 * c], f[2 * c + 1], lo2), o[c] = sh(f[2 * c], f[2 * c + 1], hi2);
+  // Units 0, 2 (even) or 1, 3 (odd) of a, then of b.
   const I8 even{0, 1, 4, 5, 8, 9, 12, 13}, odd{2, 3, 6, 7, 10, 11, 14, 15};
-  // From e (lanes 0, 2, 4, 6) and o (1, 3, 5, 7): lane l = 4h + 2i + odd(l)
-  // has units (e|o)[c].u(2h + i)... two vshuff64x2 steps gather its four
-  // units of fields 0-7: w = units i, i + 2 of fields (0,1), (2,3) and of
-  // (4,5), (6,7); then units 0, 2 (h = 0) or 1, 3 (h = 1) of both.
-  const auto records = [&](const D8 (&x)[5], int lane0) {
+  for (int par = 0; par < 2; ++par) {
+    const D8* x = par == 0 ? e : o;
     for (int i = 0; i < 2; ++i) {
-      const I8& m = i == 0 ? even : odd;
-      const D8 w01 = sh(x[0], x[1], m), w23 = sh(x[2], x[3], m);
-      const D8 r0 = sh(w01, w23, even), r1 = sh(w01, w23, odd);
-      // x units: lane lane0 + 2u; m picked units i, i + 2: lanes lane0 + 2i, lane0 + 2i + 4.
-      std::memcpy(dst(lane0 + 2 * i), &r0, sizeof(r0));
-      std::memcpy(dst(lane0 + 2 * i + 4), &r1, sizeof(r1));
+      // Units i, i + 2 (lanes par + 2i, par + 2i + 4) of fields (0,1), (2,3) and of (4,5), (6,7) ...
+      const D8 w01 = sh(x[0], x[1], i == 0 ? even : odd), w23 = sh(x[2], x[3], i == 0 ? even : odd);
+      // ... then each lane's four units.
+      record(par + 2 * i, sh(w01, w23, even));
+      record(par + 2 * i + 4, sh(w01, w23, odd));
     }
-    // Fields 8, 9: unit u of x[4] is lane lane0 + 2u's.
-    for (int u = 0; u < 4; ++u) std::memcpy(dst(lane0 + 2 * u) + 8, reinterpret_cast<const double*>(&x[4]) + 2 * u, 16);
-  };
-  records(e, 0);
-  records(o, 1);
+  }
+  tail[0] = e[4];
+  tail[1] = o[4];
 }
-
-// The same records, 8 consecutive ones (80 doubles from dst): the transpose
-// of store_records8, then each 64-byte piece of the output assembled from at
-// most three of its vectors (12 more shuffles) and stored whole: 10 stores
-// where store_records8 makes 16 (8 of them 64 bytes, most across a cache line).
+// The records to dst(0) .. dst(7): one 64-byte and one 16-byte store each.
+template <class Dst>
+inline void store_records8(const D8 (&f)[10], const Dst& dst) {
+  D8 tail[2];
+  transpose_records8(f, [&](int l, const D8& r) { std::memcpy(dst(l), &r, sizeof(r)); }, tail);
+  for (int l = 0; l < 8; ++l)
+    std::memcpy(dst(l) + 8, reinterpret_cast<const double*>(&tail[l % 2]) + 2 * (l / 2), 2 * sizeof(double));
+}
+// The same records, 8 consecutive ones (80 doubles from dst): each 64-byte
+// piece of the output assembled from at most three vectors (14 more
+// shuffles) and stored whole: 10 stores where store_records8 makes 16 (8 of
+// them 64 bytes, most across a cache line).
 inline void store_records8_consecutive(const D8 (&f)[10], double* dst) {
   const auto sh = [](D8 a, D8 b, I8 m) { return __builtin_shuffle(a, b, m); };
-  const I8 lo2{0, 8, 2, 10, 4, 12, 6, 14}, hi2{1, 9, 3, 11, 5, 13, 7, 15};
-  const I8 lo4{0, 1, 8, 9, 4, 5, 12, 13}, hi4{2, 3, 10, 11, 6, 7, 14, 15};
-  const I8 lo8{0, 1, 2, 3, 8, 9, 10, 11}, hi8{4, 5, 6, 7, 12, 13, 14, 15};
-  D8 u[8];
-  for (int k = 0; k < 8; k += 2) u[k] = sh(f[k], f[k + 1], lo2), u[k + 1] = sh(f[k], f[k + 1], hi2);
-  const D8 v[4] = {sh(u[0], u[2], lo4), sh(u[1], u[3], lo4), sh(u[0], u[2], hi4), sh(u[1], u[3], hi4)};
-  const D8 w[4] = {sh(u[4], u[6], lo4), sh(u[5], u[7], lo4), sh(u[4], u[6], hi4), sh(u[5], u[7], hi4)};
-  // rec[l]: fields 0-7 of record l; t[0]: fields 8, 9 of records 0-3, t[1]: of records 4-7.
-  D8 rec[8];
-  for (int i = 0; i < 4; ++i) rec[i] = sh(v[i], w[i], lo8), rec[i + 4] = sh(v[i], w[i], hi8);
-  const D8 t[2] = {sh(f[8], f[9], I8{0, 8, 1, 9, 2, 10, 3, 11}), sh(f[8], f[9], I8{4, 12, 5, 13, 6, 14, 7, 15})};
+  // rec[l]: fields 0-7 of record l; t[h]: fields 8, 9 of records 4h .. 4h + 3.
+  D8 rec[8], tail[2];
+  transpose_records8(f, [&](int l, const D8& r) { rec[l] = r; }, tail);
+  const D8 t[2] = {sh(tail[0], tail[1], I8{0, 1, 8, 9, 2, 3, 10, 11}), sh(tail[0], tail[1], I8{4, 5, 12, 13, 6, 7, 14, 15})};
   // Records 4h .. 4h + 3 are the 40 doubles from 40h: five 64-byte pieces.
   for (int h = 0; h < 2; ++h) {
     const D8* r = rec + 4 * h;

@@ -55,8 +55,8 @@ inline std::size_t soa_stride(std::size_t n_records) { return (n_records + 15) /
 // prefix).  batch_cpu.cpp builds the arrays once per pair group:
 // frame-major, a[k] = f * n_a + PairRef::a for k = f * n_group_pairs + j.
 // soa_a / soa_b: room for kSoaFields * soa_stride(n_placed) scalars each,
-// which the vectorized kernel fills from placed_a / placed_b (the scalar
-// loop ignores them).
+// which the vectorized kernel fills from placed_a / placed_b as it needs
+// them (the scalar loop ignores them).
 template <class A, class B>
 struct GroupRun {
   const A* placed_a;

@@ -244,7 +244,9 @@ inline void run(const GroupRun<A, B>& run_in, Out* out) {
   // A local copy: the stores to out cannot then change its fields, which
   // the compiler would otherwise reload after every store.
   const GroupRun<A, B> g = run_in;
-  fill_soa(g.placed_a, g.n_placed_a, g.soa_a);
+  // A's copy only for capsule-capsule's broadcast segment terms (the other
+  // fast blocks broadcast A's record itself).
+  if constexpr (std::is_same_v<A, Capsule<S>> && std::is_same_v<B, Capsule<S>>) fill_soa(g.placed_a, g.n_placed_a, g.soa_a);
   fill_soa(g.placed_b, g.n_placed_b, g.soa_b);
   std::size_t k = 0;
   while (k + W <= g.n) {
