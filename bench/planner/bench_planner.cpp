@@ -223,7 +223,7 @@ int run_eval(const std::string& path, int n_cells, int repeats, bool gpu) {
               "call on the caller's thread (begin_evaluate + finish); rows = collision rows + chaining (collision - "
               "batch); wait = blocked in finish (GPU); window = CPU work between begin and finish (the call runs "
               "meanwhile); seq = the same evaluation with the call finished at once (seqbatch: its whole time); "
-              "hidden = seqbatch - batch; terms = distance gradients chained per evaluation; coll% = (batch + rows) / "
+              "hidden = seqbatch - batch; terms = distance gradients chained per evaluation; coll%% = (batch + rows) / "
               "grad\n");
   std::printf("%6s %-10s | %8s %8s %8s %8s %8s %8s %6s %7s | %8s %8s %8s | %8s %8s %8s %8s %8s | %8s %8s\n", "cell",
               "status", "grad", "dyn", "batch", "wait", "window", "rows", "terms", "coll%", "seq", "seqbatch",

@@ -39,7 +39,7 @@ static_assert(sizeof(DistanceResult<double>) == 10 * sizeof(double) && sizeof(Di
 // group).
 template <class S, class Rec>
 inline V<S> gather_field(const Rec& rec, int f) {
-  V<S> v;
+  V<S> v{};  // every lane set below ({}: GCC cannot see that)
   for (int l = 0; l < kWidth<S>; ++l) v[l] = rec(l)[f];
   return v;
 }

@@ -145,7 +145,7 @@ inline void store_block(const GroupRun<A, B>& g, std::size_t k, const Result<sca
     // block without swapped pairs, e.g. every same-type group).
     V3<S> p_A = r.p_A, p_B = r.p_B, n_AB = r.n;
     if (g.runs[k].no_swap < W) {
-      M<S> swap;
+      M<S> swap{};  // every lane set below ({}: GCC cannot see that)
       for (int l = 0; l < W; ++l) swap[l] = -static_cast<decltype(swap[0] + 0)>(g.swap[k + l]);
       p_A = sel<S>(swap, r.p_B, r.p_A);
       p_B = sel<S>(swap, r.p_A, r.p_B);

@@ -122,7 +122,7 @@ TEST(RobotModel, ForwardKinematicsMatchesHandComputedChain) {
   RobotData d(m);
   const Eigen::Isometry3d X_W_Base = pose({1, 2, 3}, Rx(0.3) * Rz(-0.2));
   const Eigen::Isometry3d X_Base_Root = pose({0.1, -0.2, 0.3}, Rz(0.4));
-  for (const Eigen::Vector3d q : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.7, -1.1, 0.25),
+  for (const Eigen::Vector3d& q : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.7, -1.1, 0.25),
                                   Eigen::Vector3d(-2.5, 1.9, 0.05)}) {
     m.forward_kinematics(X_W_Base, q, d);
     // By hand: X_W_l1 = X_W_Base X_Base_Root Trans(0,0,0.1) Rz(q1);
