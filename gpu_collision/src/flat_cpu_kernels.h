@@ -217,10 +217,9 @@ inline void prefetch_bytes(const void* p, std::size_t bytes, bool for_write) {
 // vectors f (distance, p_A, p_B, n; lane l = record l): record(l, r) gets
 // r = fields 0-7 of record l, record by record as the transpose produces
 // them; tail[p] = fields 8, 9 of records p, p + 2, p + 4, p + 6 (a 128-bit
-// unit each).  Bits are only moved:
-// vunpcklpd / vunpckhpd pair the fields (128-bit units, one per lane pair),
-// then two vshuff64x2 steps gather each record's four units (24 shuffles).
-// Used where 8 doubles are one register.
+// unit each).  Bits are only moved: vunpcklpd / vunpckhpd pair the fields
+// (128-bit units, one per lane pair), then two vshuff64x2 steps gather each
+// record's four units (24 shuffles).  Used where 8 doubles are one register.
 typedef double D8 __attribute__((vector_size(64)));
 typedef long long I8 __attribute__((vector_size(64)));
 template <class Record>
