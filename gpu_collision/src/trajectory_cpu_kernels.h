@@ -81,8 +81,8 @@ inline LanesOf<B> consecutive_b(const GroupRun<A, B>& g, std::size_t k) {
 // The segment terms of capsule A's record k broadcast, of B's from b[k] on.
 template <class S>
 inline SegmentV<S> broadcast_segment(const GroupRun<Capsule<S>, Capsule<S>>& g, std::size_t k) {
-  const S* base = g.soa_a + g.a[k] + kSoaOwnFields<Capsule<S>> * soa_stride(g.n_placed_a);
   const std::size_t stride = soa_stride(g.n_placed_a);
+  const S* base = g.soa_a + g.a[k] + kSoaOwnFields<Capsule<S>> * stride;
   return {{splat<S>(base[0]), splat<S>(base[stride]), splat<S>(base[2 * stride])}, splat<S>(base[3 * stride]),
           splat<S>(base[4 * stride])};
 }
@@ -90,8 +90,8 @@ template <class S>
 inline SegmentV<S> consecutive_segment(const GroupRun<Capsule<S>, Capsule<S>>& g, std::size_t k) {
   const std::size_t stride = soa_stride(g.n_placed_b);
   const S* base = g.soa_b + g.b[k] + kSoaOwnFields<Capsule<S>> * stride;
-  V<S> f[5];
-  for (int i = 0; i < 5; ++i) std::memcpy(&f[i], base + i * stride, sizeof(f[i]));
+  V<S> f[kSoaDerived<Capsule<S>>];
+  for (int i = 0; i < kSoaDerived<Capsule<S>>; ++i) std::memcpy(&f[i], base + i * stride, sizeof(f[i]));
   return {{f[0], f[1], f[2]}, f[3], f[4]};
 }
 
@@ -110,7 +110,7 @@ inline void fill_soa(const P* placed, std::size_t n, scalar_t<P>* soa) {
     S* derived = soa + kSoaOwnFields<P> * stride;
     for (std::size_t i = 0; i < n; ++i) {
       const Vec3<S> d = placed[i].p1 - placed[i].p0;
-      const S sq = d.x * d.x + d.y * d.y + d.z * d.z;  // squared_norm_v: (x x + y y) + z z
+      const S sq = squared_norm(d);  // squared_norm_v's order: (x x + y y) + z z
       derived[i] = d.x;
       derived[stride + i] = d.y;
       derived[2 * stride + i] = d.z;
