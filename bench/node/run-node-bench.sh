@@ -26,8 +26,10 @@
 #      and the planner's own check, `trajlut-bench-planner agree` on $AGREE_CELLS of them
 #      (a subset: both tools spread cells with the same formula, 48 is a multiple of 6).
 #  Phase 2, alone on the machine:
-#  (c) full system, for each WORKERSxTHREADS[-noex][-sN] of $FULL_CONFIGS (-noex: the coordinator with
-#      --no-extrapolated-seeds, neighbours only; -sN: workers with --seeded-starts N, at most N starts
+#  (c) full system, for each WORKERSxTHREADS[-noex][-cpu|-nomps][-sN] of $FULL_CONFIGS (-noex: the
+#      coordinator with --no-extrapolated-seeds, neighbours only; -cpu: workers with CPU collision on a
+#      GPU machine; -nomps: GPU workers outside the MPS server (time-sliced contexts); -sN: workers
+#      with --seeded-starts N, at most N starts
 #      for a cell that has seeds; default "4x4 16x1": one process
 #      of 4 solver threads per 4 cores, and one single-thread process per core, which tells what
 #      threads sharing one process cost): trajlut-coordinator + WORKERS trajlut-worker processes
@@ -113,7 +115,7 @@ else
   FULL_CAP_S=${FULL_CAP_S:-120}
 fi
 for cfg in $FULL_CONFIGS; do
-  [[ $cfg =~ ^[1-9][0-9]*x[1-9][0-9]*(-noex)?(-s[1-9][0-9]*)?$ ]] || { echo "run-node-bench.sh: FULL_CONFIGS entry '$cfg' is not WORKERSxTHREADS[-noex][-sN]" >&2; exit 2; }
+  [[ $cfg =~ ^[1-9][0-9]*x[1-9][0-9]*(-noex)?(-cpu|-nomps)?(-s[1-9][0-9]*)?$ ]] || { echo "run-node-bench.sh: FULL_CONFIGS entry '$cfg' is not WORKERSxTHREADS[-noex][-cpu|-nomps][-sN]" >&2; exit 2; }
 done
 
 mkdir -p "$OUTDIR/logs"
@@ -241,16 +243,29 @@ fi
 WORKER_FLAGS=()
 [[ $HAVE_GPU == 0 ]] && WORKER_FLAGS=(--cpu)
 [[ $HAVE_GPU == 1 ]] && WORKER_FLAGS=(--gpu 0)
+COLLISION=$([[ $HAVE_GPU == 1 ]] && echo "GPU collision$([[ $MPS_STARTED == 1 ]] && echo ' via MPS')" || echo 'CPU collision')
+# The collision path of a FULL_CONFIGS entry, in words.
+collision_of() {
+  if [[ $1 == *-cpu* ]]; then echo "CPU collision"
+  elif [[ $1 == *-nomps* ]]; then echo "GPU collision without MPS"
+  else echo "$COLLISION"; fi
+}
 declare -A FULL_STATE
 
 # run_full WORKERS THREADS: the whole table through the daemons -> $OUTDIR/full-WxT.sqlite.
 run_full() {
   local workers=$1 threads=${2%%-*} tag="$1x$2" coord_args=() worker_args=()
+  local flags=("${WORKER_FLAGS[@]}") env_prefix=("${WORKER_ENV[@]}") collision
+  collision=$(collision_of "$2")
+  # WxT-cpu: CPU collision (what the GPU and MPS add to a busy node, with the same seeding);
+  # WxT-nomps: the GPU without the MPS server.
+  if [[ $2 == *-cpu* ]]; then flags=(--cpu); env_prefix=(); fi
+  if [[ $2 == *-nomps* ]]; then env_prefix=(); fi
   # WxT-noex: the coordinator sends neighbours only, no extrapolated seeds (the A/B of fd7e401).
   [[ $2 == *-noex* ]] && coord_args=(--no-extrapolated-seeds)
   # WxT-sN: at most N starts for a cell with seeds (the worker's --seeded-starts).
   [[ $2 =~ -s([0-9]+)$ ]] && worker_args=(--seeded-starts "${BASH_REMATCH[1]}")
-  log "phase 2 ($tag): full system, $workers workers x $threads threads, $([[ $HAVE_GPU == 1 ]] && echo GPU || echo CPU) collision, cap ${FULL_CAP_S}s"
+  log "phase 2 ($tag): full system, $workers workers x $threads threads, $collision, cap ${FULL_CAP_S}s"
   rm -f "$WORK/coordinator.out"
   "${RUNENV[@]}" "$BIN/trajlut-coordinator" --endpoint 'tcp://127.0.0.1:*' --db "$OUTDIR/full-$tag.sqlite" --log-level warn \
     "${coord_args[@]}" > "$WORK/coordinator.out" 2> "$OUTDIR/logs/coordinator-$tag.err" &
@@ -267,8 +282,8 @@ run_full() {
   run "$BIN/trajlut" submit "$SCENARIO" --endpoint "$ep" --name "node-bench-full-$tag" | tee -a "$OUTDIR/run.log"
   local worker_pids=()
   for i in $(seq "$workers"); do
-    "${WORKER_ENV[@]}" "${RUNENV[@]}" "$BIN/trajlut-worker" --endpoint "$ep" --threads "$threads" --name "w$i" \
-      "${WORKER_FLAGS[@]}" "${worker_args[@]}" --log-level warn 2> "$OUTDIR/logs/worker-$tag-$i.err" &
+    "${env_prefix[@]}" "${RUNENV[@]}" "$BIN/trajlut-worker" --endpoint "$ep" --threads "$threads" --name "w$i" \
+      "${flags[@]}" "${worker_args[@]}" --log-level warn 2> "$OUTDIR/logs/worker-$tag-$i.err" &
     worker_pids+=($!); PIDS+=($!)
   done
   local t_full state=running status
@@ -311,7 +326,6 @@ if [[ -f $OUTDIR/serial-gpu.sqlite ]]; then
   run "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/serial-gpu.sqlite" --cells > "$OUTDIR/compare-cpu-vs-gpu.txt"
   run "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/serial-gpu.sqlite" --json > "$OUTDIR/compare-cpu-vs-gpu.json"
 fi
-COLLISION=$([[ $HAVE_GPU == 1 ]] && echo "GPU collision$([[ $MPS_STARTED == 1 ]] && echo ' via MPS')" || echo 'CPU collision')
 {
   echo "== trajlut node benchmark: table throughput on one node =="
   cat "$OUTDIR/machine.txt"
@@ -319,7 +333,7 @@ COLLISION=$([[ $HAVE_GPU == 1 ]] && echo "GPU collision$([[ $MPS_STARTED == 1 ]]
   grep -A8 '^task_space:' "$SCENARIO" | grep 'param:'
   for cfg in $FULL_CONFIGS; do
     t=${cfg#*x}
-    echo "full system $cfg: ${cfg%%x*} trajlut-worker x ${t%%-*} threads, $COLLISION, neighbour seeds$([[ $cfg == *-noex* ]] && echo ' (neighbours only, no extrapolations)' || echo ' and extrapolations')$([[ $cfg =~ -s([0-9]+)$ ]] && echo ", at most ${BASH_REMATCH[1]} starts per seeded cell"); ended: ${FULL_STATE[$cfg]}"
+    echo "full system $cfg: ${cfg%%x*} trajlut-worker x ${t%%-*} threads, $(collision_of "$cfg"), neighbour seeds$([[ $cfg == *-noex* ]] && echo ' (neighbours only, no extrapolations)' || echo ' and extrapolations')$([[ $cfg =~ -s([0-9]+)$ ]] && echo ", at most ${BASH_REMATCH[1]} starts per seeded cell"); ended: ${FULL_STATE[$cfg]}"
   done
   echo
   echo "-- (p) parallel capacity: one single-thread process alone (A) vs one of $NCORES at once (B), ${PROBE_S}s each, cold, CPU"
