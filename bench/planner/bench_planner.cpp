@@ -5,6 +5,7 @@
 //   trajlut-bench-planner layout SCENARIO [--cells N]
 //   trajlut-bench-planner agree  SCENARIO [--cells N]        (needs a GPU)
 //   trajlut-bench-planner eval   SCENARIO [--cells N] [--repeats R] [--gpu]
+//   trajlut-bench-planner seeds  SCENARIO [--cells N] [--points P] [--neighbours K] [--seed-table T.sqlite]
 //
 // Cells: N cell ids spread evenly over the grid (id_i = round(i (n_cells - 1) / (N - 1))),
 // always the same ones; or with --first F the consecutive ids F..F+N-1 (grid neighbours along
@@ -27,12 +28,14 @@
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "trajlut/common/scenario.h"
 #include "trajlut/gpu_collision/batch.h"
+#include "trajlut/lookup/lookup_table.h"
 #include "trajlut/planner/cell_solver.h"
 #include "trajlut/planner/slsqp.h"
 #include "trajlut/planner/trajectory_check.h"
@@ -366,8 +369,10 @@ class ScaledProblem final : public planner::SmoothProblem {
 // cells of the grid refined to P points per axis, the baseline (4 cold starts, best kept),
 // then one SLSQP run seeded from each axis neighbour's baseline solution and one from the
 // cell's own solution (the floor: re-confirming an optimum), each traced per iteration.
+// With a seed table (a `trajlut run` table of the same scenario and grid), the neighbours'
+// solutions are read from it instead: the seeds a table run hands out, not the baseline's.
 int run_seed_study(const std::string& path, int n_cells, int points, int max_neighbours, double scale_ctrl,
-                   double scale_T) {
+                   double scale_T, const std::string& seed_table) {
   trajlut::Scenario base = trajlut::load_scenario(path);
   for (auto& a : base.axes) a.n = points;
   auto sc = std::make_shared<const Scenario>(std::move(base));
@@ -381,8 +386,9 @@ int run_seed_study(const std::string& path, int n_cells, int points, int max_nei
   settings.xtol_rel = sc->solver.xtol_rel;
   std::mt19937_64 rng(12345);
   std::printf("# %s refined to %d points per axis (%lld cells); %d random interior cells; seeds: axis neighbours' "
-              "baseline solutions; seeded runs see x = s y with s = %g (control points), %g (T)\n",
-              path.c_str(), points, static_cast<long long>(sc->n_cells()), n_cells, scale_ctrl, scale_T);
+              "%s solutions; seeded runs see x = s y with s = %g (control points), %g (T)\n",
+              path.c_str(), points, static_cast<long long>(sc->n_cells()), n_cells,
+              seed_table.empty() ? "baseline" : "table", scale_ctrl, scale_T);
   std::printf("# per run: it = SLSQP iterations; it_feas = first feasible iterate; it_1e3/it_1e6 = first feasible "
               "iterate with cost within 1e-3/1e-6 rel of the run's end; same = end is the baseline's optimum "
               "(cost 1e-6 rel, q_via 1e-4 rad)\n");
@@ -391,6 +397,25 @@ int run_seed_study(const std::string& path, int n_cells, int points, int max_nei
               "same");
   const int n_ax = static_cast<int>(sc->axes.size());
   planner::Evaluation e = problem.make_evaluation();
+  std::optional<trajlut::lookup::LookupTable> table;
+  if (!seed_table.empty()) {
+    table.emplace(trajlut::lookup::LookupTable::open(seed_table));
+    if (table->job().n_cells != static_cast<std::uint64_t>(sc->n_cells())) {
+      std::fprintf(stderr, "seeds: %s holds a grid of %llu cells, the study's has %lld (--points)\n", seed_table.c_str(),
+                   static_cast<unsigned long long>(table->job().n_cells), static_cast<long long>(sc->n_cells()));
+      return 2;
+    }
+    std::printf("# neighbours' solutions from %s (job %llu, %zu stored cells), not solved here\n", seed_table.c_str(),
+                static_cast<unsigned long long>(table->job().job_id), table->n_stored());
+  }
+  // A neighbour's solution: the baseline's, or the table's (infeasible when it has none).
+  const auto neighbour = [&](std::int64_t cell) {
+    if (!table) return solver.solve(sc->cell_params(cell), {});
+    const trajlut::lookup::StoredCell stored = table->cell(static_cast<std::uint64_t>(cell));
+    CellResult r = stored.result;
+    if (!stored.has_result) r.status = CellStatus::kFailed;
+    return r;
+  };
   long long sum_it[3] = {}, n_runs[3] = {}, n_same[3] = {};
   for (int c = 0; c < n_cells; ++c) {
     std::vector<int> idx(n_ax);
@@ -419,14 +444,14 @@ int run_seed_study(const std::string& path, int n_cells, int points, int max_nei
     for (int a = 0; a < n_ax && static_cast<int>(sources.size()) <= max_neighbours; ++a) {
       std::vector<int> ni = idx;
       ni[a] = idx[a] - 1;
-      const CellResult m1 = solver.solve(sc->cell_params(sc->cell_id(ni)), {});
+      const CellResult m1 = neighbour(sc->cell_id(ni));
       ni[a] = idx[a] + 1;
-      const CellResult p1 = solver.solve(sc->cell_params(sc->cell_id(ni)), {});
+      const CellResult p1 = neighbour(sc->cell_id(ni));
       const std::string ax = sc->axes[a].name;
       if (m1.status == CellStatus::kConverged) sources.push_back({ax + "-", m1});
       if (idx[a] >= 2) {
         ni[a] = idx[a] - 2;
-        const CellResult m2 = solver.solve(sc->cell_params(sc->cell_id(ni)), {});
+        const CellResult m2 = neighbour(sc->cell_id(ni));
         if (m1.status == CellStatus::kConverged && m2.status == CellStatus::kConverged) {
           sources.push_back({ax + "-ex", combine(m1, m2, 2.0, -1.0)});
         }
@@ -437,9 +462,9 @@ int run_seed_study(const std::string& path, int n_cells, int points, int max_nei
       // Quadratic extrapolation 3 x(-1) - 3 x(-2) + x(-3) where three cells lie before it.
       if (idx[a] >= 3 && m1.status == CellStatus::kConverged) {
         ni[a] = idx[a] - 2;
-        const CellResult m2 = solver.solve(sc->cell_params(sc->cell_id(ni)), {});
+        const CellResult m2 = neighbour(sc->cell_id(ni));
         ni[a] = idx[a] - 3;
-        const CellResult m3 = solver.solve(sc->cell_params(sc->cell_id(ni)), {});
+        const CellResult m3 = neighbour(sc->cell_id(ni));
         if (m2.status == CellStatus::kConverged && m3.status == CellStatus::kConverged) {
           CellResult q = combine(m1, m2, 3.0, -3.0);
           for (size_t i = 0; i < q.coefficients.size(); ++i) q.coefficients[i] += m3.coefficients[i];
@@ -538,6 +563,9 @@ int main(int argc, char** argv) {
   seeds->add_option("--cells", n_cells);
   seeds->add_option("--points", points, "grid points per axis")->check(CLI::Range(3, 1000));
   seeds->add_option("--neighbours", neighbours, "axis neighbours per cell");
+  std::string seed_table;
+  seeds->add_option("--seed-table", seed_table, "neighbours' solutions from this table (same scenario and grid) instead of solved cold")
+      ->check(CLI::ExistingFile);
   double scale_ctrl = 1.0, scale_T = 1.0;
   seeds->add_option("--scale-ctrl", scale_ctrl, "seeded runs: SLSQP's variable = control point / this")->check(CLI::PositiveNumber);
   seeds->add_option("--scale-T", scale_T, "seeded runs: SLSQP's variable = T / this")->check(CLI::PositiveNumber);
@@ -546,7 +574,7 @@ int main(int argc, char** argv) {
     if (*cells) return run_cells(path, n_cells, fast, gpu, layout, starts, first);
     if (*lay) return run_layout(path, n_cells);
     if (*eval) return run_eval(path, n_cells, repeats, gpu);
-    if (*seeds) return run_seed_study(path, n_cells, points, neighbours, scale_ctrl, scale_T);
+    if (*seeds) return run_seed_study(path, n_cells, points, neighbours, scale_ctrl, scale_T, seed_table);
     return run_agree(path, n_cells);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "trajlut-bench-planner: %s\n", e.what());
