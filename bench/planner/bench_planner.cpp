@@ -27,6 +27,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
 #include <memory>
 #include <optional>
 #include <random>
@@ -384,6 +385,18 @@ int run_seed_study(const std::string& path, int n_cells, int points, int max_nei
   settings.max_evaluations = sc->solver.max_evaluations;
   settings.ftol_rel = sc->solver.ftol_rel;
   settings.xtol_rel = sc->solver.xtol_rel;
+  std::optional<trajlut::lookup::LookupTable> table;
+  if (!seed_table.empty()) {
+    table.emplace(trajlut::lookup::LookupTable::open(seed_table));
+    const auto& axes = table->job().axes;
+    const bool same_grid = axes.size() == sc->axes.size() &&
+                           std::all_of(axes.begin(), axes.end(), [&](const auto& a) { return a.points == points; });
+    if (!same_grid) {
+      std::fprintf(stderr, "seeds: %s does not hold a grid of %d points on each of the scenario's %zu axes (--points)\n",
+                   seed_table.c_str(), points, sc->axes.size());
+      return 2;
+    }
+  }
   std::mt19937_64 rng(12345);
   std::printf("# %s refined to %d points per axis (%lld cells); %d random interior cells; seeds: axis neighbours' "
               "%s solutions; seeded runs see x = s y with s = %g (control points), %g (T)\n",
@@ -395,26 +408,28 @@ int run_seed_study(const std::string& path, int n_cells, int points, int max_nei
   std::printf("%6s %-9s %6s | %5s %9s %9s | %4s %7s %6s %6s %6s | %9s %8s %8s %s\n", "cell", "seed", "from",
               "iters", "cost0", "viol0", "it", "it_feas", "it_1e3", "it_1e6", "stat", "cost", "rel_base", "dq_base",
               "same");
-  const int n_ax = static_cast<int>(sc->axes.size());
-  planner::Evaluation e = problem.make_evaluation();
-  std::optional<trajlut::lookup::LookupTable> table;
-  if (!seed_table.empty()) {
-    table.emplace(trajlut::lookup::LookupTable::open(seed_table));
-    if (table->job().n_cells != static_cast<std::uint64_t>(sc->n_cells())) {
-      std::fprintf(stderr, "seeds: %s holds a grid of %llu cells, the study's has %lld (--points)\n", seed_table.c_str(),
-                   static_cast<unsigned long long>(table->job().n_cells), static_cast<long long>(sc->n_cells()));
-      return 2;
-    }
+  if (table) {
     std::printf("# neighbours' solutions from %s (job %llu, %zu stored cells), not solved here\n", seed_table.c_str(),
                 static_cast<unsigned long long>(table->job().job_id), table->n_stored());
   }
-  // A neighbour's solution: the baseline's, or the table's (infeasible when it has none).
-  const auto neighbour = [&](std::int64_t cell) {
-    if (!table) return solver.solve(sc->cell_params(cell), {});
-    const trajlut::lookup::StoredCell stored = table->cell(static_cast<std::uint64_t>(cell));
-    CellResult r = stored.result;
-    if (!stored.has_result) r.status = CellStatus::kFailed;
-    return r;
+  const int n_ax = static_cast<int>(sc->axes.size());
+  planner::Evaluation e = problem.make_evaluation();
+  // A neighbour's solution: the baseline's, or the table's (failed when it has none).  Kept
+  // per cell: the linear and quadratic extrapolations along an axis share the cell two steps
+  // back, and the baseline solver is deterministic, so solving it once gives the same seeds.
+  std::map<std::int64_t, CellResult> solved;
+  const auto neighbour = [&](std::int64_t cell) -> const CellResult& {
+    const auto found = solved.find(cell);
+    if (found != solved.end()) return found->second;
+    CellResult r;
+    if (!table) {
+      r = solver.solve(sc->cell_params(cell), {});
+    } else {
+      const trajlut::lookup::StoredCell stored = table->cell(static_cast<std::uint64_t>(cell));
+      r = stored.result;
+      if (!stored.has_result) r.status = CellStatus::kFailed;
+    }
+    return solved.emplace(cell, std::move(r)).first->second;
   };
   long long sum_it[3] = {}, n_runs[3] = {}, n_same[3] = {};
   for (int c = 0; c < n_cells; ++c) {
