@@ -218,23 +218,65 @@ inline void store_block(const GroupRun<A, B>& g, std::size_t k, const Result<sca
 // Scheduling reorders independent instructions only: every value is the
 // same IEEE operation on the same operands, so the bits are those of
 // block_body's (tests/collision_batch TrajectoryKernels.*).
-template <class S, bool kFull, class Out>
-TRAJLUT_SCHEDULE_FIRST_PASS void capsule_block_pair(
-    const GroupRun<Capsule<S>, Capsule<S>> g, std::size_t k, Out* out) {  // g by value: as in run
+//
+// The two blocks' inflated results go to r[0], r[1] (plain vector stores:
+// the caller's scratch), not to the output: with the full result's swap,
+// transpose and record stores in the same function the two blocks held
+// ~30 vectors and spilled, and the stores waited behind the chains.  A
+// chunk of block pairs first, then its stores (capsule_full_chunk): 1.24x
+// on the dev VM (1.56 -> 1.94e8 pairs/s double, 2.31 -> 2.71e8 float;
+// bench/results/collision-cpu-2026-12-22.txt).
+template <class S>
+TRAJLUT_SCHEDULE_FIRST_PASS void capsule_block_pair(const GroupRun<Capsule<S>, Capsule<S>> g,  // g by value: as in run
+                                                    std::size_t k, Result<S>* r) {
   constexpr int W = kWidth<S>;
   const LanesOf<Capsule<S>> a = broadcast_a(g, k), b0 = consecutive_b(g, k), b1 = consecutive_b(g, k + W);
   const SegmentV<S> sa = broadcast_segment(g, k), sb0 = consecutive_segment(g, k), sb1 = consecutive_segment(g, k + W);
   M<S> touching0, touching1;
   Result<S> r0 = segment_segment_untied_v<S>(segment_axes_v<S>(sa, sb0), a.p0, b0.p0, touching0);
   Result<S> r1 = segment_segment_untied_v<S>(segment_axes_v<S>(sa, sb1), a.p0, b1.p0, touching1);
-  // flat_lanes::body of a capsule pair: inflate_v of the core.  Block 0
-  // finished and stored before block 1's tie-break: fewer values live
-  // across the branches (the full results spilled otherwise).
+  // flat_lanes::body of a capsule pair: inflate_v of the core; the
+  // tie-break only changes touching lanes' normal, so those blocks inflate again.
+  r[0] = inflate_v<S>(r0, a.radius, b0.radius);
+  r[1] = inflate_v<S>(r1, a.radius, b1.radius);
+  if (__builtin_expect(any_lane<S>(touching0 | touching1), 0)) {
+    segment_segment_tie_break_v<S>(sa, sb0, touching0, r0);
+    segment_segment_tie_break_v<S>(sa, sb1, touching1, r1);
+    r[0] = inflate_v<S>(r0, a.radius, b0.radius);
+    r[1] = inflate_v<S>(r1, a.radius, b1.radius);
+  }
+}
+// Distances only: the same main parts, each block's distance stored.
+template <class S>
+TRAJLUT_SCHEDULE_FIRST_PASS void capsule_block_pair_distances(const GroupRun<Capsule<S>, Capsule<S>> g,
+                                                              std::size_t k, double* out) {
+  constexpr int W = kWidth<S>;
+  const LanesOf<Capsule<S>> a = broadcast_a(g, k), b0 = consecutive_b(g, k), b1 = consecutive_b(g, k + W);
+  const SegmentV<S> sa = broadcast_segment(g, k), sb0 = consecutive_segment(g, k), sb1 = consecutive_segment(g, k + W);
+  M<S> touching0, touching1;
+  const Result<S> r0 = segment_segment_untied_v<S>(segment_axes_v<S>(sa, sb0), a.p0, b0.p0, touching0);
+  const Result<S> r1 = segment_segment_untied_v<S>(segment_axes_v<S>(sa, sb1), a.p0, b1.p0, touching1);
   const M<S> exact = flat_lanes::all_lanes<S>();
-  if constexpr (kFull) segment_segment_tie_break_v<S>(sa, sb0, touching0, r0);
-  store_block<Capsule<S>, Capsule<S>, kFull>(g, k, inflate_v<S>(r0, a.radius, b0.radius), exact, out);
-  if constexpr (kFull) segment_segment_tie_break_v<S>(sa, sb1, touching1, r1);
-  store_block<Capsule<S>, Capsule<S>, kFull>(g, k + W, inflate_v<S>(r1, a.radius, b1.radius), exact, out);
+  store_block<Capsule<S>, Capsule<S>, false>(g, k, inflate_v<S>(r0, a.radius, b0.radius), exact, out);
+  store_block<Capsule<S>, Capsule<S>, false>(g, k + W, inflate_v<S>(r1, a.radius, b1.radius), exact, out);
+}
+// Full results of the fast block pairs from k on (up to kChunkBlocks
+// blocks; the dev VM measured 4, 8 and 16 alike): evaluated into a scratch
+// array, then stored.  Returns the first block not done (k when block k
+// and k + W are not a fast pair).
+template <class S>
+inline std::size_t capsule_full_chunk(const GroupRun<Capsule<S>, Capsule<S>>& g, std::size_t k,
+                                      DistanceResult<double>* out) {
+  constexpr int W = kWidth<S>;
+  constexpr int kChunkBlocks = 8;
+  Result<S> r[kChunkBlocks];
+  int n = 0;
+  const std::size_t k0 = k;
+  for (; n + 2 <= kChunkBlocks && k + 2 * W <= g.n && fast_block(g, k, 2); n += 2, k += 2 * W)
+    capsule_block_pair<S>(g, k, r + n);
+  for (int i = 0; i < n; ++i)
+    store_block<Capsule<S>, Capsule<S>, true>(g, k0 + i * W, r[i], flat_lanes::all_lanes<S>(), out);
+  return k;
 }
 
 template <class A, class B, bool kFull, class Out>
@@ -252,8 +294,12 @@ inline void run(const GroupRun<A, B>& run_in, Out* out) {
   while (k + W <= g.n) {
     if constexpr (std::is_same_v<A, Capsule<S>> && std::is_same_v<B, Capsule<S>>) {
       if (k + 2 * W <= g.n && fast_block(g, k, 2)) {
-        capsule_block_pair<S, kFull>(g, k, out);
-        k += 2 * W;
+        if constexpr (kFull) {
+          k = capsule_full_chunk<S>(g, k, out);
+        } else {
+          capsule_block_pair_distances<S>(g, k, out);
+          k += 2 * W;
+        }
         continue;
       }
     }
