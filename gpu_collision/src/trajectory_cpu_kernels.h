@@ -219,46 +219,36 @@ inline void store_block(const GroupRun<A, B>& g, std::size_t k, const Result<sca
 // same IEEE operation on the same operands, so the bits are those of
 // block_body's (tests/collision_batch TrajectoryKernels.*).
 //
-// The two blocks' inflated results go to r[0], r[1] (plain vector stores:
-// the caller's scratch), not to the output: with the full result's swap,
-// transpose and record stores in the same function the two blocks held
-// ~30 vectors and spilled, and the stores waited behind the chains.  A
-// chunk of block pairs first, then its stores (capsule_full_chunk): 1.24x
-// on the dev VM (1.56 -> 1.94e8 pairs/s double, 2.31 -> 2.71e8 float;
-// bench/results/collision-cpu-2026-12-22.txt).
-template <class S>
+// Full results (kFull, Out = Result<S>): the two blocks' inflated results
+// go to out[0], out[1] (plain vector stores: the caller's scratch), not to
+// the output records: with the full result's swap, transpose and record
+// stores in the same function the two blocks held ~30 vectors and spilled,
+// and the stores waited behind the chains.  A chunk of block pairs first,
+// then its stores (capsule_full_chunk): 1.24x on the dev VM (1.56 -> 1.94e8
+// pairs/s double, 2.31 -> 2.71e8 float; bench/results/collision-cpu-2026-12-22.txt).
+// Distances (Out = double): each block's distance stored directly.
+template <class S, bool kFull, class Out>
 TRAJLUT_SCHEDULE_FIRST_PASS void capsule_block_pair(const GroupRun<Capsule<S>, Capsule<S>> g,  // g by value: as in run
-                                                    std::size_t k, Result<S>* r) {
+                                                    std::size_t k, Out* out) {
   constexpr int W = kWidth<S>;
   const LanesOf<Capsule<S>> a = broadcast_a(g, k), b0 = consecutive_b(g, k), b1 = consecutive_b(g, k + W);
   const SegmentV<S> sa = broadcast_segment(g, k), sb0 = consecutive_segment(g, k), sb1 = consecutive_segment(g, k + W);
   M<S> touching0, touching1;
   Result<S> r0 = segment_segment_untied_v<S>(segment_axes_v<S>(sa, sb0), a.p0, b0.p0, touching0);
   Result<S> r1 = segment_segment_untied_v<S>(segment_axes_v<S>(sa, sb1), a.p0, b1.p0, touching1);
-  // flat_lanes::body of a capsule pair: inflate_v of the core; the
-  // tie-break only changes touching lanes' normal, so those blocks inflate again.
-  r[0] = inflate_v<S>(r0, a.radius, b0.radius);
-  r[1] = inflate_v<S>(r1, a.radius, b1.radius);
-  if (__builtin_expect(any_lane<S>(touching0 | touching1), 0)) {
-    segment_segment_tie_break_v<S>(sa, sb0, touching0, r0);
-    segment_segment_tie_break_v<S>(sa, sb1, touching1, r1);
-    r[0] = inflate_v<S>(r0, a.radius, b0.radius);
-    r[1] = inflate_v<S>(r1, a.radius, b1.radius);
+  // flat_lanes::body of a capsule pair: inflate_v of the core.
+  if constexpr (kFull) {
+    if (__builtin_expect(any_lane<S>(touching0 | touching1), 0)) {
+      segment_segment_tie_break_v<S>(sa, sb0, touching0, r0);
+      segment_segment_tie_break_v<S>(sa, sb1, touching1, r1);
+    }
+    out[0] = inflate_v<S>(r0, a.radius, b0.radius);
+    out[1] = inflate_v<S>(r1, a.radius, b1.radius);
+  } else {
+    const M<S> exact = flat_lanes::all_lanes<S>();
+    store_block<Capsule<S>, Capsule<S>, false>(g, k, inflate_v<S>(r0, a.radius, b0.radius), exact, out);
+    store_block<Capsule<S>, Capsule<S>, false>(g, k + W, inflate_v<S>(r1, a.radius, b1.radius), exact, out);
   }
-}
-// Distances only: the same main parts, each block's distance stored.
-template <class S>
-TRAJLUT_SCHEDULE_FIRST_PASS void capsule_block_pair_distances(const GroupRun<Capsule<S>, Capsule<S>> g,
-                                                              std::size_t k, double* out) {
-  constexpr int W = kWidth<S>;
-  const LanesOf<Capsule<S>> a = broadcast_a(g, k), b0 = consecutive_b(g, k), b1 = consecutive_b(g, k + W);
-  const SegmentV<S> sa = broadcast_segment(g, k), sb0 = consecutive_segment(g, k), sb1 = consecutive_segment(g, k + W);
-  M<S> touching0, touching1;
-  const Result<S> r0 = segment_segment_untied_v<S>(segment_axes_v<S>(sa, sb0), a.p0, b0.p0, touching0);
-  const Result<S> r1 = segment_segment_untied_v<S>(segment_axes_v<S>(sa, sb1), a.p0, b1.p0, touching1);
-  const M<S> exact = flat_lanes::all_lanes<S>();
-  store_block<Capsule<S>, Capsule<S>, false>(g, k, inflate_v<S>(r0, a.radius, b0.radius), exact, out);
-  store_block<Capsule<S>, Capsule<S>, false>(g, k + W, inflate_v<S>(r1, a.radius, b1.radius), exact, out);
 }
 // Full results of the fast block pairs from k on (up to kChunkBlocks
 // blocks; the dev VM measured 4, 8 and 16 alike): evaluated into a scratch
@@ -273,7 +263,7 @@ inline std::size_t capsule_full_chunk(const GroupRun<Capsule<S>, Capsule<S>>& g,
   int n = 0;
   const std::size_t k0 = k;
   for (; n + 2 <= kChunkBlocks && k + 2 * W <= g.n && fast_block(g, k, 2); n += 2, k += 2 * W)
-    capsule_block_pair<S>(g, k, r + n);
+    capsule_block_pair<S, true>(g, k, r + n);
   for (int i = 0; i < n; ++i)
     store_block<Capsule<S>, Capsule<S>, true>(g, k0 + i * W, r[i], flat_lanes::all_lanes<S>(), out);
   return k;
@@ -297,7 +287,7 @@ inline void run(const GroupRun<A, B>& run_in, Out* out) {
         if constexpr (kFull) {
           k = capsule_full_chunk<S>(g, k, out);
         } else {
-          capsule_block_pair_distances<S>(g, k, out);
+          capsule_block_pair<S, false>(g, k, out);
           k += 2 * W;
         }
         continue;
