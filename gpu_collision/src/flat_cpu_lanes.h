@@ -614,5 +614,120 @@ inline Result<S> box_box_fast_v(const V3<S>& cA, const Mat3<V<S>>& RA, const V3<
           cA + RA * sel<S>(separated, r_sep.p_B, pB_pen), RA * sel<S>(separated, r_sep.n, n)};
 }
 
+// pairs::segment_box_support_pair on lanes, for the lane's axis id (0-2:
+// box faces, 3-5: d x e_k): both kinds of candidate computed and the lane's
+// one selected.  Returns the pair (a on the segment, b on the box) and
+// dist2 = |b - a|^2.
+template <class S>
+inline void segment_box_support_pair_v(const V<S>& id, const V3<S>& n, const V3<S>& q0, const V3<S>& q1,
+                                       const V3<S>& h, V3<S>& a, V3<S>& b, V<S>& dist2) {
+  const S eps = pairs::ScalarTraits<S>::kEps;
+  const V<S> zero = splat<S>(0);
+  const V3<S> d = q1 - q0;
+  // Face axes: the segment's support point along +n (its endpoint, or for a
+  // segment nearly parallel to the face the point nearest the box centre).
+  const V<S> nd = dot_v<S>(n, d);
+  const V3<S> a_mid = q0 + scale_v<S>(closest_param_on_segment_v<S>(V3<S>{zero, zero, zero}, q0, q1), d);
+  const V3<S> a_face = sel<S>(abs_v<S>(nd) > eps * max_abs_v<S>(d), sel<S>(nd > S(0), q1, q0), a_mid);
+  const V3<S> b_face = clamp_to_box_v<S>(a_face, h);
+  // Cross axes: the box's support edge along -n, parallel to axis k = id - 3.
+  V3<S> e0{sel<S>(n.x > S(0), -h.x, h.x), sel<S>(n.y > S(0), -h.y, h.y), sel<S>(n.z > S(0), -h.z, h.z)};
+  V3<S> e1 = e0;
+  const M<S> k0 = id == S(3), k1 = id == S(4), k2 = id == S(5);
+  e0 = {sel<S>(k0, -h.x, e0.x), sel<S>(k1, -h.y, e0.y), sel<S>(k2, -h.z, e0.z)};
+  e1 = {sel<S>(k0, h.x, e1.x), sel<S>(k1, h.y, e1.y), sel<S>(k2, h.z, e1.z)};
+  const V3<S> b_edge = closest_segment_segment_v<S>(q0, q1, e0, e1).b;
+  const V3<S> b0 = sel<S>(id < S(3), b_face, b_edge);
+  // One alternating projection.
+  a = q0 + scale_v<S>(closest_param_on_segment_v<S>(b0, q0, q1), d);
+  b = clamp_to_box_v<S>(a, h);
+  dist2 = squared_norm_v<S>(b - a);
+}
+
+// The certified fast path of pairs::segment_box_core (segment [p0, p1]
+// against the box (center, R, half); Rot: Mat3<V<S>>, or
+// pairs::IdentityRotation for an AABB) on lanes: the 6-axis SAT, the support
+// pair of the kept axis and its certificate, as segment_box_core_impl<false>.
+// `certified` marks the lanes whose result equals segment_box_core's; the
+// others (the full search, and zero-length segments, which segment_box_core
+// hands to point_box_core) are left to the scalar body.
+template <class S, class Rot>
+inline Result<S> segment_box_fast_v(const V3<S>& p0, const V3<S>& p1, const V3<S>& center, const Rot& R,
+                                    const V3<S>& half, M<S>& certified) {
+  using Traits = pairs::ScalarTraits<S>;
+  const V3<S> q0 = transpose_mul(R, p0 - center), q1 = transpose_mul(R, p1 - center);
+  const V3<S> d = q1 - q0;
+  const V3<S> mid = scale_v<S>(splat<S>(0.5), q0 + q1);
+  const auto radius = [&](const V3<S>& u) {
+    return S(0.5) * abs_v<S>(dot_v<S>(u, d)) + half.x * abs_v<S>(u.x) + half.y * abs_v<S>(u.y) +
+           half.z * abs_v<S>(u.z);
+  };
+  const V3<S> t_AB = -mid;
+  // pairs::segment_box_sat: the box faces by their overlaps ...
+  const V<S> d_[3] = {d.x, d.y, d.z}, h_[3] = {half.x, half.y, half.z}, t_[3] = {t_AB.x, t_AB.y, t_AB.z};
+  V<S> face = splat<S>(Traits::kMax), face_s = splat<S>(1), face_id = splat<S>(-1);
+  for (int k = 0; k < 3; ++k) {
+    const V<S> s = t_[k];
+    const V<S> overlap = S(0.5) * abs_v<S>(d_[k]) + h_[k] - abs_v<S>(s);
+    const M<S> take = overlap < face;
+    face = sel<S>(take, overlap, face);
+    face_s = sel<S>(take, s, face_s);
+    face_id = sel<S>(take, splat<S>(S(k)), face_id);
+  }
+  // ... then the cross axes c = d x e_K unnormalised (segment_box_cross_axis:
+  // component K left out; pairs::sat_from_face, sat_consider_cross).
+  const S key_scale = pairs::kSatKeyScale<S>;
+  const V<S> face_rs = key_scale * face;
+  V<S> key = face_rs * abs_v<S>(face_rs), best_m = splat<S>(1), best_r = face, best_len2 = splat<S>(1);
+  V<S> best_s = face_s, best_id = face_id;
+  for (int K = 0; K < 3; ++K) {
+    const int k1 = K == 0 ? 1 : 0, k2 = K == 2 ? 1 : 2;
+    const V3<S> c3 = -cross_unit_axis_v<S>(K, d);
+    const V<S> c_[3] = {c3.x, c3.y, c3.z};
+    const V<S> len2 = c_[k1] * c_[k1] + c_[k2] * c_[k2];
+    const V<S> s = c_[k1] * t_[k1] + c_[k2] * t_[k2];
+    const V<S> r = h_[k1] * abs_v<S>(c_[k1]) + h_[k2] * abs_v<S>(c_[k2]) - abs_v<S>(s);
+    const V<S> rs = key_scale * r;
+    const V<S> q = rs * abs_v<S>(rs);
+    const M<S> take = (len2 > Traits::kMinNormal) & (q * best_m < key * len2);
+    V<S> m, inv_pow2;
+    split_normal_v<S>(len2, m, inv_pow2);
+    key = sel<S>(take, q * inv_pow2, key);
+    best_m = sel<S>(take, m, best_m);
+    best_r = sel<S>(take, r, best_r);
+    best_len2 = sel<S>(take, len2, best_len2);
+    best_s = sel<S>(take, s, best_s);
+    best_id = sel<S>(take, splat<S>(S(3 + K)), best_id);
+  }
+  // pairs::sat_overlap on every lane (a face axis: r / sqrt(1) = r and 1 / sqrt(1) = 1 exactly).
+  const V<S> best_len = sqrt_v<S>(best_len2);
+  const V<S> inv_len = S(1) / best_len;
+  const V<S> overlap = best_r / best_len;
+  const V<S> one = splat<S>(1), zero = splat<S>(0);
+  V3<S> n_axis{sel<S>(best_id == S(0), one, zero), sel<S>(best_id == S(1), one, zero),
+               sel<S>(best_id == S(2), one, zero)};
+  for (int K = 0; K < 3; ++K)
+    n_axis = sel<S>(best_id == S(3 + K), scale_v<S>(inv_len, -cross_unit_axis_v<S>(K, d)), n_axis);
+  const V3<S> n_sat = scale_v<S>(sign_pos_v<S>(best_s), n_axis);
+  const V<S> tol =
+      S(16) * Traits::kEps * (max_abs_v<S>(q0) + max_abs_v<S>(q1) + half.x + half.y + half.z);
+
+  // Separated: the support pair of the segment itself; penetrating: of the
+  // segment moved by -depth n (the box moved by +depth n touches it).
+  const M<S> separated = overlap < S(0);
+  const V3<S> shift = scale_v<S>(overlap, n_sat);
+  V3<S> ca, cb;
+  V<S> dist2;
+  segment_box_support_pair_v<S>(best_id, n_sat, sel<S>(separated, q0, q0 - shift), sel<S>(separated, q1, q1 - shift),
+                                half, ca, cb, dist2);
+  const V3<S> ab = cb - ca;
+  const V3<S> m = normalized_v<S>(ab);
+  const V<S> lower = sel<S>(normalizable_v<S>(ab), max_v<S>(-overlap, dot_v<S>(m, t_AB) - radius(m)), -overlap);
+  certified = normalizable_v<S>(d) & sel_m<S>(separated, sqrt_v<S>(dist2) - lower <= tol, dist2 <= tol * tol);
+  const Result<S> r_sep = point_point_v<S>(ca, cb, n_sat);
+  return {sel<S>(separated, r_sep.distance, -overlap), center + R * sel<S>(separated, r_sep.p_A, cb + shift),
+          center + R * sel<S>(separated, r_sep.p_B, cb), R * sel<S>(separated, r_sep.n, n_sat)};
+}
+
 }  // namespace TRAJLUT_CPU_ISA
 }  // namespace trajlut::collision::lanes

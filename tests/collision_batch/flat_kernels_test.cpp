@@ -3,8 +3,8 @@
 // vectorized type, both argument orders, float and double, full results and
 // distances only, with degenerate configurations mixed in (coincident
 // centres, points on segments and on box faces, box centres, zero-length,
-// parallel, crossing and collinear segments, coincident, parallel and
-// touching boxes), where the lanes' selects
+// parallel, crossing and collinear segments, capsules inside, along, through
+// and touching boxes, coincident, parallel and touching boxes), where the lanes' selects
 // replace the scalar bodies' branches; for every ISA build of the kernels
 // this machine has (AVX-512, AVX2, SSE2).  Tolerance: none (memcmp), because
 // the GPU double path is held to equal the CPU double path bit for bit.
@@ -72,6 +72,29 @@ void make_degenerate(Capsule<S>& a, Capsule<S>& b, int kind) {
   if (kind == 5) { b.p0 = b.p1 = a.p0; }                                     // B zero length on A's endpoint
   if (kind == 6) { b.p0 = a.p1; b.p1 = a.p0; }                               // reversed copy
 }
+// Capsule against a box (R: the box's rotation, identity for an AABB).
+template <class S>
+void make_degenerate_capsule_box(Capsule<S>& a, const Vec3<S>& c, const Mat3<S>& R, Vec3<S>& h, int kind) {
+  const Vec3<S> ax = R.col(0), ay = R.col(1), az = R.col(2);
+  const Vec3<S> face = c + (h.x + a.radius) * ax;                         // on +x's face, capsule radius out
+  if (kind == 0) a.p1 = a.p0;                                              // zero length (sphere-box)
+  if (kind == 1) { a.p0 = c - S(0.3) * h.x * ax; a.p1 = c + S(0.3) * h.y * ay; }  // inside the box
+  if (kind == 2) { a.p0 = face - h.y * ay; a.p1 = face + h.y * ay; }       // parallel to a face, touching
+  if (kind == 3) { a.p0 = c + S(2) * h.x * ax; a.p1 = c + S(2) * h.x * ax + h.z * az; }  // parallel to a face, apart
+  if (kind == 4) { a.p0 = c - S(3) * h.x * ax; a.p1 = c + S(3) * h.x * ax; }  // through the box along an axis
+  if (kind == 5) { a.p0 = c + (h.x + a.radius) * ax + (h.y + a.radius) * ay - az;
+                   a.p1 = a.p0 + S(2) * az; }                              // along an edge, touching
+  if (kind == 6) { a.p0 = c; a.p1 = c + S(2) * (h.x + h.y + h.z) * (ax + ay + az); }  // from the centre out
+  if (kind == 7) h = {h.x, h.x, h.x};                                      // cube: equal face overlaps tie
+}
+template <class S>
+void make_degenerate(Capsule<S>& a, Obb<S>& b, int kind) {
+  make_degenerate_capsule_box(a, b.center, b.R, b.half, kind);
+}
+template <class S>
+void make_degenerate(Capsule<S>& a, Aabb<S>& b, int kind) {
+  make_degenerate_capsule_box(a, b.center, Mat3<S>::identity(), b.half, kind);
+}
 template <class S>
 void make_degenerate(Obb<S>& a, Obb<S>& b, int kind) {
   const Vec3<S> ax = a.R.col(0), ay = a.R.col(1);
@@ -133,6 +156,8 @@ void check_all_kernels() {
   check_kernel_equals_scalar<Sphere<S>, Obb<S>>(103, kPairs);
   check_kernel_equals_scalar<Sphere<S>, Aabb<S>>(104, kPairs);
   check_kernel_equals_scalar<Capsule<S>, Capsule<S>>(105, kPairs);
+  check_kernel_equals_scalar<Capsule<S>, Obb<S>>(108, kPairs);
+  check_kernel_equals_scalar<Capsule<S>, Aabb<S>>(109, kPairs);
   check_kernel_equals_scalar<Obb<S>, Obb<S>>(106, kPairs);
   check_kernel_equals_scalar<Obb<S>, Aabb<S>>(107, kPairs);
 }

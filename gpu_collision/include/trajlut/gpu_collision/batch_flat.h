@@ -42,6 +42,8 @@ void set_cpu_isa(CpuIsa isa);
   X(Sphere, Obb, S)                      \
   X(Sphere, Aabb, S)                     \
   X(Capsule, Capsule, S)                 \
+  X(Capsule, Obb, S)                     \
+  X(Capsule, Aabb, S)                    \
   X(Obb, Obb, S)                         \
   X(Obb, Aabb, S)
 #define TRAJLUT_DECLARE_FLAT_KERNELS(A, B, S)                                                          \
