@@ -182,6 +182,8 @@ TEST(FlatKernels, IsaSelection) {
 // scalar loop would pass the equality test without testing anything).
 static_assert(detail::HasFlatKernel<Sphere<double>, Capsule<double>>::value);
 static_assert(detail::HasFlatKernel<Capsule<float>, Capsule<float>>::value);
+static_assert(detail::HasFlatKernel<Capsule<double>, Obb<double>>::value);
+static_assert(detail::HasFlatKernel<Capsule<float>, Aabb<float>>::value);
 static_assert(!detail::HasFlatKernel<Capsule<double>, Sphere<double>>::value);
 
 }  // namespace
