@@ -1,7 +1,7 @@
 // Vectorized CPU flat kernels (instantiated per ISA and precision in
 // cpu_kernels_isa.cpp): out[i] = the pair body of (a[i], b[i]) for sphere-sphere,
 // sphere-capsule, sphere-OBB, sphere-AABB, capsule-capsule, capsule-OBB,
-// capsule-AABB, OBB-OBB and OBB-AABB, computed kWidth pairs at a time by the branch-free
+// capsule-AABB, OBB-OBB, OBB-AABB and AABB-AABB, computed kWidth pairs at a time by the branch-free
 // lane twins of flat_cpu_lanes.h, bit-identical to the scalar pair bodies
 // (box pairs: the certified fast path on lanes, the rare uncertified pair
 // through the scalar body).
@@ -190,6 +190,11 @@ template <class S>
 Result<S> body(const LanesOf<Capsule<S>>& a, const LanesOf<Aabb<S>>& b, M<S>& exact) {
   return inflate_v<S>(segment_box_fast_v<S>(a.p0, a.p1, b.center, pairs::IdentityRotation{}, b.half, exact), a.radius,
                       splat<S>(0));
+}
+template <class S>
+Result<S> body(const LanesOf<Aabb<S>>& a, const LanesOf<Aabb<S>>& b, M<S>& exact) {
+  exact = all_lanes<S>();
+  return aabb_aabb_v<S>(a.center, a.half, b.center, b.half);
 }
 template <class S>
 Result<S> body(const LanesOf<Obb<S>>& a, const LanesOf<Obb<S>>& b, M<S>& exact) {

@@ -614,6 +614,42 @@ inline Result<S> box_box_fast_v(const V3<S>& cA, const Mat3<V<S>>& RA, const V3<
           cA + RA * sel<S>(separated, r_sep.p_B, pB_pen), RA * sel<S>(separated, r_sep.n, n)};
 }
 
+// pairs::aabb_aabb (closed form; every lane exact).
+template <class S>
+inline Result<S> aabb_aabb_v(const V3<S>& cA, const V3<S>& hA, const V3<S>& cB, const V3<S>& hB) {
+  const V3<S> t = cB - cA;
+  const V<S> ca[3] = {cA.x, cA.y, cA.z}, ha[3] = {hA.x, hA.y, hA.z}, cb[3] = {cB.x, cB.y, cB.z},
+             hb[3] = {hB.x, hB.y, hB.z}, t_[3] = {t.x, t.y, t.z};
+  V<S> depth = splat<S>(pairs::ScalarTraits<S>::kMax), k_min = splat<S>(0);
+  V<S> pa[3], pb[3];
+  for (int k = 0; k < 3; ++k) {
+    const V<S> overlap = ha[k] + hb[k] - abs_v<S>(t_[k]);
+    const M<S> take = overlap < depth;
+    depth = sel<S>(take, overlap, depth);
+    k_min = sel<S>(take, splat<S>(S(k)), k_min);
+    const V<S> s = sign_pos_v<S>(t_[k]);
+    const M<S> apart = overlap < S(0);
+    const V<S> lo = max_v<S>(ca[k] - ha[k], cb[k] - hb[k]);
+    const V<S> hi = min_v<S>(ca[k] + ha[k], cb[k] + hb[k]);
+    const V<S> common = S(0.5) * (lo + hi);
+    pa[k] = sel<S>(apart, ca[k] + s * ha[k], common);
+    pb[k] = sel<S>(apart, cb[k] - s * hb[k], common);
+  }
+  // n = sign(t_k) e_k for k = k_min, its zero components s * 0 (-0 for s = -1), as unit_axis scaled.
+  const M<S> m0 = k_min == S(0), m1 = k_min == S(1), m2 = k_min == S(2);
+  const V<S> s_min = sign_pos_v<S>(sel<S>(m0, t.x, sel<S>(m1, t.y, t.z)));
+  const V<S> one = splat<S>(1), zero = splat<S>(0);
+  const V3<S> n = scale_v<S>(s_min, V3<S>{sel<S>(m0, one, zero), sel<S>(m1, one, zero), sel<S>(m2, one, zero)});
+  const V3<S> p_A{pa[0], pa[1], pa[2]}, p_B{pb[0], pb[1], pb[2]};
+  const Result<S> r_sep = point_point_v<S>(p_A, p_B, n);
+  // Penetrating: p_A on A's face facing B along n, p_B = p_A - depth n.
+  const V3<S> face{cA.x + n.x * hA.x, cA.y + n.y * hA.y, cA.z + n.z * hA.z};
+  const V3<S> pA_in{sel<S>(m0, face.x, p_A.x), sel<S>(m1, face.y, p_A.y), sel<S>(m2, face.z, p_A.z)};
+  const M<S> separated = depth < S(0);
+  return {sel<S>(separated, r_sep.distance, -depth), sel<S>(separated, r_sep.p_A, pA_in),
+          sel<S>(separated, r_sep.p_B, pA_in - scale_v<S>(depth, n)), sel<S>(separated, r_sep.n, n)};
+}
+
 // pairs::segment_box_support_pair on lanes, for the lane's axis id (0-2:
 // box faces, 3-5: d x e_k): both kinds of candidate computed and the lane's
 // one selected.  Returns the pair (a on the segment, b on the box) and

@@ -3,8 +3,8 @@
 // evaluations of one pair group over a run of frames whose geometries are
 // already placed in W.  Defined per ISA in cpu_kernels_isa.cpp with the lane
 // bodies of the flat kernels (flat_cpu_kernels.h), bit-identical to the
-// scalar loop of group_full / group_distance below (tests/collision_batch
-// TrajectoryKernels* check it bit for bit).
+// scalar pair bodies evaluated pair by pair (tests/collision_batch
+// TrajectoryKernels* check it bit for bit against that loop).
 #include <cstddef>
 #include <cstdint>
 #include <type_traits>
@@ -56,7 +56,7 @@ inline std::size_t soa_stride(std::size_t n_records) { return (n_records + 15) /
 // frame-major, a[k] = f * n_a + PairRef::a for k = f * n_group_pairs + j.
 // soa_a / soa_b: room for kSoaFields * soa_stride(n_placed) scalars each,
 // which the vectorized kernel fills from placed_a / placed_b as it needs
-// them (the scalar loop ignores them).
+// them.
 template <class A, class B>
 struct GroupRun {
   const A* placed_a;
@@ -90,27 +90,17 @@ struct HasTrajectoryKernel<A, B,
                                                                            std::declval<double*>()))>>
     : std::true_type {};
 
-// The run's results: the vectorized kernel where the pair type has one,
-// else the scalar loop it is bit-identical to.
+// The run's results (groups are in canonical order, for which every pair
+// type has a kernel).
 template <class A, class B>
 void group_full(const GroupRun<A, B>& g, DistanceResult<double>* out) {
-  if constexpr (HasTrajectoryKernel<A, B>::value) {
-    trajectory_kernel(g, out);
-  } else {
-    for (std::size_t k = 0; k < g.n; ++k) {
-      const auto r = pair_distance(g.placed_a[g.a[k]], g.placed_b[g.b[k]]);
-      out[g.slot ? g.slot[k] : k] = to_double(g.swap[k] ? swapped(r) : r);
-    }
-  }
+  static_assert(HasTrajectoryKernel<A, B>::value, "no trajectory kernel for this pair type");
+  trajectory_kernel(g, out);
 }
 template <class A, class B>
 void group_distance(const GroupRun<A, B>& g, double* out) {
-  if constexpr (HasTrajectoryKernel<A, B>::value) {
-    trajectory_kernel_distance(g, out);
-  } else {
-    for (std::size_t k = 0; k < g.n; ++k)
-      out[g.slot ? g.slot[k] : k] = static_cast<double>(pair_distance(g.placed_a[g.a[k]], g.placed_b[g.b[k]]).distance);
-  }
+  static_assert(HasTrajectoryKernel<A, B>::value, "no trajectory kernel for this pair type");
+  trajectory_kernel_distance(g, out);
 }
 
 }  // namespace trajlut::collision::detail

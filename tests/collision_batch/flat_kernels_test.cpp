@@ -113,6 +113,16 @@ void make_degenerate(Obb<S>& a, Aabb<S>& b, int kind) {
   if (kind == 3) b.center = a.center;
 }
 
+template <class S>
+void make_degenerate(Aabb<S>& a, Aabb<S>& b, int kind) {
+  if (kind == 0) b = a;                                                           // coincident
+  if (kind == 1) b.center = a.center;                                             // concentric
+  if (kind == 2) b.center = {a.center.x + a.half.x + b.half.x, a.center.y, a.center.z};  // face-face touching
+  if (kind == 3) b.center = {a.center.x - a.half.x - b.half.x, a.center.y + a.half.y + b.half.y, a.center.z};  // edge
+  if (kind == 4) { b.half = a.half; b.center = {a.center.x, a.center.y, a.center.z - S(0.5) * a.half.z}; }  // x, y tie
+  if (kind == 5) b.half = {0, 0, 0};                                              // B a point
+}
+
 template <class A, class B>
 void check_kernel_equals_scalar(std::uint64_t seed, std::size_t n) {
   using S = detail::scalar_t<A>;
@@ -160,6 +170,7 @@ void check_all_kernels() {
   check_kernel_equals_scalar<Capsule<S>, Aabb<S>>(109, kPairs);
   check_kernel_equals_scalar<Obb<S>, Obb<S>>(106, kPairs);
   check_kernel_equals_scalar<Obb<S>, Aabb<S>>(107, kPairs);
+  check_kernel_equals_scalar<Aabb<S>, Aabb<S>>(110, kPairs);
 }
 
 TEST(FlatKernels, BitIdenticalToScalarBodiesDouble) { testing::for_each_cpu_isa(check_all_kernels<double>); }

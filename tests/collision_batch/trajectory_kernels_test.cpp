@@ -46,7 +46,7 @@ static_assert(detail::HasTrajectoryKernel<Capsule<float>, Capsule<float>>::value
 static_assert(detail::HasTrajectoryKernel<Obb<double>, Aabb<double>>::value);
 static_assert(detail::HasTrajectoryKernel<Capsule<double>, Obb<double>>::value);
 static_assert(detail::HasTrajectoryKernel<Capsule<float>, Aabb<float>>::value);
-static_assert(!detail::HasTrajectoryKernel<Aabb<double>, Aabb<double>>::value);
+static_assert(detail::HasTrajectoryKernel<Aabb<double>, Aabb<double>>::value);
 
 // f(placed primitive) for geometry `rec` of type t at body pose X_WB.
 template <class S, class F>

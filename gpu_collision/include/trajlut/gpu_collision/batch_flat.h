@@ -45,7 +45,8 @@ void set_cpu_isa(CpuIsa isa);
   X(Capsule, Obb, S)                     \
   X(Capsule, Aabb, S)                    \
   X(Obb, Obb, S)                         \
-  X(Obb, Aabb, S)
+  X(Obb, Aabb, S)                        \
+  X(Aabb, Aabb, S)
 #define TRAJLUT_DECLARE_FLAT_KERNELS(A, B, S)                                                          \
   void flat_kernel(const A<S>* a, const B<S>* b, std::size_t n, DistanceResult<S>* out, bool swap); \
   void flat_kernel_distance(const A<S>* a, const B<S>* b, std::size_t n, S* out);
@@ -61,26 +62,18 @@ struct HasFlatKernel<A, B,
     : std::true_type {};
 
 // out[0, n) for one chunk: the vectorized kernel of (A, B), or of (B, A)
-// with swapped results, else the scalar pair function.
+// with swapped results (every unordered pair type has one).
 template <class A, class B>
 void flat_chunk(const A* a, const B* b, std::size_t n, DistanceResult<scalar_t<A>>* out) {
-  if constexpr (HasFlatKernel<A, B>::value) {
-    flat_kernel(a, b, n, out, false);
-  } else if constexpr (HasFlatKernel<B, A>::value) {
-    flat_kernel(b, a, n, out, true);
-  } else {
-    for (std::size_t i = 0; i < n; ++i) out[i] = pair_distance(a[i], b[i]);
-  }
+  static_assert(HasFlatKernel<A, B>::value || HasFlatKernel<B, A>::value, "no flat kernel for this pair type");
+  if constexpr (HasFlatKernel<A, B>::value) flat_kernel(a, b, n, out, false);
+  else flat_kernel(b, a, n, out, true);
 }
 template <class A, class B>
 void flat_chunk_distance(const A* a, const B* b, std::size_t n, scalar_t<A>* out) {
-  if constexpr (HasFlatKernel<A, B>::value) {
-    flat_kernel_distance(a, b, n, out);
-  } else if constexpr (HasFlatKernel<B, A>::value) {
-    flat_kernel_distance(b, a, n, out);
-  } else {
-    for (std::size_t i = 0; i < n; ++i) out[i] = pair_distance(a[i], b[i]).distance;
-  }
+  static_assert(HasFlatKernel<A, B>::value || HasFlatKernel<B, A>::value, "no flat kernel for this pair type");
+  if constexpr (HasFlatKernel<A, B>::value) flat_kernel_distance(a, b, n, out);
+  else flat_kernel_distance(b, a, n, out);
 }
 
 template <class A, class B>
