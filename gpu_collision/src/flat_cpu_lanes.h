@@ -469,6 +469,49 @@ inline V3<S> clamp_to_box_v(const V3<S>& q, const V3<S>& h) {
   return {clamp_v<S>(q.x, -h.x, h.x), clamp_v<S>(q.y, -h.y, h.y), clamp_v<S>(q.z, -h.z, h.z)};
 }
 
+// pairs::unit_axis for the lane's axis id (all zeros for ids other than 0-2).
+template <class S>
+inline V3<S> unit_axis_v(V<S> id) {
+  const V<S> one = splat<S>(1), zero = splat<S>(0);
+  return {sel<S>(id == S(0), one, zero), sel<S>(id == S(1), one, zero), sel<S>(id == S(2), one, zero)};
+}
+// pairs::SatBest on lanes, the axis id as a lane value (exact small integers).
+template <class S>
+struct SatBestV {
+  V<S> key, m, r, len2, s, id;
+};
+// pairs::sat_from_face.
+template <class S>
+inline SatBestV<S> sat_from_face_v(V<S> overlap, V<S> s, V<S> id) {
+  const V<S> rs = pairs::kSatKeyScale<S> * overlap;
+  return {rs * abs_v<S>(rs), splat<S>(1), overlap, splat<S>(1), s, id};
+}
+// pairs::sat_cross_axis_ok + sat_consider_cross: the cross axis `id` kept on the lanes where it is.
+// No skip for blocks where no lane keeps the axis: that branch is data-dependent (mispredicted about
+// once an axis in box-box, which cost more than the few bit operations and selects it saved).
+template <class S>
+inline void sat_consider_cross_v(SatBestV<S>& best, V<S> r, V<S> len2, V<S> s, int id) {
+  const V<S> rs = pairs::kSatKeyScale<S> * r;
+  const V<S> q = rs * abs_v<S>(rs);
+  const M<S> take = (len2 > pairs::ScalarTraits<S>::kMinNormal) & (q * best.m < best.key * len2);
+  V<S> m, inv_pow2;
+  split_normal_v<S>(len2, m, inv_pow2);
+  best.key = sel<S>(take, q * inv_pow2, best.key);
+  best.m = sel<S>(take, m, best.m);
+  best.r = sel<S>(take, r, best.r);
+  best.len2 = sel<S>(take, len2, best.len2);
+  best.s = sel<S>(take, s, best.s);
+  best.id = sel<S>(take, splat<S>(S(id)), best.id);
+}
+// pairs::sat_overlap on every lane: for a face axis |axis|^2 = 1, and
+// r / sqrt(1) = r, 1 / sqrt(1) = 1 exactly, the scalar body's values.
+template <class S>
+inline V<S> sat_overlap_v(const SatBestV<S>& best, V<S>& inv_len) {
+  const V<S> len = sqrt_v<S>(best.len2);
+  inv_len = S(1) / len;
+  return best.r / len;
+}
+
 // pairs::rotation_A_B: RA^T RB by dot products of the columns, or RA^T for
 // B an AABB.
 template <class S>
@@ -527,40 +570,18 @@ inline Result<S> box_box_fast_v(const V3<S>& cA, const Mat3<V<S>>& RA, const V3<
     keep_face(overlap < face, overlap, s, 3 + j);
   }
   // The cross axes unnormalised: pairs::sat_from_face, pairs::sat_consider_cross.
-  const S key_scale = pairs::kSatKeyScale<S>;
-  const V<S> face_rs = key_scale * face;
-  V<S> key = face_rs * abs_v<S>(face_rs), best_m = splat<S>(1), best_r = face, best_len2 = splat<S>(1);
-  V<S> best_s = face_s, best_id = face_id;
+  SatBestV<S> sat = sat_from_face_v<S>(face, face_s, face_id);
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) {
       const V3<S> c = cross_unit_axis_v<S>(i, col_v<S>(R_AB, j));
-      const V<S> len2 = squared_norm_v<S>(c);
       const V<S> s = dot_v<S>(c, t);
-      const V<S> r = radius(c) - abs_v<S>(s);
-      const V<S> rs = key_scale * r;
-      const V<S> q = rs * abs_v<S>(rs);
-      const M<S> take = (len2 > Traits::kMinNormal) & (q * best_m < key * len2);
-      // No skip for blocks where no lane keeps the axis: that branch is
-      // data-dependent (mispredicted about once an axis, which cost more than
-      // the few bit operations and selects it saved).
-      V<S> m, inv_pow2;
-      split_normal_v<S>(len2, m, inv_pow2);
-      key = sel<S>(take, q * inv_pow2, key);
-      best_m = sel<S>(take, m, best_m);
-      best_r = sel<S>(take, r, best_r);
-      best_len2 = sel<S>(take, len2, best_len2);
-      best_s = sel<S>(take, s, best_s);
-      best_id = sel<S>(take, splat<S>(S(6 + 3 * i + j)), best_id);
+      sat_consider_cross_v<S>(sat, radius(c) - abs_v<S>(s), squared_norm_v<S>(c), s, 6 + 3 * i + j);
     }
-  // pairs::sat_overlap on every lane: for a face axis |axis|^2 = 1, and
-  // r / sqrt(1) = r, 1 / sqrt(1) = 1 exactly, the scalar body's values.
-  const V<S> best_len = sqrt_v<S>(best_len2);
-  const V<S> inv_len = S(1) / best_len;
-  const V<S> best = best_r / best_len;
+  V<S> inv_len;
+  const V<S> best = sat_overlap_v<S>(sat, inv_len);
+  const V<S> best_s = sat.s, best_id = sat.id;
   // The kept axis, rebuilt (unit_axis, a column of R_AB, or the normalised cross axis).
-  const V<S> one = splat<S>(1), zero = splat<S>(0);
-  V3<S> n_axis{sel<S>(best_id == S(0), one, zero), sel<S>(best_id == S(1), one, zero),
-               sel<S>(best_id == S(2), one, zero)};
+  V3<S> n_axis = unit_axis_v<S>(best_id);
   for (int j = 0; j < 3; ++j) n_axis = sel<S>(best_id == S(3 + j), col_v<S>(R_AB, j), n_axis);
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
@@ -638,8 +659,7 @@ inline Result<S> aabb_aabb_v(const V3<S>& cA, const V3<S>& hA, const V3<S>& cB, 
   // n = sign(t_k) e_k for k = k_min, its zero components s * 0 (-0 for s = -1), as unit_axis scaled.
   const M<S> m0 = k_min == S(0), m1 = k_min == S(1), m2 = k_min == S(2);
   const V<S> s_min = sign_pos_v<S>(sel<S>(m0, t.x, sel<S>(m1, t.y, t.z)));
-  const V<S> one = splat<S>(1), zero = splat<S>(0);
-  const V3<S> n = scale_v<S>(s_min, V3<S>{sel<S>(m0, one, zero), sel<S>(m1, one, zero), sel<S>(m2, one, zero)});
+  const V3<S> n = scale_v<S>(s_min, unit_axis_v<S>(k_min));
   const V3<S> p_A{pa[0], pa[1], pa[2]}, p_B{pb[0], pb[1], pb[2]};
   const Result<S> r_sep = point_point_v<S>(p_A, p_B, n);
   // Penetrating: p_A on A's face facing B along n, p_B = p_A - depth n.
@@ -712,36 +732,19 @@ inline Result<S> segment_box_fast_v(const V3<S>& p0, const V3<S>& p1, const V3<S
   }
   // ... then the cross axes c = d x e_K unnormalised (segment_box_cross_axis:
   // component K left out; pairs::sat_from_face, sat_consider_cross).
-  const S key_scale = pairs::kSatKeyScale<S>;
-  const V<S> face_rs = key_scale * face;
-  V<S> key = face_rs * abs_v<S>(face_rs), best_m = splat<S>(1), best_r = face, best_len2 = splat<S>(1);
-  V<S> best_s = face_s, best_id = face_id;
+  SatBestV<S> sat = sat_from_face_v<S>(face, face_s, face_id);
   for (int K = 0; K < 3; ++K) {
     const int k1 = K == 0 ? 1 : 0, k2 = K == 2 ? 1 : 2;
     const V3<S> c3 = -cross_unit_axis_v<S>(K, d);
     const V<S> c_[3] = {c3.x, c3.y, c3.z};
     const V<S> len2 = c_[k1] * c_[k1] + c_[k2] * c_[k2];
     const V<S> s = c_[k1] * t_[k1] + c_[k2] * t_[k2];
-    const V<S> r = h_[k1] * abs_v<S>(c_[k1]) + h_[k2] * abs_v<S>(c_[k2]) - abs_v<S>(s);
-    const V<S> rs = key_scale * r;
-    const V<S> q = rs * abs_v<S>(rs);
-    const M<S> take = (len2 > Traits::kMinNormal) & (q * best_m < key * len2);
-    V<S> m, inv_pow2;
-    split_normal_v<S>(len2, m, inv_pow2);
-    key = sel<S>(take, q * inv_pow2, key);
-    best_m = sel<S>(take, m, best_m);
-    best_r = sel<S>(take, r, best_r);
-    best_len2 = sel<S>(take, len2, best_len2);
-    best_s = sel<S>(take, s, best_s);
-    best_id = sel<S>(take, splat<S>(S(3 + K)), best_id);
+    sat_consider_cross_v<S>(sat, h_[k1] * abs_v<S>(c_[k1]) + h_[k2] * abs_v<S>(c_[k2]) - abs_v<S>(s), len2, s, 3 + K);
   }
-  // pairs::sat_overlap on every lane (a face axis: r / sqrt(1) = r and 1 / sqrt(1) = 1 exactly).
-  const V<S> best_len = sqrt_v<S>(best_len2);
-  const V<S> inv_len = S(1) / best_len;
-  const V<S> overlap = best_r / best_len;
-  const V<S> one = splat<S>(1), zero = splat<S>(0);
-  V3<S> n_axis{sel<S>(best_id == S(0), one, zero), sel<S>(best_id == S(1), one, zero),
-               sel<S>(best_id == S(2), one, zero)};
+  V<S> inv_len;
+  const V<S> overlap = sat_overlap_v<S>(sat, inv_len);
+  const V<S> best_s = sat.s, best_id = sat.id;
+  V3<S> n_axis = unit_axis_v<S>(best_id);
   for (int K = 0; K < 3; ++K)
     n_axis = sel<S>(best_id == S(3 + K), scale_v<S>(inv_len, -cross_unit_axis_v<S>(K, d)), n_axis);
   const V3<S> n_sat = scale_v<S>(sign_pos_v<S>(best_s), n_axis);
