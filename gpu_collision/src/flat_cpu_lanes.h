@@ -739,7 +739,8 @@ inline Result<S> segment_box_fast_v(const V3<S>& p0, const V3<S>& p1, const V3<S
     const V<S> c_[3] = {c3.x, c3.y, c3.z};
     const V<S> len2 = c_[k1] * c_[k1] + c_[k2] * c_[k2];
     const V<S> s = c_[k1] * t_[k1] + c_[k2] * t_[k2];
-    sat_consider_cross_v<S>(sat, h_[k1] * abs_v<S>(c_[k1]) + h_[k2] * abs_v<S>(c_[k2]) - abs_v<S>(s), len2, s, 3 + K);
+    const V<S> r = h_[k1] * abs_v<S>(c_[k1]) + h_[k2] * abs_v<S>(c_[k2]) - abs_v<S>(s);  // = overlap * |c|
+    sat_consider_cross_v<S>(sat, r, len2, s, 3 + K);
   }
   V<S> inv_len;
   const V<S> overlap = sat_overlap_v<S>(sat, inv_len);
