@@ -87,7 +87,7 @@ class CpuEvaluator final : public BatchEvaluator {
     const std::size_t n_pairs = tables_.n_pairs;
     out.resize(checked_frames(X_W_bodies, n_frames) * n_pairs);
     run(X_W_bodies, n_frames, [&](const GroupPlan&, const auto& g, std::size_t r0, std::vector<double>&) {
-      detail::group_full(g, out.data() + r0 * n_pairs);
+      detail::trajectory_kernel(g, out.data() + r0 * n_pairs);
     });
   }
 
@@ -97,7 +97,7 @@ class CpuEvaluator final : public BatchEvaluator {
     const std::size_t n_pairs = tables_.n_pairs;
     out.resize(checked_frames(X_W_bodies, n_frames) * n_pairs);
     run(X_W_bodies, n_frames, [&](const GroupPlan&, const auto& g, std::size_t r0, std::vector<double>&) {
-      detail::group_distance(g, out.data() + r0 * n_pairs);
+      detail::trajectory_kernel_distance(g, out.data() + r0 * n_pairs);
     });
   }
 
@@ -115,7 +115,7 @@ class CpuEvaluator final : public BatchEvaluator {
           scratch.resize(g.n);
           auto dense = g;
           dense.slot = nullptr;
-          detail::group_distance(dense, scratch.data());
+          detail::trajectory_kernel_distance(dense, scratch.data());
           const std::vector<PairRef>& pairs = plan.group->pairs;
           const std::size_t ng = pairs.size();
           for (std::size_t f = 0; f * ng < g.n; ++f) {

@@ -90,17 +90,4 @@ struct HasTrajectoryKernel<A, B,
                                                                            std::declval<double*>()))>>
     : std::true_type {};
 
-// The run's results (groups are in canonical order, for which every pair
-// type has a kernel).
-template <class A, class B>
-void group_full(const GroupRun<A, B>& g, DistanceResult<double>* out) {
-  static_assert(HasTrajectoryKernel<A, B>::value, "no trajectory kernel for this pair type");
-  trajectory_kernel(g, out);
-}
-template <class A, class B>
-void group_distance(const GroupRun<A, B>& g, double* out) {
-  static_assert(HasTrajectoryKernel<A, B>::value, "no trajectory kernel for this pair type");
-  trajectory_kernel_distance(g, out);
-}
-
 }  // namespace trajlut::collision::detail

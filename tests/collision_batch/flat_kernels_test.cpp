@@ -189,8 +189,8 @@ TEST(FlatKernels, IsaSelection) {
   }
 }
 
-// The kernels exist for these types (a build that silently fell back to the
-// scalar loop would pass the equality test without testing anything).
+// The kernels exist in canonical order only; flat_cpu runs the reversed
+// order through them with swapped results.
 static_assert(detail::HasFlatKernel<Sphere<double>, Capsule<double>>::value);
 static_assert(detail::HasFlatKernel<Capsule<float>, Capsule<float>>::value);
 static_assert(detail::HasFlatKernel<Capsule<double>, Obb<double>>::value);

@@ -38,9 +38,8 @@ namespace {
 
 using testing::RandomScene;
 
-// The kernels exist for the pair types with lane bodies (a build that fell
-// back to the scalar loop would pass the equality tests without testing
-// the kernels).
+// Every pair type has a kernel in canonical order, and the evaluator calls
+// them directly, so the equality tests below test the kernels.
 static_assert(detail::HasTrajectoryKernel<Sphere<double>, Capsule<double>>::value);
 static_assert(detail::HasTrajectoryKernel<Capsule<float>, Capsule<float>>::value);
 static_assert(detail::HasTrajectoryKernel<Obb<double>, Aabb<double>>::value);
