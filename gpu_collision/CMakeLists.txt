@@ -55,7 +55,8 @@ if(TRAJLUT_HAVE_CUDA)
     src/flat_float.cu
     src/flat_double.cu
     src/trajectory_float.cu
-    src/trajectory_double.cu)
+    src/trajectory_double.cu
+    src/softmin_rows.cu)
   target_compile_definitions(trajlut_gpu_collision PUBLIC TRAJLUT_HAVE_CUDA=1)
   target_link_libraries(trajlut_gpu_collision PUBLIC CUDA::cudart)
   # numeric_limits<S>::infinity() in the kernels is a host constexpr function;
@@ -68,5 +69,6 @@ if(TRAJLUT_HAVE_CUDA)
   # no FMA; its AVX clones build with -ffp-contract=off).  sqrt and division
   # are IEEE-rounded in double on both sides by default.  Float keeps FMA
   # (speed; its GPU-vs-CPU tolerance allows the rounding difference).
-  set_source_files_properties(src/flat_double.cu src/trajectory_double.cu PROPERTIES COMPILE_OPTIONS --fmad=false)
+  set_source_files_properties(src/flat_double.cu src/trajectory_double.cu src/softmin_rows.cu
+                              PROPERTIES COMPILE_OPTIONS --fmad=false)
 endif()

@@ -70,6 +70,7 @@ std::string param_text(const Scenario& sc, const std::vector<double>& p) {
 
 struct Totals {
   int n = 0, converged = 0, infeasible = 0, failed = 0;
+  long long iterations = 0, evaluations = 0;
   double wall = 0, collision = 0, gpu_wait = 0, dynamics = 0, solver = 0;
   double worst_via = 1e300, worst_between = 1e300, worst_terminal_rel = 0, worst_limits = 0;
   void add(const CellResult& r) {
@@ -82,18 +83,22 @@ struct Totals {
     gpu_wait += r.time.gpu_wait_s;
     dynamics += r.time.dynamics_s;
     solver += r.time.solver_s;
+    iterations += r.iterations;
+    evaluations += r.evaluations;
   }
 };
 
 int run_cells(const std::string& path, int n_cells, bool fast, bool gpu, const std::string& layout, int starts,
-              long long first) {
+              long long first, bool gradients_when_asked, bool cpu_rows) {
   auto sc = std::make_shared<const Scenario>(trajlut::load_scenario(path));
   planner::SolverConfig config;
   config.use_seeds = fast;
+  config.gradient_every_evaluation = !gradients_when_asked;
   config.max_starts = starts;
   if (gpu) config.backend = trajlut::collision::Backend::kCuda;
   planner::ProblemOptions options;
   options.layout = layout == "per-via" ? planner::CollisionLayout::kPerViaPoint : planner::CollisionLayout::kSoftMinPerPair;
+  options.softmin_rows_on_device = !cpu_rows;
   planner::CellSolver solver(sc, config, options);
   std::vector<std::int64_t> ids;
   if (first >= 0) {
@@ -101,15 +106,17 @@ int run_cells(const std::string& path, int n_cells, bool fast, bool gpu, const s
   } else {
     ids = spread_cells(*sc, n_cells);
   }
-  std::printf("# %s: %s, %s collision (%s), %s layout, %d collision rows + %d velocity rows, %d pairs, %d via points\n",
+  std::printf("# %s: %s, %s collision (double), soft-min rows chained on the %s, gradients %s, %s layout, "
+              "%d collision rows + %d velocity rows, %d pairs, %d via points\n",
               path.c_str(), fast ? "fast (neighbour seeds)" : "baseline (cold starts)", gpu ? "GPU" : "CPU",
-              gpu ? "double" : "double", layout.c_str(), solver.problem().n_collision_rows(),
+              solver.problem().rows_on_device() ? "GPU" : "CPU",
+              gradients_when_asked ? "when SLSQP asks" : "at every evaluation", layout.c_str(), solver.problem().n_collision_rows(),
               solver.problem().n_velocity_rows(), static_cast<int>(solver.collision_model().model.pairs.size()),
               solver.problem().n_via());
   std::printf("# check: min signed distance on a grid 10x finer, at the via points and between them (margin %.3f m)\n",
               sc->safety_margin);
-  std::printf("%6s %-10s %9s %7s %7s | %7s %7s %7s %7s %7s | %5s %3s | %8s %8s %9s %9s %9s | %s\n", "cell", "status",
-              "cost", "T", "viol", "wall", "coll", "gpuw", "dyn", "solver", "iter", "st", "d_via", "d_betw", "dp",
+  std::printf("%6s %-10s %9s %7s %7s | %7s %7s %7s %7s %7s | %5s %5s %3s | %8s %8s %9s %9s %9s | %s\n", "cell", "status",
+              "cost", "T", "viol", "wall", "coll", "gpuw", "dyn", "solver", "iter", "evals", "st", "d_via", "d_betw", "dp",
               "angle", "dv", "params");
   Totals tot;
   std::vector<std::vector<int>> solved_idx;
@@ -143,9 +150,9 @@ int run_cells(const std::string& path, int n_cells, bool fast, bool gpu, const s
                                          c.terminal_velocity_error / sc->tolerances.velocity});
       tot.worst_limits = std::max({tot.worst_limits, c.position_limit_excess, c.velocity_limit_excess});
     }
-    std::printf("%6lld %-10s %9.4g %7.3f %7.1e | %7.3f %7.3f %7.3f %7.3f %7.3f | %5d %3d | %8.4f %8.4f %9.2e %9.2e %9.2e | %s\n",
+    std::printf("%6lld %-10s %9.4g %7.3f %7.1e | %7.3f %7.3f %7.3f %7.3f %7.3f | %5d %5d %3d | %8.4f %8.4f %9.2e %9.2e %9.2e | %s\n",
                 static_cast<long long>(id), trajlut::to_string(r.status), r.cost, r.T, r.max_violation, r.time.wall_s,
-                r.time.collision_s, r.time.gpu_wait_s, r.time.dynamics_s, r.time.solver_s, r.iterations, r.starts,
+                r.time.collision_s, r.time.gpu_wait_s, r.time.dynamics_s, r.time.solver_s, r.iterations, r.evaluations, r.starts,
                 c.min_distance_at_via, c.min_distance_between, c.terminal_position_error, c.terminal_angle_error,
                 c.terminal_velocity_error, param_text(*sc, params).c_str());
     if (r.status != CellStatus::kConverged) std::printf("#        reason: %s\n", r.reason.c_str());
@@ -156,8 +163,10 @@ int run_cells(const std::string& path, int n_cells, bool fast, bool gpu, const s
   const double n = std::max(1, tot.n);
   std::printf("# summary %s %s: %d cells, %d converged, %d infeasible, %d failed\n", path.c_str(),
               fast ? "fast" : "baseline", tot.n, tot.converged, tot.infeasible, tot.failed);
-  std::printf("# seconds per cell: wall %.3f = collision %.3f (gpu wait %.3f) + dynamics %.3f + solver %.3f\n",
-              tot.wall / n, tot.collision / n, tot.gpu_wait / n, tot.dynamics / n, tot.solver / n);
+  std::printf("# seconds per cell: wall %.4f = collision %.4f (gpu wait %.4f) + dynamics %.4f + solver %.4f; "
+              "collision share %.1f%%; per cell %.1f iterations, %.1f evaluations\n",
+              tot.wall / n, tot.collision / n, tot.gpu_wait / n, tot.dynamics / n, tot.solver / n,
+              100.0 * tot.collision / std::max(1e-300, tot.wall), double(tot.iterations) / n, double(tot.evaluations) / n);
   std::printf("# converged cells, re-checked 10x finer: worst d at via %.5f m, worst d between via %.5f m "
               "(margin %.3f), worst terminal error / tolerance %.3g, worst limit excess %.3g\n",
               tot.worst_via, tot.worst_between, sc->safety_margin, tot.worst_terminal_rel, tot.worst_limits);
@@ -165,7 +174,7 @@ int run_cells(const std::string& path, int n_cells, bool fast, bool gpu, const s
 }
 
 int run_layout(const std::string& path, int n_cells) {
-  for (const char* layout : {"softmin", "per-via"}) run_cells(path, n_cells, false, false, layout, -1, -1);
+  for (const char* layout : {"softmin", "per-via"}) run_cells(path, n_cells, false, false, layout, -1, -1, false, false);
   return 0;
 }
 
@@ -525,11 +534,11 @@ int run_seed_study(const std::string& path, int n_cells, int points, int max_nei
         if (it6 < 0 && r <= 1e-6) it6 = static_cast<int>(i);
       }
       const int kind = name == "self" ? 1 : 2;
-      sum_it[kind] += run.gradient_evaluations;
+      sum_it[kind] += run.iterations;
       ++n_runs[kind];
       n_same[kind] += same;
       std::printf("%6lld %-9s %6s | %5d %9.4g %9.2e | %4s %7d %6d %6d %6s | %9.5g %8.1e %8.1e %s  %s\n",
-                  static_cast<long long>(id), kind == 1 ? "self" : "neighbour", name.c_str(), run.gradient_evaluations,
+                  static_cast<long long>(id), kind == 1 ? "self" : "neighbour", name.c_str(), run.iterations,
                   cost0, viol0, "", it_feas, it3, it6, feasible ? "feas" : "INFEAS", cost_end, rel, dq,
                   same ? "same" : "other", run.reason.c_str());
       std::fflush(stdout);
@@ -551,7 +560,7 @@ int main(int argc, char** argv) {
   std::string path, layout = "softmin";
   int n_cells = 20, starts = -1;
   long long first = -1;
-  bool fast = false, gpu = false;
+  bool fast = false, gpu = false, gradients_when_asked = false, cpu_rows = false;
   auto* cells = app.add_subcommand("cells", "Solve N spread cells and print the time split per cell");
   cells->add_option("scenario", path)->required();
   cells->add_option("--cells", n_cells);
@@ -560,6 +569,9 @@ int main(int argc, char** argv) {
   cells->add_option("--layout", layout)->check(CLI::IsMember({"softmin", "per-via"}));
   cells->add_option("--starts", starts);
   cells->add_option("--first", first, "Cells first..first+N-1 (grid neighbours) instead of N spread cells");
+  cells->add_flag("--gradients-when-asked", gradients_when_asked,
+                  "Gradients only when SLSQP asks for them (not at line-search trial points)");
+  cells->add_flag("--cpu-rows", cpu_rows, "With --gpu: the CPU chains the soft-min rows (not the GPU)");
   auto* lay = app.add_subcommand("layout", "Both collision layouts on the same cells (baseline)");
   lay->add_option("scenario", path)->required();
   lay->add_option("--cells", n_cells);
@@ -586,7 +598,7 @@ int main(int argc, char** argv) {
   seeds->add_option("--scale-T", scale_T, "seeded runs: SLSQP's variable = T / this")->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
   try {
-    if (*cells) return run_cells(path, n_cells, fast, gpu, layout, starts, first);
+    if (*cells) return run_cells(path, n_cells, fast, gpu, layout, starts, first, gradients_when_asked, cpu_rows);
     if (*lay) return run_layout(path, n_cells);
     if (*eval) return run_eval(path, n_cells, repeats, gpu);
     if (*seeds) return run_seed_study(path, n_cells, points, neighbours, scale_ctrl, scale_T, seed_table);

@@ -50,7 +50,14 @@ std::string cuda_device_name() {
 }
 
 namespace {
-const char* mode_name(ResultMode mode) { return mode == ResultMode::kFull ? "ResultMode::kFull" : "ResultMode::kDistances"; }
+const char* mode_name(ResultMode mode) {
+  switch (mode) {
+    case ResultMode::kFull: return "ResultMode::kFull";
+    case ResultMode::kDistances: return "ResultMode::kDistances";
+    case ResultMode::kSoftminRows: return "ResultMode::kSoftminRows";
+  }
+  return "ResultMode::?";
+}
 }  // namespace
 
 void BatchEvaluator::check_idle(const char* what) const {
@@ -61,7 +68,9 @@ void BatchEvaluator::check_idle(const char* what) const {
 
 void BatchEvaluator::begin_evaluate(const std::vector<Pose<double>>& X_W_bodies, int n_frames, ResultMode mode) {
   check_idle("begin_evaluate");
-  const PendingCall call{&X_W_bodies, n_frames, mode};
+  if (mode == ResultMode::kSoftminRows)
+    throw std::logic_error("BatchEvaluator::begin_evaluate: soft-min rows are begun with begin_softmin_rows");
+  const PendingCall call{&X_W_bodies, n_frames, mode, {}};
   start(call);  // throws to refuse the call: nothing pending then
   call_ = call;
   pending_ = true;
@@ -72,8 +81,8 @@ void BatchEvaluator::begin_evaluate(const std::vector<Pose<double>>& X_W_bodies,
 void BatchEvaluator::finish(std::vector<DistanceResult<double>>& out) {
   if (!pending_) throw std::logic_error("BatchEvaluator::finish: no call pending (begin_evaluate first)");
   if (call_.mode != ResultMode::kFull)
-    throw std::logic_error("BatchEvaluator::finish: the pending call is ResultMode::kDistances; finish it into a "
-                           "std::vector<double>, not DistanceResults");
+    throw std::logic_error(std::string("BatchEvaluator::finish: the pending call is ") + mode_name(call_.mode) +
+                           "; finish it into its own output type, not DistanceResults");
   pending_ = false;
   complete_full(call_, out);
 }
@@ -81,10 +90,47 @@ void BatchEvaluator::finish(std::vector<DistanceResult<double>>& out) {
 void BatchEvaluator::finish(std::vector<double>& out) {
   if (!pending_) throw std::logic_error("BatchEvaluator::finish: no call pending (begin_evaluate first)");
   if (call_.mode != ResultMode::kDistances)
-    throw std::logic_error("BatchEvaluator::finish: the pending call is ResultMode::kFull; finish it into a "
-                           "std::vector<DistanceResult<double>>, not distances");
+    throw std::logic_error(std::string("BatchEvaluator::finish: the pending call is ") + mode_name(call_.mode) +
+                           "; finish it into its own output type, not distances");
   pending_ = false;
   complete_distances(call_, out);
+}
+
+void BatchEvaluator::set_softmin_rows(const SoftminRowSpec& spec) {
+  check_idle("set_softmin_rows");
+  if (!supports_softmin_rows())
+    throw std::logic_error("BatchEvaluator::set_softmin_rows: this backend computes no soft-min rows "
+                           "(supports_softmin_rows() is false: the CUDA backend in double does)");
+  keep_softmin_rows(spec);
+}
+
+void BatchEvaluator::begin_softmin_rows(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+                                        const SoftminRowInputs& inputs) {
+  check_idle("begin_softmin_rows");
+  if (!supports_softmin_rows())
+    throw std::logic_error("BatchEvaluator::begin_softmin_rows: this backend computes no soft-min rows "
+                           "(supports_softmin_rows() is false)");
+  const PendingCall call{&X_W_bodies, n_frames, ResultMode::kSoftminRows, inputs};
+  start(call);
+  call_ = call;
+  pending_ = true;
+}
+
+void BatchEvaluator::finish(SoftminRows& out) {
+  if (!pending_) throw std::logic_error("BatchEvaluator::finish: no call pending (begin_softmin_rows first)");
+  if (call_.mode != ResultMode::kSoftminRows)
+    throw std::logic_error(std::string("BatchEvaluator::finish: the pending call is ") + mode_name(call_.mode) +
+                           "; finish it into its own output type, not SoftminRows");
+  pending_ = false;
+  complete_softmin_rows(call_, out);
+}
+
+void BatchEvaluator::keep_softmin_rows(const SoftminRowSpec&) {
+  throw std::logic_error("BatchEvaluator::set_softmin_rows: supports_softmin_rows() without keep_softmin_rows");
+}
+
+void BatchEvaluator::complete_softmin_rows(const PendingCall&, SoftminRows&) {
+  throw std::logic_error("BatchEvaluator::finish(SoftminRows&): supports_softmin_rows() without complete_softmin_rows");
 }
 
 void BatchEvaluator::start(const PendingCall&) {}

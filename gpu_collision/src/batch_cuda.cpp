@@ -7,6 +7,7 @@
 // pinned host memory (batch_cuda.h, CallPlan).  Programs run the per-group
 // plan until the auto plan has been checked and timed on a GPU
 // (default_call_plan).
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
@@ -165,6 +166,7 @@ void CudaEvaluator<S>::start(const PendingCall& call) {
 
 template <class S>
 void CudaEvaluator<S>::enqueue(const PendingCall& call) {
+  if (call.mode == ResultMode::kSoftminRows) return enqueue_softmin_rows(call);
   const Resolved how = resolve(call.n_frames, true);
   profile_ = {how.rows ? CallKernels::kFrameRows : CallKernels::kPerGroup, how.mapped ? CallIo::kMapped : CallIo::kCopy};
   const Pose<S>* poses = upload(*call.X_W_bodies, how.mapped);
@@ -206,6 +208,131 @@ void CudaEvaluator<S>::complete_distances(const PendingCall& call, std::vector<d
   const auto t1 = Clock::now();
   const std::size_t n = static_cast<std::size_t>(call.n_frames) * model_.n_pairs();
   out.assign(h_dist_.data(), h_dist_.data() + n);
+  profile_.finish_us = us_between(t1, Clock::now());
+}
+
+namespace {
+
+// Copies a host table into a device buffer (synchronously: set once per problem).
+template <class T>
+void upload_table(const std::vector<T>& host, DeviceBuffer<T>& device) {
+  device.reserve(std::max<std::size_t>(host.size(), 1));
+  if (!host.empty())
+    TRAJLUT_CUDA_CHECK(cudaMemcpy(device.data(), host.data(), host.size() * sizeof(T), cudaMemcpyHostToDevice));
+}
+
+void check_softmin_spec(const SoftminRowSpec& s, int n_pairs) {
+  const auto fail = [](const std::string& what) {
+    throw std::invalid_argument("set_softmin_rows: " + what);
+  };
+  if (s.n_pairs != n_pairs)
+    fail("n_pairs " + std::to_string(s.n_pairs) + " differs from the model's " + std::to_string(n_pairs));
+  if (s.n_frames < 2) fail("n_frames must be >= 2 (got " + std::to_string(s.n_frames) + ")");
+  if (s.njp <= 0) fail("njp must be > 0");
+  if (s.n_points < 3) fail("n_points must be >= 3 (two fixed control points and a free one)");
+  if (!(s.beta > 0)) fail("beta must be > 0");
+  if (s.row_pair.empty()) fail("no rows");
+  if (s.row_via_end.size() != s.row_pair.size()) fail("row_via_end needs one entry per row");
+  for (std::size_t c = 0; c < s.row_pair.size(); ++c) {
+    if (s.row_pair[c] < 0 || s.row_pair[c] >= n_pairs) fail("row " + std::to_string(c) + ": pair out of range");
+    if (s.row_via_end[c] < 1 || s.row_via_end[c] > s.n_frames) fail("row " + std::to_string(c) + ": via end out of range");
+  }
+  const std::size_t sides = 2 * static_cast<std::size_t>(n_pairs);
+  if (s.side.size() != sides || s.side_body.size() != sides) fail("side and side_body need 2 * n_pairs entries");
+  const std::size_t n_bodies = s.moves.size() / static_cast<std::size_t>(s.njp);
+  if (s.moves.size() % static_cast<std::size_t>(s.njp) != 0) fail("moves must hold whole rows of njp lanes");
+  for (std::size_t i = 0; i < sides; ++i)
+    if (s.side[i] == RowSide::kArm && (s.side_body[i] < 0 || static_cast<std::size_t>(s.side_body[i]) >= n_bodies))
+      fail("an arm side's body has no row in moves");
+  if (s.revolute.size() != static_cast<std::size_t>(s.njp)) fail("revolute needs njp lanes");
+  const std::size_t nv = static_cast<std::size_t>(s.n_frames);
+  if (s.N.size() != nv * s.n_points) fail("N needs n_frames * n_points values");
+  if (s.basis_lo.size() != nv || s.basis_hi.size() != nv || s.s_via.size() != nv)
+    fail("basis_lo, basis_hi and s_via need n_frames entries");
+}
+
+}  // namespace
+
+template <class S>
+void CudaEvaluator<S>::keep_softmin_rows(const SoftminRowSpec& spec) {
+  if constexpr (!std::is_same_v<S, double>) {
+    throw std::logic_error("set_softmin_rows: the CUDA backend computes soft-min rows in double only");
+  } else {
+    check_softmin_spec(spec, model_.n_pairs());
+    TRAJLUT_CUDA_CHECK(cudaSetDevice(device_));
+    rows_.set = false;
+    upload_table(spec.row_pair, rows_.row_pair);
+    upload_table(spec.row_via_end, rows_.row_via_end);
+    upload_table(spec.side, rows_.side);
+    upload_table(spec.side_body, rows_.side_body);
+    upload_table(spec.moves, rows_.moves);
+    upload_table(spec.revolute, rows_.revolute);
+    upload_table(spec.N, rows_.N);
+    upload_table(spec.basis_lo, rows_.basis_lo);
+    upload_table(spec.basis_hi, rows_.basis_hi);
+    upload_table(spec.s_via, rows_.s_via);
+    rows_.spec = spec;
+    rows_.set = true;
+  }
+}
+
+// Full results into device memory (the frame-row or per-group kernels, as
+// the plan resolves), the inputs copied up, then the rows kernel writing the
+// rows into the pinned buffer (in place when the device maps host memory).
+template <class S>
+void CudaEvaluator<S>::enqueue_softmin_rows(const PendingCall& call) {
+  if constexpr (!std::is_same_v<S, double>) {
+    throw std::logic_error("begin_softmin_rows: the CUDA backend computes soft-min rows in double only");
+  } else {
+    if (!rows_.set) throw std::logic_error("begin_softmin_rows: set_softmin_rows first");
+    const SoftminRowSpec& spec = rows_.spec;
+    if (call.n_frames != spec.n_frames)
+      throw std::invalid_argument("begin_softmin_rows: " + std::to_string(call.n_frames) +
+                                  " frames, the rows were set for " + std::to_string(spec.n_frames));
+    const bool target = spec.has_target_sides();
+    if (call.rows.axis == nullptr || call.rows.origin == nullptr || (target && call.rows.target == nullptr))
+      throw std::invalid_argument("begin_softmin_rows: missing inputs (axis, origin, and target for target sides)");
+    const Resolved how = resolve(call.n_frames, true);
+    const bool map_rows = can_map_ && plan_.io != CallIo::kCopy;
+    profile_ = {how.rows ? CallKernels::kFrameRows : CallKernels::kPerGroup, map_rows ? CallIo::kMapped : CallIo::kCopy};
+    // Inputs first into the pinned buffer (plain host writes, before anything is queued).
+    const std::size_t lanes = static_cast<std::size_t>(spec.n_frames) * 3 * spec.njp;
+    const std::size_t n_in = 2 * lanes + (target ? static_cast<std::size_t>(spec.n_frames) * 9 : 0);
+    h_rows_in_.reserve(n_in);
+    std::memcpy(h_rows_in_.data(), call.rows.axis, lanes * sizeof(double));
+    std::memcpy(h_rows_in_.data() + lanes, call.rows.origin, lanes * sizeof(double));
+    if (target)
+      std::memcpy(h_rows_in_.data() + 2 * lanes, call.rows.target, spec.n_frames * 9 * sizeof(double));
+    const Pose<S>* poses = upload(*call.X_W_bodies, how.mapped);
+    const std::size_t n = static_cast<std::size_t>(call.n_frames) * model_.n_pairs();
+    d_full_.reserve(n);
+    profile_.operations += how.rows ? model_.launch_rows_full(poses, call.n_frames, d_full_.data(), stream_.get())
+                                    : model_.launch_full(poses, call.n_frames, d_full_.data(), stream_.get());
+    d_rows_in_.reserve(n_in);
+    TRAJLUT_CUDA_CHECK(cudaMemcpyAsync(d_rows_in_.data(), h_rows_in_.data(), n_in * sizeof(double),
+                                       cudaMemcpyHostToDevice, stream_.get()));
+    ++profile_.operations;
+    profile_.bytes_up += n_in * sizeof(double);
+    const std::size_t n_out = softmin_rows_size(spec);
+    h_rows_out_.reserve(n_out);
+    if (!map_rows) d_rows_out_.reserve(n_out);
+    const SoftminRowArgs args{static_cast<int>(spec.row_pair.size()), spec.n_frames, spec.n_pairs, spec.njp,
+                              spec.n_points, spec.beta, rows_.row_pair.data(), rows_.row_via_end.data(),
+                              rows_.side.data(), rows_.side_body.data(), rows_.moves.data(), rows_.revolute.data(),
+                              rows_.N.data(), rows_.basis_lo.data(), rows_.basis_hi.data(), rows_.s_via.data()};
+    launch_softmin_rows(args, d_full_.data(), d_rows_in_.data(), map_rows ? h_rows_out_.device_data() : d_rows_out_.data(),
+                        stream_.get());
+    ++profile_.operations;
+    enqueue_download(h_rows_out_, d_rows_out_, n_out, map_rows);
+  }
+}
+
+template <class S>
+void CudaEvaluator<S>::complete_softmin_rows(const PendingCall&, SoftminRows& out) {
+  wait();
+  const auto t1 = Clock::now();
+  const std::size_t n = softmin_rows_size(rows_.spec);
+  out.data.assign(h_rows_out_.data(), h_rows_out_.data() + n);
   profile_.finish_us = us_between(t1, Clock::now());
 }
 

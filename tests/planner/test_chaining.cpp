@@ -1,14 +1,15 @@
 // The collision rows' chaining kernel (collision_chain.h) against the scalar
-// chaining it replaced, bit for bit: per term on random inputs (prismatic
-// joints, several lane blocks, zero base columns) on every ISA the CPU has
-// (SSE2, AVX2, AVX-512), and every collision row of
-// both shipped examples in both layouts, rebuilt here from the problem's
-// public results with the scalar code (Eigen expressions as the planner wrote
-// them before the kernel, SSE2 build), and value-only evaluations (distances
-// from the batch's distances-only mode) against evaluations with gradient.
-// Tolerance 0: the kernel keeps every
-// operation and its order, so any difference is a bug (and would change the
-// optimizer's path).  Correctness of the rows themselves is test_gradients'.
+// chaining it replaced (with the rows' own exp and target rate,
+// softmin_rows.h), bit for bit: per term on random inputs (prismatic joints,
+// several lane blocks, zero base columns) on every ISA the CPU has (SSE2,
+// AVX2, AVX-512), and every collision row of both shipped examples in both
+// layouts, rebuilt here from the problem's public results with the scalar
+// code (Eigen expressions as the planner wrote them before the kernel, SSE2
+// build), and value-only evaluations (distances from the batch's
+// distances-only mode) against evaluations with gradient.  Tolerance 0: the
+// kernel keeps every operation and its order, so any difference is a bug
+// (and would change the optimizer's path).  Correctness of the rows
+// themselves is test_gradients'.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -258,8 +259,10 @@ void check_rows(const std::string& file, CollisionLayout layout) {
           g_base.tail<3>() += sign * (w - p_base).cross(n);
           base_moves = true;
         } else if (body == col.target_body) {
-          const Eigen::Vector3d v = ts[k].v_W + ts[k].w_W.cross(w - ts[k].p_W);
-          row[nz] += sign * weight * n.dot(v) * problem.s_via()[k];
+          row[nz] += sign * weight *
+                     collision::softmin_target_rate(n.data(), w.data(), ts[k].p_W.data(), ts[k].v_W.data(),
+                                                    ts[k].w_W.data()) *
+                     problem.s_via()[k];
         }
       }
       scalar_term(data[k].axis_W, data[k].p_W_J, revolute, n, sides, weight, &N[static_cast<size_t>(k) * np], lo[k],
@@ -293,11 +296,11 @@ void check_rows(const std::string& file, CollisionLayout layout) {
         // The first minimum's term first, then every other enforced via in order,
         // each exp computed: the planner skips the terms below e^-37, and these
         // bits say that skipping them changes nothing.
-        soft_e[k_min] = std::exp(0.0);
+        soft_e[k_min] = collision::softmin_exp(0.0);
         double sum = soft_e[k_min];
         for (int k = 1; k < nv; ++k) {
           if (!enforced(k, p) || k == k_min) continue;
-          soft_e[k] = std::exp(-beta * (results[static_cast<size_t>(k) * n_pairs + p].distance - m));
+          soft_e[k] = collision::softmin_exp(-beta * (results[static_cast<size_t>(k) * n_pairs + p].distance - m));
           sum += soft_e[k];
         }
         ref_ineq[c] = margin - (m - std::log(sum) / beta);

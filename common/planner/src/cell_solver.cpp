@@ -146,6 +146,7 @@ CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::
     settings.max_evaluations = sc.solver.max_evaluations;
     settings.ftol_rel = sc.solver.ftol_rel;
     settings.xtol_rel = sc.solver.xtol_rel;
+    settings.gradient_every_evaluation = impl_->config.gradient_every_evaluation;
 
     // Keep the feasible run of lowest cost; without any, the run of smallest
     // violation (reported infeasible).  Ties keep the earlier start.
@@ -163,7 +164,7 @@ CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::
       ++n_run;
       const SlsqpRun run = run_slsqp(problem, starts[s], settings);
       result.evaluations += run.evaluations;
-      result.iterations += run.gradient_evaluations;
+      result.iterations += run.iterations;
       if (run.solver_error) {
         ++n_errors;
         last_error = run.reason;

@@ -30,11 +30,14 @@ const char* result_text(nlopt::result r) {
 struct Context {
   SmoothProblem* problem;
   nlopt::opt* opt;
+  bool gradient_every_evaluation;
   Evaluation eval;
   std::vector<double> x_cached;
   bool have_value = false;
   bool have_gradient = false;
+  bool counted_iteration = false;  // NLopt asked for the cached point's gradients
   int evaluations = 0;
+  int iterations = 0;
   int gradient_evaluations = 0;
   double callback_s = 0;
   std::exception_ptr error;
@@ -43,17 +46,23 @@ struct Context {
   bool ensure(const double* x, bool with_gradient) {
     const size_t n = x_cached.size();
     const bool same = have_value && std::memcmp(x, x_cached.data(), n * sizeof(double)) == 0;
+    if (!same) counted_iteration = false;
+    if (with_gradient && !counted_iteration) {
+      ++iterations;
+      counted_iteration = true;
+    }
     if (same && (!with_gradient || have_gradient)) return true;
     if (error) return false;
+    const bool compute_gradient = with_gradient || gradient_every_evaluation;
     try {
       const auto t0 = std::chrono::steady_clock::now();
-      problem->evaluate(x, with_gradient, eval);
+      problem->evaluate(x, compute_gradient, eval);
       callback_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       std::memcpy(x_cached.data(), x, n * sizeof(double));
       have_value = true;
-      have_gradient = with_gradient;
+      have_gradient = compute_gradient;
       if (!same) ++evaluations;
-      if (with_gradient) ++gradient_evaluations;
+      if (compute_gradient) ++gradient_evaluations;
       return true;
     } catch (...) {
       error = std::current_exception();
@@ -101,7 +110,8 @@ SlsqpRun run_slsqp(SmoothProblem& problem, const std::vector<double>& x0,
                                 " entries, the problem has " + std::to_string(n));
   }
   nlopt::opt opt(nlopt::LD_SLSQP, n);
-  Context ctx{&problem, &opt, problem.make_evaluation(), std::vector<double>(n), false, false, 0, 0, 0.0, nullptr};
+  Context ctx{&problem, &opt, settings.gradient_every_evaluation, problem.make_evaluation(), std::vector<double>(n),
+              false, false, false, 0, 0, 0, 0.0, nullptr};
   opt.set_lower_bounds(problem.lower_bounds());
   opt.set_upper_bounds(problem.upper_bounds());
   opt.set_min_objective(objective, &ctx);
@@ -137,6 +147,7 @@ SlsqpRun run_slsqp(SmoothProblem& problem, const std::vector<double>& x0,
   }
   if (ctx.error) std::rethrow_exception(ctx.error);
   run.evaluations = ctx.evaluations;
+  run.iterations = ctx.iterations;
   run.gradient_evaluations = ctx.gradient_evaluations;
   run.callback_s = ctx.callback_s;
   return run;

@@ -14,7 +14,6 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-Eigen::Vector3d to_eigen(const collision::Vec3<double>& v) { return {v.x, v.y, v.z}; }
 
 // vee of the antisymmetric part: 1/2 vee(M - M^T).
 Eigen::Vector3d half_vee_antisym(const Eigen::Matrix3d& M) {
@@ -52,6 +51,8 @@ struct TrajectoryProblem::Scratch {
   // Per via, the joints' axes and origins in the kernel's lanes ([c * njp + j]).
   LaneArray<double> axis_lanes, origin_lanes;  // nv * 3 * njp
   LaneArray<double> acc;                    // one collision row's spline columns, i-major (chain_ld)
+  std::vector<double> target_lanes;         // device rows: per via the target's p_W, v_W, w_W
+  collision::SoftminRows device_rows;       // device rows: the evaluator's output (softmin_rows.h)
   ChainTerm term;                           // the kernel's input, constant fields set once
   std::vector<double> dist;                 // soft-min: per pair the distances at via 0 .. nv-1
   std::vector<double> soft_e;               // per via: exp(-beta (d_k - min)) of the current soft-min row
@@ -271,6 +272,36 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
       qs[j] = d;
     }
   };
+
+  // Soft-min rows on the evaluator (ProblemOptions::softmin_rows_on_device).
+  device_rows_ = options_.softmin_rows_on_device && options_.layout == CollisionLayout::kSoftMinPerPair &&
+                 !free_base_ && !pair_of_row_.empty() && evaluator_.supports_softmin_rows();
+  if (device_rows_) {
+    collision::SoftminRowSpec spec;
+    spec.n_frames = nv_;
+    spec.n_pairs = n_pairs;
+    spec.njp = njp_;
+    spec.n_points = np_;
+    spec.beta = options_.softmin_beta;
+    spec.row_pair = pair_of_row_;
+    spec.row_via_end = via_end_;
+    spec.side.resize(2 * n_pairs);
+    spec.side_body.assign(2 * n_pairs, -1);
+    for (int i = 0; i < 2 * n_pairs; ++i) {
+      spec.side[i] = pair_side_kind_[i] == SideKind::kArm      ? collision::RowSide::kArm
+                     : pair_side_kind_[i] == SideKind::kTarget ? collision::RowSide::kTarget
+                                                               : collision::RowSide::kNone;  // fixed base, static
+      if (pair_side_kind_[i] == SideKind::kArm) spec.side_body[i] = pair_side_body_[i];
+    }
+    spec.moves.assign(moves_lanes_.data(), moves_lanes_.data() + moves_lanes_.size());
+    spec.revolute.assign(revolute_lanes_.data(), revolute_lanes_.data() + revolute_lanes_.size());
+    spec.N = N_;
+    spec.basis_lo = basis_lo_;
+    spec.basis_hi = basis_hi_;
+    spec.s_via = s_via_;
+    evaluator_.set_softmin_rows(spec);
+    S.target_lanes.assign(static_cast<size_t>(nv_) * 9, 0.0);
+  }
 }
 
 TrajectoryProblem::~TrajectoryProblem() = default;
@@ -357,9 +388,19 @@ void TrajectoryProblem::evaluate(const double* x, bool with_gradient, Evaluation
   // rows call argument-checking robot functions: if one throws, the call is
   // finished before the exception leaves, so the evaluator (reused for every
   // start and cell) is not left pending.
+  // Device rows need the joints' lanes and the target's states up front (the
+  // evaluator reads them in begin_softmin_rows).
+  const bool rows_on_device = device_rows_ && with_gradient;
   const auto t_begin0 = Clock::now();
-  evaluator_.begin_evaluate(S.poses, nv_, with_gradient ? collision::ResultMode::kFull
-                                                        : collision::ResultMode::kDistances);
+  if (rows_on_device) {
+    chain_lanes();
+    target_lanes();
+    evaluator_.begin_softmin_rows(S.poses, nv_,
+                                  {S.axis_lanes.data(), S.origin_lanes.data(), S.target_lanes.data()});
+  } else {
+    evaluator_.begin_evaluate(S.poses, nv_, with_gradient ? collision::ResultMode::kFull
+                                                          : collision::ResultMode::kDistances);
+  }
   const double begin_s = seconds_since(t_begin0);
   timers_.batch_s += begin_s;
   timers_.collision_s += begin_s;
@@ -375,7 +416,7 @@ void TrajectoryProblem::evaluate(const double* x, bool with_gradient, Evaluation
     throw;
   }
   timers_.dynamics_s += seconds_since(t_cpu0);
-  if (with_gradient) {
+  if (with_gradient && !rows_on_device) {
     const auto t_lanes0 = Clock::now();
     chain_lanes();
     timers_.collision_s += seconds_since(t_lanes0);
@@ -384,7 +425,11 @@ void TrajectoryProblem::evaluate(const double* x, bool with_gradient, Evaluation
     timers_.overlap_s += seconds_since(t_cpu0);
     finish_collision(with_gradient);
   }
-  collision_rows(with_gradient, out);
+  if (rows_on_device) {
+    collision_rows_from_device(out);
+  } else {
+    collision_rows(with_gradient, out);
+  }
 }
 
 void TrajectoryProblem::base_chain_layout() {
@@ -480,13 +525,28 @@ void TrajectoryProblem::chain_lanes() {
   }
 }
 
+void TrajectoryProblem::target_lanes() {
+  Scratch& S = *scratch_;
+  for (int k = 0; k < nv_; ++k) {
+    const TargetState& ts = S.target[k];
+    double* t = &S.target_lanes[static_cast<size_t>(k) * 9];
+    for (int c = 0; c < 3; ++c) {
+      t[c] = ts.p_W[c];
+      t[3 + c] = ts.v_W[c];
+      t[6 + c] = ts.w_W[c];
+    }
+  }
+}
+
 void TrajectoryProblem::finish_collision(bool with_gradient) {
   Scratch& S = *scratch_;
   const auto t0 = Clock::now();
   // A value-only evaluation needs no witness points: distances alone (the same
   // bits as the full results' distances, tests/collision_batch; a tenth of the
   // bytes from a GPU).
-  if (with_gradient) {
+  if (device_rows_ && with_gradient) {
+    evaluator_.finish(S.device_rows);
+  } else if (with_gradient) {
     evaluator_.finish(S.results);
   } else {
     evaluator_.finish(S.distances);
@@ -565,10 +625,12 @@ void TrajectoryProblem::collision_rows(bool with_gradient, Evaluation& out) {
           g_base[3 + c] += sign * dxn[c];
         }
       } else if (kind == SideKind::kTarget) {
+        // t_k = s_k T moves the target: its rate at the witness point along n
+        // (softmin_rows.h's order, which the device rows repeat).
         const TargetState& ts = S.target[k];
-        const Eigen::Vector3d n_W = to_eigen(r.n_AB_W), w_W = to_eigen(wv);
-        const Eigen::Vector3d v = ts.v_W + ts.w_W.cross(w_W - ts.p_W);
-        row_T += sign * weight * n_W.dot(v) * s_via_[k];
+        const double p_t[3] = {ts.p_W[0], ts.p_W[1], ts.p_W[2]}, v_t[3] = {ts.v_W[0], ts.v_W[1], ts.v_W[2]},
+                     w_t[3] = {ts.w_W[0], ts.w_W[1], ts.w_W[2]};
+        row_T += sign * weight * collision::softmin_target_rate(n, w, p_t, v_t, w_t) * s_via_[k];
       }
     }
     // Rigid motion of the whole robot: dp = dp_base + dtheta x (p - p_base).
@@ -648,7 +710,7 @@ void TrajectoryProblem::collision_rows(bool with_gradient, Evaluation& out) {
           S.soft_e[k] = 0.0;
           continue;
         }
-        S.soft_e[k] = std::exp(x);
+        S.soft_e[k] = collision::softmin_exp(x);  // the device rows' exp (same bits)
         sum += S.soft_e[k];
       }
       dmin = std::min(dmin, m);
@@ -664,6 +726,36 @@ void TrajectoryProblem::collision_rows(bool with_gradient, Evaluation& out) {
         }
         write_row(row);
       }
+    }
+  }
+  min_distance_ = dmin;
+  timers_.collision_s += seconds_since(t0);
+}
+
+// The soft-min rows as the evaluator computed them (softmin_rows.h): the
+// value from m and sum as collision_rows forms it, the T column and the
+// spline columns as they are.
+void TrajectoryProblem::collision_rows_from_device(Evaluation& out) {
+  Scratch& S = *scratch_;
+  const auto t0 = Clock::now();
+  const int n_rows = static_cast<int>(pair_of_row_.size());
+  const int row_len = collision::kSoftminRowHead + (np_ - 2) * njp_;
+  const double* R = S.device_rows.data.data();
+  const int row0 = 2 * nj_ * nc_;
+  const double margin = sc_.safety_margin, beta = options_.softmin_beta;
+  double dmin = R[static_cast<size_t>(n_rows) * row_len];  // via 0
+  for (int c = 0; c < n_rows; ++c) {
+    const double* h = R + static_cast<size_t>(c) * row_len;
+    const double m = h[0], sum = h[1];
+    const int r = row0 + c;
+    dmin = std::min(dmin, m);
+    out.ineq[r] = margin - (m - std::log(sum) / beta);
+    double* row = &out.ineq_jac[static_cast<size_t>(r) * n_x_];
+    row[nz_] = h[2];
+    timers_.distance_gradients += static_cast<long long>(h[3]);
+    const double* acc = h + collision::kSoftminRowHead;
+    for (int j = 0; j < nj_; ++j) {
+      for (int i = 2; i < np_; ++i) row[spline_col(j, i)] = acc[chain_col(j, i)];
     }
   }
   min_distance_ = dmin;

@@ -17,6 +17,7 @@
 
 #include "trajlut/gpu_collision/distance_result.h"
 #include "trajlut/gpu_collision/primitives.h"
+#include "trajlut/gpu_collision/softmin_rows.h"
 
 namespace trajlut::collision {
 
@@ -37,9 +38,15 @@ struct CollisionModel {
 
 enum class Backend { kCpu, kCuda };
 enum class Precision { kFloat, kDouble };
-// What a two-phase call (BatchEvaluator::begin_evaluate) computes: full
-// results (evaluate()) or signed distances only (evaluate_distances()).
-enum class ResultMode { kFull, kDistances };
+// What a two-phase call computes: full results (evaluate()), signed
+// distances only (evaluate_distances()), or soft-min rows
+// (begin_softmin_rows, softmin_rows.h).
+enum class ResultMode { kFull, kDistances, kSoftminRows };
+
+// A soft-min rows call's output (layout: softmin_rows.h).
+struct SoftminRows {
+  std::vector<double> data;
+};
 
 // The closest pair of one frame (reduction over all pairs of the model).
 // Tie-break: the lowest pair index among equal distances.  A model without
@@ -111,12 +118,29 @@ class BatchEvaluator {
   // True between a begin_evaluate that returned and its finish.
   bool pending() const { return pending_; }
 
+  // Soft-min rows computed by the backend itself (softmin_rows.h): the CUDA
+  // backend in double does (the rows then cross PCIe instead of every pair's
+  // full result, and the host does not chain them); the CPU backend does not
+  // (its caller computes them from evaluate()'s results, the same bits).
+  // set_softmin_rows validates and keeps the description (std::invalid_argument
+  // naming the field; std::logic_error where !supports_softmin_rows() or a
+  // call is pending); begin_softmin_rows queues the batch of X_W_bodies and
+  // the rows (the inputs are read before it returns; std::logic_error without
+  // a description, std::invalid_argument when n_frames or the pose count do
+  // not match it); finish(SoftminRows&) fills out.data.  Pending-call rules
+  // as for begin_evaluate.
+  virtual bool supports_softmin_rows() const { return false; }
+  void set_softmin_rows(const SoftminRowSpec& spec);
+  void begin_softmin_rows(const std::vector<Pose<double>>& X_W_bodies, int n_frames, const SoftminRowInputs& inputs);
+  void finish(SoftminRows& out);
+
  protected:
   // The recorded call, for the backends' hooks below.
   struct PendingCall {
     const std::vector<Pose<double>>* X_W_bodies;
     int n_frames;
     ResultMode mode;
+    SoftminRowInputs rows;  // kSoftminRows only
   };
   // Backend hooks of the two-phase call, called by begin_evaluate / finish
   // after their state checks.  start: check the call (throw to refuse it,
@@ -127,13 +151,16 @@ class BatchEvaluator {
   virtual void start(const PendingCall& call);
   virtual void complete_full(const PendingCall& call, std::vector<DistanceResult<double>>& out);
   virtual void complete_distances(const PendingCall& call, std::vector<double>& out);
+  // Soft-min rows (only where supports_softmin_rows(); the defaults throw std::logic_error).
+  virtual void keep_softmin_rows(const SoftminRowSpec& spec);
+  virtual void complete_softmin_rows(const PendingCall& call, SoftminRows& out);
   // Throws std::logic_error naming `what` while a two-phase call is pending
   // (for the backends' synchronous calls).
   void check_idle(const char* what) const;
 
  private:
   bool pending_ = false;
-  PendingCall call_{nullptr, 0, ResultMode::kFull};
+  PendingCall call_{nullptr, 0, ResultMode::kFull, {}};
 };
 
 // Creates the evaluator; kCuda throws a clear std::runtime_error when no GPU

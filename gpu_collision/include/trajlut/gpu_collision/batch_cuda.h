@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cstddef>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "trajlut/gpu_collision/batch.h"
@@ -129,6 +130,28 @@ template <class S>
 void merge_group_minima(const detail::MinCandidate<S>* group_minima, int n_groups, int n_frames,
                         std::vector<FrameMinimum>& out);
 
+// Soft-min rows (softmin_rows.h) from full double results in device memory:
+// one warp per row (src/softmin_rows.cu).  The tables are a SoftminRowSpec on
+// the device; d_inputs holds the call's SoftminRowInputs packed
+// [axis | origin | target]; out (device or mapped pinned host memory) gets
+// softmin_rows_size() doubles.  One operation.
+struct SoftminRowArgs {
+  int n_rows, n_frames, n_pairs, njp, n_points;
+  double beta;
+  const int* row_pair;
+  const int* row_via_end;
+  const RowSide* side;
+  const int* side_body;
+  const long long* moves;
+  const long long* revolute;
+  const double* N;
+  const int* basis_lo;
+  const int* basis_hi;
+  const double* s_via;
+};
+void launch_softmin_rows(const SoftminRowArgs& args, const DistanceResult<double>* d_full, const double* d_inputs,
+                         double* out, cudaStream_t stream);
+
 // How a CUDA evaluator's call runs.  The planner's calls (30-40 frames) are
 // latency-bound: every operation on the stream (a kernel, a copy, a reset)
 // and the final synchronize costs microseconds whatever its size.
@@ -214,6 +237,7 @@ class CudaEvaluator final : public BatchEvaluator {
                               std::vector<FrameMinimum>& out) override;
   int n_pairs() const override { return model_.n_pairs(); }
   Backend backend() const override { return Backend::kCuda; }
+  bool supports_softmin_rows() const override { return std::is_same_v<S, double>; }
   Precision precision() const override;
   std::string device_name() const override;
 
@@ -225,6 +249,8 @@ class CudaEvaluator final : public BatchEvaluator {
   void start(const PendingCall& call) override;
   void complete_full(const PendingCall& call, std::vector<DistanceResult<double>>& out) override;
   void complete_distances(const PendingCall& call, std::vector<double>& out) override;
+  void keep_softmin_rows(const SoftminRowSpec& spec) override;
+  void complete_softmin_rows(const PendingCall& call, SoftminRows& out) override;
 
  private:
   struct Resolved {
@@ -253,6 +279,20 @@ class CudaEvaluator final : public BatchEvaluator {
   DeviceBuffer<S> d_dist_;
   PinnedBuffer<detail::MinCandidate<S>> h_min_;
   DeviceBuffer<detail::MinCandidate<S>> d_min_;
+  // Soft-min rows: the description (host and device copies), the call's
+  // packed inputs (pinned, copied up) and the rows (pinned; written in place
+  // when the device can map host memory, else copied down).
+  struct RowTables {
+    SoftminRowSpec spec;
+    bool set = false;
+    DeviceBuffer<int> row_pair, row_via_end, side_body, basis_lo, basis_hi;
+    DeviceBuffer<RowSide> side;
+    DeviceBuffer<long long> moves, revolute;
+    DeviceBuffer<double> N, s_via;
+  } rows_;
+  PinnedBuffer<double> h_rows_in_, h_rows_out_;
+  DeviceBuffer<double> d_rows_in_, d_rows_out_;
+  void enqueue_softmin_rows(const PendingCall& call);
   bool profiling_ = false;
   // profiling_ as it was when the call in flight was queued: wait() reads the
   // events only if they were recorded (set_profiling between begin_evaluate

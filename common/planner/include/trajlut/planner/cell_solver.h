@@ -28,6 +28,9 @@ struct SolverConfig {
   // the heuristics exist for cells without one).  Cold starts always run
   // all.  false: every start runs.
   bool stop_at_converged_seed = true;
+  // Gradients at every evaluation (SlsqpSettings::gradient_every_evaluation):
+  // the same iterates, fewer evaluations.
+  bool gradient_every_evaluation = true;
 };
 
 class CellSolver {

@@ -18,6 +18,15 @@ struct SlsqpSettings {
   double ftol_rel = 1e-8;
   double xtol_rel = 1e-8;
   double max_time_s = 0;  // 0: no limit
+  // NLopt's SLSQP evaluates a line-search trial point without gradients and,
+  // once it accepts the point, asks for the same point again with them.  With
+  // this set, every evaluation computes the gradients too, so the second ask is
+  // a cache hit: one evaluation per accepted point instead of two, at the price
+  // of gradients wasted on rejected trial points.  The iterates are the same
+  // bits either way (the values do not depend on whether gradients were
+  // computed).  Measured faster on both examples (bench/results/
+  // planner-gradient-always-*.txt); false: gradients only when asked.
+  bool gradient_every_evaluation = true;
 };
 
 struct SlsqpRun {
@@ -26,7 +35,8 @@ struct SlsqpRun {
   std::string reason;        // text of the code (or of NLopt's exception)
   bool solver_error = false; // NLopt failed (bad input, roundoff-limited, ...), not just "stopped"
   int evaluations = 0;       // distinct points evaluated
-  int gradient_evaluations = 0;
+  int iterations = 0;        // distinct points NLopt asked gradients for (SLSQP's iterations)
+  int gradient_evaluations = 0;  // evaluations that computed gradients
   double callback_s = 0;     // time inside the problem's evaluate()
 };
 

@@ -89,6 +89,13 @@ struct ProblemOptions {
   // (the call's whole latency in the wait; same results, bit for bit: the
   // reference of PlannerOverlap.* and the comparison of trajlut-bench-planner eval).
   bool overlap_collision = true;
+  // Gradient evaluations hand the soft-min rows to the evaluator when it
+  // computes them (the CUDA backend in double: BatchEvaluator::
+  // supports_softmin_rows, softmin_rows.h) and the problem has a fixed base
+  // (the device rows leave out a free base's sensitivity): the rows then
+  // cross PCIe instead of every pair's full result, and the CPU does not
+  // chain them.  Same bits as the CPU rows.  false: the CPU always chains.
+  bool softmin_rows_on_device = true;
 };
 
 // Time spent inside evaluate(), by kind (accumulated until reset).
@@ -135,6 +142,9 @@ class TrajectoryProblem final : public SmoothProblem {
   int n_terminal_rows() const { return options_.terminal == TerminalForm::kEquality ? 0 : 3; }
   int n_collision_rows() const { return n_ineq_ - n_velocity_rows() - n_terminal_rows(); }
   const ProblemOptions& options() const { return options_; }
+  // Gradient evaluations take their soft-min rows from the evaluator
+  // (ProblemOptions::softmin_rows_on_device and what it needs).
+  bool rows_on_device() const { return device_rows_; }
 
   // Results of the last evaluate(), for result assembly.
   const std::vector<Eigen::VectorXd>& q_via() const { return q_; }
@@ -164,6 +174,8 @@ class TrajectoryProblem final : public SmoothProblem {
   void chain_lanes();
   void finish_collision(bool with_gradient);
   void collision_rows(bool with_gradient, Evaluation& out);
+  void collision_rows_from_device(Evaluation& out);
+  void target_lanes();
   void evaluate_terminal(const double* x, bool with_gradient, Evaluation& out);
   void terminal_jacobian(double T, const TargetState& ts, const Eigen::Matrix3d& M, const Eigen::Vector3d& v_E,
                          const Eigen::Vector3d& r_E, const Vector6d& nu_local);
@@ -192,6 +204,7 @@ class TrajectoryProblem final : public SmoothProblem {
   // row length n_ctrl * njp, and lane masks: revolute joints; per arm body the
   // joints that move it.
   int njp_, chain_ld_;
+  bool device_rows_ = false;  // gradient evaluations' soft-min rows computed by the evaluator
   // Column of free control point i (>= 2) of joint j: in a row of n_x (joint-major, as
   // SLSQP sees it) and in the chaining kernel's layout (i-major, collision_chain.h).
   int spline_col(int j, int i) const { return j * nc_ + i - 2; }

@@ -1,0 +1,165 @@
+// Soft-min rows computed by the evaluator (softmin_rows.h; the CUDA backend
+// in double, ProblemOptions::softmin_rows_on_device):
+//  - softmin_exp, the rows' exp on host and device, within 2 ulp of std::exp
+//    on the soft-min's range and sane outside it;
+//  - a backend without device rows refuses them with a clear error and
+//    changes nothing;
+//  - on a GPU (skipped without one): every output of a gradient evaluation
+//    with the device rows is bit-identical to the CPU rows on catch (a fixed
+//    base: the device rows run) and capture (a free base: the CPU keeps the
+//    rows), and value-only evaluations are untouched.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "planner_test_util.h"
+#include "trajlut/gpu_collision/batch.h"
+#include "trajlut/gpu_collision/softmin_rows.h"
+#include "trajlut/planner/initial_guess.h"
+#include "trajlut/planner/trajectory_problem.h"
+
+namespace trajlut::planner {
+namespace {
+
+// Distance in units in the last place between two positive finite doubles.
+std::int64_t ulps(double a, double b) {
+  std::int64_t ia, ib;
+  std::memcpy(&ia, &a, sizeof a);
+  std::memcpy(&ib, &b, sizeof b);
+  return ia > ib ? ia - ib : ib - ia;
+}
+
+TEST(SoftminExp, WithinTwoUlpOfExpOnTheRowsRange) {
+  std::int64_t worst = 0;
+  double worst_x = 0;
+  const auto check = [&](double x) {
+    const std::int64_t u = ulps(collision::softmin_exp(x), std::exp(x));
+    if (u > worst) worst = u, worst_x = x;
+  };
+  // The rows ask for x = -beta (d_k - m) in [-37, 0]: a uniform grid, random
+  // points, and the reduction's boundaries (k ln2 +- half a step).
+  for (int i = 0; i <= 1000000; ++i) check(-37.0 * i / 1000000.0);
+  std::mt19937_64 rng(20261222);
+  std::uniform_real_distribution<double> U(-37.0, 0.0), W(-708.0, 709.0);
+  for (int i = 0; i < 200000; ++i) check(U(rng));
+  for (int k = -53; k <= 0; ++k) {
+    for (const double h : {-0.5, 0.5}) check(std::max(-37.0, std::min(0.0, (k + h) * std::log(2.0))));
+  }
+  EXPECT_LE(worst, 2) << "at x = " << worst_x;
+  // Outside the rows' range too (not used there, but it is a general exp).
+  std::int64_t worst_wide = 0;
+  for (int i = 0; i < 200000; ++i) {
+    const double x = W(rng);
+    worst_wide = std::max(worst_wide, ulps(collision::softmin_exp(x), std::exp(x)));
+  }
+  EXPECT_LE(worst_wide, 2);
+  EXPECT_EQ(collision::softmin_exp(0.0), 1.0);
+  EXPECT_EQ(collision::softmin_exp(-1000.0), 0.0);
+  EXPECT_EQ(collision::softmin_exp(-std::numeric_limits<double>::infinity()), 0.0);
+  EXPECT_EQ(collision::softmin_exp(1000.0), std::numeric_limits<double>::infinity());
+  EXPECT_TRUE(std::isnan(collision::softmin_exp(std::numeric_limits<double>::quiet_NaN())));
+}
+
+TEST(DeviceRows, TheCpuBackendRefusesThemClearly) {
+  const auto sc = test::load_example("catch.yaml");
+  const ScenarioCollision col = sc->collision();
+  const auto cpu = collision::make_evaluator(col.model, collision::Backend::kCpu, collision::Precision::kDouble);
+  EXPECT_FALSE(cpu->supports_softmin_rows());
+  collision::SoftminRowSpec spec;
+  try {
+    cpu->set_softmin_rows(spec);
+    ADD_FAILURE() << "set_softmin_rows on the CPU backend did not throw";
+  } catch (const std::logic_error& e) {
+    EXPECT_NE(std::string(e.what()).find("supports_softmin_rows"), std::string::npos) << e.what();
+  }
+  std::vector<collision::Pose<double>> poses(static_cast<size_t>(col.model.n_bodies) * 2);
+  EXPECT_THROW(cpu->begin_softmin_rows(poses, 2, {}), std::logic_error);
+  EXPECT_FALSE(cpu->pending());
+  // begin_evaluate does not take the rows' mode either.
+  EXPECT_THROW(cpu->begin_evaluate(poses, 2, collision::ResultMode::kSoftminRows), std::logic_error);
+  EXPECT_FALSE(cpu->pending());
+  // A problem on the CPU backend chains the rows itself (nothing to refuse).
+  const TrajectoryProblem problem(*sc, col, *cpu, ProblemOptions{});
+  EXPECT_FALSE(problem.rows_on_device());
+}
+
+int bit_differences(const std::vector<double>& a, const std::vector<double>& b) {
+  if (a.size() != b.size()) return -1;
+  int count = 0;
+  for (size_t i = 0; i < a.size(); ++i) count += std::memcmp(&a[i], &b[i], sizeof(double)) != 0;
+  return count;
+}
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
+
+void check_same_as_cpu(const std::string& file) {
+  if (!collision::cuda_available()) GTEST_SKIP() << "no usable CUDA device";
+  const auto sc = test::load_example(file);
+  const ScenarioCollision col = sc->collision();
+  const auto cpu = collision::make_evaluator(col.model, collision::Backend::kCpu, collision::Precision::kDouble);
+  const auto gpu = collision::make_evaluator(col.model, collision::Backend::kCuda, collision::Precision::kDouble);
+  ASSERT_TRUE(gpu->supports_softmin_rows());
+  ProblemOptions options;
+  TrajectoryProblem on_cpu(*sc, col, *cpu, options);
+  TrajectoryProblem on_gpu(*sc, col, *gpu, options);
+  options.softmin_rows_on_device = false;
+  TrajectoryProblem gpu_cpu_rows(*sc, col, *gpu, options);
+  EXPECT_FALSE(on_cpu.rows_on_device());
+  EXPECT_EQ(on_gpu.rows_on_device(), file == "catch.yaml") << "device rows run for a fixed base only";
+  EXPECT_FALSE(gpu_cpu_rows.rows_on_device());
+
+  std::mt19937 rng(20261222);
+  std::uniform_real_distribution<double> U(-1, 1);
+  int compared = 0;
+  for (const double f : {0.2, 0.7}) {
+    std::vector<double> params;
+    for (const auto& axis : sc->axes) params.push_back(axis.lo + f * (axis.hi - axis.lo));
+    const TargetTrajectory target(sc->target, sc->motion, sc->target_initial_state(params), sc->T_max);
+    for (TrajectoryProblem* p : {&on_cpu, &on_gpu, &gpu_cpu_rows}) p->set_target(&target);
+    const auto guesses = heuristic_guesses(*sc, target, on_cpu, 3);
+    for (int trial = 0; trial < 6; ++trial) {
+      std::vector<double> x = guesses[trial % guesses.size()];
+      for (size_t i = 0; i + 1 < x.size(); ++i) {
+        x[i] = std::clamp(x[i] + 0.2 * U(rng), on_cpu.lower_bounds()[i], on_cpu.upper_bounds()[i]);
+      }
+      x.back() = sc->T_min + (0.2 + 0.3 * (U(rng) + 1)) * (sc->T_max - sc->T_min);
+      for (const bool grad : {true, false}) {
+        const std::string what = file + " f " + std::to_string(f) + " trial " + std::to_string(trial) +
+                                 (grad ? " gradient" : " value only");
+        Evaluation a = on_cpu.make_evaluation(), b = on_gpu.make_evaluation(), c = gpu_cpu_rows.make_evaluation();
+        const long long terms0[2] = {on_cpu.timers().distance_gradients, on_gpu.timers().distance_gradients};
+        on_cpu.evaluate(x.data(), grad, a);
+        on_gpu.evaluate(x.data(), grad, b);
+        gpu_cpu_rows.evaluate(x.data(), grad, c);
+        for (const Evaluation* e : {&b, &c}) {
+          const std::string who = what + (e == &b ? " (device rows)" : " (GPU batch, CPU rows)");
+          EXPECT_TRUE(same_bits(a.cost, e->cost)) << who;
+          EXPECT_EQ(bit_differences(a.ineq, e->ineq), 0) << who << ": inequalities";
+          EXPECT_EQ(bit_differences(a.ineq_jac, e->ineq_jac), 0) << who << ": inequality Jacobian";
+          EXPECT_EQ(bit_differences(a.eq, e->eq), 0) << who << ": equalities";
+          EXPECT_EQ(bit_differences(a.eq_jac, e->eq_jac), 0) << who << ": equality Jacobian";
+        }
+        EXPECT_TRUE(same_bits(on_cpu.min_enforced_distance(), on_gpu.min_enforced_distance())) << what;
+        EXPECT_EQ(on_cpu.timers().distance_gradients - terms0[0], on_gpu.timers().distance_gradients - terms0[1])
+            << what << ": terms chained";
+        ++compared;
+      }
+    }
+    for (TrajectoryProblem* p : {&on_cpu, &on_gpu, &gpu_cpu_rows}) p->set_target(nullptr);
+  }
+  EXPECT_EQ(compared, 24);
+  EXPECT_FALSE(gpu->pending());
+}
+
+TEST(DeviceRows, CatchSameBitsAsTheCpuRows) { check_same_as_cpu("catch.yaml"); }
+TEST(DeviceRows, CaptureSameBitsAsTheCpuRows) { check_same_as_cpu("capture.yaml"); }
+
+}  // namespace
+}  // namespace trajlut::planner
