@@ -295,29 +295,40 @@ void CudaEvaluator<S>::enqueue_softmin_rows(const PendingCall& call) {
     const Resolved how = resolve(call.n_frames, true);
     const bool map_rows = can_map_ && plan_.io != CallIo::kCopy;
     profile_ = {how.rows ? CallKernels::kFrameRows : CallKernels::kPerGroup, map_rows ? CallIo::kMapped : CallIo::kCopy};
-    // Inputs first into the pinned buffer (plain host writes, before anything is queued).
-    const std::size_t lanes = static_cast<std::size_t>(spec.n_frames) * 3 * spec.njp;
-    const std::size_t n_in = 2 * lanes + (target ? static_cast<std::size_t>(spec.n_frames) * 9 : 0);
+    // Inputs first into the pinned buffer frame by frame (plain host writes, before anything is queued).
+    const int per_frame = softmin_row_inputs_per_frame(spec);
+    const std::size_t lanes = 3 * static_cast<std::size_t>(spec.njp);
+    const std::size_t n_in = static_cast<std::size_t>(spec.n_frames) * per_frame;
     h_rows_in_.reserve(n_in);
-    std::memcpy(h_rows_in_.data(), call.rows.axis, lanes * sizeof(double));
-    std::memcpy(h_rows_in_.data() + lanes, call.rows.origin, lanes * sizeof(double));
-    if (target)
-      std::memcpy(h_rows_in_.data() + 2 * lanes, call.rows.target, spec.n_frames * 9 * sizeof(double));
+    d_rows_in_.reserve(n_in);
+    for (int k = 0; k < spec.n_frames; ++k) {
+      double* dst = h_rows_in_.data() + static_cast<std::size_t>(k) * per_frame;
+      std::memcpy(dst, call.rows.axis + k * lanes, lanes * sizeof(double));
+      std::memcpy(dst + lanes, call.rows.origin + k * lanes, lanes * sizeof(double));
+      if (target) std::memcpy(dst + 2 * lanes, call.rows.target + static_cast<std::size_t>(k) * 9, 9 * sizeof(double));
+    }
     const Pose<S>* poses = upload(*call.X_W_bodies, how.mapped);
     const std::size_t n = static_cast<std::size_t>(call.n_frames) * model_.n_pairs();
     d_full_.reserve(n);
-    profile_.operations += how.rows ? model_.launch_rows_full(poses, call.n_frames, d_full_.data(), stream_.get())
-                                    : model_.launch_full(poses, call.n_frames, d_full_.data(), stream_.get());
-    d_rows_in_.reserve(n_in);
-    TRAJLUT_CUDA_CHECK(cudaMemcpyAsync(d_rows_in_.data(), h_rows_in_.data(), n_in * sizeof(double),
-                                       cudaMemcpyHostToDevice, stream_.get()));
-    ++profile_.operations;
+    // With the frame-row kernel reading host memory in place, the inputs ride
+    // along with the poses; otherwise one copy up.
+    const bool ride = how.rows && how.mapped;
+    if (ride) {
+      profile_.operations += model_.launch_rows_full(poses, call.n_frames, d_full_.data(), stream_.get(),
+                                                     FrameCopy<S>{h_rows_in_.device_data(), d_rows_in_.data(), per_frame});
+    } else {
+      profile_.operations += how.rows ? model_.launch_rows_full(poses, call.n_frames, d_full_.data(), stream_.get())
+                                      : model_.launch_full(poses, call.n_frames, d_full_.data(), stream_.get());
+      TRAJLUT_CUDA_CHECK(cudaMemcpyAsync(d_rows_in_.data(), h_rows_in_.data(), n_in * sizeof(double),
+                                         cudaMemcpyHostToDevice, stream_.get()));
+      ++profile_.operations;
+    }
     profile_.bytes_up += n_in * sizeof(double);
     const std::size_t n_out = softmin_rows_size(spec);
     h_rows_out_.reserve(n_out);
     if (!map_rows) d_rows_out_.reserve(n_out);
     const SoftminRowArgs args{static_cast<int>(spec.row_pair.size()), spec.n_frames, spec.n_pairs, spec.njp,
-                              spec.n_points, spec.beta, rows_.row_pair.data(), rows_.row_via_end.data(),
+                              spec.n_points, per_frame, spec.beta, rows_.row_pair.data(), rows_.row_via_end.data(),
                               rows_.side.data(), rows_.side_body.data(), rows_.moves.data(), rows_.revolute.data(),
                               rows_.N.data(), rows_.basis_lo.data(), rows_.basis_hi.data(), rows_.s_via.data()};
     launch_softmin_rows(args, d_full_.data(), d_rows_in_.data(), map_rows ? h_rows_out_.device_data() : d_rows_out_.data(),

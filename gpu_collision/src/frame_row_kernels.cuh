@@ -49,6 +49,7 @@ struct RowArgs {
   int n_groups;
   int n_warps;
   unsigned row_offset;
+  FrameCopy<S> copy;  // scalars that ride along with each frame (copy.per_frame = 0: none)
   RowGroupArgs<S> groups[kMaxRowGroups];
 };
 
@@ -64,7 +65,7 @@ struct RowGroupTables {
 // group's tables (tables[gi] for ModelTables::groups[gi]).
 template <class S>
 RowArgs<S> row_args(const ModelTables& t, const FrameRowLayout& layout, const RowGroupTables<S>* tables,
-                    const Pose<S>* X_W_bodies, int n_frames) {
+                    const Pose<S>* X_W_bodies, int n_frames, const FrameCopy<S>& copy) {
   if (t.groups.size() > static_cast<std::size_t>(kMaxRowGroups))
     throw std::logic_error("row_args: more pair groups than canonical pair types");
   RowArgs<S> args{};
@@ -75,6 +76,7 @@ RowArgs<S> row_args(const ModelTables& t, const FrameRowLayout& layout, const Ro
   args.n_groups = static_cast<int>(t.groups.size());
   args.n_warps = layout.n_warps;
   args.row_offset = static_cast<unsigned>(layout.row_offset);
+  args.copy = copy;
   for (std::size_t gi = 0; gi < t.groups.size(); ++gi) {
     const PairGroup& g = t.groups[gi];
     const FrameRowGroup& r = layout.groups[gi];
@@ -130,6 +132,9 @@ __global__ void __launch_bounds__(kRowThreads)
       const S* src = reinterpret_cast<const S*>(args.X_W_bodies + static_cast<std::size_t>(f) * args.n_bodies);
       S* dst = reinterpret_cast<S*>(X_W);
       for (int i = threadIdx.x; i < n_pose_scalars; i += blockDim.x) dst[i] = src[i];
+      // The ride-along scalars, read in the same pass (also from mapped host memory).
+      const std::size_t c0 = static_cast<std::size_t>(f) * args.copy.per_frame;
+      for (int i = threadIdx.x; i < args.copy.per_frame; i += blockDim.x) args.copy.dst[c0 + i] = args.copy.src[c0 + i];
     }
     __syncthreads();
     for (int gi = 0; gi < args.n_groups; ++gi) {

@@ -276,7 +276,8 @@ DeviceModel<S>::DeviceModel(const CollisionModel& model) : tables_(build_tables(
 
 template <class S>
 template <class Out>
-int DeviceModel<S>::launch_rows(const Pose<S>* X_W_bodies, int n_frames, Out* out, cudaStream_t stream) const {
+int DeviceModel<S>::launch_rows(const Pose<S>* X_W_bodies, int n_frames, Out* out, cudaStream_t stream,
+                                const FrameCopy<S>& copy) const {
   if (n_frames < 0) throw std::invalid_argument("DeviceModel::launch_rows: n_frames < 0");
   if (n_frames == 0 || groups_.empty()) return 0;
   if (X_W_bodies == nullptr || out == nullptr) throw std::invalid_argument("DeviceModel::launch_rows: null pointer");
@@ -289,7 +290,9 @@ int DeviceModel<S>::launch_rows(const Pose<S>* X_W_bodies, int n_frames, Out* ou
   kernels::RowGroupTables<S> tables[kernels::kMaxRowGroups];
   for (std::size_t gi = 0; gi < groups_.size(); ++gi)
     tables[gi] = {groups_[gi].geoms_a.data(), groups_[gi].geoms_b.data(), groups_[gi].pairs.data()};
-  const kernels::RowArgs<S> args = kernels::row_args(tables_, rows_, tables, X_W_bodies, n_frames);
+  if (copy.per_frame < 0 || (copy.per_frame > 0 && (copy.src == nullptr || copy.dst == nullptr)))
+    throw std::invalid_argument("DeviceModel::launch_rows: a frame copy needs per_frame >= 0 and both pointers");
+  const kernels::RowArgs<S> args = kernels::row_args(tables_, rows_, tables, X_W_bodies, n_frames, copy);
   const unsigned grid = static_cast<unsigned>(n_frames);  // a block per frame
   kernels::frame_row_kernel<S, Out><<<grid, kernels::row_threads(rows_), rows_.shared_bytes(sizeof(Out)), stream>>>(
       args, out);
@@ -299,12 +302,12 @@ int DeviceModel<S>::launch_rows(const Pose<S>* X_W_bodies, int n_frames, Out* ou
 
 template <class S>
 int DeviceModel<S>::launch_rows_full(const Pose<S>* X_W_bodies, int n_frames, DistanceResult<S>* out,
-                                     cudaStream_t stream) const {
-  return launch_rows(X_W_bodies, n_frames, out, stream);
+                                     cudaStream_t stream, const FrameCopy<S>& copy) const {
+  return launch_rows(X_W_bodies, n_frames, out, stream, copy);
 }
 template <class S>
 int DeviceModel<S>::launch_rows_distances(const Pose<S>* X_W_bodies, int n_frames, S* out, cudaStream_t stream) const {
-  return launch_rows(X_W_bodies, n_frames, out, stream);
+  return launch_rows(X_W_bodies, n_frames, out, stream, FrameCopy<S>{});
 }
 
 template <class S>

@@ -56,6 +56,16 @@ template <class A, class B>
 void flat_gpu(const std::vector<A>& a, const std::vector<B>& b,
               std::vector<DistanceResult<detail::scalar_t<A>>>& out);
 
+// Scalars the frame-row kernel copies along with each frame's poses (block f
+// copies src[f * per_frame, (f + 1) * per_frame) to dst): the soft-min rows'
+// per-frame inputs ride with the poses, with no copy operation of their own.
+template <class S>
+struct FrameCopy {
+  const S* src = nullptr;  // device memory or mapped pinned host memory
+  S* dst = nullptr;
+  int per_frame = 0;
+};
+
 // A CollisionModel resident on the current device, in scalar type S: its pair
 // groups (geometry records, pair references).  The trajectory kernels read
 // each frame's body poses once into shared memory, place the group's
@@ -94,7 +104,9 @@ class DeviceModel {
   // (PinnedBuffer::device_data(): zero-copy, no separate copy operation).
   // Throws std::runtime_error when !frame_rows_fit() (a frame's poses,
   // primitives and row exceed the block's shared memory).  One operation.
-  int launch_rows_full(const Pose<S>* X_W_bodies, int n_frames, DistanceResult<S>* out, cudaStream_t stream) const;
+  // launch_rows_full also copies `copy` frame by frame (FrameCopy).
+  int launch_rows_full(const Pose<S>* X_W_bodies, int n_frames, DistanceResult<S>* out, cudaStream_t stream,
+                       const FrameCopy<S>& copy = {}) const;
   int launch_rows_distances(const Pose<S>* X_W_bodies, int n_frames, S* out, cudaStream_t stream) const;
   bool frame_rows_fit() const { return rows_fit_; }
   const FrameRowLayout& frame_row_layout() const { return rows_; }
@@ -113,7 +125,8 @@ class DeviceModel {
   template <int kMode>
   int launch(const Pose<S>* d_X_W_bodies, int n_frames, void* d_out, cudaStream_t stream) const;
   template <class Out>
-  int launch_rows(const Pose<S>* X_W_bodies, int n_frames, Out* out, cudaStream_t stream) const;
+  int launch_rows(const Pose<S>* X_W_bodies, int n_frames, Out* out, cudaStream_t stream,
+                  const FrameCopy<S>& copy) const;
 
   ModelTables tables_;
   std::vector<Group> groups_;
@@ -132,11 +145,12 @@ void merge_group_minima(const detail::MinCandidate<S>* group_minima, int n_group
 
 // Soft-min rows (softmin_rows.h) from full double results in device memory:
 // one warp per row (src/softmin_rows.cu).  The tables are a SoftminRowSpec on
-// the device; d_inputs holds the call's SoftminRowInputs packed
-// [axis | origin | target]; out (device or mapped pinned host memory) gets
-// softmin_rows_size() doubles.  One operation.
+// the device; d_inputs holds the call's SoftminRowInputs frame by frame
+// (softmin_row_inputs_per_frame doubles each: axis 3 x njp, origin 3 x njp,
+// then the target's 9 when it has target sides); out (device or mapped pinned
+// host memory) gets softmin_rows_size() doubles.  One operation.
 struct SoftminRowArgs {
-  int n_rows, n_frames, n_pairs, njp, n_points;
+  int n_rows, n_frames, n_pairs, njp, n_points, inputs_per_frame;
   double beta;
   const int* row_pair;
   const int* row_via_end;
@@ -149,6 +163,9 @@ struct SoftminRowArgs {
   const int* basis_hi;
   const double* s_via;
 };
+inline int softmin_row_inputs_per_frame(const SoftminRowSpec& spec) {
+  return 6 * spec.njp + (spec.has_target_sides() ? 9 : 0);
+}
 void launch_softmin_rows(const SoftminRowArgs& args, const DistanceResult<double>* d_full, const double* d_inputs,
                          double* out, cudaStream_t stream);
 
