@@ -65,7 +65,7 @@ struct RowGroupTables {
 // group's tables (tables[gi] for ModelTables::groups[gi]).
 template <class S>
 RowArgs<S> row_args(const ModelTables& t, const FrameRowLayout& layout, const RowGroupTables<S>* tables,
-                    const Pose<S>* X_W_bodies, int n_frames, const FrameCopy<S>& copy) {
+                    const Pose<S>* X_W_bodies, int n_frames, const FrameCopy<S>& copy = {}) {
   if (t.groups.size() > static_cast<std::size_t>(kMaxRowGroups))
     throw std::logic_error("row_args: more pair groups than canonical pair types");
   RowArgs<S> args{};
@@ -119,6 +119,12 @@ __device__ __forceinline__ void visit_row_type(ShapeType a, ShapeType b, F&& f) 
 template <class S, class Out>
 __global__ void __launch_bounds__(kRowThreads)
     frame_row_kernel(const __grid_constant__ RowArgs<S> args, Out* __restrict__ out) {
+  // A kernel launched after this one with programmatic dependent launch (the
+  // soft-min rows, softmin_rows.cu) may start now and wait for this one's
+  // results itself; without such a launch this does nothing.
+#if defined(__CUDA_ARCH__)
+  asm volatile("griddepcontrol.launch_dependents;");
+#endif
   extern __shared__ __align__(16) unsigned char shared_raw[];
   Pose<S>* const X_W = reinterpret_cast<Pose<S>*>(shared_raw);
   Out* const row = reinterpret_cast<Out*>(shared_raw + args.row_offset);

@@ -73,11 +73,12 @@ __global__ void __launch_bounds__(kRowThreads)
   const RowSide side_kind[2] = {a.side[2 * p], a.side[2 * p + 1]};
   const int n_arm = (side_kind[0] == RowSide::kArm) + (side_kind[1] == RowSide::kArm);
 
+  // The problem's tables first: they do not depend on the frame kernel, so
+  // this runs while it still computes (programmatic dependent launch, below).
   for (int i = tid; i < nv * np; i += kRowThreads) N[i] = a.N[i];
   for (int k = tid; k < nv; k += kRowThreads) {
     lo[k] = a.basis_lo[k];
     hi[k] = a.basis_hi[k];
-    if (k >= 1 && k < k_end) e[k] = R[static_cast<std::size_t>(k) * a.n_pairs + p].distance;
   }
   for (int j = tid; j < njp; j += kRowThreads) {
     lane_mask[j] = a.revolute[j];
@@ -86,6 +87,12 @@ __global__ void __launch_bounds__(kRowThreads)
       lane_mask[(1 + s) * njp + j] = side_kind[s] == RowSide::kArm ? a.moves[static_cast<std::size_t>(body) * njp + j] : 0;
     }
   }
+  // Wait until the frame kernel has finished and its results (R, and the
+  // inputs it copied) are visible; a no-op when launched without the attribute.
+#if defined(__CUDA_ARCH__)
+  asm volatile("griddepcontrol.wait;" ::: "memory");
+#endif
+  for (int k = 1 + tid; k < k_end; k += kRowThreads) e[k] = R[static_cast<std::size_t>(k) * a.n_pairs + p].distance;
   __syncthreads();
 
   if (warp == 0) {
@@ -226,7 +233,21 @@ void launch_softmin_rows(const SoftminRowArgs& args, const DistanceResult<double
   const std::size_t ints = 3 * nv + 1;
   const std::size_t shared = (nv * (args.njp + 3 + args.n_points) + 2) * sizeof(double) +
                              (ints + (ints & 1)) * sizeof(int) + 3 * static_cast<std::size_t>(args.njp) * sizeof(long long);
-  softmin_row_kernel<<<args.n_rows, kRowThreads, shared, stream>>>(args, d_full, d_inputs, out);
+  // Programmatic dependent launch (sm_90): the kernel may start while the
+  // frame kernel before it in the stream runs (that kernel lets it, at its
+  // start) and waits for it in griddepcontrol.wait; its launch latency and
+  // table staging hide behind the frame kernel.
+  cudaLaunchConfig_t config = {};
+  config.gridDim = dim3(static_cast<unsigned>(args.n_rows));
+  config.blockDim = dim3(kRowThreads);
+  config.dynamicSmemBytes = shared;
+  config.stream = stream;
+  cudaLaunchAttribute attribute[1];
+  attribute[0].id = cudaLaunchAttributeProgrammaticStreamSerialization;
+  attribute[0].val.programmaticStreamSerializationAllowed = 1;
+  config.attrs = attribute;
+  config.numAttrs = 1;
+  TRAJLUT_CUDA_CHECK(cudaLaunchKernelEx(&config, softmin_row_kernel, args, d_full, d_inputs, out));
   TRAJLUT_CUDA_CHECK(cudaGetLastError());
 }
 

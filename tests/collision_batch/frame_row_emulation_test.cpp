@@ -115,7 +115,14 @@ std::vector<Out> emulate(const CollisionModel& model, const std::vector<Pose<dou
   // Poisoned output: a slot the kernel does not write stays NaN.
   std::vector<Out> out(static_cast<std::size_t>(n_frames) * t.n_pairs);
   std::memset(static_cast<void*>(out.data()), 0xff, out.size() * sizeof(Out));
-  const cuda::kernels::RowArgs<S> args = cuda::kernels::row_args(t, layout, tables.data(), X.data(), n_frames);
+  // Scalars riding along with each frame (FrameCopy, as the soft-min rows'
+  // inputs do), into a poisoned destination.
+  const int per_frame = 57;
+  std::vector<S> ride(static_cast<std::size_t>(n_frames) * per_frame), rode(ride.size());
+  for (std::size_t i = 0; i < ride.size(); ++i) ride[i] = static_cast<S>(0.25 * static_cast<double>(i) + 1.0);
+  std::memset(static_cast<void*>(rode.data()), 0xff, rode.size() * sizeof(S));
+  const cuda::kernels::RowArgs<S> args = cuda::kernels::row_args(t, layout, tables.data(), X.data(), n_frames,
+                                                                 cuda::FrameCopy<S>{ride.data(), rode.data(), per_frame});
   const int threads = cuda::kernels::row_threads(layout);
   gridDim.x = blocks;
   blockDim.x = static_cast<unsigned>(threads);
@@ -131,6 +138,7 @@ std::vector<Out> emulate(const CollisionModel& model, const std::vector<Pose<dou
       });
     for (std::thread& th : block) th.join();
   }
+  EXPECT_EQ(std::memcmp(ride.data(), rode.data(), ride.size() * sizeof(S)), 0) << "the frame copy";
   return out;
 }
 
