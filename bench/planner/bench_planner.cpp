@@ -36,6 +36,9 @@
 
 #include "trajlut/common/scenario.h"
 #include "trajlut/gpu_collision/batch.h"
+#if defined(TRAJLUT_HAVE_CUDA)
+#include "trajlut/gpu_collision/batch_cuda.h"
+#endif
 #include "trajlut/lookup/lookup_table.h"
 #include "trajlut/planner/cell_solver.h"
 #include "trajlut/planner/slsqp.h"
@@ -244,6 +247,8 @@ int run_eval(const std::string& path, int n_cells, int repeats, bool gpu) {
   // Per kind (0 grad, 1 value) and mode (0 overlapped, 1 sequential): wall, dyn, batch, wait, window, rows.
   constexpr int kCols = 6;
   double sum[2][2][kCols] = {};
+  double host[2][4] = {};  // GPU call, host side (last call per cell): prepare, enqueue, wait, finish
+  int host_n[2] = {0, 0};
   int n = 0;
   for (const auto id : spread_cells(*sc, n_cells)) {
     const auto params = sc->cell_params(id);
@@ -272,6 +277,16 @@ int run_eval(const std::string& path, int n_cells, int repeats, bool gpu) {
           sum[g][m][c] += row[g][m][c];
         }
         if (g == 0 && m == 0) terms = tm.distance_gradients / repeats;
+#if defined(TRAJLUT_HAVE_CUDA)
+        // The host side of the last call (the CUDA evaluator's profile).
+        if (const auto* cuda = dynamic_cast<const trajlut::collision::cuda::CudaEvaluator<double>*>(&problem.evaluator());
+            cuda != nullptr && m == 0) {
+          const auto& pr = cuda->last_profile();
+          const double parts[4] = {pr.prepare_us, pr.enqueue_us, pr.wait_us, pr.finish_us};
+          for (int i = 0; i < 4; ++i) host[g][i] += parts[i];
+          ++host_n[g];
+        }
+#endif
       }
     }
     for (planner::TrajectoryProblem* p : problems) p->set_target(nullptr);
@@ -294,6 +309,13 @@ int run_eval(const std::string& path, int n_cells, int repeats, bool gpu) {
               100.0 * (mean(0, 0, 2) + mean(0, 0, 5)) / mean(0, 0, 0), mean(0, 0, 4), mean(0, 1, 0), mean(0, 1, 2),
               mean(0, 1, 2) - mean(0, 0, 2), mean(1, 0, 0), mean(1, 0, 1), mean(1, 0, 2), mean(1, 0, 3), mean(1, 0, 5),
               mean(1, 1, 0), mean(1, 1, 2));
+  for (int g = 0; g < 2; ++g) {
+    if (host_n[g] == 0) continue;
+    const double k = 1.0 / host_n[g];
+    std::printf("# GPU call, host side, %s (the last call per cell): prepare %.1f + enqueue %.1f + wait %.1f + finish "
+                "%.1f us\n",
+                g == 0 ? "with gradient" : "value only", host[g][0] * k, host[g][1] * k, host[g][2] * k, host[g][3] * k);
+  }
   return 0;
 }
 

@@ -145,6 +145,8 @@ class TrajectoryProblem final : public SmoothProblem {
   // Gradient evaluations take their soft-min rows from the evaluator
   // (ProblemOptions::softmin_rows_on_device and what it needs).
   bool rows_on_device() const { return device_rows_; }
+  // The collision evaluator (benchmarks read a CUDA evaluator's call profile).
+  collision::BatchEvaluator& evaluator() const { return evaluator_; }
 
   // Results of the last evaluate(), for result assembly.
   const std::vector<Eigen::VectorXd>& q_via() const { return q_; }
