@@ -1,5 +1,6 @@
 // Host API entry points: backend choice, whether a GPU can be used, and the
 // two-phase call's state checks (BatchEvaluator::begin_evaluate / finish).
+#include <atomic>
 #include <stdexcept>
 #include <string>
 
@@ -96,12 +97,16 @@ void BatchEvaluator::finish(std::vector<double>& out) {
   complete_distances(call_, out);
 }
 
-void BatchEvaluator::set_softmin_rows(const SoftminRowSpec& spec) {
+int BatchEvaluator::set_softmin_rows(const SoftminRowSpec& spec) {
   check_idle("set_softmin_rows");
   if (!supports_softmin_rows())
     throw std::logic_error("BatchEvaluator::set_softmin_rows: this backend computes no soft-min rows "
                            "(supports_softmin_rows() is false: the CUDA backend in double does)");
+  static std::atomic<int> next_id{1};  // ids unique across evaluators too
+  softmin_rows_id_ = 0;                // none while the new description is being kept
   keep_softmin_rows(spec);
+  softmin_rows_id_ = next_id++;
+  return softmin_rows_id_;
 }
 
 void BatchEvaluator::begin_softmin_rows(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
@@ -110,6 +115,13 @@ void BatchEvaluator::begin_softmin_rows(const std::vector<Pose<double>>& X_W_bod
   if (!supports_softmin_rows())
     throw std::logic_error("BatchEvaluator::begin_softmin_rows: this backend computes no soft-min rows "
                            "(supports_softmin_rows() is false)");
+  if (softmin_rows_id_ == 0)
+    throw std::logic_error("BatchEvaluator::begin_softmin_rows: no rows set (set_softmin_rows first)");
+  if (inputs.rows_id != softmin_rows_id_)
+    throw std::logic_error("BatchEvaluator::begin_softmin_rows: the inputs are for rows " +
+                           std::to_string(inputs.rows_id) + ", this evaluator holds rows " +
+                           std::to_string(softmin_rows_id_) +
+                           " (another problem set its rows here since: one problem with device rows per evaluator)");
   const PendingCall call{&X_W_bodies, n_frames, ResultMode::kSoftminRows, inputs};
   start(call);
   call_ = call;

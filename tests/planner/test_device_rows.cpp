@@ -3,7 +3,7 @@
 //  - softmin_exp, the rows' exp on host and device, within 2 ulp of std::exp
 //    on the soft-min's range and sane outside it;
 //  - a backend without device rows refuses them with a clear error and
-//    changes nothing;
+//    changes nothing; rows set since by another problem are refused too;
 //  - on a GPU (skipped without one): every output of a gradient evaluation
 //    with the device rows is bit-identical to the CPU rows on catch (a fixed
 //    base: the device rows run) and capture (a free base: the CPU keeps the
@@ -89,6 +89,85 @@ TEST(DeviceRows, TheCpuBackendRefusesThemClearly) {
   // A problem on the CPU backend chains the rows itself (nothing to refuse).
   const TrajectoryProblem problem(*sc, col, *cpu, ProblemOptions{});
   EXPECT_FALSE(problem.rows_on_device());
+}
+
+// A backend that keeps soft-min rows, for BatchEvaluator's bookkeeping of
+// row ids without a GPU: the CPU evaluator underneath for every other call;
+// its rows are zeros of the right size (only the protocol is under test).
+class KeepsRows final : public collision::BatchEvaluator {
+ public:
+  explicit KeepsRows(collision::BatchEvaluator& inner) : inner_(inner) {}
+  void evaluate(const std::vector<collision::Pose<double>>& X, int n,
+                std::vector<collision::DistanceResult<double>>& out) override {
+    inner_.evaluate(X, n, out);
+  }
+  void evaluate_distances(const std::vector<collision::Pose<double>>& X, int n, std::vector<double>& out) override {
+    inner_.evaluate_distances(X, n, out);
+  }
+  void evaluate_min_per_frame(const std::vector<collision::Pose<double>>& X, int n,
+                              std::vector<collision::FrameMinimum>& out) override {
+    inner_.evaluate_min_per_frame(X, n, out);
+  }
+  int n_pairs() const override { return inner_.n_pairs(); }
+  collision::Backend backend() const override { return inner_.backend(); }
+  collision::Precision precision() const override { return inner_.precision(); }
+  std::string device_name() const override { return inner_.device_name(); }
+  bool supports_softmin_rows() const override { return true; }
+
+ protected:
+  void keep_softmin_rows(const collision::SoftminRowSpec& spec) override { spec_ = spec; }
+  void complete_softmin_rows(const PendingCall&, collision::SoftminRows& out) override {
+    out.data.assign(collision::softmin_rows_size(spec_), 0.0);
+  }
+
+ private:
+  collision::BatchEvaluator& inner_;
+  collision::SoftminRowSpec spec_;
+};
+
+TEST(DeviceRows, RowsSetSinceByAnotherProblemAreRefused) {
+  const auto sc = test::load_example("catch.yaml");
+  const ScenarioCollision col = sc->collision();
+  const auto cpu = collision::make_evaluator(col.model, collision::Backend::kCpu, collision::Precision::kDouble);
+  KeepsRows keeps(*cpu);
+  std::vector<collision::Pose<double>> poses(static_cast<size_t>(col.model.n_bodies) * 2);
+  EXPECT_THROW(keeps.begin_softmin_rows(poses, 2, {}), std::logic_error) << "no rows set yet";
+  collision::SoftminRowSpec spec;
+  spec.row_pair = {0};
+  spec.njp = 8;
+  spec.n_points = 4;
+  const int first = keeps.set_softmin_rows(spec), second = keeps.set_softmin_rows(spec);
+  EXPECT_GT(first, 0);
+  EXPECT_NE(first, second);
+  EXPECT_THROW(keeps.begin_softmin_rows(poses, 2, {nullptr, nullptr, nullptr, first}), std::logic_error);
+  EXPECT_FALSE(keeps.pending());
+  keeps.begin_softmin_rows(poses, 2, {nullptr, nullptr, nullptr, second});
+  EXPECT_TRUE(keeps.pending());
+  std::vector<double> distances;
+  EXPECT_THROW(keeps.finish(distances), std::logic_error) << "a rows call finished into distances";
+  EXPECT_TRUE(keeps.pending());
+  collision::SoftminRows rows;
+  keeps.finish(rows);
+  EXPECT_EQ(rows.data.size(), collision::softmin_rows_size(spec));
+  EXPECT_FALSE(keeps.pending());
+
+  // Two problems with device rows on one evaluator: the first one's gradient
+  // evaluations are refused (its rows are no longer the ones held), not
+  // computed with the second's description.
+  TrajectoryProblem one(*sc, col, keeps, ProblemOptions{});
+  TrajectoryProblem two(*sc, col, keeps, ProblemOptions{});
+  ASSERT_TRUE(one.rows_on_device());
+  std::vector<double> params;
+  for (const auto& axis : sc->axes) params.push_back(0.5 * (axis.lo + axis.hi));
+  const TargetTrajectory target(sc->target, sc->motion, sc->target_initial_state(params), sc->T_max);
+  one.set_target(&target);
+  two.set_target(&target);
+  const std::vector<double> x = heuristic_guesses(*sc, target, one, 1).front();
+  Evaluation e = one.make_evaluation();
+  EXPECT_THROW(one.evaluate(x.data(), true, e), std::logic_error);
+  EXPECT_FALSE(keeps.pending());
+  EXPECT_NO_THROW(one.evaluate(x.data(), false, e)) << "value-only evaluations do not use the device rows";
+  EXPECT_NO_THROW(two.evaluate(x.data(), true, e));
 }
 
 int bit_differences(const std::vector<double>& a, const std::vector<double>& b) {

@@ -299,7 +299,7 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
     spec.basis_lo = basis_lo_;
     spec.basis_hi = basis_hi_;
     spec.s_via = s_via_;
-    evaluator_.set_softmin_rows(spec);
+    device_rows_id_ = evaluator_.set_softmin_rows(spec);
     S.target_lanes.assign(static_cast<size_t>(nv_) * 9, 0.0);
   }
 }
@@ -396,7 +396,7 @@ void TrajectoryProblem::evaluate(const double* x, bool with_gradient, Evaluation
     chain_lanes();
     target_lanes();
     evaluator_.begin_softmin_rows(S.poses, nv_,
-                                  {S.axis_lanes.data(), S.origin_lanes.data(), S.target_lanes.data()});
+                                  {S.axis_lanes.data(), S.origin_lanes.data(), S.target_lanes.data(), device_rows_id_});
   } else {
     evaluator_.begin_evaluate(S.poses, nv_, with_gradient ? collision::ResultMode::kFull
                                                           : collision::ResultMode::kDistances);
@@ -697,8 +697,8 @@ void TrajectoryProblem::collision_rows(bool with_gradient, Evaluation& out) {
       }
       // The minimum's own term (exp(0) = 1) first, then the others in order:
       // with the sum >= 1 from the start, every term below 2^-53 leaves it
-      // unchanged (round to nearest; e^-37 = 8.5e-17 < 2^-53 = 1.1e-16, exp
-      // within 1 ulp) and has a gradient weight below 1e-12 (skipped below), so
+      // unchanged (round to nearest; e^-37 = 8.5e-17 < 2^-53 = 1.1e-16,
+      // softmin_exp within 2 ulp) and has a gradient weight below 1e-12 (skipped below), so
       // none of them needs its exp call (summing in via order computed those
       // before the minimum's via: about half of them).
       double sum = 1.0;

@@ -124,13 +124,16 @@ class BatchEvaluator {
   // (its caller computes them from evaluate()'s results, the same bits).
   // set_softmin_rows validates and keeps the description (std::invalid_argument
   // naming the field; std::logic_error where !supports_softmin_rows() or a
-  // call is pending); begin_softmin_rows queues the batch of X_W_bodies and
-  // the rows (the inputs are read before it returns; std::logic_error without
-  // a description, std::invalid_argument when n_frames or the pose count do
+  // call is pending) and returns its id (> 0, new for every call);
+  // begin_softmin_rows queues the batch of X_W_bodies and the rows (the inputs
+  // are read before it returns; std::logic_error when inputs.rows_id is not
+  // the id of the description held, i.e. another problem set its rows on this
+  // evaluator since; std::invalid_argument when n_frames or the pose count do
   // not match it); finish(SoftminRows&) fills out.data.  Pending-call rules
-  // as for begin_evaluate.
+  // as for begin_evaluate.  One evaluator holds one description: one problem
+  // with device rows per evaluator.
   virtual bool supports_softmin_rows() const { return false; }
-  void set_softmin_rows(const SoftminRowSpec& spec);
+  int set_softmin_rows(const SoftminRowSpec& spec);
   void begin_softmin_rows(const std::vector<Pose<double>>& X_W_bodies, int n_frames, const SoftminRowInputs& inputs);
   void finish(SoftminRows& out);
 
@@ -161,6 +164,7 @@ class BatchEvaluator {
  private:
   bool pending_ = false;
   PendingCall call_{nullptr, 0, ResultMode::kFull, {}};
+  int softmin_rows_id_ = 0;  // of the description held (0: none)
 };
 
 // Creates the evaluator; kCuda throws a clear std::runtime_error when no GPU

@@ -121,6 +121,7 @@ struct SoftminRowInputs {
   const double* axis = nullptr;
   const double* origin = nullptr;
   const double* target = nullptr;
+  int rows_id = 0;  // what set_softmin_rows returned for the rows these inputs belong to
 };
 
 // Output: per row kSoftminRowHead doubles (m, sum, row_T, terms chained) then

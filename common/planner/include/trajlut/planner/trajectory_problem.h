@@ -207,6 +207,7 @@ class TrajectoryProblem final : public SmoothProblem {
   // joints that move it.
   int njp_, chain_ld_;
   bool device_rows_ = false;  // gradient evaluations' soft-min rows computed by the evaluator
+  int device_rows_id_ = 0;    // the evaluator's id of this problem's rows
   // Column of free control point i (>= 2) of joint j: in a row of n_x (joint-major, as
   // SLSQP sees it) and in the chaining kernel's layout (i-major, collision_chain.h).
   int spline_col(int j, int i) const { return j * nc_ + i - 2; }
