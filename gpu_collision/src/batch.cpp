@@ -77,23 +77,24 @@ void BatchEvaluator::begin_evaluate(const std::vector<Pose<double>>& X_W_bodies,
   pending_ = true;
 }
 
-// The call is over before the hook runs (it may throw, and the defaults call
-// evaluate*(), which must not see a pending call).
-void BatchEvaluator::finish(std::vector<DistanceResult<double>>& out) {
-  if (!pending_) throw std::logic_error("BatchEvaluator::finish: no call pending (begin_evaluate first)");
-  if (call_.mode != ResultMode::kFull)
+// Ends the pending call, which must be of `mode` (`type` names finish's
+// output for the message); the call is over before the hook runs (it may
+// throw, and the defaults call evaluate*(), which must not see a pending call).
+void BatchEvaluator::end_pending(ResultMode mode, const char* type) {
+  if (!pending_) throw std::logic_error("BatchEvaluator::finish: no call pending (begin first)");
+  if (call_.mode != mode)
     throw std::logic_error(std::string("BatchEvaluator::finish: the pending call is ") + mode_name(call_.mode) +
-                           "; finish it into its own output type, not DistanceResults");
+                           "; finish it into its own output type, not " + type);
   pending_ = false;
+}
+
+void BatchEvaluator::finish(std::vector<DistanceResult<double>>& out) {
+  end_pending(ResultMode::kFull, "DistanceResults");
   complete_full(call_, out);
 }
 
 void BatchEvaluator::finish(std::vector<double>& out) {
-  if (!pending_) throw std::logic_error("BatchEvaluator::finish: no call pending (begin_evaluate first)");
-  if (call_.mode != ResultMode::kDistances)
-    throw std::logic_error(std::string("BatchEvaluator::finish: the pending call is ") + mode_name(call_.mode) +
-                           "; finish it into its own output type, not distances");
-  pending_ = false;
+  end_pending(ResultMode::kDistances, "distances");
   complete_distances(call_, out);
 }
 
@@ -129,11 +130,7 @@ void BatchEvaluator::begin_softmin_rows(const std::vector<Pose<double>>& X_W_bod
 }
 
 void BatchEvaluator::finish(SoftminRows& out) {
-  if (!pending_) throw std::logic_error("BatchEvaluator::finish: no call pending (begin_softmin_rows first)");
-  if (call_.mode != ResultMode::kSoftminRows)
-    throw std::logic_error(std::string("BatchEvaluator::finish: the pending call is ") + mode_name(call_.mode) +
-                           "; finish it into its own output type, not SoftminRows");
-  pending_ = false;
+  end_pending(ResultMode::kSoftminRows, "SoftminRows");
   complete_softmin_rows(call_, out);
 }
 

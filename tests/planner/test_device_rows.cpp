@@ -94,24 +94,9 @@ TEST(DeviceRows, TheCpuBackendRefusesThemClearly) {
 // A backend that keeps soft-min rows, for BatchEvaluator's bookkeeping of
 // row ids without a GPU: the CPU evaluator underneath for every other call;
 // its rows are zeros of the right size (only the protocol is under test).
-class KeepsRows final : public collision::BatchEvaluator {
+class KeepsRows final : public test::ForwardingEvaluator {
  public:
-  explicit KeepsRows(collision::BatchEvaluator& inner) : inner_(inner) {}
-  void evaluate(const std::vector<collision::Pose<double>>& X, int n,
-                std::vector<collision::DistanceResult<double>>& out) override {
-    inner_.evaluate(X, n, out);
-  }
-  void evaluate_distances(const std::vector<collision::Pose<double>>& X, int n, std::vector<double>& out) override {
-    inner_.evaluate_distances(X, n, out);
-  }
-  void evaluate_min_per_frame(const std::vector<collision::Pose<double>>& X, int n,
-                              std::vector<collision::FrameMinimum>& out) override {
-    inner_.evaluate_min_per_frame(X, n, out);
-  }
-  int n_pairs() const override { return inner_.n_pairs(); }
-  collision::Backend backend() const override { return inner_.backend(); }
-  collision::Precision precision() const override { return inner_.precision(); }
-  std::string device_name() const override { return inner_.device_name(); }
+  using ForwardingEvaluator::ForwardingEvaluator;
   bool supports_softmin_rows() const override { return true; }
 
  protected:
@@ -121,7 +106,6 @@ class KeepsRows final : public collision::BatchEvaluator {
   }
 
  private:
-  collision::BatchEvaluator& inner_;
   collision::SoftminRowSpec spec_;
 };
 
@@ -195,20 +179,15 @@ void check_same_as_cpu(const std::string& file) {
   EXPECT_FALSE(gpu_cpu_rows.rows_on_device());
 
   std::mt19937 rng(20261222);
-  std::uniform_real_distribution<double> U(-1, 1);
   int compared = 0;
   for (const double f : {0.2, 0.7}) {
     std::vector<double> params;
     for (const auto& axis : sc->axes) params.push_back(axis.lo + f * (axis.hi - axis.lo));
     const TargetTrajectory target(sc->target, sc->motion, sc->target_initial_state(params), sc->T_max);
     for (TrajectoryProblem* p : {&on_cpu, &on_gpu, &gpu_cpu_rows}) p->set_target(&target);
-    const auto guesses = heuristic_guesses(*sc, target, on_cpu, 3);
+    const auto trials = test::perturbed_guesses(*sc, target, on_cpu, 6, 0.2, rng);
     for (int trial = 0; trial < 6; ++trial) {
-      std::vector<double> x = guesses[trial % guesses.size()];
-      for (size_t i = 0; i + 1 < x.size(); ++i) {
-        x[i] = std::clamp(x[i] + 0.2 * U(rng), on_cpu.lower_bounds()[i], on_cpu.upper_bounds()[i]);
-      }
-      x.back() = sc->T_min + (0.2 + 0.3 * (U(rng) + 1)) * (sc->T_max - sc->T_min);
+      const std::vector<double>& x = trials[trial];
       for (const bool grad : {true, false}) {
         const std::string what = file + " f " + std::to_string(f) + " trial " + std::to_string(trial) +
                                  (grad ? " gradient" : " value only");

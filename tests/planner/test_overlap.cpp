@@ -38,24 +38,9 @@ bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) 
 // Computes the whole call in begin_evaluate from the poses as they are then
 // (what a GPU reads: the CUDA evaluator copies them into its pinned buffer in
 // begin_evaluate) and hands the stored results out in finish.
-class ReadsPosesAtBegin final : public collision::BatchEvaluator {
+class ReadsPosesAtBegin final : public test::ForwardingEvaluator {
  public:
-  explicit ReadsPosesAtBegin(collision::BatchEvaluator& inner) : inner_(inner) {}
-  void evaluate(const std::vector<collision::Pose<double>>& X, int n,
-                std::vector<collision::DistanceResult<double>>& out) override {
-    inner_.evaluate(X, n, out);
-  }
-  void evaluate_distances(const std::vector<collision::Pose<double>>& X, int n, std::vector<double>& out) override {
-    inner_.evaluate_distances(X, n, out);
-  }
-  void evaluate_min_per_frame(const std::vector<collision::Pose<double>>& X, int n,
-                              std::vector<collision::FrameMinimum>& out) override {
-    inner_.evaluate_min_per_frame(X, n, out);
-  }
-  int n_pairs() const override { return inner_.n_pairs(); }
-  collision::Backend backend() const override { return inner_.backend(); }
-  collision::Precision precision() const override { return inner_.precision(); }
-  std::string device_name() const override { return inner_.device_name(); }
+  using ForwardingEvaluator::ForwardingEvaluator;
 
  protected:
   void start(const PendingCall& call) override {
@@ -69,7 +54,6 @@ class ReadsPosesAtBegin final : public collision::BatchEvaluator {
   void complete_distances(const PendingCall&, std::vector<double>& out) override { out = distances_; }
 
  private:
-  collision::BatchEvaluator& inner_;
   std::vector<collision::DistanceResult<double>> full_;
   std::vector<double> distances_;
 };
@@ -119,7 +103,6 @@ void check_overlap(const std::string& file, CollisionLayout layout, TerminalForm
   TrajectoryProblem sequential(*sc, col, *cpu, options);
 
   std::mt19937 rng(20261215);
-  std::uniform_real_distribution<double> U(-1, 1);
   int compared = 0;
   // Two cells (target motions), perturbed heuristic guesses, T across its range;
   // the three problems interleaved so that stale state of an earlier x would show.
@@ -128,13 +111,9 @@ void check_overlap(const std::string& file, CollisionLayout layout, TerminalForm
     for (const auto& axis : sc->axes) params.push_back(axis.lo + f * (axis.hi - axis.lo));
     const TargetTrajectory target(sc->target, sc->motion, sc->target_initial_state(params), sc->T_max);
     for (TrajectoryProblem* p : {&overlapped, &at_begin, &sequential}) p->set_target(&target);
-    const auto guesses = heuristic_guesses(*sc, target, overlapped, 3);
+    const auto trials = test::perturbed_guesses(*sc, target, overlapped, 4, 0.15, rng);
     for (int trial = 0; trial < 4; ++trial) {
-      std::vector<double> x = guesses[trial % guesses.size()];
-      for (size_t i = 0; i + 1 < x.size(); ++i) {
-        x[i] = std::clamp(x[i] + 0.15 * U(rng), overlapped.lower_bounds()[i], overlapped.upper_bounds()[i]);
-      }
-      x.back() = sc->T_min + (0.2 + 0.3 * (U(rng) + 1)) * (sc->T_max - sc->T_min);
+      const std::vector<double>& x = trials[trial];
       for (const bool grad : {true, false}) {
         const std::string what = file + " f " + std::to_string(f) + " trial " + std::to_string(trial) +
                                  (grad ? " gradient" : " value only");

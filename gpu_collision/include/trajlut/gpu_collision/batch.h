@@ -162,6 +162,7 @@ class BatchEvaluator {
   void check_idle(const char* what) const;
 
  private:
+  void end_pending(ResultMode mode, const char* type);  // finish's checks
   bool pending_ = false;
   PendingCall call_{nullptr, 0, ResultMode::kFull, {}};
   int softmin_rows_id_ = 0;  // of the description held (0: none)
