@@ -260,7 +260,6 @@ void CudaEvaluator<S>::keep_softmin_rows(const SoftminRowSpec& spec) {
   } else {
     check_softmin_spec(spec, model_.n_pairs());
     TRAJLUT_CUDA_CHECK(cudaSetDevice(device_));
-    rows_.set = false;
     upload_table(spec.row_pair, rows_.row_pair);
     upload_table(spec.row_via_end, rows_.row_via_end);
     upload_table(spec.side, rows_.side);
@@ -272,7 +271,6 @@ void CudaEvaluator<S>::keep_softmin_rows(const SoftminRowSpec& spec) {
     upload_table(spec.basis_hi, rows_.basis_hi);
     upload_table(spec.s_via, rows_.s_via);
     rows_.spec = spec;
-    rows_.set = true;
   }
 }
 
@@ -284,7 +282,7 @@ void CudaEvaluator<S>::enqueue_softmin_rows(const PendingCall& call) {
   if constexpr (!std::is_same_v<S, double>) {
     throw std::logic_error("begin_softmin_rows: the CUDA backend computes soft-min rows in double only");
   } else {
-    if (!rows_.set) throw std::logic_error("begin_softmin_rows: set_softmin_rows first");
+    // BatchEvaluator::begin_softmin_rows refused the call unless rows_ holds the inputs' rows.
     const SoftminRowSpec& spec = rows_.spec;
     if (call.n_frames != spec.n_frames)
       throw std::invalid_argument("begin_softmin_rows: " + std::to_string(call.n_frames) +

@@ -68,7 +68,7 @@ __global__ void __launch_bounds__(kRowThreads)
   const int c = blockIdx.x;
   const int p = a.row_pair[c];
   const int k_end = a.row_via_end[c];
-  const int stride = kSoftminRowHead + (np - 2) * njp;
+  const int stride = softmin_row_stride(np, njp);
   const double inf = std::numeric_limits<double>::infinity();
   const RowSide side_kind[2] = {a.side[2 * p], a.side[2 * p + 1]};
   const int n_arm = (side_kind[0] == RowSide::kArm) + (side_kind[1] == RowSide::kArm);

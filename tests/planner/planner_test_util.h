@@ -24,6 +24,14 @@ inline std::shared_ptr<const Scenario> load_example(const std::string& name) {
   return std::make_shared<const Scenario>(load_scenario(example_path(name)));
 }
 
+// The target's motion at the cell whose every parameter lies the fraction f
+// across its axis (lo + f (hi - lo)).
+inline TargetTrajectory target_at_fraction(const Scenario& sc, double f) {
+  std::vector<double> params;
+  for (const auto& axis : sc.axes) params.push_back(axis.lo + f * (axis.hi - axis.lo));
+  return TargetTrajectory(sc.target, sc.motion, sc.target_initial_state(params), sc.T_max);
+}
+
 // n trial points at one cell: heuristic guesses (cycled) with every control
 // point moved by up to +-amplitude rad (within the bounds) and T drawn over
 // [T_min + 0.2 (T_max - T_min), T_min + 0.8 (T_max - T_min)].

@@ -141,9 +141,7 @@ TEST(DeviceRows, RowsSetSinceByAnotherProblemAreRefused) {
   TrajectoryProblem one(*sc, col, keeps, ProblemOptions{});
   TrajectoryProblem two(*sc, col, keeps, ProblemOptions{});
   ASSERT_TRUE(one.rows_on_device());
-  std::vector<double> params;
-  for (const auto& axis : sc->axes) params.push_back(0.5 * (axis.lo + axis.hi));
-  const TargetTrajectory target(sc->target, sc->motion, sc->target_initial_state(params), sc->T_max);
+  const TargetTrajectory target = test::target_at_fraction(*sc, 0.5);
   one.set_target(&target);
   two.set_target(&target);
   const std::vector<double> x = heuristic_guesses(*sc, target, one, 1).front();
@@ -181,9 +179,7 @@ void check_same_as_cpu(const std::string& file) {
   std::mt19937 rng(20261222);
   int compared = 0;
   for (const double f : {0.2, 0.7}) {
-    std::vector<double> params;
-    for (const auto& axis : sc->axes) params.push_back(axis.lo + f * (axis.hi - axis.lo));
-    const TargetTrajectory target(sc->target, sc->motion, sc->target_initial_state(params), sc->T_max);
+    const TargetTrajectory target = test::target_at_fraction(*sc, f);
     for (TrajectoryProblem* p : {&on_cpu, &on_gpu, &gpu_cpu_rows}) p->set_target(&target);
     const auto trials = test::perturbed_guesses(*sc, target, on_cpu, 6, 0.2, rng);
     for (int trial = 0; trial < 6; ++trial) {

@@ -107,9 +107,7 @@ void check_overlap(const std::string& file, CollisionLayout layout, TerminalForm
   // Two cells (target motions), perturbed heuristic guesses, T across its range;
   // the three problems interleaved so that stale state of an earlier x would show.
   for (const double f : {0.3, 0.8}) {
-    std::vector<double> params;
-    for (const auto& axis : sc->axes) params.push_back(axis.lo + f * (axis.hi - axis.lo));
-    const TargetTrajectory target(sc->target, sc->motion, sc->target_initial_state(params), sc->T_max);
+    const TargetTrajectory target = test::target_at_fraction(*sc, f);
     for (TrajectoryProblem* p : {&overlapped, &at_begin, &sequential}) p->set_target(&target);
     const auto trials = test::perturbed_guesses(*sc, target, overlapped, 4, 0.15, rng);
     for (int trial = 0; trial < 4; ++trial) {

@@ -15,6 +15,12 @@ double seconds_since(Clock::time_point t0) {
 }
 
 
+// A soft-min row's value from its minimum m and sum of exps (>= 1: the
+// minimum's own term), for the CPU's rows and the evaluator's alike.
+double softmin_row_value(double margin, double m, double sum, double beta) {
+  return margin - (m - std::log(sum) / beta);
+}
+
 // vee of the antisymmetric part: 1/2 vee(M - M^T).
 Eigen::Vector3d half_vee_antisym(const Eigen::Matrix3d& M) {
   return 0.5 * Eigen::Vector3d(M(2, 1) - M(1, 2), M(0, 2) - M(2, 0), M(1, 0) - M(0, 1));
@@ -628,9 +634,8 @@ void TrajectoryProblem::collision_rows(bool with_gradient, Evaluation& out) {
         // t_k = s_k T moves the target: its rate at the witness point along n
         // (softmin_rows.h's order, which the device rows repeat).
         const TargetState& ts = S.target[k];
-        const double p_t[3] = {ts.p_W[0], ts.p_W[1], ts.p_W[2]}, v_t[3] = {ts.v_W[0], ts.v_W[1], ts.v_W[2]},
-                     w_t[3] = {ts.w_W[0], ts.w_W[1], ts.w_W[2]};
-        row_T += sign * weight * collision::softmin_target_rate(n, w, p_t, v_t, w_t) * s_via_[k];
+        row_T += sign * weight * collision::softmin_target_rate(n, w, ts.p_W.data(), ts.v_W.data(), ts.w_W.data()) *
+                 s_via_[k];
       }
     }
     // Rigid motion of the whole robot: dp = dp_base + dtheta x (p - p_base).
@@ -648,9 +653,7 @@ void TrajectoryProblem::collision_rows(bool with_gradient, Evaluation& out) {
   };
   // The row's spline columns from S.acc (which then starts over at +0).
   auto write_row = [&](double* row) {
-    for (int j = 0; j < nj_; ++j) {
-      for (int i = 2; i < np_; ++i) row[spline_col(j, i)] = S.acc[chain_col(j, i)];
-    }
+    write_spline_columns(S.acc.data(), row);
     std::fill(S.acc.data(), S.acc.data() + chain_ld_, 0.0);
   };
 
@@ -714,7 +717,7 @@ void TrajectoryProblem::collision_rows(bool with_gradient, Evaluation& out) {
         sum += S.soft_e[k];
       }
       dmin = std::min(dmin, m);
-      out.ineq[r] = margin - (m - std::log(sum) / beta);  // sum >= 1: the minimum's own term
+      out.ineq[r] = softmin_row_value(margin, m, sum, beta);
       if (with_gradient) {
         double* row = &out.ineq_jac[static_cast<size_t>(r) * n_x_];
         start_pair(p);
@@ -732,6 +735,14 @@ void TrajectoryProblem::collision_rows(bool with_gradient, Evaluation& out) {
   timers_.collision_s += seconds_since(t0);
 }
 
+// A collision row's spline columns (joint-major, as SLSQP sees them) from the
+// chaining layout's (i-major, collision_chain.h).
+void TrajectoryProblem::write_spline_columns(const double* acc, double* row) const {
+  for (int j = 0; j < nj_; ++j) {
+    for (int i = 2; i < np_; ++i) row[spline_col(j, i)] = acc[chain_col(j, i)];
+  }
+}
+
 // The soft-min rows as the evaluator computed them (softmin_rows.h): the
 // value from m and sum as collision_rows forms it, the T column and the
 // spline columns as they are.
@@ -739,7 +750,7 @@ void TrajectoryProblem::collision_rows_from_device(Evaluation& out) {
   Scratch& S = *scratch_;
   const auto t0 = Clock::now();
   const int n_rows = static_cast<int>(pair_of_row_.size());
-  const int row_len = collision::kSoftminRowHead + (np_ - 2) * njp_;
+  const int row_len = collision::softmin_row_stride(np_, njp_);
   const double* R = S.device_rows.data.data();
   const int row0 = 2 * nj_ * nc_;
   const double margin = sc_.safety_margin, beta = options_.softmin_beta;
@@ -749,14 +760,11 @@ void TrajectoryProblem::collision_rows_from_device(Evaluation& out) {
     const double m = h[0], sum = h[1];
     const int r = row0 + c;
     dmin = std::min(dmin, m);
-    out.ineq[r] = margin - (m - std::log(sum) / beta);
+    out.ineq[r] = softmin_row_value(margin, m, sum, beta);
     double* row = &out.ineq_jac[static_cast<size_t>(r) * n_x_];
     row[nz_] = h[2];
     timers_.distance_gradients += static_cast<long long>(h[3]);
-    const double* acc = h + collision::kSoftminRowHead;
-    for (int j = 0; j < nj_; ++j) {
-      for (int i = 2; i < np_; ++i) row[spline_col(j, i)] = acc[chain_col(j, i)];
-    }
+    write_spline_columns(h + collision::kSoftminRowHead, row);
   }
   min_distance_ = dmin;
   timers_.collision_s += seconds_since(t0);

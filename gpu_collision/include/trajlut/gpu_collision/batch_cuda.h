@@ -301,7 +301,6 @@ class CudaEvaluator final : public BatchEvaluator {
   // when the device can map host memory, else copied down).
   struct RowTables {
     SoftminRowSpec spec;
-    bool set = false;
     DeviceBuffer<int> row_pair, row_via_end, side_body, basis_lo, basis_hi;
     DeviceBuffer<RowSide> side;
     DeviceBuffer<long long> moves, revolute;

@@ -128,7 +128,8 @@ struct SoftminRowInputs {
 // the row's spline columns acc[(i - 2) * njp + j] (n_points - 2 blocks of njp),
 // then one double: the smallest distance of any pair at via point 0.
 inline constexpr int kSoftminRowHead = 4;
-inline int softmin_row_stride(const SoftminRowSpec& s) { return kSoftminRowHead + (s.n_points - 2) * s.njp; }
+TRAJLUT_HD int softmin_row_stride(int n_points, int njp) { return kSoftminRowHead + (n_points - 2) * njp; }
+inline int softmin_row_stride(const SoftminRowSpec& s) { return softmin_row_stride(s.n_points, s.njp); }
 inline std::size_t softmin_rows_size(const SoftminRowSpec& s) {
   return s.row_pair.size() * static_cast<std::size_t>(softmin_row_stride(s)) + 1;
 }

@@ -177,6 +177,7 @@ class TrajectoryProblem final : public SmoothProblem {
   void finish_collision(bool with_gradient);
   void collision_rows(bool with_gradient, Evaluation& out);
   void collision_rows_from_device(Evaluation& out);
+  void write_spline_columns(const double* acc, double* row) const;
   void target_lanes();
   void evaluate_terminal(const double* x, bool with_gradient, Evaluation& out);
   void terminal_jacobian(double T, const TargetState& ts, const Eigen::Matrix3d& M, const Eigen::Vector3d& v_E,
