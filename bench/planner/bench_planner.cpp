@@ -247,8 +247,10 @@ int run_eval(const std::string& path, int n_cells, int repeats, bool gpu) {
   // Per kind (0 grad, 1 value) and mode (0 overlapped, 1 sequential): wall, dyn, batch, wait, window, rows.
   constexpr int kCols = 6;
   double sum[2][2][kCols] = {};
-  double host[2][4] = {};  // GPU call, host side (last call per cell): prepare, enqueue, wait, finish
+  double host[2][5] = {};  // GPU call, host side (last call per cell): prepare, enqueue, wait, finish; select
   int host_n[2] = {0, 0};
+  int host_graph[2] = {0, 0};  // of those calls, how many went as one captured graph (CallLaunch::kAuto)
+  std::string host_plan;
   int n = 0;
   for (const auto id : spread_cells(*sc, n_cells)) {
     const auto params = sc->cell_params(id);
@@ -282,9 +284,11 @@ int run_eval(const std::string& path, int n_cells, int repeats, bool gpu) {
         if (const auto* cuda = dynamic_cast<const trajlut::collision::cuda::CudaEvaluator<double>*>(&problem.evaluator());
             cuda != nullptr && m == 0) {
           const auto& pr = cuda->last_profile();
-          const double parts[4] = {pr.prepare_us, pr.enqueue_us, pr.wait_us, pr.finish_us};
-          for (int i = 0; i < 4; ++i) host[g][i] += parts[i];
+          const double parts[5] = {pr.prepare_us, pr.enqueue_us, pr.wait_us, pr.finish_us, pr.select_us};
+          for (int i = 0; i < 5; ++i) host[g][i] += parts[i];
           ++host_n[g];
+          host_graph[g] += pr.graph;
+          host_plan = trajlut::collision::cuda::call_plan_name(cuda->plan());
         }
 #endif
       }
@@ -312,9 +316,10 @@ int run_eval(const std::string& path, int n_cells, int repeats, bool gpu) {
   for (int g = 0; g < 2; ++g) {
     if (host_n[g] == 0) continue;
     const double k = 1.0 / host_n[g];
-    std::printf("# GPU call, host side, %s (the last call per cell): prepare %.1f + enqueue %.1f + wait %.1f + finish "
-                "%.1f us\n",
-                g == 0 ? "with gradient" : "value only", host[g][0] * k, host[g][1] * k, host[g][2] * k, host[g][3] * k);
+    std::printf("# GPU call, host side, %s (the last call per cell): prepare %.1f (cudaSetDevice %.1f) + enqueue %.1f "
+                "+ wait %.1f + finish %.1f us; kernels as one graph in %d of %d (plan %s)\n",
+                g == 0 ? "with gradient" : "value only", host[g][0] * k, host[g][4] * k, host[g][1] * k, host[g][2] * k,
+                host[g][3] * k, host_graph[g], host_n[g], host_plan.c_str());
   }
   return 0;
 }

@@ -87,6 +87,7 @@ const Pose<S>* CudaEvaluator<S>::upload(const std::vector<Pose<double>>& X_W_bod
   const auto t0 = Clock::now();
   call_profiled_ = profiling_;
   TRAJLUT_CUDA_CHECK(cudaSetDevice(device_));  // the calling thread may not be the constructing one
+  profile_.select_us = us_between(t0, Clock::now());
   const std::size_t n = X_W_bodies.size();
   h_poses_.reserve(n);
   for (std::size_t i = 0; i < n; ++i) h_poses_.data()[i] = cast_pose<S>(X_W_bodies[i]);
@@ -271,6 +272,7 @@ void CudaEvaluator<S>::keep_softmin_rows(const SoftminRowSpec& spec) {
     upload_table(spec.basis_hi, rows_.basis_hi);
     upload_table(spec.s_via, rows_.s_via);
     rows_.spec = spec;
+    ++rows_generation_;
   }
 }
 
@@ -308,30 +310,46 @@ void CudaEvaluator<S>::enqueue_softmin_rows(const PendingCall& call) {
     const Pose<S>* poses = upload(*call.X_W_bodies, how.mapped);
     const std::size_t n = static_cast<std::size_t>(call.n_frames) * model_.n_pairs();
     d_full_.reserve(n);
+    const std::size_t n_out = softmin_rows_size(spec);
+    h_rows_out_.reserve(n_out);
+    if (!map_rows) d_rows_out_.reserve(n_out);
+    double* rows_out = map_rows ? h_rows_out_.device_data() : d_rows_out_.data();
+    const SoftminRowArgs args{static_cast<int>(spec.row_pair.size()), spec.n_frames, spec.n_pairs, spec.njp,
+                              spec.n_points, per_frame, spec.beta, rows_.row_pair.data(), rows_.row_via_end.data(),
+                              rows_.side.data(), rows_.side_body.data(), rows_.moves.data(), rows_.revolute.data(),
+                              rows_.N.data(), rows_.basis_lo.data(), rows_.basis_hi.data(), rows_.s_via.data()};
     // With the frame-row kernel reading host memory in place, the inputs ride
     // along with the poses; otherwise one copy up.
     const bool ride = how.rows && how.mapped;
-    if (ride) {
-      profile_.operations += model_.launch_rows_full(poses, call.n_frames, d_full_.data(), stream_.get(),
-                                                     FrameCopy<S>{h_rows_in_.device_data(), d_rows_in_.data(), per_frame});
+    const FrameCopy<S> copy{h_rows_in_.device_data(), d_rows_in_.data(), per_frame};
+    const auto both_kernels = [&](cudaStream_t stream) {
+      model_.launch_rows_full(poses, call.n_frames, d_full_.data(), stream, copy);
+      launch_softmin_rows(args, d_full_.data(), d_rows_in_.data(), rows_out, stream);
+    };
+    if (ride && map_rows && plan_.launch == CallLaunch::kAuto) {
+      // Nothing else goes on the stream: the two kernels as one graph.
+      const RowsGraphKey key{rows_generation_, call.n_frames, poses, d_full_.data(), copy.src, copy.dst, rows_out};
+      if (rows_graph_.empty() || !(key == rows_graph_key_)) {
+        rows_graph_key_ = {};
+        rows_graph_.capture(stream_.get(), both_kernels);
+        rows_graph_key_ = key;
+        profile_.captured = true;
+      }
+      rows_graph_.launch(stream_.get());
+      profile_.graph = true;
+      ++profile_.operations;
+    } else if (ride) {
+      both_kernels(stream_.get());
+      profile_.operations += 2;
     } else {
       profile_.operations += how.rows ? model_.launch_rows_full(poses, call.n_frames, d_full_.data(), stream_.get())
                                       : model_.launch_full(poses, call.n_frames, d_full_.data(), stream_.get());
       TRAJLUT_CUDA_CHECK(cudaMemcpyAsync(d_rows_in_.data(), h_rows_in_.data(), n_in * sizeof(double),
                                          cudaMemcpyHostToDevice, stream_.get()));
-      ++profile_.operations;
+      launch_softmin_rows(args, d_full_.data(), d_rows_in_.data(), rows_out, stream_.get());
+      profile_.operations += 2;
     }
     profile_.bytes_up += n_in * sizeof(double);
-    const std::size_t n_out = softmin_rows_size(spec);
-    h_rows_out_.reserve(n_out);
-    if (!map_rows) d_rows_out_.reserve(n_out);
-    const SoftminRowArgs args{static_cast<int>(spec.row_pair.size()), spec.n_frames, spec.n_pairs, spec.njp,
-                              spec.n_points, per_frame, spec.beta, rows_.row_pair.data(), rows_.row_via_end.data(),
-                              rows_.side.data(), rows_.side_body.data(), rows_.moves.data(), rows_.revolute.data(),
-                              rows_.N.data(), rows_.basis_lo.data(), rows_.basis_hi.data(), rows_.s_via.data()};
-    launch_softmin_rows(args, d_full_.data(), d_rows_in_.data(), map_rows ? h_rows_out_.device_data() : d_rows_out_.data(),
-                        stream_.get());
-    ++profile_.operations;
     enqueue_download(h_rows_out_, d_rows_out_, n_out, map_rows);
   }
 }
@@ -394,22 +412,28 @@ constexpr std::pair<const char*, CallKernels> kKernelNames[] = {
     {"auto", CallKernels::kAuto}, {"per-group", CallKernels::kPerGroup}, {"frame-rows", CallKernels::kFrameRows}};
 constexpr std::pair<const char*, CallIo> kIoNames[] = {
     {"auto", CallIo::kAuto}, {"copy", CallIo::kCopy}, {"mapped", CallIo::kMapped}};
+constexpr std::pair<const char*, CallLaunch> kLaunchNames[] = {{"auto", CallLaunch::kAuto},
+                                                               {"stream", CallLaunch::kStream}};
 }  // namespace
 
 CallPlan parse_call_plan(const std::string& name) {
   const std::size_t slash = name.find('/');
+  const std::size_t slash2 = slash == std::string::npos ? std::string::npos : name.find('/', slash + 1);
   const std::string kernels = name.substr(0, slash);
-  const std::string io = slash == std::string::npos ? "auto" : name.substr(slash + 1);
+  const std::string io = slash == std::string::npos ? "auto" : name.substr(slash + 1, slash2 - slash - 1);
+  const std::string launch = slash2 == std::string::npos ? "auto" : name.substr(slash2 + 1);
   CallPlan plan;
-  bool kernels_ok = false, io_ok = false;
+  bool kernels_ok = false, io_ok = false, launch_ok = false;
   for (const auto& [word, k] : kKernelNames)
     if (kernels == word) plan.kernels = k, kernels_ok = true;
   for (const auto& [word, i] : kIoNames)
     if (io == word) plan.io = i, io_ok = true;
-  if (!kernels_ok || !io_ok)
+  for (const auto& [word, l] : kLaunchNames)
+    if (launch == word) plan.launch = l, launch_ok = true;
+  if (!kernels_ok || !io_ok || !launch_ok)
     throw std::invalid_argument("CUDA call plan '" + name +
-                                "': expected KERNELS/IO with KERNELS auto, per-group or frame-rows and IO auto, copy "
-                                "or mapped (\"auto\" alone: auto/auto)");
+                                "': expected KERNELS/IO[/LAUNCH] with KERNELS auto, per-group or frame-rows, IO auto, "
+                                "copy or mapped, and LAUNCH auto or stream (\"auto\" alone: auto/auto)");
   return plan;
 }
 
@@ -419,6 +443,9 @@ std::string call_plan_name(const CallPlan& plan) {
     if (plan.kernels == k) out = word;
   for (const auto& [word, i] : kIoNames)
     if (plan.io == i) out += std::string("/") + word;
+  if (plan.launch != CallLaunch::kAuto)
+    for (const auto& [word, l] : kLaunchNames)
+      if (plan.launch == l) out += std::string("/") + word;
   return out;
 }
 

@@ -18,10 +18,14 @@ TEST(CudaCallPlan, EveryNameRoundTrips) {
     for (const char* io : {"auto", "copy", "mapped"}) {
       const std::string name = std::string(k) + "/" + io;
       EXPECT_EQ(call_plan_name(parse_call_plan(name)), name);
+      EXPECT_EQ(call_plan_name(parse_call_plan(name + "/stream")), name + "/stream");
+      EXPECT_EQ(call_plan_name(parse_call_plan(name + "/auto")), name) << "the default launch is not written";
     }
   const CallPlan rows = parse_call_plan("frame-rows/mapped");
   EXPECT_EQ(rows.kernels, CallKernels::kFrameRows);
   EXPECT_EQ(rows.io, CallIo::kMapped);
+  EXPECT_EQ(rows.launch, CallLaunch::kAuto);
+  EXPECT_EQ(parse_call_plan("auto/auto/stream").launch, CallLaunch::kStream);
   const CallPlan old = parse_call_plan("per-group/copy");
   EXPECT_EQ(old.kernels, CallKernels::kPerGroup);
   EXPECT_EQ(old.io, CallIo::kCopy);
@@ -33,12 +37,14 @@ TEST(CudaCallPlan, KernelsAloneMeansAutoIo) {
 }
 
 TEST(CudaCallPlan, UnknownWordsAreRejectedWithTheValidOnes) {
-  for (const char* bad : {"", "rows/mapped", "frame-rows/zero-copy", "per-group/", "/copy", "frame-rows/mapped/x"}) {
+  for (const char* bad : {"", "rows/mapped", "frame-rows/zero-copy", "per-group/", "/copy", "frame-rows/mapped/x",
+                          "auto/auto/graph", "auto//stream", "auto/mapped/", "auto/auto/stream/x"}) {
     try {
       parse_call_plan(bad);
       ADD_FAILURE() << "'" << bad << "' was accepted";
     } catch (const std::invalid_argument& e) {
       EXPECT_NE(std::string(e.what()).find("per-group or frame-rows"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("auto or stream"), std::string::npos) << e.what();
     }
   }
 }

@@ -7,7 +7,8 @@
 //  - on a GPU (skipped without one): every output of a gradient evaluation
 //    with the device rows is bit-identical to the CPU rows on catch (a fixed
 //    base: the device rows run) and capture (a free base: the CPU keeps the
-//    rows), and value-only evaluations are untouched.
+//    rows), and value-only evaluations are untouched; the rows call's graph
+//    is captured once, relaunched, and captured again for new rows.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -15,6 +16,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -22,6 +24,9 @@
 
 #include "planner_test_util.h"
 #include "trajlut/gpu_collision/batch.h"
+#if defined(TRAJLUT_HAVE_CUDA)
+#include "trajlut/gpu_collision/batch_cuda.h"
+#endif
 #include "trajlut/gpu_collision/softmin_rows.h"
 #include "trajlut/planner/initial_guess.h"
 #include "trajlut/planner/trajectory_problem.h"
@@ -214,6 +219,65 @@ void check_same_as_cpu(const std::string& file) {
 
 TEST(DeviceRows, CatchSameBitsAsTheCpuRows) { check_same_as_cpu("catch.yaml"); }
 TEST(DeviceRows, CaptureSameBitsAsTheCpuRows) { check_same_as_cpu("capture.yaml"); }
+
+#if defined(TRAJLUT_HAVE_CUDA)
+// The rows call's kernels as one captured graph (CallLaunch::kAuto, the
+// default): captured at the first call, relaunched while the arguments stay
+// (new poses and inputs in the same buffers), captured again for rows set
+// by another problem; every call the same bits as the CPU rows and as the
+// kernels launched on the stream (CallLaunch::kStream).
+TEST(DeviceRows, TheGraphIsCapturedOnceAndAgainForNewRows) {
+  if (!collision::cuda_available()) GTEST_SKIP() << "no usable CUDA device";
+  namespace cu = collision::cuda;
+  const auto sc = test::load_example("catch.yaml");
+  const ScenarioCollision col = sc->collision();
+  const auto cpu = collision::make_evaluator(col.model, collision::Backend::kCpu, collision::Precision::kDouble);
+  cu::CudaEvaluator<double> graph(col.model, cu::CallPlan{});
+  cu::CudaEvaluator<double> stream(col.model, cu::CallPlan{cu::CallKernels::kAuto, cu::CallIo::kAuto, cu::CallLaunch::kStream});
+  TrajectoryProblem on_cpu(*sc, col, *cpu, ProblemOptions{});
+  auto on_graph = std::make_unique<TrajectoryProblem>(*sc, col, graph, ProblemOptions{});
+  TrajectoryProblem on_stream(*sc, col, stream, ProblemOptions{});
+  ASSERT_TRUE(on_graph->rows_on_device());
+  ASSERT_TRUE(on_stream.rows_on_device());
+  const TargetTrajectory target = test::target_at_fraction(*sc, 0.4);
+  for (TrajectoryProblem* p : {&on_cpu, on_graph.get(), &on_stream}) p->set_target(&target);
+  std::mt19937 rng(20261223);
+  const auto trials = test::perturbed_guesses(*sc, target, on_cpu, 5, 0.2, rng);
+  const auto same_as_cpu = [&](TrajectoryProblem& p, const std::vector<double>& x, const std::string& who) {
+    Evaluation a = on_cpu.make_evaluation(), b = p.make_evaluation();
+    on_cpu.evaluate(x.data(), true, a);
+    p.evaluate(x.data(), true, b);
+    EXPECT_TRUE(same_bits(a.cost, b.cost)) << who;
+    EXPECT_EQ(bit_differences(a.ineq, b.ineq), 0) << who << ": inequalities";
+    EXPECT_EQ(bit_differences(a.ineq_jac, b.ineq_jac), 0) << who << ": inequality Jacobian";
+  };
+  for (int t = 0; t < 5; ++t) {
+    const std::string what = "trial " + std::to_string(t);
+    same_as_cpu(*on_graph, trials[t], what + " (graph)");
+    EXPECT_TRUE(graph.last_profile().graph) << what;
+    EXPECT_EQ(graph.last_profile().captured, t == 0) << what << ": captured at the first call only";
+    same_as_cpu(on_stream, trials[t], what + " (stream)");
+    EXPECT_FALSE(stream.last_profile().graph) << what;
+  }
+  // Rows set by another problem on the same evaluator: captured again, once.
+  on_graph.reset();
+  TrajectoryProblem again(*sc, col, graph, ProblemOptions{});
+  again.set_target(&target);
+  for (int t = 0; t < 2; ++t) {
+    same_as_cpu(again, trials[t], "new rows, trial " + std::to_string(t));
+    EXPECT_EQ(graph.last_profile().captured, t == 0);
+  }
+  // A full-results call in between leaves the graph as it was.
+  std::vector<collision::DistanceResult<double>> full;
+  std::vector<collision::Pose<double>> poses(static_cast<size_t>(col.model.n_bodies) * again.n_via());
+  for (auto& X : poses) X = collision::Pose<double>::identity();
+  graph.evaluate(poses, again.n_via(), full);
+  EXPECT_FALSE(graph.last_profile().graph);
+  same_as_cpu(again, trials[2], "after a full-results call");
+  EXPECT_FALSE(graph.last_profile().captured);
+  for (TrajectoryProblem* p : {&on_cpu, &on_stream, &again}) p->set_target(nullptr);
+}
+#endif
 
 }  // namespace
 }  // namespace trajlut::planner

@@ -183,16 +183,25 @@ void launch_softmin_rows(const SoftminRowArgs& args, const DistanceResult<double
 //           the frame rows every block writes one contiguous row); kAuto:
 //           mapped with frame rows, copies with per-group kernels (whose
 //           scattered stores would cross PCIe piecemeal).
+//  launch:  kAuto: the soft-min rows call of frame rows with mapped io (its
+//           frame-row and rows kernels, nothing else on the stream) is
+//           captured once as a CUDA graph and relaunched as one operation
+//           while its arguments stay the same (captured again when they
+//           change: new rows, a buffer that grew); kStream: every kernel
+//           launched on the stream at every call.
 enum class CallKernels { kAuto, kPerGroup, kFrameRows };
 enum class CallIo { kAuto, kCopy, kMapped };
+enum class CallLaunch { kAuto, kStream };
 struct CallPlan {
   CallKernels kernels = CallKernels::kAuto;
   CallIo io = CallIo::kAuto;
+  CallLaunch launch = CallLaunch::kAuto;
 };
-// Plan names "KERNELS/IO" with KERNELS auto, per-group or frame-rows and IO
-// auto, copy or mapped ("auto" alone: auto/auto), for benchmarks and the
-// environment variable below.  parse_call_plan throws std::invalid_argument
-// naming the valid words.
+// Plan names "KERNELS/IO[/LAUNCH]" with KERNELS auto, per-group or
+// frame-rows, IO auto, copy or mapped and LAUNCH auto or stream ("auto"
+// alone: auto/auto; call_plan_name writes LAUNCH only when it is stream),
+// for benchmarks and the environment variable below.  parse_call_plan
+// throws std::invalid_argument naming the valid words.
 CallPlan parse_call_plan(const std::string& name);
 std::string call_plan_name(const CallPlan& plan);
 // The programs' plan, auto/auto (one frame-row kernel with mapped io up to
@@ -221,10 +230,13 @@ struct CallProfile {
   CallIo io = CallIo::kAuto;
   int operations = 0;  // enqueued on the stream: copies, resets and kernels
   std::size_t bytes_up = 0, bytes_down = 0;  // copied or read/written in place across PCIe
-  double prepare_us = 0;  // host: poses cast into the pinned buffer
+  double prepare_us = 0;  // host: the device selected for the thread, then the poses cast into the pinned buffer
+  double select_us = 0;   // ... of which cudaSetDevice
   double enqueue_us = 0;  // host: the CUDA calls that queue the work
   double wait_us = 0;     // host: in cudaStreamSynchronize
   double finish_us = 0;   // host: results out of the pinned buffer into the caller's vector
+  bool graph = false;     // the kernels went as one captured graph (CallLaunch::kAuto)
+  bool captured = false;  // ... captured during this call (its first, or its arguments changed)
   float upload_us = -1, kernels_us = -1, download_us = -1;  // device (events), -1 when not profiled
 };
 
@@ -260,6 +272,7 @@ class CudaEvaluator final : public BatchEvaluator {
 
   void set_profiling(bool on) { profiling_ = on; }
   const CallProfile& last_profile() const { return profile_; }
+  const CallPlan& plan() const { return plan_; }
   const DeviceModel<S>& device_model() const { return model_; }
 
  protected:
@@ -308,7 +321,20 @@ class CudaEvaluator final : public BatchEvaluator {
   } rows_;
   PinnedBuffer<double> h_rows_in_, h_rows_out_;
   DeviceBuffer<double> d_rows_in_, d_rows_out_;
+  int rows_generation_ = 0;  // counts keep_softmin_rows calls (a new description: new kernel arguments)
   void enqueue_softmin_rows(const PendingCall& call);
+  // The rows call's two kernels as a graph (CallLaunch::kAuto), and what
+  // they were captured with: the same key relaunches it.
+  struct RowsGraphKey {
+    int generation = -1, n_frames = 0;
+    const void *poses = nullptr, *full = nullptr, *inputs_src = nullptr, *inputs_dst = nullptr, *out = nullptr;
+    bool operator==(const RowsGraphKey& o) const {
+      return generation == o.generation && n_frames == o.n_frames && poses == o.poses && full == o.full &&
+             inputs_src == o.inputs_src && inputs_dst == o.inputs_dst && out == o.out;
+    }
+  };
+  CapturedGraph rows_graph_;
+  RowsGraphKey rows_graph_key_;
   bool profiling_ = false;
   // profiling_ as it was when the call in flight was queued: wait() reads the
   // events only if they were recorded (set_profiling between begin_evaluate

@@ -1,6 +1,7 @@
 #pragma once
 // CUDA plumbing for the collision batch: error checks that throw, device
-// initialization, and RAII device/pinned buffers, streams and events.
+// initialization, and RAII device/pinned buffers, streams, events and
+// captured graphs.
 // Only available when TRAJLUT_HAVE_CUDA is defined.
 #include <cuda_runtime_api.h>
 
@@ -135,6 +136,53 @@ class Event {
 
  private:
   cudaEvent_t e_ = nullptr;
+};
+
+// Work queued on a stream once, captured as a CUDA graph and relaunched as
+// one operation (a single host call however many kernels it holds: the
+// launches' host cost is paid at capture).  The graph keeps the kernels'
+// arguments as they were at capture, so the owner captures again whenever
+// an argument (a pointer, a size) would change.  Move-only.
+class CapturedGraph {
+ public:
+  CapturedGraph() = default;
+  CapturedGraph(const CapturedGraph&) = delete;
+  CapturedGraph& operator=(const CapturedGraph&) = delete;
+  ~CapturedGraph() { reset(); }
+  bool empty() const { return exec_ == nullptr; }
+  void reset() noexcept {
+    if (exec_ != nullptr) cudaGraphExecDestroy(exec_);
+    exec_ = nullptr;
+  }
+  // Replaces the graph by what enqueue(stream) queues on `stream` (captured,
+  // not run).  If enqueue or the capture fails, the capture is ended (the
+  // stream usable again), the graph left empty and the error rethrown.
+  template <class F>
+  void capture(cudaStream_t stream, F&& enqueue) {
+    reset();
+    TRAJLUT_CUDA_CHECK(cudaStreamBeginCapture(stream, cudaStreamCaptureModeThreadLocal));
+    try {
+      enqueue(stream);
+    } catch (...) {
+      cudaGraph_t partial = nullptr;
+      cudaStreamEndCapture(stream, &partial);
+      if (partial != nullptr) cudaGraphDestroy(partial);
+      cudaGetLastError();  // the capture's own error, if any, is not the one reported
+      throw;
+    }
+    cudaGraph_t graph = nullptr;
+    TRAJLUT_CUDA_CHECK(cudaStreamEndCapture(stream, &graph));
+    const cudaError_t e = cudaGraphInstantiate(&exec_, graph, 0);
+    cudaGraphDestroy(graph);
+    if (e != cudaSuccess) {
+      exec_ = nullptr;
+      throw_cuda_error(e, "cudaGraphInstantiate(&exec_, graph, 0)", __FILE__, __LINE__);
+    }
+  }
+  void launch(cudaStream_t stream) const { TRAJLUT_CUDA_CHECK(cudaGraphLaunch(exec_, stream)); }
+
+ private:
+  cudaGraphExec_t exec_ = nullptr;
 };
 
 }  // namespace trajlut::collision::cuda
