@@ -18,6 +18,10 @@
 #include <utility>
 #include <vector>
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 #include "batch_impl.h"
 #include "trajlut/gpu_collision/batch_cuda.h"
 
@@ -27,6 +31,33 @@ namespace {
 
 double us_between(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
   return std::chrono::duration<double, std::micro>(b - a).count();
+}
+
+// Copies n doubles into pinned memory that the GPU reads next, with
+// non-temporal (streaming) stores where the CPU has them.  Why: a plain store
+// to a line that is not in the cache first reads the line (read for
+// ownership), and between two calls the caller's own work (the solver)
+// evicts the buffer's lines, so plain stores wait on memory line after line;
+// streaming stores write whole lines without reading them, and nothing on
+// the CPU reads these buffers back.  Same bits as memcpy.  The stores are
+// weakly ordered: store_fence() must follow before the work is launched.
+void stream_doubles(double* dst, const double* src, std::size_t n) {
+#if defined(__x86_64__)
+  for (std::size_t i = 0; i < n; ++i) {
+    long long bits;
+    std::memcpy(&bits, src + i, sizeof bits);
+    _mm_stream_si64(reinterpret_cast<long long*>(dst + i), bits);
+  }
+#else
+  std::memcpy(dst, src, n * sizeof(double));
+#endif
+}
+
+// Orders the streaming stores before what follows (the launch's doorbell).
+void store_fence() {
+#if defined(__x86_64__)
+  _mm_sfence();
+#endif
 }
 
 }  // namespace
@@ -79,7 +110,7 @@ void CudaEvaluator<S>::mark(int stage) {
   if (call_profiled_) stage_[stage].record(stream_.get());
 }
 
-// Casts the poses (to S) into the pinned buffer and, unless the kernels read
+// Casts the poses (to S; streamed, see stream_doubles) into the pinned buffer and, unless the kernels read
 // them there in place, copies them to the device on the stream.  Returns
 // the poses' address for the kernels.  The caller has checked the pose count.
 template <class S>
@@ -90,7 +121,14 @@ const Pose<S>* CudaEvaluator<S>::upload(const std::vector<Pose<double>>& X_W_bod
   profile_.select_us = us_between(t0, Clock::now());
   const std::size_t n = X_W_bodies.size();
   h_poses_.reserve(n);
-  for (std::size_t i = 0; i < n; ++i) h_poses_.data()[i] = cast_pose<S>(X_W_bodies[i]);
+  if constexpr (std::is_same_v<S, double>) {
+    static_assert(sizeof(Pose<double>) == 12 * sizeof(double), "a pose is its 12 doubles (R row-major, then p)");
+    stream_doubles(reinterpret_cast<double*>(h_poses_.data()), reinterpret_cast<const double*>(X_W_bodies.data()),
+                   12 * n);
+  } else {
+    for (std::size_t i = 0; i < n; ++i) h_poses_.data()[i] = cast_pose<S>(X_W_bodies[i]);
+  }
+  store_fence();  // these stores, and the soft-min rows' inputs streamed before them
   enqueue_start_ = Clock::now();
   profile_.prepare_us = us_between(t0, enqueue_start_);
   profile_.bytes_up = n * sizeof(Pose<S>);
@@ -295,7 +333,7 @@ void CudaEvaluator<S>::enqueue_softmin_rows(const PendingCall& call) {
     const Resolved how = resolve(call.n_frames, true);
     const bool map_rows = can_map_ && plan_.io != CallIo::kCopy;
     profile_ = {how.rows ? CallKernels::kFrameRows : CallKernels::kPerGroup, map_rows ? CallIo::kMapped : CallIo::kCopy};
-    // Inputs first into the pinned buffer frame by frame (plain host writes, before anything is queued).
+    // Inputs first into the pinned buffer frame by frame (streamed host writes, before anything is queued).
     const int per_frame = softmin_row_inputs_per_frame(spec);
     const std::size_t lanes = 3 * static_cast<std::size_t>(spec.njp);
     const std::size_t n_in = static_cast<std::size_t>(spec.n_frames) * per_frame;
@@ -303,10 +341,10 @@ void CudaEvaluator<S>::enqueue_softmin_rows(const PendingCall& call) {
     d_rows_in_.reserve(n_in);
     for (int k = 0; k < spec.n_frames; ++k) {
       double* dst = h_rows_in_.data() + static_cast<std::size_t>(k) * per_frame;
-      std::memcpy(dst, call.rows.axis + k * lanes, lanes * sizeof(double));
-      std::memcpy(dst + lanes, call.rows.origin + k * lanes, lanes * sizeof(double));
-      if (target) std::memcpy(dst + 2 * lanes, call.rows.target + static_cast<std::size_t>(k) * 9, 9 * sizeof(double));
-    }
+      stream_doubles(dst, call.rows.axis + k * lanes, lanes);
+      stream_doubles(dst + lanes, call.rows.origin + k * lanes, lanes);
+      if (target) stream_doubles(dst + 2 * lanes, call.rows.target + static_cast<std::size_t>(k) * 9, 9);
+    }  // upload's store_fence() orders these too
     const Pose<S>* poses = upload(*call.X_W_bodies, how.mapped);
     const std::size_t n = static_cast<std::size_t>(call.n_frames) * model_.n_pairs();
     d_full_.reserve(n);

@@ -1,6 +1,7 @@
 // Session 13 probe (not project code): what the host side of one small CUDA call costs on the GPU
 // machine.  Build: nvcc -O2 -arch=sm_90 -o host_probe host_probe.cu
 #include <cuda_runtime.h>
+#include <immintrin.h>
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -85,6 +86,35 @@ int main() {
     std::sort(tc.begin(), tc.end());
     std::printf("after a synchronized call: cudaSetDevice %.3f us (p90 %.3f), cast loop %.3f us (p90 %.3f)\n",
                 ts[ts.size() / 2], ts[ts.size() * 9 / 10], tc[tc.size() / 2], tc[tc.size() * 9 / 10]);
+  }
+  {
+    // As in the planner: between two calls the solver's work evicts the pinned buffer's lines (here 8 MB of
+    // other writes); then the 28,800 B copy with plain stores (each line read for ownership first) or with
+    // streaming stores (whole lines written, nothing read).
+    std::vector<double> junk(1 << 20, 1.0);
+    std::vector<double> tp, tn;
+    for (int i = 0; i < reps; ++i) {
+      for (std::size_t k = 0; k < junk.size(); k += 8) junk[k] += 1.0;
+      reader<<<30, 160, 0, s>>>(h, d, n);
+      cudaStreamSynchronize(s);
+      const bool nt = i % 2 == 1;
+      const auto t0 = Clock::now();
+      if (nt) {
+        for (int k = 0; k < n; ++k) {
+          long long bits;
+          std::memcpy(&bits, src + k, 8);
+          _mm_stream_si64(reinterpret_cast<long long*>(h + k), bits);
+        }
+        _mm_sfence();
+      } else {
+        for (int k = 0; k < n; ++k) h[k] = src[k];
+      }
+      (nt ? tn : tp).push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+    }
+    std::sort(tp.begin(), tp.end());
+    std::sort(tn.begin(), tn.end());
+    std::printf("after 8 MB of other writes: plain stores %.3f us (p90 %.3f), streaming stores %.3f us (p90 %.3f)\n",
+                tp[tp.size() / 2], tp[tp.size() * 9 / 10], tn[tn.size() / 2], tn[tn.size() * 9 / 10]);
   }
   // 3. launches: host cost of the enqueue, and enqueue + synchronize
   cudaLaunchAttribute pdl{};
