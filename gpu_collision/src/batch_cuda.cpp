@@ -110,9 +110,10 @@ void CudaEvaluator<S>::mark(int stage) {
   if (call_profiled_) stage_[stage].record(stream_.get());
 }
 
-// Casts the poses (to S; streamed, see stream_doubles) into the pinned buffer and, unless the kernels read
-// them there in place, copies them to the device on the stream.  Returns
-// the poses' address for the kernels.  The caller has checked the pose count.
+// Casts the poses (to S; in double streamed, see stream_doubles) into the
+// pinned buffer and, unless the kernels read them there in place, copies
+// them to the device on the stream.  Returns the poses' address for the
+// kernels.  The caller has checked the pose count.
 template <class S>
 const Pose<S>* CudaEvaluator<S>::upload(const std::vector<Pose<double>>& X_W_bodies, bool mapped) {
   const auto t0 = Clock::now();
@@ -369,7 +370,12 @@ void CudaEvaluator<S>::enqueue_softmin_rows(const PendingCall& call) {
       const RowsGraphKey key{rows_generation_, call.n_frames, poses, d_full_.data(), copy.src, copy.dst, rows_out};
       if (rows_graph_.empty() || !(key == rows_graph_key_)) {
         rows_graph_key_ = {};
-        rows_graph_.capture(stream_.get(), both_kernels);
+        try {
+          rows_graph_.capture(stream_.get(), both_kernels);
+        } catch (const std::runtime_error& e) {
+          throw std::runtime_error(std::string("capturing the soft-min rows call as a CUDA graph: ") + e.what() +
+                                   " (TRAJLUT_CUDA_CALL=auto/auto/stream launches its kernels on the stream instead)");
+        }
         rows_graph_key_ = key;
         profile_.captured = true;
       }
