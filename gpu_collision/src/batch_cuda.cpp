@@ -4,9 +4,8 @@
 // for it, so the caller may work in between; evaluate() is the two back to
 // back.  A call of the auto plan on the planner's sizes is one kernel and
 // one synchronize: the kernel reads the poses from and writes the results to
-// pinned host memory (batch_cuda.h, CallPlan).  Programs run the per-group
-// plan until the auto plan has been checked and timed on a GPU
-// (default_call_plan).
+// pinned host memory (batch_cuda.h, CallPlan); the soft-min rows call's two
+// kernels go as one captured graph.
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
