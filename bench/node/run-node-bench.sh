@@ -20,7 +20,8 @@
 #  sized so that the full system runs in steady state for most of FULL_CAP_S.
 #  Phase 1 (three single-thread processes side by side on separate cores; each measures itself):
 #  (b) serial baseline: trajlut-node-serial, one thread, CPU collision, cold starts, on
-#      $BASE_CELLS cells spread over the grid, no new cell after $BASE_CAP_S s -> base.sqlite;
+#      $BASE_CELLS cells spread over the grid (solved in an order whose every prefix is spread too, so the
+#      capped run is an unbiased sample), no new cell after $BASE_CAP_S s -> base.sqlite;
 #  (e) GPU vs CPU agreement on the same cells: trajlut-node-serial --gpu (GPU double, the same
 #      cold starts) -> serial-gpu.sqlite, compared with base.sqlite by trajlut-compare-tables;
 #      and the planner's own check, `trajlut-bench-planner agree` on $AGREE_CELLS of them

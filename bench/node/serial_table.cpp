@@ -8,8 +8,10 @@
 // --gpu (GPU double precision, same cold starts: the GPU-vs-CPU agreement run).  It solves N
 // cells spread evenly over the scenario's grid, id_i = round(i (n_cells - 1) / (N - 1)) — the
 // same formula as trajlut-bench-planner, so its `agree --cells M` cells are a subset whenever
-// (N - 1) is a multiple of (M - 1) — one after the other, and stores each result as soon as it
-// is solved, in a new SQLite file with the farm's documented schema
+// (N - 1) is a multiple of (M - 1) — one after the other in an order whose every prefix is itself
+// spread over the grid (spread_order: a time-capped run is an unbiased sample, not the grid's
+// first part), and stores each result as soon as it is solved, in a new SQLite file with the
+// farm's documented schema
 // (coordinator/include/trajlut/coordinator/store_schema.h), so trajlut-compare-tables,
 // `trajlut export` and sqlite3 read it like a coordinator's table.
 //
@@ -161,6 +163,24 @@ std::vector<std::int64_t> spread_cells(std::int64_t total, int n) {
   return ids;
 }
 
+// The order the spread cells are solved in: index i of n at position
+// bit-reverse(i) (van der Corput), skipping those >= n, so that every prefix
+// of the list is itself spread over the whole grid.  Why: a time-capped run
+// solves only a prefix, and in grid order a prefix is the grid's first
+// part (its first axis below some value), a biased sample of the table.
+std::vector<std::size_t> spread_order(std::size_t n) {
+  int bits = 0;
+  while ((std::size_t{1} << bits) < n) ++bits;
+  std::vector<std::size_t> order;
+  order.reserve(n);
+  for (std::size_t i = 0; i < (std::size_t{1} << bits); ++i) {
+    std::size_t r = 0;
+    for (int b = 0; b < bits; ++b) r |= ((i >> b) & 1) << (bits - 1 - b);
+    if (r < n) order.push_back(r);
+  }
+  return order;
+}
+
 constexpr std::int64_t kJobId = 1;
 
 void write_job(Db& db, const trajlut::ScenarioSource& src, const Scenario& sc, const std::string& name,
@@ -264,7 +284,11 @@ int run(const std::string& path, const std::string& db_path, int n_cells, double
   ::gethostname(host, sizeof host - 1);
   const std::string worker = std::string("serial:") + host + ":" + std::to_string(::getpid());
 
-  const auto ids = spread_cells(sc->n_cells(), n_cells);
+  std::vector<std::int64_t> ids;
+  {
+    const auto spread = spread_cells(sc->n_cells(), n_cells);
+    for (const std::size_t i : spread_order(spread.size())) ids.push_back(spread[i]);
+  }
   Db db(db_path);
   char name[160];
   std::snprintf(name, sizeof name, "serial %s cold starts, %zu of %lld cells, %d thread%s", backend.c_str(),
