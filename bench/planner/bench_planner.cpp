@@ -247,9 +247,12 @@ int run_eval(const std::string& path, int n_cells, int repeats, bool gpu) {
   // Per kind (0 grad, 1 value) and mode (0 overlapped, 1 sequential): wall, dyn, batch, wait, window, rows.
   constexpr int kCols = 6;
   double sum[2][2][kCols] = {};
-  double host[2][5] = {};  // GPU call, host side (last call per cell): prepare, enqueue, wait, finish; select
-  int host_n[2] = {0, 0};
-  int host_graph[2] = {0, 0};  // of those calls, how many went as one captured graph (CallLaunch::kAuto)
+  // Per kind, the GPU call's host side summed over the last call of each cell
+  // (the CUDA evaluator's CallProfile), and how many of them went as one graph.
+  struct HostSplit {
+    double prepare = 0, select = 0, enqueue = 0, wait = 0, finish = 0;
+    int calls = 0, graphs = 0;
+  } host[2];
   std::string host_plan;
   int n = 0;
   for (const auto id : spread_cells(*sc, n_cells)) {
@@ -284,10 +287,14 @@ int run_eval(const std::string& path, int n_cells, int repeats, bool gpu) {
         if (const auto* cuda = dynamic_cast<const trajlut::collision::cuda::CudaEvaluator<double>*>(&problem.evaluator());
             cuda != nullptr && m == 0) {
           const auto& pr = cuda->last_profile();
-          const double parts[5] = {pr.prepare_us, pr.enqueue_us, pr.wait_us, pr.finish_us, pr.select_us};
-          for (int i = 0; i < 5; ++i) host[g][i] += parts[i];
-          ++host_n[g];
-          host_graph[g] += pr.graph;
+          HostSplit& h = host[g];
+          h.prepare += pr.prepare_us;
+          h.select += pr.select_us;
+          h.enqueue += pr.enqueue_us;
+          h.wait += pr.wait_us;
+          h.finish += pr.finish_us;
+          ++h.calls;
+          h.graphs += pr.graph;
           host_plan = trajlut::collision::cuda::call_plan_name(cuda->plan());
         }
 #endif
@@ -314,12 +321,13 @@ int run_eval(const std::string& path, int n_cells, int repeats, bool gpu) {
               mean(0, 1, 2) - mean(0, 0, 2), mean(1, 0, 0), mean(1, 0, 1), mean(1, 0, 2), mean(1, 0, 3), mean(1, 0, 5),
               mean(1, 1, 0), mean(1, 1, 2));
   for (int g = 0; g < 2; ++g) {
-    if (host_n[g] == 0) continue;
-    const double k = 1.0 / host_n[g];
+    const HostSplit& h = host[g];
+    if (h.calls == 0) continue;
+    const double k = 1.0 / h.calls;
     std::printf("# GPU call, host side, %s (the last call per cell): prepare %.1f (cudaSetDevice %.1f) + enqueue %.1f "
                 "+ wait %.1f + finish %.1f us; kernels as one graph in %d of %d (plan %s)\n",
-                g == 0 ? "with gradient" : "value only", host[g][0] * k, host[g][4] * k, host[g][1] * k, host[g][2] * k,
-                host[g][3] * k, host_graph[g], host_n[g], host_plan.c_str());
+                g == 0 ? "with gradient" : "value only", h.prepare * k, h.select * k, h.enqueue * k, h.wait * k,
+                h.finish * k, h.graphs, h.calls, host_plan.c_str());
   }
   return 0;
 }

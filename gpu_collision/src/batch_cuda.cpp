@@ -310,7 +310,6 @@ void CudaEvaluator<S>::keep_softmin_rows(const SoftminRowSpec& spec) {
     upload_table(spec.basis_hi, rows_.basis_hi);
     upload_table(spec.s_via, rows_.s_via);
     rows_.spec = spec;
-    ++rows_generation_;
   }
 }
 
@@ -366,7 +365,7 @@ void CudaEvaluator<S>::enqueue_softmin_rows(const PendingCall& call) {
     };
     if (ride && map_rows && plan_.launch == CallLaunch::kAuto) {
       // Nothing else goes on the stream: the two kernels as one graph.
-      const RowsGraphKey key{rows_generation_, call.n_frames, poses, d_full_.data(), copy.src, copy.dst, rows_out};
+      const RowsGraphKey key{call.rows.rows_id, call.n_frames, poses, d_full_.data(), copy.src, copy.dst, rows_out};
       if (rows_graph_.empty() || !(key == rows_graph_key_)) {
         rows_graph_key_ = {};
         try {

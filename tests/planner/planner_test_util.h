@@ -1,8 +1,10 @@
 #pragma once
 // Shared helpers of the planner tests: loading the shipped examples; trial
 // points around the heuristic guesses; an evaluator that forwards to another
-// (the tests' variants of one hook).
+// (the tests' variants of one hook); bit-for-bit comparisons of doubles.
 #include <algorithm>
+#include <cstddef>
+#include <cstring>
 #include <memory>
 #include <random>
 #include <string>
@@ -14,6 +16,19 @@
 #include "trajlut/planner/trajectory_problem.h"
 
 namespace trajlut::planner::test {
+
+// Number of positions where the doubles' bits differ (-0 vs +0 and NaN
+// payloads count: the tests ask for the same bits, not equal values).
+inline int bit_differences(const double* a, const double* b, std::size_t n) {
+  int count = 0;
+  for (std::size_t i = 0; i < n; ++i) count += std::memcmp(&a[i], &b[i], sizeof(double)) != 0;
+  return count;
+}
+// The same for two vectors; -1 when their sizes differ.
+inline int bit_differences(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() != b.size() ? -1 : bit_differences(a.data(), b.data(), a.size());
+}
+inline bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
 
 // Path of a file under examples/ (TRAJLUT_SOURCE_DIR is set by CMake).
 inline std::string example_path(const std::string& name) {

@@ -28,12 +28,7 @@
 namespace trajlut::planner {
 namespace {
 
-// Number of positions where the doubles' bits differ.
-int bit_differences(const double* a, const double* b, int n) {
-  int count = 0;
-  for (int i = 0; i < n; ++i) count += std::memcmp(&a[i], &b[i], sizeof(double)) != 0;
-  return count;
-}
+using test::bit_differences;
 
 // The scalar chaining of one term into a joint-major row (the planner's code
 // before the kernel, with RobotModel's former add_point_jacobian_along inlined).

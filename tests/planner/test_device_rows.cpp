@@ -34,6 +34,9 @@
 namespace trajlut::planner {
 namespace {
 
+using test::bit_differences;
+using test::same_bits;
+
 // Distance in units in the last place between two positive finite doubles.
 std::int64_t ulps(double a, double b) {
   std::int64_t ia, ib;
@@ -156,14 +159,6 @@ TEST(DeviceRows, RowsSetSinceByAnotherProblemAreRefused) {
   EXPECT_NO_THROW(one.evaluate(x.data(), false, e)) << "value-only evaluations do not use the device rows";
   EXPECT_NO_THROW(two.evaluate(x.data(), true, e));
 }
-
-int bit_differences(const std::vector<double>& a, const std::vector<double>& b) {
-  if (a.size() != b.size()) return -1;
-  int count = 0;
-  for (size_t i = 0; i < a.size(); ++i) count += std::memcmp(&a[i], &b[i], sizeof(double)) != 0;
-  return count;
-}
-bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
 
 void check_same_as_cpu(const std::string& file) {
   if (!collision::cuda_available()) GTEST_SKIP() << "no usable CUDA device";

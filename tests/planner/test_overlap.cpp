@@ -27,13 +27,8 @@
 namespace trajlut::planner {
 namespace {
 
-int bit_differences(const std::vector<double>& a, const std::vector<double>& b) {
-  if (a.size() != b.size()) return -1;
-  int count = 0;
-  for (size_t i = 0; i < a.size(); ++i) count += std::memcmp(&a[i], &b[i], sizeof(double)) != 0;
-  return count;
-}
-bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
+using test::bit_differences;
+using test::same_bits;
 
 // Computes the whole call in begin_evaluate from the poses as they are then
 // (what a GPU reads: the CUDA evaluator copies them into its pinned buffer in

@@ -14,7 +14,6 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-
 // A soft-min row's value from its minimum m and sum of exps (>= 1: the
 // minimum's own term), for the CPU's rows and the evaluator's alike.
 double softmin_row_value(double margin, double m, double sum, double beta) {

@@ -323,15 +323,16 @@ class CudaEvaluator final : public BatchEvaluator {
   } rows_;
   PinnedBuffer<double> h_rows_in_, h_rows_out_;
   DeviceBuffer<double> d_rows_in_, d_rows_out_;
-  int rows_generation_ = 0;  // counts keep_softmin_rows calls (a new description: new kernel arguments)
   void enqueue_softmin_rows(const PendingCall& call);
   // The rows call's two kernels as a graph (CallLaunch::kAuto), and what
-  // they were captured with: the same key relaunches it.
+  // they were captured with: the same key relaunches it.  rows_id: the
+  // description's id (BatchEvaluator::set_softmin_rows, new for every
+  // description, so new tables and kernel arguments).
   struct RowsGraphKey {
-    int generation = -1, n_frames = 0;
+    int rows_id = 0, n_frames = 0;
     const void *poses = nullptr, *full = nullptr, *inputs_src = nullptr, *inputs_dst = nullptr, *out = nullptr;
     bool operator==(const RowsGraphKey& o) const {
-      return generation == o.generation && n_frames == o.n_frames && poses == o.poses && full == o.full &&
+      return rows_id == o.rows_id && n_frames == o.n_frames && poses == o.poses && full == o.full &&
              inputs_src == o.inputs_src && inputs_dst == o.inputs_dst && out == o.out;
     }
   };
