@@ -41,6 +41,7 @@
 #endif
 #include "trajlut/lookup/lookup_table.h"
 #include "trajlut/planner/cell_solver.h"
+#include "trajlut/planner/initial_guess.h"
 #include "trajlut/planner/slsqp.h"
 #include "trajlut/planner/trajectory_check.h"
 
@@ -587,6 +588,85 @@ int run_seed_study(const std::string& path, int n_cells, int points, int max_nei
   return 0;
 }
 
+
+// The study of "can a start be stopped once it is clearly not going to be feasible": for
+// every cell of the grid refined to P points per axis (or every K-th: --stride), the
+// scenario's cold starts and one run from each converged axis neighbour of a seed table,
+// each traced per SLSQP iteration.  One line per run: cell, kind, start, whether its end is
+// feasible, iterations, NLopt's reason, then the scaled violation at each iteration
+// (max over rows of violation / tolerance, bounds by their raw excess; 0 = feasible).
+// The lines are the data; the stop rules are judged from them offline.
+int run_stall_study(const std::string& path, int points, int stride, int part, int parts, const std::string& seed_table) {
+  trajlut::Scenario base = trajlut::load_scenario(path);
+  for (auto& a : base.axes) a.n = points;
+  auto sc = std::make_shared<const Scenario>(std::move(base));
+  planner::SolverConfig cold_cfg;
+  cold_cfg.use_seeds = false;
+  planner::CellSolver solver(sc, cold_cfg);
+  planner::TrajectoryProblem& problem = solver.problem();
+  planner::SlsqpSettings settings;
+  settings.max_evaluations = sc->solver.max_evaluations;
+  settings.ftol_rel = sc->solver.ftol_rel;
+  settings.xtol_rel = sc->solver.xtol_rel;
+  // Gradients only when SLSQP asks: the trace is then its iterates, not its line-search trial
+  // points (the iterates are the same bits either way, see SlsqpSettings).
+  settings.gradient_every_evaluation = false;
+  auto table = trajlut::lookup::LookupTable::open(seed_table);
+  const int n_ax = static_cast<int>(sc->axes.size());
+  planner::Evaluation e = problem.make_evaluation();
+  const auto scaled_violation = [&](const std::vector<double>& x, const planner::Evaluation& ev) {
+    double v = 0;
+    const auto& ti = problem.ineq_tolerance();
+    const auto& te = problem.eq_tolerance();
+    for (size_t r = 0; r < ev.ineq.size(); ++r) v = std::max(v, std::max(0.0, ev.ineq[r]) / ti[r]);
+    for (size_t r = 0; r < ev.eq.size(); ++r) v = std::max(v, std::abs(ev.eq[r]) / te[r]);
+    for (size_t i = 0; i < x.size(); ++i)
+      v = std::max({v, problem.lower_bounds()[i] - x[i], x[i] - problem.upper_bounds()[i]});
+    return v;
+  };
+  std::printf("# %s refined to %d points per axis, every %d-th cell (part %d of %d); seeds from %s\n", path.c_str(),
+              points, stride, part, parts, seed_table.c_str());
+  std::printf("# cell kind start end iterations reason | scaled violation per iteration\n");
+  for (std::int64_t id = 0; id < sc->n_cells(); id += stride) {
+    if ((id / stride) % parts != part) continue;
+    const auto params = sc->cell_params(id);
+    const trajlut::TargetTrajectory target(sc->target, sc->motion, sc->target_initial_state(params), sc->T_max);
+    problem.set_target(&target);
+    std::vector<std::pair<std::string, std::vector<double>>> runs;
+    for (auto& x : planner::heuristic_guesses(*sc, target, problem, sc->solver.starts)) runs.push_back({"cold", std::move(x)});
+    const std::vector<int> idx = sc->cell_indices(id);
+    for (int a = 0; a < n_ax; ++a) {
+      for (const int d : {-1, 1}) {
+        std::vector<int> ni = idx;
+        ni[a] += d;
+        if (ni[a] < 0 || ni[a] >= points) continue;
+        const trajlut::lookup::StoredCell nb = table.cell(static_cast<std::uint64_t>(sc->cell_id(ni)));
+        if (!nb.has_result || nb.result.status != CellStatus::kConverged) continue;
+        std::vector<double> x = nb.result.coefficients;
+        x.push_back(nb.result.T);
+        runs.push_back({"seed", std::move(x)});
+      }
+    }
+    int k = 0;
+    for (auto& [kind, x0] : runs) {
+      for (size_t i = 0; i < x0.size(); ++i) x0[i] = std::clamp(x0[i], problem.lower_bounds()[i], problem.upper_bounds()[i]);
+      TracedProblem traced(problem);
+      const planner::SlsqpRun run = planner::run_slsqp(traced, x0, settings);
+      problem.evaluate(run.x.data(), false, e);
+      const bool feasible = planner::is_feasible(problem, run.x, e);
+      std::printf("%lld %s %d %s %d %s |", static_cast<long long>(id), kind.c_str(), k++, feasible ? "feas" : "infeas",
+                  run.iterations, run.reason.c_str());
+      for (const auto& p : traced.trace) {
+        problem.evaluate(p.x.data(), false, e);
+        std::printf(" %.3g", scaled_violation(p.x, e));
+      }
+      std::printf("\n");
+      std::fflush(stdout);
+    }
+    problem.set_target(nullptr);
+  }
+  return 0;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -631,11 +711,20 @@ int main(int argc, char** argv) {
   double scale_ctrl = 1.0, scale_T = 1.0;
   seeds->add_option("--scale-ctrl", scale_ctrl, "seeded runs: SLSQP's variable = control point / this")->check(CLI::PositiveNumber);
   seeds->add_option("--scale-T", scale_T, "seeded runs: SLSQP's variable = T / this")->check(CLI::PositiveNumber);
+  int stride = 1, part = 0, parts = 1;
+  auto* stall = app.add_subcommand("stall", "Study: per-iteration violation of cold and neighbour-seeded runs, every cell");
+  stall->add_option("scenario", path)->required();
+  stall->add_option("--points", points, "grid points per axis")->check(CLI::Range(2, 1000));
+  stall->add_option("--stride", stride, "every N-th cell")->check(CLI::PositiveNumber);
+  stall->add_option("--part", part, "this process's share: cells with (id / stride) % parts == part");
+  stall->add_option("--parts", parts)->check(CLI::PositiveNumber);
+  stall->add_option("--seed-table", seed_table, "a table of the same scenario and grid")->required()->check(CLI::ExistingFile);
   CLI11_PARSE(app, argc, argv);
   try {
     if (*cells) return run_cells(path, n_cells, fast, gpu, layout, starts, first, gradients_when_asked, cpu_rows);
     if (*lay) return run_layout(path, n_cells);
     if (*eval) return run_eval(path, n_cells, repeats, gpu);
+    if (*stall) return run_stall_study(path, points, stride, part, parts, seed_table);
     if (*seeds) return run_seed_study(path, n_cells, points, neighbours, scale_ctrl, scale_T, seed_table);
     return run_agree(path, n_cells);
   } catch (const std::exception& e) {
