@@ -6,6 +6,7 @@
 //   trajlut-bench-planner agree  SCENARIO [--cells N]        (needs a GPU)
 //   trajlut-bench-planner eval   SCENARIO [--cells N] [--repeats R] [--gpu]
 //   trajlut-bench-planner seeds  SCENARIO [--cells N] [--points P] [--neighbours K] [--seed-table T.sqlite]
+//   trajlut-bench-planner stall  SCENARIO --points P --seed-table T.sqlite [--stride K] [--part I --parts N]
 //
 // Cells: N cell ids spread evenly over the grid (id_i = round(i (n_cells - 1) / (N - 1))),
 // always the same ones; or with --first F the consecutive ids F..F+N-1 (grid neighbours along
@@ -612,6 +613,13 @@ int run_stall_study(const std::string& path, int points, int stride, int part, i
   // points (the iterates are the same bits either way, see SlsqpSettings).
   settings.gradient_every_evaluation = false;
   auto table = trajlut::lookup::LookupTable::open(seed_table);
+  const auto& axes = table.job().axes;
+  if (axes.size() != sc->axes.size() ||
+      !std::all_of(axes.begin(), axes.end(), [&](const auto& a) { return a.points == points; })) {
+    std::fprintf(stderr, "stall: %s does not hold a grid of %d points on each of the scenario's %zu axes (--points)\n",
+                 seed_table.c_str(), points, sc->axes.size());
+    return 2;
+  }
   const int n_ax = static_cast<int>(sc->axes.size());
   planner::Evaluation e = problem.make_evaluation();
   const auto scaled_violation = [&](const std::vector<double>& x, const planner::Evaluation& ev) {
