@@ -1,12 +1,12 @@
 // trajlut-bench-planner: seconds per cell and where they go, for a shipped
 // scenario, plus the layout comparison and the GPU-vs-CPU agreement check.
 //
-//   trajlut-bench-planner cells  SCENARIO [--cells N] [--first F] [--fast] [--gpu] [--layout per-via|softmin] [--starts K]
+//   trajlut-bench-planner cells  SCENARIO [--cells N] [--first F] [--fast] [--gpu] [--layout per-via|softmin] [--starts K] [--plain]
 //   trajlut-bench-planner layout SCENARIO [--cells N]
 //   trajlut-bench-planner agree  SCENARIO [--cells N]        (needs a GPU)
 //   trajlut-bench-planner eval   SCENARIO [--cells N] [--repeats R] [--gpu]
 //   trajlut-bench-planner seeds  SCENARIO [--cells N] [--points P] [--neighbours K] [--seed-table T.sqlite]
-//   trajlut-bench-planner stall  SCENARIO --points P --seed-table T.sqlite [--stride K] [--part I --parts N]
+//   trajlut-bench-planner stall  SCENARIO --points P --seed-table T.sqlite [--stride K] [--part I --parts N] [--plain]
 //
 // Cells: N cell ids spread evenly over the grid (id_i = round(i (n_cells - 1) / (N - 1))),
 // always the same ones; or with --first F the consecutive ids F..F+N-1 (grid neighbours along
@@ -43,6 +43,7 @@
 #include "trajlut/lookup/lookup_table.h"
 #include "trajlut/planner/cell_solver.h"
 #include "trajlut/planner/initial_guess.h"
+#include "trajlut/planner/preconditioned_problem.h"
 #include "trajlut/planner/slsqp.h"
 #include "trajlut/planner/trajectory_check.h"
 
@@ -94,10 +95,11 @@ struct Totals {
 };
 
 int run_cells(const std::string& path, int n_cells, bool fast, bool gpu, const std::string& layout, int starts,
-              long long first, bool gradients_when_asked, bool cpu_rows) {
+              long long first, bool gradients_when_asked, bool cpu_rows, bool plain = false) {
   auto sc = std::make_shared<const Scenario>(trajlut::load_scenario(path));
   planner::SolverConfig config;
   config.use_seeds = fast;
+  config.precondition = !plain;
   config.gradient_every_evaluation = !gradients_when_asked;
   config.max_starts = starts;
   if (gpu) config.backend = trajlut::collision::Backend::kCuda;
@@ -364,6 +366,7 @@ class TracedProblem final : public planner::SmoothProblem {
   planner::SmoothProblem& inner_;
 };
 
+
 // x = s .* y: SLSQP sees y (its first quasi-Newton Hessian is the identity in y), the
 // problem x.  For the study of variable scaling only (the planner runs unscaled).
 class ScaledProblem final : public planner::SmoothProblem {
@@ -593,11 +596,13 @@ int run_seed_study(const std::string& path, int n_cells, int points, int max_nei
 // The study of "can a start be stopped once it is clearly not going to be feasible": for
 // every cell of the grid refined to P points per axis (or every K-th: --stride), the
 // scenario's cold starts and one run from each converged axis neighbour of a seed table,
-// each traced per SLSQP iteration.  One line per run: cell, kind, start, whether its end is
-// feasible, iterations, NLopt's reason, then the scaled violation at each iteration
+// each traced per SLSQP iteration, preconditioned as CellSolver runs them (--plain: in x,
+// as before session 14).  One line per run: cell, kind, start, whether its end is
+// feasible, iterations, NLopt's reason, the end's cost, then the scaled violation at each iteration
 // (max over rows of violation / tolerance, bounds by their raw excess; 0 = feasible).
 // The lines are the data; the stop rules are judged from them offline.
-int run_stall_study(const std::string& path, int points, int stride, int part, int parts, const std::string& seed_table) {
+int run_stall_study(const std::string& path, int points, int stride, int part, int parts, const std::string& seed_table,
+                    bool preconditioned) {
   trajlut::Scenario base = trajlut::load_scenario(path);
   for (auto& a : base.axes) a.n = points;
   auto sc = std::make_shared<const Scenario>(std::move(base));
@@ -634,7 +639,7 @@ int run_stall_study(const std::string& path, int points, int stride, int part, i
   };
   std::printf("# %s refined to %d points per axis, every %d-th cell (part %d of %d); seeds from %s\n", path.c_str(),
               points, stride, part, parts, seed_table.c_str());
-  std::printf("# cell kind start end iterations reason | scaled violation per iteration\n");
+  std::printf("# cell kind start end iterations reason cost | scaled violation per iteration\n");
   for (std::int64_t id = 0; id < sc->n_cells(); id += stride) {
     if ((id / stride) % parts != part) continue;
     const auto params = sc->cell_params(id);
@@ -658,12 +663,21 @@ int run_stall_study(const std::string& path, int points, int stride, int part, i
     int k = 0;
     for (auto& [kind, x0] : runs) {
       for (size_t i = 0; i < x0.size(); ++i) x0[i] = std::clamp(x0[i], problem.lower_bounds()[i], problem.upper_bounds()[i]);
+      planner::SlsqpRun run;
       TracedProblem traced(problem);
-      const planner::SlsqpRun run = planner::run_slsqp(traced, x0, settings);
+      if (preconditioned) {
+        planner::PreconditionedProblem pre(problem);
+        TracedProblem traced_y(pre);
+        run = planner::run_slsqp(traced_y, pre.to_y(x0), settings);
+        run.x = pre.to_x_within_bounds(run.x);
+        for (auto& p : traced_y.trace) traced.trace.push_back({p.cost, p.violation, p.feasible, pre.to_x_within_bounds(p.x)});
+      } else {
+        run = planner::run_slsqp(traced, x0, settings);
+      }
       problem.evaluate(run.x.data(), false, e);
       const bool feasible = planner::is_feasible(problem, run.x, e);
-      std::printf("%lld %s %d %s %d %s |", static_cast<long long>(id), kind.c_str(), k++, feasible ? "feas" : "infeas",
-                  run.iterations, run.reason.c_str());
+      std::printf("%lld %s %d %s %d %s %.9g |", static_cast<long long>(id), kind.c_str(), k++, feasible ? "feas" : "infeas",
+                  run.iterations, run.reason.c_str(), e.cost);
       for (const auto& p : traced.trace) {
         problem.evaluate(p.x.data(), false, e);
         std::printf(" %.3g", scaled_violation(p.x, e));
@@ -694,6 +708,8 @@ int main(int argc, char** argv) {
   cells->add_option("--first", first, "Cells first..first+N-1 (grid neighbours) instead of N spread cells");
   cells->add_flag("--gradients-when-asked", gradients_when_asked,
                   "Gradients only when SLSQP asks for them (not at line-search trial points)");
+  bool plain = false;
+  cells->add_flag("--plain", plain, "SLSQP in the plain variables x (not preconditioned, see preconditioned_problem.h)");
   cells->add_flag("--cpu-rows", cpu_rows, "With --gpu: the CPU chains the soft-min rows (not the GPU)");
   auto* lay = app.add_subcommand("layout", "Both collision layouts on the same cells (baseline)");
   lay->add_option("scenario", path)->required();
@@ -726,13 +742,14 @@ int main(int argc, char** argv) {
   stall->add_option("--stride", stride, "every N-th cell")->check(CLI::PositiveNumber);
   stall->add_option("--part", part, "this process's share: cells with (id / stride) % parts == part");
   stall->add_option("--parts", parts)->check(CLI::PositiveNumber);
+  stall->add_flag("--plain", plain, "SLSQP in the plain variables x (not preconditioned, see preconditioned_problem.h)");
   stall->add_option("--seed-table", seed_table, "a table of the same scenario and grid")->required()->check(CLI::ExistingFile);
   CLI11_PARSE(app, argc, argv);
   try {
-    if (*cells) return run_cells(path, n_cells, fast, gpu, layout, starts, first, gradients_when_asked, cpu_rows);
+    if (*cells) return run_cells(path, n_cells, fast, gpu, layout, starts, first, gradients_when_asked, cpu_rows, plain);
     if (*lay) return run_layout(path, n_cells);
     if (*eval) return run_eval(path, n_cells, repeats, gpu);
-    if (*stall) return run_stall_study(path, points, stride, part, parts, seed_table);
+    if (*stall) return run_stall_study(path, points, stride, part, parts, seed_table, !plain);
     if (*seeds) return run_seed_study(path, n_cells, points, neighbours, scale_ctrl, scale_T, seed_table);
     return run_agree(path, n_cells);
   } catch (const std::exception& e) {

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Judges "stop a start that is not going to be feasible" rules on the output of
 `trajlut-bench-planner stall` (one line per SLSQP run: cell kind start end iterations
-reason | scaled violation per iteration).  For each rule: how many runs that ended
+reason [cost] | scaled violation per iteration).  For each rule: how many runs that ended
 feasible it would have stopped (results lost), and the share of the iterations of the
 runs that ended infeasible it would have saved.
 
@@ -25,6 +25,8 @@ if not runs:
 feasible = [r for r in runs if r[1]]
 infeasible = [r for r in runs if not r[1]]
 infeasible_iters = sum(r[2] for r in infeasible)
+if len(infeasible) < 2 or len(feasible) < 2:
+    sys.exit("stall-rules.py: needs at least two runs that end feasible and two that end infeasible")
 for kind in ("cold", "seed"):
     k = [r for r in runs if r[0] == kind]
     print(f"{kind}: {len(k)} runs; ended feasible {sum(r[1] for r in k)} ({sum(r[2] for r in k if r[1])} iterations), "

@@ -6,6 +6,7 @@ add_library(trajlut_planner STATIC
   src/bspline.cpp
   src/smooth_problem.cpp
   src/slsqp.cpp
+  src/preconditioned_problem.cpp
   src/trajectory_problem.cpp
   src/collision_chain.cpp
   src/initial_guess.cpp

@@ -1,7 +1,7 @@
 # Planner tests: B-spline basis, gradients vs finite differences, the collision rows' chaining
 # kernel vs the scalar chaining, the overlapped collision call vs the sequential one, solved cells
 # re-checked on a finer grid, determinism, allocation-free evaluation, the soft-min rows computed
-# on the GPU vs the CPU's (bit for bit; skipped without a GPU).
+# on the GPU vs the CPU's (bit for bit; skipped without a GPU), the preconditioned variables.
 add_executable(test_planner
   test_bspline.cpp
   test_gradients.cpp
@@ -10,6 +10,7 @@ add_executable(test_planner
   test_no_alloc.cpp
   test_overlap.cpp
   test_device_rows.cpp
+  test_preconditioned.cpp
 )
 target_link_libraries(test_planner PRIVATE trajlut::planner GTest::gtest_main)
 # test_no_alloc.cpp counts malloc/calloc/realloc calls of the statically linked libraries (Eigen).

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "trajlut/planner/initial_guess.h"
+#include "trajlut/planner/preconditioned_problem.h"
 #include "trajlut/planner/slsqp.h"
 #include "trajlut/planner/trajectory_problem.h"
 
@@ -45,6 +46,7 @@ struct CellSolver::Impl {
   ScenarioCollision collision;
   std::unique_ptr<collision::BatchEvaluator> evaluator;
   std::unique_ptr<TrajectoryProblem> problem;
+  std::unique_ptr<PreconditionedProblem> preconditioned;  // when config.precondition
   Evaluation eval;
 };
 
@@ -61,6 +63,7 @@ CellSolver::CellSolver(std::shared_ptr<const Scenario> scenario, const SolverCon
   impl_->evaluator = collision::make_evaluator(impl_->collision.model, config.backend, config.precision);
   impl_->problem = std::make_unique<TrajectoryProblem>(*impl_->scenario, impl_->collision,
                                                        *impl_->evaluator, options);
+  if (config.precondition) impl_->preconditioned = std::make_unique<PreconditionedProblem>(*impl_->problem);
   impl_->eval = impl_->problem->make_evaluation();
 }
 
@@ -162,7 +165,13 @@ CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::
     for (size_t s = 0; s < starts.size(); ++s) {
       if (seed_converged && impl_->config.stop_at_converged_seed) break;
       ++n_run;
-      const SlsqpRun run = run_slsqp(problem, starts[s], settings);
+      SlsqpRun run;
+      if (impl_->preconditioned) {
+        run = run_slsqp(*impl_->preconditioned, impl_->preconditioned->to_y(starts[s]), settings);
+        run.x = impl_->preconditioned->to_x_within_bounds(run.x);
+      } else {
+        run = run_slsqp(problem, starts[s], settings);
+      }
       result.evaluations += run.evaluations;
       result.iterations += run.iterations;
       if (run.solver_error) {

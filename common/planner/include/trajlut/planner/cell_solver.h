@@ -31,6 +31,9 @@ struct SolverConfig {
   // Gradients at every evaluation (SlsqpSettings::gradient_every_evaluation):
   // the same iterates, fewer evaluations.
   bool gradient_every_evaluation = true;
+  // SLSQP runs in the preconditioned variables of PreconditionedProblem (its
+  // first Hessian estimate shaped like the cost's); false: in x itself.
+  bool precondition = true;
 };
 
 class CellSolver {
