@@ -140,6 +140,7 @@ struct Table {
     }
   };
   Work work_all, work_seeded, work_cold;
+  Work work_not_converged;  // cells that ended infeasible or failed: all their starts ran
 };
 
 struct DbClose {
@@ -260,6 +261,7 @@ Table load(const std::string& path, std::int64_t job_id) {
       if (c.n_seeds > 0) ++t.n_seeded;
       t.work_all.add(c);
       (c.n_seeds > 0 ? t.work_seeded : t.work_cold).add(c);
+      if (c.status != "converged") t.work_not_converged.add(c);
       t.first_stored = t.n_results == 1 ? c.stored_at : std::min(t.first_stored, c.stored_at);
       t.last_stored = std::max(t.last_stored, c.stored_at);
       t.mean_wall += c.wall;
@@ -276,6 +278,7 @@ Table load(const std::string& path, std::int64_t job_id) {
   t.work_all.finish();
   t.work_seeded.finish();
   t.work_cold.finish();
+  t.work_not_converged.finish();
   if (t.n_results > 0) {
     const double n = t.n_results;
     t.mean_wall /= n;
@@ -510,6 +513,15 @@ void print_summary(const Table& a, const Table& b, const Summary& s, double rati
     std::printf("%-40.40s %7d %7.2f %8.1f %8.1f %8.2f | %4d: %5.2f %6.1f %6.2f | %4d: %5.2f %6.1f %6.2f\n",
                 label.c_str(), w.n, w.starts, w.iterations, w.evaluations, w.ms_per_iteration, ws.n, ws.starts,
                 ws.iterations, ws.ms_per_iteration, wc.n, wc.starts, wc.iterations, wc.ms_per_iteration);
+  }
+  // The cells that end infeasible run every start to NLopt's stop: their share of the solver
+  // time is what neither seeds nor the GPU reach.
+  for (const auto& [label, t] : {std::pair<const std::string&, const Table&>{label_a, a}, {label_b, b}}) {
+    const Table::Work &w = t.work_all, &wn = t.work_not_converged;
+    const double total = w.wall * w.n, part = wn.wall * wn.n;
+    std::printf("%-40.40s not converged: %d of %d cells (%.1f%%), %.1f%% of the solver threads' time, %.1f iterations "
+                "and %.3f s per cell\n",
+                label.c_str(), wn.n, w.n, pct(wn.n, w.n), total > 0 ? 100.0 * part / total : 0.0, wn.iterations, wn.wall);
   }
   const double steady_ratio = a.steady_cells_per_hour > 0 ? b.steady_cells_per_hour / a.steady_cells_per_hour : 0;
   std::printf("throughput ratio B/A: %.2fx (steady: %.2fx)\n", ratio, steady_ratio);
