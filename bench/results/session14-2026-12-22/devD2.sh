@@ -4,6 +4,7 @@
 # then the serial baseline of the planner before session 14 (SLSQP in x), alone, and its comparisons.
 set -uo pipefail
 P=.devrun14
+for f in $P/bin/*.gz $P/lib/*.gz; do gunzip -f "$f"; done
 LOG=$OUT/devD2.log
 { date -u; nvidia-smi -L; ls -la /tmp/devD/node6/full-4x4.sqlite; } > "$LOG" 2>&1
 sed -E "s/(\{param: [a-z_0-9]+, lo: [-0-9.e]+, hi: [-0-9.e]+, n: )[0-9]+\}/\16}/" examples/capture.yaml > examples/.node-bench-capture.yaml
