@@ -336,6 +336,24 @@ int run_eval(const std::string& path, int n_cells, int repeats, bool gpu) {
   return 0;
 }
 
+// The studies' scenario: the file's, every axis refined to `points`.
+std::shared_ptr<const Scenario> refined_scenario(const std::string& path, int points) {
+  trajlut::Scenario sc = trajlut::load_scenario(path);
+  for (auto& a : sc.axes) a.n = points;
+  return std::make_shared<const Scenario>(std::move(sc));
+}
+// Whether a seed table holds the refined scenario's grid; says why not on stderr.
+bool same_grid(const char* study, const trajlut::lookup::LookupTable& table, const std::string& table_path,
+               const Scenario& sc, int points) {
+  const auto& axes = table.job().axes;
+  if (axes.size() == sc.axes.size() &&
+      std::all_of(axes.begin(), axes.end(), [&](const auto& a) { return a.points == points; }))
+    return true;
+  std::fprintf(stderr, "%s: %s does not hold a grid of %d points on each of the scenario's %zu axes (--points)\n",
+               study, table_path.c_str(), points, sc.axes.size());
+  return false;
+}
+
 // Records every gradient evaluation (an SLSQP iteration) of a run: cost, feasibility, x.
 class TracedProblem final : public planner::SmoothProblem {
  public:
@@ -423,28 +441,16 @@ class ScaledProblem final : public planner::SmoothProblem {
 // solutions are read from it instead: the seeds a table run hands out, not the baseline's.
 int run_seed_study(const std::string& path, int n_cells, int points, int max_neighbours, double scale_ctrl,
                    double scale_T, const std::string& seed_table) {
-  trajlut::Scenario base = trajlut::load_scenario(path);
-  for (auto& a : base.axes) a.n = points;
-  auto sc = std::make_shared<const Scenario>(std::move(base));
+  const auto sc = refined_scenario(path, points);
   planner::SolverConfig cold_cfg;
   cold_cfg.use_seeds = false;
   planner::CellSolver solver(sc, cold_cfg);
   planner::TrajectoryProblem& problem = solver.problem();
-  planner::SlsqpSettings settings;
-  settings.max_evaluations = sc->solver.max_evaluations;
-  settings.ftol_rel = sc->solver.ftol_rel;
-  settings.xtol_rel = sc->solver.xtol_rel;
+  const planner::SlsqpSettings settings = planner::slsqp_settings(*sc);
   std::optional<trajlut::lookup::LookupTable> table;
   if (!seed_table.empty()) {
     table.emplace(trajlut::lookup::LookupTable::open(seed_table));
-    const auto& axes = table->job().axes;
-    const bool same_grid = axes.size() == sc->axes.size() &&
-                           std::all_of(axes.begin(), axes.end(), [&](const auto& a) { return a.points == points; });
-    if (!same_grid) {
-      std::fprintf(stderr, "seeds: %s does not hold a grid of %d points on each of the scenario's %zu axes (--points)\n",
-                   seed_table.c_str(), points, sc->axes.size());
-      return 2;
-    }
+    if (!same_grid("seeds", *table, seed_table, *sc, points)) return 2;
   }
   std::mt19937_64 rng(12345);
   std::printf("# %s refined to %d points per axis (%lld cells); %d random interior cells; seeds: axis neighbours' "
@@ -603,28 +609,17 @@ int run_seed_study(const std::string& path, int n_cells, int points, int max_nei
 // The lines are the data; the stop rules are judged from them offline.
 int run_stall_study(const std::string& path, int points, int stride, int part, int parts, const std::string& seed_table,
                     bool preconditioned) {
-  trajlut::Scenario base = trajlut::load_scenario(path);
-  for (auto& a : base.axes) a.n = points;
-  auto sc = std::make_shared<const Scenario>(std::move(base));
+  const auto sc = refined_scenario(path, points);
   planner::SolverConfig cold_cfg;
   cold_cfg.use_seeds = false;
   planner::CellSolver solver(sc, cold_cfg);
   planner::TrajectoryProblem& problem = solver.problem();
-  planner::SlsqpSettings settings;
-  settings.max_evaluations = sc->solver.max_evaluations;
-  settings.ftol_rel = sc->solver.ftol_rel;
-  settings.xtol_rel = sc->solver.xtol_rel;
+  planner::SlsqpSettings settings = planner::slsqp_settings(*sc);
   // Gradients only when SLSQP asks: the trace is then its iterates, not its line-search trial
   // points (the iterates are the same bits either way, see SlsqpSettings).
   settings.gradient_every_evaluation = false;
   auto table = trajlut::lookup::LookupTable::open(seed_table);
-  const auto& axes = table.job().axes;
-  if (axes.size() != sc->axes.size() ||
-      !std::all_of(axes.begin(), axes.end(), [&](const auto& a) { return a.points == points; })) {
-    std::fprintf(stderr, "stall: %s does not hold a grid of %d points on each of the scenario's %zu axes (--points)\n",
-                 seed_table.c_str(), points, sc->axes.size());
-    return 2;
-  }
+  if (!same_grid("stall", table, seed_table, *sc, points)) return 2;
   const int n_ax = static_cast<int>(sc->axes.size());
   planner::Evaluation e = problem.make_evaluation();
   const auto scaled_violation = [&](const std::vector<double>& x, const planner::Evaluation& ev) {

@@ -27,10 +27,8 @@ struct Fixture {
       : sc(test::load_example(file)),
         col(sc->collision()),
         evaluator(collision::make_evaluator(col.model, collision::Backend::kCpu, collision::Precision::kDouble)),
-        problem(*sc, col, *evaluator, ProblemOptions{}) {
-    std::vector<double> params;
-    for (const auto& a : sc->axes) params.push_back(0.3 * a.lo + 0.7 * a.hi);
-    target = std::make_unique<TargetTrajectory>(sc->target, sc->motion, sc->target_initial_state(params), sc->T_max);
+        problem(*sc, col, *evaluator, ProblemOptions{}),
+        target(std::make_unique<TargetTrajectory>(test::target_at_fraction(*sc, 0.7))) {
     problem.set_target(target.get());
   }
   std::shared_ptr<const Scenario> sc;
@@ -74,16 +72,10 @@ void expect_gradients_match(const std::string& file) {
   Fixture f(file);
   PreconditionedProblem pre(f.problem);
   const int n = pre.n_x();
-  const auto guesses = heuristic_guesses(*f.sc, *f.target, f.problem, 2);
   std::mt19937 rng(20261222);
-  std::uniform_real_distribution<double> U(-1, 1);
   Evaluation an = pre.make_evaluation(), fd = pre.make_evaluation();
-  for (int trial = 0; trial < 2; ++trial) {
-    std::vector<double> x = guesses[trial % guesses.size()];
-    for (int i = 0; i + 1 < n; ++i) {
-      x[i] = std::clamp(x[i] + 0.15 * U(rng), f.problem.lower_bounds()[i] + 1e-3, f.problem.upper_bounds()[i] - 1e-3);
-    }
-    x.back() = f.sc->T_min + 0.5 * (f.sc->T_max - f.sc->T_min);
+  // In y the control points are unbounded: the differences are central also at a bound of x.
+  for (const std::vector<double>& x : test::perturbed_guesses(*f.sc, *f.target, f.problem, 2, 0.15, rng)) {
     const std::vector<double> y = pre.to_y(x);
     pre.evaluate(y.data(), true, an);
     finite_difference_gradients(pre, y, 1e-6, fd);

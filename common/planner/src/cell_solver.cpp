@@ -40,6 +40,14 @@ std::string worst_violation(const TrajectoryProblem& problem, const Evaluation& 
 
 }  // namespace
 
+SlsqpSettings slsqp_settings(const Scenario& scenario) {
+  SlsqpSettings settings;
+  settings.max_evaluations = scenario.solver.max_evaluations;
+  settings.ftol_rel = scenario.solver.ftol_rel;
+  settings.xtol_rel = scenario.solver.xtol_rel;
+  return settings;
+}
+
 struct CellSolver::Impl {
   std::shared_ptr<const Scenario> scenario;
   SolverConfig config;
@@ -145,10 +153,7 @@ CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::
     const int n_heuristic = max_starts - static_cast<int>(n_seeds);
     for (auto& x : heuristic_guesses(sc, target, problem, n_heuristic)) starts.push_back(std::move(x));
 
-    SlsqpSettings settings;
-    settings.max_evaluations = sc.solver.max_evaluations;
-    settings.ftol_rel = sc.solver.ftol_rel;
-    settings.xtol_rel = sc.solver.xtol_rel;
+    SlsqpSettings settings = slsqp_settings(sc);
     settings.gradient_every_evaluation = impl_->config.gradient_every_evaluation;
 
     // Keep the feasible run of lowest cost; without any, the run of smallest

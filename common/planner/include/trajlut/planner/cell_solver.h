@@ -10,6 +10,7 @@
 #include "trajlut/common/cell_result.h"
 #include "trajlut/common/scenario.h"
 #include "trajlut/gpu_collision/batch.h"
+#include "trajlut/planner/slsqp.h"
 #include "trajlut/planner/trajectory_problem.h"
 
 namespace trajlut::planner {
@@ -35,6 +36,10 @@ struct SolverConfig {
   // first Hessian estimate shaped like the cost's); false: in x itself.
   bool precondition = true;
 };
+
+// SLSQP's settings from the scenario's solver block: what CellSolver runs every start with
+// (before SolverConfig::gradient_every_evaluation).
+SlsqpSettings slsqp_settings(const Scenario& scenario);
 
 class CellSolver {
  public:
