@@ -87,6 +87,7 @@ void run_submit(const SubmitOptions& o) {
   std::printf("job %llu %s: %llu cells\n", static_cast<unsigned long long>(reply.job_id()),
               reply.resumed() ? "resumed" : "submitted",
               static_cast<unsigned long long>(reply.n_cells()));
+  if (!reply.note().empty()) std::fprintf(stderr, "trajlut submit: note: %s\n", reply.note().c_str());
 }
 
 // ---- status ------------------------------------------------------------------------------

@@ -16,6 +16,7 @@
 #include "query_command.h"
 #include "run_command.h"
 #include "solve_command.h"
+#include "trajlut/common/cell_result.h"
 #include "trajlut/common/scenario.h"
 
 namespace {
@@ -41,7 +42,8 @@ int main(int argc, char** argv) {
       "trajlut: lookup tables of optimal reference trajectories, computed on GPU farms "
       "and served back to warm-start an online planner."};
   app.name("trajlut");
-  app.set_version_flag("--version", std::string("trajlut ") + TRAJLUT_VERSION);
+  app.set_version_flag("--version", std::string("trajlut ") + TRAJLUT_VERSION + " (planner version " +
+                                        std::to_string(trajlut::kPlannerVersion) + ")");
   app.require_subcommand(1, 1);
   app.footer(std::string("Examples:\n"
                          "  trajlut run examples/capture.yaml --db capture.sqlite\n"

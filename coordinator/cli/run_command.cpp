@@ -100,6 +100,7 @@ void run_embedded(const RunOptions& o) {
     }
     return reply.jobs(0);
   };
+  if (!submitted.note().empty()) std::fprintf(stderr, "trajlut run: note: %s\n", submitted.note().c_str());
   proto::JobStatus status = job_status();
   const std::uint64_t done_at_start = status.done() + status.failed();
   std::fprintf(stderr, "trajlut run: job %llu '%s' %s in %s: %llu cells, %llu stored already%s\n",

@@ -476,6 +476,18 @@ struct Coordinator::Impl {
       send_error(identity, proto::ERROR_MALFORMED, "ready.solver_slots: must be in [1, 4096]");
       return;
     }
+    if (ready.planner_version() != kPlannerVersion) {
+      // Its results would mix with this build's in one table (cell_result.h).
+      counters.set_version_mismatches(counters.version_mismatches() + 1);
+      const std::string name =
+          ready.worker_name().empty() ? ready.hostname() + ":" + std::to_string(ready.pid()) : ready.worker_name();
+      const std::string reason = "worker " + name + " runs planner version " +
+                                 std::to_string(ready.planner_version()) + ", this coordinator's is " +
+                                 std::to_string(kPlannerVersion) + ": run workers of the same trajlut build";
+      spdlog::warn("refused worker: {}", reason);
+      send_error(identity, proto::ERROR_VERSION_MISMATCH, reason);
+      return;
+    }
     auto [it, fresh] = workers.try_emplace(identity);
     WorkerState& w = it->second;
     w.identity = identity;
@@ -825,6 +837,20 @@ struct Coordinator::Impl {
                      j.n_done + j.n_failed, j.cells.size());
         send_to(identity, env);
         return;
+      }
+      // A job of this scenario and grid from another planner version is not
+      // resumed: say so (its cells stay as they are, under their own job id).
+      for (int v = 0; v < kPlannerVersion; ++v) {
+        if (v == 1) continue;  // version 1 hashed as 0 (cell_result.h)
+        if (const auto other = store->find_running_job(spec_hash(submit.spec(), v))) {
+          reply->set_note("job " + std::to_string(*other) + " has the same scenario and grid but was started by " +
+                          (v == 0 ? std::string("a trajlut build from before planner versions were recorded")
+                                  : "planner version " + std::to_string(v)) +
+                          "; this build's planner (version " + std::to_string(kPlannerVersion) +
+                          ") starts a new job, so one job never mixes two planners' results");
+          spdlog::info("submit: {}", reply->note());
+          break;
+        }
       }
     }
     const double now = unix_now();

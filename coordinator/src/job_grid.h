@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "store.h"
+#include "trajlut/common/cell_result.h"
 #include "trajlut/proto/messages.pb.h"
 
 namespace trajlut::coordinator {
@@ -16,7 +17,12 @@ namespace trajlut::coordinator {
 // errors carry the parser's "<file>: <yaml.path>: ..." message).
 NewJob build_job(const proto::JobSpec& spec);
 
-std::string spec_hash(const proto::JobSpec& spec);
+// What `trajlut run` and `submit --resume` match a running job by (FNV-1a
+// 64, hex): the scenario text, its files, the grid, and the planner version
+// that computes the cells (trajlut::kPlannerVersion), so that a resumed
+// table never mixes two planners' results.  planner_version 0 gives the hash
+// of the builds before planner versions entered it (they hashed none).
+std::string spec_hash(const proto::JobSpec& spec, int planner_version = kPlannerVersion);
 
 class Grid {
  public:

@@ -14,6 +14,7 @@
 #include <zmq_addon.hpp>
 
 #include "farm_harness.h"
+#include "job_grid.h"
 #include "trajlut/common/scenario.h"
 #include "trajlut/planner/cell_solver.h"
 #include "trajlut/proto/convert.h"
@@ -459,14 +460,27 @@ TEST(FarmRobustness, BadInputIsRejectedAndCountedWhileAJobRuns) {
   EXPECT_EQ(peer.exchange({hb_bytes, hb_bytes}).error().code(), proto::ERROR_MALFORMED);
   // 7. Worker traffic from a peer that never sent READY.
   EXPECT_EQ(peer.exchange({hb_bytes}).error().code(), proto::ERROR_UNKNOWN_WORKER);
+  // 8. A worker of another planner version (its results would mix with this
+  //    build's in one table): refused, naming both versions, not registered.
+  proto::Envelope old_planner;
+  proto::Ready* ready = old_planner.mutable_ready();
+  ready->set_worker_name("old-build");
+  ready->set_solver_slots(1);
+  ready->set_planner_version(kPlannerVersion - 1);
+  const proto::Envelope old_reply = peer.exchange({proto::encode(old_planner)});
+  EXPECT_EQ(old_reply.error().code(), proto::ERROR_VERSION_MISMATCH);
+  EXPECT_NE(old_reply.error().reason().find("planner version " + std::to_string(kPlannerVersion - 1)),
+            std::string::npos) << old_reply.error().reason();
+  EXPECT_NE(old_reply.error().reason().find("coordinator's is " + std::to_string(kPlannerVersion)), std::string::npos);
+  EXPECT_EQ(peer.exchange({hb_bytes}).error().code(), proto::ERROR_UNKNOWN_WORKER);
 
   const proto::Counters c = farm.status().counters();
   EXPECT_EQ(c.malformed_messages(), 2u);
   EXPECT_EQ(c.oversized_messages(), 1u);
   EXPECT_EQ(c.unknown_commands(), 1u);
-  EXPECT_EQ(c.version_mismatches(), 1u);
+  EXPECT_EQ(c.version_mismatches(), 2u);
   EXPECT_EQ(c.malformed_frames(), 1u);
-  EXPECT_EQ(c.unknown_worker_messages(), 1u);
+  EXPECT_EQ(c.unknown_worker_messages(), 2u);
   // A bad job is refused with the field named, and nothing is written.
   proto::JobSpec bad = small_catch_job();
   bad.mutable_grid()->add_points(2);  // one count too many
@@ -611,6 +625,46 @@ TEST(FarmWorkerDevice, UnusableGpuIndexIsAnErrorNotACpuFallback) {
 
 // The coordinator refuses a file that is not a trajlut table, or one written by
 // a newer schema, with a clear message, and leaves it untouched.
+// A resume asked for does not pick up a job of the same scenario and grid
+// started by another planner version (here: a job row as builds before
+// planner versions wrote it, hash version 0): a new job starts, the reply's
+// note names the old one, whose rows stay; the next resume finds the new one.
+TEST(FarmStore, ResumeNeverMixesPlannerVersions) {
+  TempDir dir;
+  Farm farm(dir);
+  farm.start_coordinator();
+  const int port = std::stoi(farm.endpoint.substr(farm.endpoint.rfind(':') + 1));
+  proto::JobSpec spec = small_catch_job();
+  spec.set_resume_existing(true);
+  const proto::SubmitReply first = farm.client().submit(spec);
+  EXPECT_FALSE(first.resumed());
+  EXPECT_EQ(first.note(), "");
+  farm.coordinator->signal(SIGTERM);
+  ASSERT_NE(farm.coordinator->wait_for(10s), -1);
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(farm.db.c_str(), &db), SQLITE_OK);
+    const std::string sql = "UPDATE jobs SET spec_hash='" + coordinator::spec_hash(spec, 0) +
+                            "' WHERE job_id=" + std::to_string(first.job_id());
+    EXPECT_EQ(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK);
+    EXPECT_EQ(sqlite3_changes(db), 1);
+    sqlite3_close(db);
+  }
+  farm.start_coordinator({}, port);
+  const proto::SubmitReply second = farm.client().submit(spec);
+  EXPECT_FALSE(second.resumed());
+  EXPECT_NE(second.job_id(), first.job_id());
+  EXPECT_NE(second.note().find("job " + std::to_string(first.job_id()) + " has the same scenario and grid"),
+            std::string::npos) << second.note();
+  const proto::SubmitReply third = farm.client().submit(spec);
+  EXPECT_TRUE(third.resumed());
+  EXPECT_EQ(third.job_id(), second.job_id());
+  EXPECT_EQ(third.note(), "");
+  const Db db(farm.db);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM jobs"), 2);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM cells WHERE job_id=" + std::to_string(first.job_id())), 8);
+}
+
 TEST(FarmStore, RefusesForeignOrNewerDatabase) {
   TempDir dir;
   const auto refuses = [&](const std::string& db, const std::string& expect) {

@@ -33,6 +33,19 @@ TEST(FarmSpecHash, BinaryFileBytesCannotShiftFieldBoundaries) {
   EXPECT_NE(spec_hash(spec_with("ab", {2})), spec_hash(spec_with("a", {2}, {{"b", ""}})));
 }
 
+// The planner version is part of the hash (a resumed job never mixes two
+// planners' results); 0 is the hash of builds that recorded none.
+TEST(FarmSpecHash, PlannerVersionEntersTheHash) {
+  const auto spec = spec_with("s", {2, 3});
+  EXPECT_EQ(spec_hash(spec), spec_hash(spec, trajlut::kPlannerVersion));
+  EXPECT_NE(spec_hash(spec, trajlut::kPlannerVersion), spec_hash(spec, trajlut::kPlannerVersion + 1));
+  EXPECT_NE(spec_hash(spec, trajlut::kPlannerVersion), spec_hash(spec, 0));
+  // Version 0 is the old encoding itself: FNV-1a 64 of the length-prefixed
+  // fields alone, with no version field in front.
+  EXPECT_NE(spec_hash(spec, 0), spec_hash(spec_with("s", {2, 4}), 0));
+  EXPECT_EQ(spec_hash(spec, 0).size(), 16u);
+}
+
 // The rays behind the extrapolated seeds: per axis and direction the
 // neighbour and the cell beyond it, -1 off the grid (row-major, last axis
 // fastest: on a 4 x 3 grid cell (1, 1) is 4, axis 0 has stride 3).

@@ -278,6 +278,7 @@ struct Worker::Impl {
     r->set_gpu_name(gpu);
     r->set_backend(backend == collision::Backend::kCuda ? "cuda" : "cpu");
     r->set_solver_slots(config.threads);
+    r->set_planner_version(kPlannerVersion);
     send(s, env);
     const int free_slots = config.threads - static_cast<int>(in_flight.size());
     if (free_slots > 0) send_request(s, free_slots);

@@ -10,6 +10,16 @@
 
 namespace trajlut {
 
+// Which planner a stored result comes from.  Bump it with any change that
+// can change a cell's result for the same scenario, grid and seeds (the
+// solver's variables, its stopping rules, the starts it runs; not a faster
+// way to the same iterates).  A job's cells all come from one planner
+// version: workers of another version are refused (READY), and resuming a
+// job started by another version starts a new job instead (spec_hash).
+//   1: SLSQP in the spline coefficients (sessions 1-13; not recorded then)
+//   2: SLSQP in preconditioned coefficients (PreconditionedProblem, session 14)
+inline constexpr int kPlannerVersion = 2;
+
 enum class CellStatus : int { kConverged = 0, kInfeasible = 1, kFailed = 2 };
 const char* to_string(CellStatus s);
 

@@ -23,7 +23,7 @@ CREATE TABLE jobs (
   job_id        INTEGER PRIMARY KEY,          -- 1, 2, ...
   name          TEXT NOT NULL,
   state         TEXT NOT NULL CHECK (state IN ('running', 'done', 'cancelled')),
-  spec_hash     TEXT NOT NULL,                -- FNV-1a 64 of scenario text, files and grid (hex)
+  spec_hash     TEXT NOT NULL,                -- FNV-1a 64 of planner version, scenario text, files, grid (hex)
   scenario_name TEXT NOT NULL,
   scenario_yaml TEXT NOT NULL,                -- the scenario exactly as submitted
   n_axes        INTEGER NOT NULL,
