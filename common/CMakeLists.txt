@@ -5,6 +5,7 @@ pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
 add_library(trajlut_common STATIC
   src/cell_result.cpp
   src/geometry.cpp
+  src/json_text.cpp
   src/robot.cpp
   src/target.cpp
   src/scenario.cpp

@@ -5,7 +5,7 @@ find_package(SQLite3 REQUIRED)
 find_package(CLI11 REQUIRED)
 
 add_executable(trajlut-compare-tables compare_tables.cpp)
-target_link_libraries(trajlut-compare-tables PRIVATE SQLite::SQLite3 CLI11::CLI11)
+target_link_libraries(trajlut-compare-tables PRIVATE trajlut::common SQLite::SQLite3 CLI11::CLI11)
 
 add_executable(trajlut-node-serial serial_table.cpp)
 # store_schema.h (the schema SQL the coordinator executes) is a header of the coordinator's include dir.

@@ -55,7 +55,11 @@
 #include <string>
 #include <vector>
 
+#include "trajlut/common/json_text.h"
+
 namespace {
+
+using trajlut::json_string;
 
 constexpr int kSchemaVersion = 1;     // the store's PRAGMA user_version this tool reads
 constexpr double kParamTol = 1e-9;    // see the header comment
@@ -367,22 +371,6 @@ std::string counts_text(const std::map<std::string, int>& m) {
   return s.empty() ? "none" : s;
 }
 
-std::string json_escape(const std::string& s) {
-  std::string o;
-  for (const char c : s) {
-    if (c == '"' || c == '\\') {
-      o += '\\';
-      o += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      o += buf;
-    } else {
-      o += c;
-    }
-  }
-  return o;
-}
 
 // JSON numbers: non-finite values (max_dq of differently sampled cells) become null.
 std::string jnum(double x) {
@@ -461,20 +449,20 @@ void print_table_text(const char* label, const Table& t) {
 }
 
 void print_table_json(const Table& t) {
-  std::printf("{\"path\":\"%s\",\"job_id\":%lld,\"job_name\":\"%s\",\"scenario\":\"%s\",\"n_cells\":%lld,"
+  std::printf("{\"path\":%s,\"job_id\":%lld,\"job_name\":%s,\"scenario\":%s,\"n_cells\":%lld,"
               "\"results\":%d,\"steady_cells_per_hour\":%s,\"status\":{",
-              json_escape(t.path).c_str(), static_cast<long long>(t.job_id), json_escape(t.job_name).c_str(),
-              json_escape(t.scenario_name).c_str(), static_cast<long long>(t.n_cells), t.n_results,
+              json_string(t.path).c_str(), static_cast<long long>(t.job_id), json_string(t.job_name).c_str(),
+              json_string(t.scenario_name).c_str(), static_cast<long long>(t.n_cells), t.n_results,
               jnum(t.steady_cells_per_hour).c_str());
   bool first = true;
   for (const auto& [k, v] : t.status_counts) {
-    std::printf("%s\"%s\":%d", first ? "" : ",", json_escape(k).c_str(), v);
+    std::printf("%s%s:%d", first ? "" : ",", json_string(k).c_str(), v);
     first = false;
   }
   std::printf("},\"backend\":{");
   first = true;
   for (const auto& [k, v] : t.backend_counts) {
-    std::printf("%s\"%s\":%d", first ? "" : ",", json_escape(k).c_str(), v);
+    std::printf("%s%s:%d", first ? "" : ",", json_string(k).c_str(), v);
     first = false;
   }
   std::printf("},\"work\":{");
@@ -488,9 +476,9 @@ void print_table_json(const Table& t) {
                 jnum(w.evaluations).c_str(), jnum(w.wall).c_str(), jnum(w.ms_per_iteration).c_str());
     first = false;
   }
-  std::printf("},\"gpu_name\":\"%s\",\"workers\":%d,\"seeded\":%d,\"span_s\":%s,\"cells_per_hour\":%s,"
+  std::printf("},\"gpu_name\":%s,\"workers\":%d,\"seeded\":%d,\"span_s\":%s,\"cells_per_hour\":%s,"
               "\"mean_s\":{\"wall\":%s,\"collision\":%s,\"gpu_wait\":%s,\"dynamics\":%s,\"solver\":%s}}",
-              json_escape(t.gpu_name).c_str(), t.n_workers, t.n_seeded,
+              json_string(t.gpu_name).c_str(), t.n_workers, t.n_seeded,
               jnum(t.n_results ? t.last_stored - t.created_at : 0.0).c_str(), jnum(t.cells_per_hour).c_str(),
               jnum(t.mean_wall).c_str(), jnum(t.mean_collision).c_str(), jnum(t.mean_gpu_wait).c_str(),
               jnum(t.mean_dynamics).c_str(), jnum(t.mean_solver).c_str());

@@ -1,17 +1,13 @@
 #pragma once
-// Text output helpers shared by export/query/status: numbers that round-trip, JSON strings
-// and arrays, CSV fields.
+// Text output helpers shared by export/query/status: CSV fields here; numbers that
+// round-trip, JSON strings and arrays from trajlut/common/json_text.h (trajlut::number_text,
+// json_string, json_array).
 #include <string>
-#include <vector>
+
+#include "trajlut/common/json_text.h"
 
 namespace trajlut::cli {
 
-// %.17g: every double prints so that parsing it back gives the same bits.
-std::string number_text(double v);
-// A JSON string literal, quotes included; control characters escaped.
-std::string json_string(const std::string& s);
-// '[1.5,2,-0.001]' with number_text().
-std::string json_array(const std::vector<double>& values);
 // A CSV field (RFC 4180): quoted when it holds a comma, quote or line break.
 std::string csv_field(const std::string& s);
 

@@ -3,68 +3,43 @@
 #include <cstdio>
 #include <sstream>
 
+#include "trajlut/common/json_text.h"
+
 namespace trajlut::planner {
 namespace {
 
-std::string num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
 std::string short_num(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.6g", v);
   return buf;
 }
-std::string quoted(const std::string& s) {
-  std::string o = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\') {
-      o += '\\';
-      o += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      o += buf;
-    } else {
-      o += c;
-    }
-  }
-  return o + "\"";
-}
-std::string array(const std::vector<double>& v) {
-  std::string o = "[";
-  for (size_t i = 0; i < v.size(); ++i) o += (i ? "," : "") + num(v[i]);
-  return o + "]";
-}
-
 }  // namespace
 
 std::string cell_result_json(const Scenario& sc, const std::vector<double>& params, const CellResult& r,
                              const TrajectoryCheck* check) {
   std::ostringstream o;
-  o << "{\"scenario\":" << quoted(sc.name) << ",\"params\":{";
+  o << "{\"scenario\":" << json_string(sc.name) << ",\"params\":{";
   for (size_t i = 0; i < sc.axes.size() && i < params.size(); ++i) {
-    o << (i ? "," : "") << quoted(sc.axes[i].name) << ":" << num(params[i]);
+    o << (i ? "," : "") << json_string(sc.axes[i].name) << ":" << number_text(params[i]);
   }
-  o << "},\"status\":" << quoted(to_string(r.status)) << ",\"reason\":" << quoted(r.reason)
-    << ",\"cost\":" << num(r.cost) << ",\"max_violation\":" << num(r.max_violation) << ",\"T\":" << num(r.T)
-    << ",\"n_joints\":" << r.n_joints << ",\"n_ctrl\":" << r.n_ctrl << ",\"coefficients\":" << array(r.coefficients)
-    << ",\"n_via\":" << r.n_via << ",\"t_via\":" << array(r.t_via) << ",\"q_via\":" << array(r.q_via)
-    << ",\"base_pose_via\":" << array(r.base_pose_via) << ",\"min_signed_distance\":" << num(r.min_signed_distance)
+  o << "},\"status\":" << json_string(to_string(r.status)) << ",\"reason\":" << json_string(r.reason)
+    << ",\"cost\":" << number_text(r.cost) << ",\"max_violation\":" << number_text(r.max_violation) << ",\"T\":" << number_text(r.T)
+    << ",\"n_joints\":" << r.n_joints << ",\"n_ctrl\":" << r.n_ctrl << ",\"coefficients\":" << json_array(r.coefficients)
+    << ",\"n_via\":" << r.n_via << ",\"t_via\":" << json_array(r.t_via) << ",\"q_via\":" << json_array(r.q_via)
+    << ",\"base_pose_via\":" << json_array(r.base_pose_via) << ",\"min_signed_distance\":" << number_text(r.min_signed_distance)
     << ",\"iterations\":" << r.iterations << ",\"evaluations\":" << r.evaluations << ",\"starts\":" << r.starts
-    << ",\"best_start\":" << r.best_start << ",\"time\":{\"wall_s\":" << num(r.time.wall_s)
-    << ",\"collision_s\":" << num(r.time.collision_s) << ",\"gpu_wait_s\":" << num(r.time.gpu_wait_s)
-    << ",\"dynamics_s\":" << num(r.time.dynamics_s) << ",\"solver_s\":" << num(r.time.solver_s) << "}";
+    << ",\"best_start\":" << r.best_start << ",\"time\":{\"wall_s\":" << number_text(r.time.wall_s)
+    << ",\"collision_s\":" << number_text(r.time.collision_s) << ",\"gpu_wait_s\":" << number_text(r.time.gpu_wait_s)
+    << ",\"dynamics_s\":" << number_text(r.time.dynamics_s) << ",\"solver_s\":" << number_text(r.time.solver_s) << "}";
   if (check) {
-    o << ",\"check\":{\"n_points\":" << check->n_points << ",\"min_distance_at_via\":" << num(check->min_distance_at_via)
-      << ",\"min_distance_between\":" << num(check->min_distance_between)
-      << ",\"closest_pair\":" << quoted(check->closest_pair) << ",\"closest_s\":" << num(check->closest_s)
-      << ",\"position_limit_excess\":" << num(check->position_limit_excess)
-      << ",\"velocity_limit_excess\":" << num(check->velocity_limit_excess)
-      << ",\"terminal_position_error\":" << num(check->terminal_position_error)
-      << ",\"terminal_angle_error\":" << num(check->terminal_angle_error)
-      << ",\"terminal_velocity_error\":" << num(check->terminal_velocity_error) << "}";
+    o << ",\"check\":{\"n_points\":" << check->n_points << ",\"min_distance_at_via\":" << number_text(check->min_distance_at_via)
+      << ",\"min_distance_between\":" << number_text(check->min_distance_between)
+      << ",\"closest_pair\":" << json_string(check->closest_pair) << ",\"closest_s\":" << number_text(check->closest_s)
+      << ",\"position_limit_excess\":" << number_text(check->position_limit_excess)
+      << ",\"velocity_limit_excess\":" << number_text(check->velocity_limit_excess)
+      << ",\"terminal_position_error\":" << number_text(check->terminal_position_error)
+      << ",\"terminal_angle_error\":" << number_text(check->terminal_angle_error)
+      << ",\"terminal_velocity_error\":" << number_text(check->terminal_velocity_error) << "}";
   }
   o << "}";
   return o.str();
@@ -106,10 +81,10 @@ void write_trajectory_csv(std::ostream& os, const Scenario& sc, const CellResult
   if (base) os << ",base_x,base_y,base_z,base_qw,base_qx,base_qy,base_qz";
   os << "\n";
   for (int k = 0; k < r.n_via; ++k) {
-    os << num(r.t_via[k]);
-    for (int j = 0; j < r.n_joints; ++j) os << "," << num(r.q_via[static_cast<size_t>(k) * r.n_joints + j]);
+    os << number_text(r.t_via[k]);
+    for (int j = 0; j < r.n_joints; ++j) os << "," << number_text(r.q_via[static_cast<size_t>(k) * r.n_joints + j]);
     if (base) {
-      for (int c = 0; c < 7; ++c) os << "," << num(r.base_pose_via[static_cast<size_t>(k) * 7 + c]);
+      for (int c = 0; c < 7; ++c) os << "," << number_text(r.base_pose_via[static_cast<size_t>(k) * 7 + c]);
     }
     os << "\n";
   }
