@@ -481,8 +481,10 @@ struct Coordinator::Impl {
       counters.set_version_mismatches(counters.version_mismatches() + 1);
       const std::string name =
           ready.worker_name().empty() ? ready.hostname() + ":" + std::to_string(ready.pid()) : ready.worker_name();
-      const std::string reason = "worker " + name + " runs planner version " +
-                                 std::to_string(ready.planner_version()) + ", this coordinator's is " +
+      const std::string theirs = ready.planner_version() == 0
+                                     ? std::string("no planner version (a build from before they were recorded)")
+                                     : "planner version " + std::to_string(ready.planner_version());
+      const std::string reason = "worker " + name + " runs " + theirs + ", this coordinator's is " +
                                  std::to_string(kPlannerVersion) + ": run workers of the same trajlut build";
       spdlog::warn("refused worker: {}", reason);
       send_error(identity, proto::ERROR_VERSION_MISMATCH, reason);

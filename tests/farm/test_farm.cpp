@@ -473,12 +473,17 @@ TEST(FarmRobustness, BadInputIsRejectedAndCountedWhileAJobRuns) {
             std::string::npos) << old_reply.error().reason();
   EXPECT_NE(old_reply.error().reason().find("coordinator's is " + std::to_string(kPlannerVersion)), std::string::npos);
   EXPECT_EQ(peer.exchange({hb_bytes}).error().code(), proto::ERROR_UNKNOWN_WORKER);
+  // ... and one from a build that sends no planner version at all.
+  ready->clear_planner_version();
+  const proto::Envelope unversioned = peer.exchange({proto::encode(old_planner)});
+  EXPECT_EQ(unversioned.error().code(), proto::ERROR_VERSION_MISMATCH);
+  EXPECT_NE(unversioned.error().reason().find("no planner version"), std::string::npos) << unversioned.error().reason();
 
   const proto::Counters c = farm.status().counters();
   EXPECT_EQ(c.malformed_messages(), 2u);
   EXPECT_EQ(c.oversized_messages(), 1u);
   EXPECT_EQ(c.unknown_commands(), 1u);
-  EXPECT_EQ(c.version_mismatches(), 2u);
+  EXPECT_EQ(c.version_mismatches(), 3u);
   EXPECT_EQ(c.malformed_frames(), 1u);
   EXPECT_EQ(c.unknown_worker_messages(), 2u);
   // A bad job is refused with the field named, and nothing is written.
