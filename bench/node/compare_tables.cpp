@@ -371,7 +371,6 @@ std::string counts_text(const std::map<std::string, int>& m) {
   return s.empty() ? "none" : s;
 }
 
-
 // JSON numbers: non-finite values (max_dq of differently sampled cells) become null.
 std::string jnum(double x) {
   if (!std::isfinite(x)) return "null";

@@ -842,11 +842,10 @@ struct Coordinator::Impl {
       }
       // A job of this scenario and grid from another planner version is not
       // resumed: say so (its cells stay as they are, under their own job id).
-      for (int v = 0; v < kPlannerVersion; ++v) {
-        if (v == 1) continue;  // version 1 hashed as 0 (cell_result.h)
+      for (int v = 1; v < kPlannerVersion; ++v) {
         if (const auto other = store->find_running_job(spec_hash(submit.spec(), v))) {
           reply->set_note("job " + std::to_string(*other) + " has the same scenario and grid but was started by " +
-                          (v == 0 ? std::string("a trajlut build from before planner versions were recorded")
+                          (v == 1 ? std::string("a trajlut build from before planner versions were recorded")
                                   : "planner version " + std::to_string(v)) +
                           "; this build's planner (version " + std::to_string(kPlannerVersion) +
                           ") starts a new job, so one job never mixes two planners' results");

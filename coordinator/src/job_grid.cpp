@@ -40,7 +40,7 @@ void fnv1a(std::uint64_t& h, const std::string& bytes) {
 
 std::string spec_hash(const proto::JobSpec& spec, int planner_version) {
   std::uint64_t h = 14695981039346656037ull;
-  if (planner_version != 0) fnv1a(h, "planner " + std::to_string(planner_version));
+  if (planner_version >= 2) fnv1a(h, "planner " + std::to_string(planner_version));
   fnv1a(h, spec.scenario().yaml());
   // files() is a map with unspecified iteration order: sort the keys.
   std::vector<std::string> paths;

@@ -20,8 +20,9 @@ NewJob build_job(const proto::JobSpec& spec);
 // What `trajlut run` and `submit --resume` match a running job by (FNV-1a
 // 64, hex): the scenario text, its files, the grid, and the planner version
 // that computes the cells (trajlut::kPlannerVersion), so that a resumed
-// table never mixes two planners' results.  planner_version 0 gives the hash
-// of the builds before planner versions entered it (they hashed none).
+// table never mixes two planners' results.  Versions below 2 give the hash
+// of the builds before planner versions entered it (they hashed none; 0: a
+// worker or job that names no version).
 std::string spec_hash(const proto::JobSpec& spec, int planner_version = kPlannerVersion);
 
 class Grid {

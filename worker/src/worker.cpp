@@ -457,7 +457,7 @@ struct Worker::Impl {
         spdlog::info("coordinator does not know us ({}): registering again", e.reason());
         send_ready(s);
         break;
-      case proto::ERROR_VERSION_MISMATCH: fatal_error("protocol: " + e.reason()); break;
+      case proto::ERROR_VERSION_MISMATCH: fatal_error(e.reason()); break;  // names the versions (protocol or planner)
       default:
         spdlog::warn("coordinator error {}: {}", proto::ErrorCode_Name(e.code()), e.reason());
     }
