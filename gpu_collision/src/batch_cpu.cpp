@@ -73,8 +73,7 @@ class CpuEvaluator final : public BatchEvaluator {
  public:
   CpuEvaluator(const CollisionModel& model, int threads)
       : tables_(build_tables(model)),
-        plans_(make_plans(tables_)),
-        geoms_(geometry_records<S>(model)),
+        plans_(make_plans(tables_, geometry_records<S>(model))),
         threads_(threads) {
     if (threads < 0) throw std::invalid_argument("EvaluatorOptions::cpu_threads < 0");
     // Fail at construction, not at the first evaluate, for a pair type this build lacks.
@@ -144,21 +143,31 @@ class CpuEvaluator final : public BatchEvaluator {
   }
 
   // A pair group's evaluations over run_frames frames, frame-major (see
-  // detail::GroupRun): a run of fewer frames uses a prefix.
+  // detail::GroupRun): a run of fewer frames uses a prefix; and its two
+  // sides' geometries for placing them (detail::PlacementSide).
   struct GroupPlan {
     const PairGroup* group;
     std::size_t run_frames;
     std::vector<int> a, b, slot, swap;
     std::vector<detail::BlockRuns> runs;
+    std::vector<S> local_a, local_b;
+    std::vector<int> body_a, body_b;
+    detail::PlacementSide<S> side_a() const { return {local_a.data(), body_a.data(), body_a.size()}; }
+    detail::PlacementSide<S> side_b() const { return {local_b.data(), body_b.data(), body_b.size()}; }
   };
   // Runs of about kRunPairs evaluations: a small group still fills whole
   // lane blocks, and a run's placed geometries stay in cache between
   // placement and evaluation.
   static constexpr std::size_t kRunPairs = 1024;
-  static std::vector<GroupPlan> make_plans(const ModelTables& tables) {
+  static std::vector<GroupPlan> make_plans(const ModelTables& tables,
+                                           const std::vector<detail::GeometryRecord<S>>& geoms) {
     std::vector<GroupPlan> plans;
     for (const PairGroup& g : tables.groups) {
-      GroupPlan p{&g, std::max<std::size_t>(1, kRunPairs / std::max<std::size_t>(g.pairs.size(), 1)), {}, {}, {}, {}, {}};
+      GroupPlan p;
+      p.group = &g;
+      p.run_frames = std::max<std::size_t>(1, kRunPairs / std::max<std::size_t>(g.pairs.size(), 1));
+      detail::fill_placement_side(geoms.data(), g.geoms_a.data(), g.geoms_a.size(), p.local_a, p.body_a);
+      detail::fill_placement_side(geoms.data(), g.geoms_b.data(), g.geoms_b.size(), p.local_b, p.body_b);
       for (std::size_t f = 0; f < p.run_frames; ++f)
         for (const PairRef& r : g.pairs) {
           p.a.push_back(static_cast<int>(f * g.geoms_a.size()) + r.a);
@@ -217,14 +226,8 @@ class CpuEvaluator final : public BatchEvaluator {
             const std::size_t frames = std::min(run_frames, f1 - r0);
             for (std::size_t f = 0; f < frames; ++f) {
               const Pose<S>* X_W = X + (r0 + f) * n_bodies;
-              for (std::size_t i = 0; i < n_a; ++i) {
-                const detail::GeometryRecord<S>& rec = geoms_[group.geoms_a[i]];
-                placed_a[f * n_a + i] = detail::place<A>(rec, X_W[rec.body]);
-              }
-              for (std::size_t i = 0; i < n_b; ++i) {
-                const detail::GeometryRecord<S>& rec = geoms_[group.geoms_b[i]];
-                placed_b[f * n_b + i] = detail::place<B>(rec, X_W[rec.body]);
-              }
+              detail::place_geometries(plan.side_a(), X_W, placed_a + f * n_a);
+              detail::place_geometries(plan.side_b(), X_W, placed_b + f * n_b);
             }
             const detail::GroupRun<A, B> g{placed_a,      placed_b,         frames * n_a,     frames * n_b,
                                            soa_a,         soa_b,            plan.a.data(),    plan.b.data(),
@@ -258,7 +261,6 @@ class CpuEvaluator final : public BatchEvaluator {
 
   const ModelTables tables_;
   const std::vector<GroupPlan> plans_;
-  const std::vector<detail::GeometryRecord<S>> geoms_;
   const int threads_;
   std::vector<Pose<S>> poses_;  // float copies of the poses, reused across calls
   Workspace workspace_;         // the single-threaded path's buffers, reused across calls

@@ -67,5 +67,11 @@ void set_cpu_isa(CpuIsa isa) {
   }
 TRAJLUT_FOR_EACH_LANE_PAIR(TRAJLUT_DEFINE_DISPATCH, double)
 TRAJLUT_FOR_EACH_LANE_PAIR(TRAJLUT_DEFINE_DISPATCH, float)
+#define TRAJLUT_DEFINE_PLACEMENT_DISPATCH(P, S)                                                \
+  void place_geometries(const PlacementSide<S>& side, const Pose<S>* X_W, P<S>* placed) {      \
+    TRAJLUT_DISPATCH(place_geometries(side, X_W, placed));                                       \
+  }
+TRAJLUT_FOR_EACH_PRIMITIVE(TRAJLUT_DEFINE_PLACEMENT_DISPATCH, double)
+TRAJLUT_FOR_EACH_PRIMITIVE(TRAJLUT_DEFINE_PLACEMENT_DISPATCH, float)
 
 }  // namespace trajlut::collision::detail

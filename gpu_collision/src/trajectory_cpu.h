@@ -1,10 +1,11 @@
 #pragma once
 // The vectorized CPU kernels of the trajectory layout (batch_cpu.cpp): the
-// evaluations of one pair group over a run of frames whose geometries are
-// already placed in W.  Defined per ISA in cpu_kernels_isa.cpp with the lane
-// bodies of the flat kernels (flat_cpu_kernels.h), bit-identical to the
-// scalar pair bodies evaluated pair by pair (tests/collision_batch
-// TrajectoryKernels* check it bit for bit against that loop).
+// placement of a pair group's geometries in W at a frame, and the
+// evaluations of the group over a run of frames so placed.  Defined per ISA
+// in cpu_kernels_isa.cpp with the lane bodies of the flat kernels
+// (flat_cpu_kernels.h), bit-identical to place() and the scalar pair bodies
+// evaluated pair by pair (tests/collision_batch TrajectoryKernels* check it
+// bit for bit against that loop).
 #include <cstddef>
 #include <cstdint>
 #include <type_traits>
@@ -73,6 +74,64 @@ struct GroupRun {
   // Where evaluation k's result goes.
   std::size_t slot_of(std::size_t k) const { return slot ? static_cast<std::size_t>(slot[k]) : k; }
 };
+
+// One side (A or B) of a pair group, for placing its geometries at a
+// frame: geometry i is on body body[i], and its GeometryRecord's scalars
+// (record_fields' order) are struct of arrays, field f at
+// local[f * soa_stride(n) + i], so that the vectorized placement loads
+// kWidth geometries' field f as one vector.
+template <class S>
+struct PlacementSide {
+  const S* local;
+  const int* body;
+  std::size_t n;
+};
+// A GeometryRecord's scalars: X_BG.R row by row, X_BG.p, half, radius,
+// half_length; and the record of such fields (T: a scalar or lanes of them).
+inline constexpr int kRecordFields = 17;
+template <class S>
+void record_fields(const GeometryRecord<S>& r, S (&f)[kRecordFields]) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) f[3 * i + j] = r.X_BG.R.m[i][j];
+  for (int i = 0; i < 3; ++i) f[9 + i] = r.X_BG.p[i], f[12 + i] = r.half[i];
+  f[15] = r.radius;
+  f[16] = r.half_length;
+}
+template <class T>
+GeometryRecord<T> record_from_fields(const T* f, int body) {
+  GeometryRecord<T> r;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r.X_BG.R.m[i][j] = f[3 * i + j];
+  r.X_BG.p = {f[9], f[10], f[11]};
+  r.half = {f[12], f[13], f[14]};
+  r.radius = f[15];
+  r.half_length = f[16];
+  r.body = body;
+  return r;
+}
+// The side of the geometries ids[0 .. n - 1] of `records`, into local and body.
+template <class S>
+void fill_placement_side(const GeometryRecord<S>* records, const int* ids, std::size_t n, std::vector<S>& local,
+                         std::vector<int>& body) {
+  const std::size_t stride = soa_stride(n);
+  local.assign(kRecordFields * stride, S(0));
+  body.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    S f[kRecordFields];
+    record_fields(records[ids[i]], f);
+    for (int k = 0; k < kRecordFields; ++k) local[k * stride + i] = f[k];
+    body[i] = records[ids[i]].body;
+  }
+}
+
+// placed[i] = place<P>(geometry i, X_W[body[i]]) for every geometry of the
+// side, bit for bit (the same IEEE operations in the same order, kWidth
+// geometries at a time; X_W: one frame's body poses).
+#define TRAJLUT_DECLARE_PLACEMENT(P, S) \
+  void place_geometries(const PlacementSide<S>& side, const Pose<S>* X_W, P<S>* placed);
+#define TRAJLUT_FOR_EACH_PRIMITIVE(X, S) X(Sphere, S) X(Capsule, S) X(Obb, S) X(Aabb, S)
+TRAJLUT_FOR_EACH_PRIMITIVE(TRAJLUT_DECLARE_PLACEMENT, double)
+TRAJLUT_FOR_EACH_PRIMITIVE(TRAJLUT_DECLARE_PLACEMENT, float)
 
 // Full results: out[slot[k]] = to_double(swap[k] ? swapped(r) : r).
 // Distances: out[slot[k]] = double(r.distance).

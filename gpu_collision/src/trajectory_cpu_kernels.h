@@ -307,8 +307,63 @@ inline void run(const GroupRun<A, B>& run_in, Out* out) {
   }
 }
 
+// place_geometries (trajectory_cpu.h): kWidth geometries at a time, their
+// records' fields loaded from the side's struct of arrays and their bodies'
+// poses broadcast or gathered, through place() itself on lanes
+// (Prim<V<S>>: the same operations per lane as place<Prim<S>> on one
+// geometry, so the same bits), the lanes then written out as records; the
+// tail one by one.  One by one, placement was ~14% of sphere-sphere's full
+// results and ~9% of capsule-capsule's on the dev VM
+// (bench/results/collision-cpu-placement-2026-12-22.txt).
+template <template <class> class Prim, class S>
+inline void place_side(const PlacementSide<S>& side, const Pose<S>* X_W, Prim<S>* placed) {
+  constexpr int W = kWidth<S>;
+  constexpr int kOut = kFields<Prim<S>>;
+  static_assert(sizeof(Pose<S>) == 12 * sizeof(S));
+  const std::size_t stride = soa_stride(side.n);
+  std::size_t i = 0;
+  for (; i + W <= side.n; i += W) {
+    V<S> g[kRecordFields];
+    for (int f = 0; f < kRecordFields; ++f) std::memcpy(&g[f], side.local + f * stride + i, sizeof(g[f]));
+    // One body for all lanes (a target's geometries, the common case): its
+    // pose as a broadcast; else the lanes' poses gathered.
+    V<S> x[12];
+    const int* body = side.body + i;
+    bool one_body = true;
+    for (int l = 1; l < W; ++l) one_body &= body[l] == body[0];
+    if (one_body) {
+      const S* pose = reinterpret_cast<const S*>(X_W + body[0]);
+      for (int f = 0; f < 12; ++f) x[f] = splat<S>(pose[f]);
+    } else {
+      flat_lanes::gather_fields<S>([&](int l) { return reinterpret_cast<const S*>(X_W + body[l]); }, x);
+    }
+    Pose<V<S>> X_WB;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) X_WB.R.m[r][c] = x[3 * r + c];
+    X_WB.p = {x[9], x[10], x[11]};
+    const Prim<V<S>> lanes = place<Prim<V<S>>>(record_from_fields(g, 0), X_WB);
+    static_assert(sizeof(lanes) == kOut * sizeof(V<S>));
+    alignas(64) S out[kOut][W];
+    std::memcpy(out, &lanes, sizeof(out));
+    S* raw = reinterpret_cast<S*>(placed + i);
+    for (int l = 0; l < W; ++l)
+      for (int f = 0; f < kOut; ++f) raw[l * kOut + f] = out[f][l];
+  }
+  for (; i < side.n; ++i) {
+    S f[kRecordFields];
+    for (int k = 0; k < kRecordFields; ++k) f[k] = side.local[k * stride + i];
+    placed[i] = place<Prim<S>>(record_from_fields(f, side.body[i]), X_W[side.body[i]]);
+  }
+}
+
 }  // namespace TRAJLUT_CPU_ISA
 }  // namespace trajlut::collision::detail::trajectory_lanes
+
+// The placement of one primitive type (expanded in namespace detail::<ISA>).
+#define TRAJLUT_PLACEMENT_KERNEL(P, S)                                                                  \
+  __attribute__((flatten)) void place_geometries(const PlacementSide<S>& side, const Pose<S>* X_W, P<S>* placed) { \
+    trajectory_lanes::place_side<P, S>(side, X_W, placed);                                              \
+  }
 
 // The kernels of one pair type (expanded in namespace detail::<ISA>, see
 // cpu_kernels_isa.h); flatten: the lane bodies are inlined.
