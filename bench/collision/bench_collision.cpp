@@ -3,6 +3,7 @@
 //   trajlut-bench-collision [--json FILE] [--gpu-pairs N] [--cpu-pairs N] [--fcl-pairs N] [--frames F]
 //                           [--only PAIR]   (PAIR: e.g. capsule-capsule; the rows of that pair type only)
 //                           [--traj-frames F]  (frames a CPU trajectory call, default 64)
+//                           [--isa avx512|avx2|sse2]  (the CPU rows' kernels; default: the best this CPU has)
 //
 // Rows, all measured in this one run on this machine:
 //   cpu1    the CPU batch path (flat_cpu) on one core, full results or
@@ -579,6 +580,7 @@ int main(int argc, char** argv) {
   std::size_t cpu_pairs = 1'000'000, fcl_pairs = 200'000;
   [[maybe_unused]] std::size_t gpu_pairs = 10'000'000;  // GPU rows only in a CUDA build
   [[maybe_unused]] int frames = 65'536;
+  std::string isa;  // the CPU rows' kernels: the best this CPU has unless named
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     const bool has_value = i + 1 < argc;
@@ -589,15 +591,22 @@ int main(int argc, char** argv) {
     else if (arg == "--frames" && has_value) frames = std::stoi(argv[++i]);
     else if (arg == "--only" && has_value) g_only = argv[++i];
     else if (arg == "--traj-frames" && has_value && std::atoi(argv[i + 1]) > 0) g_traj_frames = std::atoi(argv[++i]);
+    else if (arg == "--isa" && has_value) isa = argv[++i];
     else {
       std::fprintf(stderr,
                    "usage: %s [--json FILE] [--gpu-pairs N] [--cpu-pairs N] [--fcl-pairs N] [--frames F] "
-                   "[--only PAIR] [--traj-frames F]\n",
+                   "[--only PAIR] [--traj-frames F] [--isa avx512|avx2|sse2]\n",
                    argv[0]);
       return 2;
     }
   }
   try {
+    if (!isa.empty()) {
+      bool known = false;
+      for (const tc::detail::CpuIsa k : {tc::detail::CpuIsa::kAvx512, tc::detail::CpuIsa::kAvx2, tc::detail::CpuIsa::kSse2})
+        if (isa == tc::detail::cpu_isa_name(k)) tc::detail::set_cpu_isa(k), known = true;
+      if (!known) throw std::invalid_argument("--isa " + isa + ": expected avx512, avx2 or sse2");
+    }
     std::printf("%-8s %-16s %-7s %-26s %12s  %8s  %13s\n", "section", "pair", "prec", "variant", "pairs/s",
                 "bytes", "traffic");
 #if defined(TRAJLUT_HAVE_CUDA)
