@@ -323,8 +323,8 @@ inline void place_side(const PlacementSide<S>& side, const Pose<S>* X_W, Prim<S>
   const std::size_t stride = soa_stride(side.n);
   std::size_t i = 0;
   for (; i + W <= side.n; i += W) {
-    V<S> g[kRecordFields];
-    for (int f = 0; f < kRecordFields; ++f) std::memcpy(&g[f], side.local + f * stride + i, sizeof(g[f]));
+    V<S> fields[kRecordFields];
+    for (int f = 0; f < kRecordFields; ++f) std::memcpy(&fields[f], side.local + f * stride + i, sizeof(fields[f]));
     // One body for all lanes (a target's geometries, the common case): its
     // pose as a broadcast; else the lanes' poses gathered.
     V<S> x[12];
@@ -341,7 +341,8 @@ inline void place_side(const PlacementSide<S>& side, const Pose<S>* X_W, Prim<S>
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) X_WB.R.m[r][c] = x[3 * r + c];
     X_WB.p = {x[9], x[10], x[11]};
-    const Prim<V<S>> lanes = place<Prim<V<S>>>(record_from_fields(g, 0), X_WB);
+    // (The lanes' record needs no body: place() reads only its geometry.)
+    const Prim<V<S>> lanes = place<Prim<V<S>>>(record_from_fields(fields, 0), X_WB);
     static_assert(sizeof(lanes) == kOut * sizeof(V<S>));
     alignas(64) S out[kOut][W];
     std::memcpy(out, &lanes, sizeof(out));
