@@ -476,11 +476,12 @@ struct Coordinator::Impl {
       send_error(identity, proto::ERROR_MALFORMED, "ready.solver_slots: must be in [1, 4096]");
       return;
     }
+    // The name logs and errors use: the worker's own, else host:pid.
+    const std::string name =
+        ready.worker_name().empty() ? ready.hostname() + ":" + std::to_string(ready.pid()) : ready.worker_name();
     if (ready.planner_version() != kPlannerVersion) {
       // Its results would mix with this build's in one table (cell_result.h).
       counters.set_version_mismatches(counters.version_mismatches() + 1);
-      const std::string name =
-          ready.worker_name().empty() ? ready.hostname() + ":" + std::to_string(ready.pid()) : ready.worker_name();
       const std::string theirs = ready.planner_version() == 0
                                      ? std::string("no planner version (a build from before they were recorded)")
                                      : "planner version " + std::to_string(ready.planner_version());
@@ -494,9 +495,7 @@ struct Coordinator::Impl {
     WorkerState& w = it->second;
     w.identity = identity;
     w.ready = ready;
-    if (w.ready.worker_name().empty()) {
-      w.ready.set_worker_name(ready.hostname() + ":" + std::to_string(ready.pid()));
-    }
+    w.ready.set_worker_name(name);
     // A READY resets the credit count (the worker follows with a REQUEST for its
     // free slots); leases it still holds stay, it is still solving them.
     w.credits = 0;
