@@ -39,6 +39,10 @@
 // Cost of B against A among cells converged in both: how often B's cost is lower / higher than
 // A's by more than the 1e-6 relative tolerance (a seeded table may settle in another local
 // optimum, better or worse).
+// The summary's ceiling: the ratio B would reach if its converged cells cost nothing (B's
+// throughput ratio x its solver threads' time over the part in cells that did not converge).
+// Those cells run every start to NLopt's stop whatever their seeds, so a target above the
+// ceiling cannot be reached by making converged cells cheaper.
 // Exit code: 0 when the comparison ran (whatever it found), 1 on bad input.
 #include <CLI/CLI.hpp>
 #include <sqlite3.h>
@@ -512,6 +516,16 @@ void print_summary(const Table& a, const Table& b, const Summary& s, double rati
   }
   const double steady_ratio = a.steady_cells_per_hour > 0 ? b.steady_cells_per_hour / a.steady_cells_per_hour : 0;
   std::printf("throughput ratio B/A: %.2fx (steady: %.2fx)\n", ratio, steady_ratio);
+  // What B's not-converged cells alone allow: were its converged cells free, at the same
+  // parallelism, B's throughput would rise by its solver time over theirs.  A target ratio
+  // above this needs those cells themselves cheaper, not better seeds or a faster GPU path.
+  {
+    const Table::Work &w = b.work_all, &wn = b.work_not_converged;
+    const double part = wn.wall * wn.n;
+    if (part > 0)
+      std::printf("ceiling from B's not-converged cells (B's converged cells at no cost): %.1fx\n",
+                  ratio * (w.wall * w.n) / part);
+  }
   std::printf("agreement on %d common cells: same local optimum %d (%.1f%%), other optimum %d, same non-converged %d, "
               "status differs %d (%.1f%%)  [cost %.0e rel, q_via %.0e rad]\n",
               s.common, s.same, pct(s.same, s.common), s.other, s.same_status, s.status_differs,
