@@ -39,8 +39,9 @@
 // Cost of B against A among cells converged in both: how often B's cost is lower / higher than
 // A's by more than the 1e-6 relative tolerance (a seeded table may settle in another local
 // optimum, better or worse).
-// The summary's ceiling: the ratio B would reach if its converged cells cost nothing (B's
-// throughput ratio x its solver threads' time over the part in cells that did not converge).
+// The summary's ceiling, where B used seeds: the ratio B would reach if its converged cells cost
+// nothing (B's throughput ratio x its solver threads' time over the part in cells that did not
+// converge).
 // Those cells run every start to NLopt's stop whatever their seeds, so a target above the
 // ceiling cannot be reached by making converged cells cheaper.
 // Exit code: 0 when the comparison ran (whatever it found), 1 on bad input.
@@ -519,10 +520,11 @@ void print_summary(const Table& a, const Table& b, const Summary& s, double rati
   // What B's not-converged cells alone allow: were its converged cells free, at the same
   // parallelism, B's throughput would rise by its solver time over theirs.  A target ratio
   // above this needs those cells themselves cheaper, not better seeds or a faster GPU path.
+  // Printed where B used seeds (the full system), the comparison this bound is about.
   {
     const Table::Work &w = b.work_all, &wn = b.work_not_converged;
     const double part = wn.wall * wn.n;
-    if (part > 0)
+    if (part > 0 && b.work_seeded.n > 0)
       std::printf("ceiling from B's not-converged cells (B's converged cells at no cost): %.1fx\n",
                   ratio * (w.wall * w.n) / part);
   }
