@@ -7,6 +7,7 @@
 //   trajlut-bench-planner eval   SCENARIO [--cells N] [--repeats R] [--gpu]
 //   trajlut-bench-planner seeds  SCENARIO [--cells N] [--points P] [--neighbours K] [--seed-table T.sqlite]
 //   trajlut-bench-planner stall  SCENARIO --points P --seed-table T.sqlite [--stride K] [--part I --parts N] [--plain]
+//   trajlut-bench-planner floor  SCENARIO [--cells N] [--points P] [--plain]
 //
 // Cells: N cell ids spread evenly over the grid (id_i = round(i (n_cells - 1) / (N - 1))),
 // always the same ones; or with --first F the consecutive ids F..F+N-1 (grid neighbours along
@@ -684,6 +685,59 @@ int run_stall_study(const std::string& path, int points, int stride, int part, i
   }
   return 0;
 }
+
+// The least a seed can cost: N cells spread over the grid refined to P points per axis, each
+// solved cold (the serial baseline: every start, the best kept), then solved again by the same
+// CellSolver path a worker runs with the cell's own optimum as its only seed (one start, no
+// heuristic).  No neighbour's solution is closer to the cell's optimum than that optimum itself,
+// so the seeded run's SLSQP iterations are what re-confirming an optimum costs: the floor under
+// a table's seeded cells (issue 5's node ratio).  --plain: SLSQP in x, not preconditioned.
+int run_floor_study(const std::string& path, int n_cells, int points, bool plain) {
+  const auto sc = refined_scenario(path, points);
+  planner::SolverConfig cold_cfg;
+  cold_cfg.use_seeds = false;
+  cold_cfg.precondition = !plain;
+  planner::SolverConfig self_cfg = cold_cfg;
+  self_cfg.use_seeds = true;
+  self_cfg.max_seeded_starts = 1;
+  planner::CellSolver cold(sc, cold_cfg);
+  planner::CellSolver self(sc, self_cfg);
+  std::printf("# %s refined to %d points per axis (%lld cells), %d spread cells, SLSQP %s\n", path.c_str(), points,
+              static_cast<long long>(sc->n_cells()), n_cells, plain ? "in x (plain)" : "preconditioned");
+  std::printf("%6s %-10s %6s %6s %8s | %-10s %6s %6s %8s %9s %s\n", "cell", "cold", "iters", "evals", "wall_s", "self",
+              "iters", "evals", "wall_s", "rel_dcost", "params");
+  Totals t_cold, t_self;
+  int n_same = 0;
+  for (const std::int64_t id : spread_cells(*sc, n_cells)) {
+    const auto params = sc->cell_params(id);
+    const CellResult c = cold.solve(params, {});
+    t_cold.add(c);
+    if (c.status != CellStatus::kConverged) {
+      std::printf("%6lld %-10s %6d %6d %8.3f | %-10s %6s %6s %8s %9s %s\n", static_cast<long long>(id),
+                  trajlut::to_string(c.status), c.iterations, c.evaluations, c.time.wall_s, "-", "-", "-", "-", "-",
+                  param_text(*sc, params).c_str());
+      continue;
+    }
+    const CellResult r = self.solve(params, {trajlut::Seed{c.T, c.coefficients}});
+    t_self.add(r);
+    const double rel = std::abs(r.cost - c.cost) / std::max(std::abs(c.cost), 1e-300);
+    n_same += r.status == CellStatus::kConverged && rel <= 1e-6;
+    std::printf("%6lld %-10s %6d %6d %8.3f | %-10s %6d %6d %8.3f %9.1e %s\n", static_cast<long long>(id),
+                trajlut::to_string(c.status), c.iterations, c.evaluations, c.time.wall_s, trajlut::to_string(r.status),
+                r.iterations, r.evaluations, r.time.wall_s, rel, param_text(*sc, params).c_str());
+    std::fflush(stdout);
+  }
+  const auto mean = [](double v, int n) { return n > 0 ? v / n : 0.0; };
+  std::printf("# cold: %d cells (%d converged), %.1f iterations, %.1f evaluations, %.3f s per cell\n", t_cold.n,
+              t_cold.converged, mean(double(t_cold.iterations), t_cold.n), mean(double(t_cold.evaluations), t_cold.n),
+              mean(t_cold.wall, t_cold.n));
+  std::printf("# seeded with its own optimum: %d cells (%d converged, %d at the same cost within 1e-6), %.1f iterations, "
+              "%.1f evaluations, %.3f s per cell\n",
+              t_self.n, t_self.converged, n_same, mean(double(t_self.iterations), t_self.n),
+              mean(double(t_self.evaluations), t_self.n), mean(t_self.wall, t_self.n));
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -739,12 +793,18 @@ int main(int argc, char** argv) {
   stall->add_option("--parts", parts)->check(CLI::PositiveNumber);
   stall->add_flag("--plain", plain, "SLSQP in the plain variables x (not preconditioned, see preconditioned_problem.h)");
   stall->add_option("--seed-table", seed_table, "a table of the same scenario and grid")->required()->check(CLI::ExistingFile);
+  auto* floor = app.add_subcommand("floor", "Study: SLSQP iterations of a cell seeded with its own optimum (the least a seed costs)");
+  floor->add_option("scenario", path)->required();
+  floor->add_option("--cells", n_cells);
+  floor->add_option("--points", points, "grid points per axis")->check(CLI::Range(2, 1000));
+  floor->add_flag("--plain", plain, "SLSQP in the plain variables x (not preconditioned, see preconditioned_problem.h)");
   CLI11_PARSE(app, argc, argv);
   try {
     if (*cells) return run_cells(path, n_cells, fast, gpu, layout, starts, first, gradients_when_asked, cpu_rows, plain);
     if (*lay) return run_layout(path, n_cells);
     if (*eval) return run_eval(path, n_cells, repeats, gpu);
     if (*stall) return run_stall_study(path, points, stride, part, parts, seed_table, !plain);
+    if (*floor) return run_floor_study(path, n_cells, points, plain);
     if (*seeds) return run_seed_study(path, n_cells, points, neighbours, scale_ctrl, scale_T, seed_table);
     return run_agree(path, n_cells);
   } catch (const std::exception& e) {
