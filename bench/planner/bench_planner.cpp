@@ -793,18 +793,18 @@ int main(int argc, char** argv) {
   stall->add_option("--parts", parts)->check(CLI::PositiveNumber);
   stall->add_flag("--plain", plain, "SLSQP in the plain variables x (not preconditioned, see preconditioned_problem.h)");
   stall->add_option("--seed-table", seed_table, "a table of the same scenario and grid")->required()->check(CLI::ExistingFile);
-  auto* floor = app.add_subcommand("floor", "Study: SLSQP iterations of a cell seeded with its own optimum (the least a seed costs)");
-  floor->add_option("scenario", path)->required();
-  floor->add_option("--cells", n_cells);
-  floor->add_option("--points", points, "grid points per axis")->check(CLI::Range(2, 1000));
-  floor->add_flag("--plain", plain, "SLSQP in the plain variables x (not preconditioned, see preconditioned_problem.h)");
+  auto* floor_study = app.add_subcommand("floor", "Study: SLSQP iterations of a cell seeded with its own optimum (the least a seed costs)");
+  floor_study->add_option("scenario", path)->required();
+  floor_study->add_option("--cells", n_cells);
+  floor_study->add_option("--points", points, "grid points per axis")->check(CLI::Range(2, 1000));
+  floor_study->add_flag("--plain", plain, "SLSQP in the plain variables x (not preconditioned, see preconditioned_problem.h)");
   CLI11_PARSE(app, argc, argv);
   try {
     if (*cells) return run_cells(path, n_cells, fast, gpu, layout, starts, first, gradients_when_asked, cpu_rows, plain);
     if (*lay) return run_layout(path, n_cells);
     if (*eval) return run_eval(path, n_cells, repeats, gpu);
     if (*stall) return run_stall_study(path, points, stride, part, parts, seed_table, !plain);
-    if (*floor) return run_floor_study(path, n_cells, points, plain);
+    if (*floor_study) return run_floor_study(path, n_cells, points, plain);
     if (*seeds) return run_seed_study(path, n_cells, points, neighbours, scale_ctrl, scale_T, seed_table);
     return run_agree(path, n_cells);
   } catch (const std::exception& e) {
