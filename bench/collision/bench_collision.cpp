@@ -601,12 +601,7 @@ int main(int argc, char** argv) {
     }
   }
   try {
-    if (!isa.empty()) {
-      bool known = false;
-      for (const tc::detail::CpuIsa k : {tc::detail::CpuIsa::kAvx512, tc::detail::CpuIsa::kAvx2, tc::detail::CpuIsa::kSse2})
-        if (isa == tc::detail::cpu_isa_name(k)) tc::detail::set_cpu_isa(k), known = true;
-      if (!known) throw std::invalid_argument("--isa " + isa + ": expected avx512, avx2 or sse2");
-    }
+    if (!isa.empty()) tc::detail::set_cpu_isa(tc::detail::cpu_isa_from_name(isa));
     std::printf("%-8s %-16s %-7s %-26s %12s  %8s  %13s\n", "section", "pair", "prec", "variant", "pairs/s",
                 "bytes", "traffic");
 #if defined(TRAJLUT_HAVE_CUDA)

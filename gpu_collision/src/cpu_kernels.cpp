@@ -38,6 +38,11 @@ const char* cpu_isa_name(CpuIsa isa) {
   }
   return "unknown";
 }
+CpuIsa cpu_isa_from_name(const std::string& name) {
+  for (const CpuIsa isa : {CpuIsa::kAvx512, CpuIsa::kAvx2, CpuIsa::kSse2})
+    if (name == cpu_isa_name(isa)) return isa;
+  throw std::invalid_argument("unknown CPU ISA '" + name + "': expected avx512, avx2 or sse2");
+}
 CpuIsa cpu_isa() { return g_isa.load(std::memory_order_relaxed); }
 void set_cpu_isa(CpuIsa isa) {
   if (!cpu_supports(isa))

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <functional>
 #include <stdexcept>
+#include <string>
 #include <type_traits>
 #include <utility>
 
@@ -27,6 +28,8 @@ namespace detail {
 // changed while kernels run on other threads.
 enum class CpuIsa { kSse2, kAvx2, kAvx512 };
 const char* cpu_isa_name(CpuIsa isa);
+// The ISA cpu_isa_name gives `name`; std::invalid_argument for any other name.
+CpuIsa cpu_isa_from_name(const std::string& name);
 bool cpu_supports(CpuIsa isa);
 CpuIsa cpu_isa();
 void set_cpu_isa(CpuIsa isa);
