@@ -3,19 +3,19 @@
 find_package(SQLite3 REQUIRED)
 find_package(Protobuf REQUIRED)
 
-add_executable(trajlut_lookup_test lookup_table_test.cpp)
-target_include_directories(trajlut_lookup_test PRIVATE ${PROJECT_SOURCE_DIR}/coordinator/include)
-target_link_libraries(trajlut_lookup_test PRIVATE trajlut::lookup SQLite::SQLite3 GTest::gtest_main)
-gtest_discover_tests(trajlut_lookup_test DISCOVERY_TIMEOUT 60)
+add_executable(trajlut_lookup_tests lookup_table_test.cpp)
+target_include_directories(trajlut_lookup_tests PRIVATE ${PROJECT_SOURCE_DIR}/coordinator/include)
+target_link_libraries(trajlut_lookup_tests PRIVATE trajlut::lookup SQLite::SQLite3 GTest::gtest_main)
+gtest_discover_tests(trajlut_lookup_tests DISCOVERY_TIMEOUT 60)
 
 # The real binary as a child process: bad input (exit codes, messages, database bytes).
-add_executable(trajlut_cli_errors_test cli_errors_test.cpp)
-target_include_directories(trajlut_cli_errors_test PRIVATE ${PROJECT_SOURCE_DIR}/coordinator/include)
-target_compile_definitions(trajlut_cli_errors_test PRIVATE
+add_executable(trajlut_cli_errors_tests cli_errors_test.cpp)
+target_include_directories(trajlut_cli_errors_tests PRIVATE ${PROJECT_SOURCE_DIR}/coordinator/include)
+target_compile_definitions(trajlut_cli_errors_tests PRIVATE
   TRAJLUT_BIN="$<TARGET_FILE:trajlut>" TRAJLUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(trajlut_cli_errors_test PRIVATE SQLite::SQLite3 GTest::gtest_main)
-add_dependencies(trajlut_cli_errors_test trajlut)
-gtest_discover_tests(trajlut_cli_errors_test DISCOVERY_TIMEOUT 60)
+target_link_libraries(trajlut_cli_errors_tests PRIVATE SQLite::SQLite3 GTest::gtest_main)
+add_dependencies(trajlut_cli_errors_tests trajlut)
+gtest_discover_tests(trajlut_cli_errors_tests DISCOVERY_TIMEOUT 60)
 
 # deploy/: install.sh, units (systemd-analyze verify), worker instances, Slurm, CURVE keys.
 add_test(NAME cli.deploy
@@ -24,17 +24,17 @@ set_tests_properties(cli.deploy PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 
 # End to end on examples/catch.yaml with a 4- and a 6-cell grid (~25 s on 2 cores);
 # submit/status/cancel run against a trajlut-coordinator daemon.
-add_executable(trajlut_cli_e2e_test cli_e2e_test.cpp)
-target_compile_definitions(trajlut_cli_e2e_test PRIVATE
+add_executable(trajlut_cli_e2e_tests cli_e2e_test.cpp)
+target_compile_definitions(trajlut_cli_e2e_tests PRIVATE
   TRAJLUT_BIN="$<TARGET_FILE:trajlut>" TRAJLUT_COORDINATOR_BIN="$<TARGET_FILE:trajlut-coordinator>"
   TRAJLUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(trajlut_cli_e2e_test PRIVATE
+target_link_libraries(trajlut_cli_e2e_tests PRIVATE
   SQLite::SQLite3 protobuf::libprotobuf GTest::gtest_main)
-add_dependencies(trajlut_cli_e2e_test trajlut trajlut-coordinator)
-gtest_discover_tests(trajlut_cli_e2e_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 180)
+add_dependencies(trajlut_cli_e2e_tests trajlut trajlut-coordinator)
+gtest_discover_tests(trajlut_cli_e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 180)
 
 # Progress arithmetic of `trajlut run` (compiled from the CLI's own source file).
-add_executable(trajlut_cli_progress_test progress_test.cpp ${PROJECT_SOURCE_DIR}/coordinator/cli/progress.cpp)
-target_include_directories(trajlut_cli_progress_test PRIVATE ${PROJECT_SOURCE_DIR}/coordinator/cli)
-target_link_libraries(trajlut_cli_progress_test PRIVATE GTest::gtest_main)
-gtest_discover_tests(trajlut_cli_progress_test DISCOVERY_TIMEOUT 60)
+add_executable(trajlut_cli_progress_tests progress_test.cpp ${PROJECT_SOURCE_DIR}/coordinator/cli/progress.cpp)
+target_include_directories(trajlut_cli_progress_tests PRIVATE ${PROJECT_SOURCE_DIR}/coordinator/cli)
+target_link_libraries(trajlut_cli_progress_tests PRIVATE GTest::gtest_main)
+gtest_discover_tests(trajlut_cli_progress_tests DISCOVERY_TIMEOUT 60)

@@ -5,17 +5,17 @@
 pkg_check_modules(FCL REQUIRED IMPORTED_TARGET fcl)
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
 
-add_executable(test_gpu_collision_math
-  named_configurations_test.cc
-  properties_test.cc
-  brute_force_test.cc
-  fast_path_test.cc
-  sat_cross_axis_test.cc
-  sat_axis_choice_test.cc
-  segment_segment_test.cc
+add_executable(trajlut_collision_math_tests
+  named_configurations_test.cpp
+  properties_test.cpp
+  brute_force_test.cpp
+  fast_path_test.cpp
+  sat_cross_axis_test.cpp
+  sat_axis_choice_test.cpp
+  segment_segment_test.cpp
 )
-target_link_libraries(test_gpu_collision_math PRIVATE trajlut::gpu_collision GTest::gtest_main)
-gtest_discover_tests(test_gpu_collision_math DISCOVERY_TIMEOUT 60)
+target_link_libraries(trajlut_collision_math_tests PRIVATE trajlut::gpu_collision GTest::gtest_main)
+gtest_discover_tests(trajlut_collision_math_tests DISCOVERY_TIMEOUT 60)
 
 # Device compile check: every pair, float and double, in a __global__ kernel,
 # so a CUDA build proves the pair headers are valid device code.
@@ -28,11 +28,11 @@ endif()
 # FCL and ODE as independent references.  FCL's pkg-config file adds
 # -std=c++11 to its cflags, which would override C++17: use its include
 # directories and libraries only.
-add_executable(test_gpu_collision_references
-  fcl_reference_test.cc
-  ode_reference_test.cc
+add_executable(trajlut_collision_reference_tests
+  fcl_reference_test.cpp
+  ode_reference_test.cpp
 )
-target_include_directories(test_gpu_collision_references SYSTEM PRIVATE ${FCL_INCLUDE_DIRS})
-target_link_libraries(test_gpu_collision_references PRIVATE trajlut::gpu_collision ${FCL_LINK_LIBRARIES}
+target_include_directories(trajlut_collision_reference_tests SYSTEM PRIVATE ${FCL_INCLUDE_DIRS})
+target_link_libraries(trajlut_collision_reference_tests PRIVATE trajlut::gpu_collision ${FCL_LINK_LIBRARIES}
                       PkgConfig::ODE GTest::gtest_main)
-gtest_discover_tests(test_gpu_collision_references DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(trajlut_collision_reference_tests DISCOVERY_TIMEOUT 60)

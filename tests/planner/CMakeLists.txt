@@ -2,21 +2,21 @@
 # kernel vs the scalar chaining, the overlapped collision call vs the sequential one, solved cells
 # re-checked on a finer grid, determinism, allocation-free evaluation, the soft-min rows computed
 # on the GPU vs the CPU's (bit for bit; skipped without a GPU), the preconditioned variables.
-add_executable(test_planner
-  test_bspline.cpp
-  test_gradients.cpp
-  test_chaining.cpp
-  test_cells.cpp
-  test_no_alloc.cpp
-  test_overlap.cpp
-  test_device_rows.cpp
-  test_preconditioned.cpp
+add_executable(trajlut_planner_tests
+  bspline_test.cpp
+  gradients_test.cpp
+  chaining_test.cpp
+  cells_test.cpp
+  no_alloc_test.cpp
+  overlap_test.cpp
+  device_rows_test.cpp
+  preconditioned_test.cpp
 )
-target_link_libraries(test_planner PRIVATE trajlut::planner GTest::gtest_main)
-# test_no_alloc.cpp counts malloc/calloc/realloc calls of the statically linked libraries (Eigen).
-target_link_options(test_planner PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc)
-target_compile_definitions(test_planner PRIVATE TRAJLUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-# test_chaining.cpp's scalar reference (Eigen expressions, SSE2 reduction order) must round like the
+target_link_libraries(trajlut_planner_tests PRIVATE trajlut::planner GTest::gtest_main)
+# no_alloc_test.cpp counts malloc/calloc/realloc calls of the statically linked libraries (Eigen).
+target_link_options(trajlut_planner_tests PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc)
+target_compile_definitions(trajlut_planner_tests PRIVATE TRAJLUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# chaining_test.cpp's scalar reference (Eigen expressions, SSE2 reduction order) must round like the
 # kernel it checks: no FMA contraction here either.
-target_compile_options(test_planner PRIVATE -ffp-contract=off)
-gtest_discover_tests(test_planner DISCOVERY_TIMEOUT 60)
+target_compile_options(trajlut_planner_tests PRIVATE -ffp-contract=off)
+gtest_discover_tests(trajlut_planner_tests DISCOVERY_TIMEOUT 60)

@@ -250,7 +250,7 @@ TEST(Properties, FloatAgreesWithDouble) {
 // Nearly parallel edges are where SAT cross axes degenerate (sat.h): boxes
 // turned against each other, and capsules turned against a box axis, by
 // angles from 1e-2 rad down to 1e-7 rad and exactly 0.  Double against the
-// brute force (1e-9, as in brute_force_test.cc; the brute force has no
+// brute force (1e-9, as in brute_force_test.cpp; the brute force has no
 // iteration that slows down near parallel), float against double on the
 // same float-rounded input (as in FloatAgreesWithDouble): skipping or
 // keeping near-degenerate axes must cost no accuracy.

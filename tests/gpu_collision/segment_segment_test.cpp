@@ -54,7 +54,7 @@ double reference_distance(V p0, V p1, V q0, V q1) {
 // of closest points in these configurations is off by >= 1e-9 (the
 // nearly-parallel offsets) or by a segment length.
 constexpr double kSegmentTol = 1e-13;
-// Witness and invariant tolerance of the capsule results (as in properties_test.cc).
+// Witness and invariant tolerance of the capsule results (as in properties_test.cpp).
 constexpr double kInvariantTol = 1e-10;
 
 double closest_distance(V p0, V p1, V q0, V q1) {
@@ -140,7 +140,7 @@ TEST(SegmentSegment, ZeroLength) {
 // 1e-4 rad (mostly about 1e-8) about a random axis, offset by up to 1, with
 // random lengths, overlapping or not, in both directions; plus the same
 // configurations in float against double on the float-rounded input (2e-6,
-// the bound of properties_test.cc FloatAgreesWithDouble).
+// the bound of properties_test.cpp FloatAgreesWithDouble).
 // A random unit direction d and dB at `angle` from it (about a random axis).
 std::pair<V, V> directions_at_angle(Rng& rng, double angle) {
   const V d = rng.unit();

@@ -67,7 +67,7 @@ TEST(PreconditionedProblem, MakesTheCostHessianAMultipleOfTheIdentityCatch) {
 
 // Every row's gradient in y against central differences in y (the map is
 // linear: the x-gradients' accuracy carries over; tolerances as in
-// test_gradients.cpp), at points near the heuristic guesses.
+// gradients_test.cpp), at points near the heuristic guesses.
 void expect_gradients_match(const std::string& file) {
   Fixture f(file);
   PreconditionedProblem pre(f.problem);
@@ -136,7 +136,7 @@ TEST(PreconditionedProblem, CellSolvedThroughItPassesTheFinerCheck) {
     const TrajectoryCheck c = check_trajectory(*sc, params, r);
     std::printf("precondition %d: cost %.6g, T %.4f, %d iterations; fine grid: d at via %.4f m, between %.4f m\n",
                 precondition, r.cost, r.T, r.iterations, c.min_distance_at_via, c.min_distance_between);
-    // As PlannerCells (test_cells.cpp): collision rows to 1e-6 m, positions exact (the clamp), velocity
+    // As PlannerCells (cells_test.cpp): collision rows to 1e-6 m, positions exact (the clamp), velocity
     // rows to vmax 1e-6 / T_min, the terminal errors within the scenario's tolerances.
     const Tolerances& tol = sc->tolerances;
     EXPECT_GE(c.min_distance_at_via, sc->safety_margin - 1e-6);
