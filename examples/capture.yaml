@@ -1,4 +1,4 @@
-# capture.yaml — a free-floating servicer captures a tumbling target satellite (SPEC §3).
+# capture.yaml — a free-floating servicer captures a tumbling target satellite (docs/planner.md).
 #
 # Units: SI throughout (m, kg, s, rad, rad/s).  Frames: W is inertial; at t = 0 the servicer's
 # base frame coincides with W (x toward the target, z "up" out of the arm's mounting face).
@@ -19,7 +19,7 @@ base:
   pose: {xyz: [0, 0, 0], rpy: [0, 0, 0]}   # X_W_Base at t = 0
   # The arm's root link on the +z face of the bus, 0.30 m in from its +x edge (toward the target).
   mount: {xyz: [0.45, 0, 0.75], rpy: [0, 0, 0]}
-  # ~500 kg class servicer (SPEC §3; e.g. DLR's DEOS servicer was planned at ~ 550 kg).
+  # ~500 kg class servicer (e.g. DLR's DEOS servicer was planned at ~ 550 kg).
   mass: 500
   com: [0, 0, 0]
   # Uniform solid 1.5 m cube: I = m a^2 / 6 = 500 * 2.25 / 6 = 187.5 kg m^2 about every axis.
@@ -29,7 +29,7 @@ base:
 
 target:
   name: satellite
-  # 250 kg (SPEC §3): a 220 kg bus plus two 15 kg solar panels.
+  # 250 kg: a 220 kg bus plus two 15 kg solar panels.
   mass: 250
   # From the shapes below, taken as uniform solids about the target's COM (the bus centre):
   #   bus 220 kg, 1.2 x 1.0 x 1.0 m:  Ixx = 220/12 (1.0^2+1.0^2) = 36.67, Iyy = Izz = 220/12 (1.2^2+1.0^2) = 44.73
@@ -65,9 +65,9 @@ target:
     velocity: [0, 0, 0]
     angular_velocity: [0, 0, 0]   # overridden per cell by the task-space axes below
 
-# Table axes (SPEC §3: 6-D, attitude as a rotation vector and angular velocity).
+# Table axes (6-D, attitude as a rotation vector and angular velocity).
 # 3 points per axis: 3^6 = 729 cells.  Attitude +-0.1745 rad = +-10 deg about each axis;
-# tumbling +-0.0698 rad/s = +-4 deg/s about each body axis (SPEC §3).
+# tumbling +-0.0698 rad/s = +-4 deg/s about each body axis.
 task_space:
   - {param: rx, lo: -0.1745, hi: 0.1745, n: 3}
   - {param: ry, lo: -0.1745, hi: 0.1745, n: 3}
@@ -99,7 +99,7 @@ problem:
   # Initial joint configuration [rad] (qdot(0) = 0): a ready pose, tool point 0.30 m short of and
   # 0.35 m above the nominal (non-rotated) handle, approach axis along +x; closest pair 0.13 m.
   q0: [0.0, -0.51, 0.0, -1.77, 0.0, 0.32, 0.0]
-  via_points: 40           # SPEC §3: tens to a hundred along [0, T]
+  via_points: 40           # tens to a hundred along [0, T]
   control_points: 6        # free B-spline control points per joint (q(0), qdot(0) fixed)
   # The handle moves at most 0.70 m * 0.121 rad/s (|w| for 4 deg/s on each axis) = 0.085 m/s;
   # 4 s is about the fastest the arm covers ~1 m within its velocity limits, 12 s bounds the

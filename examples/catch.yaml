@@ -1,4 +1,4 @@
-# catch.yaml — a fixed-base arm catches a ball thrown toward it (SPEC §3).
+# catch.yaml — a fixed-base arm catches a ball thrown toward it (docs/planner.md).
 #
 # Units: SI (m, kg, s, rad).  W: floor frame, z up, the robot at the origin, the ball thrown from
 # +x toward the robot.  Schema: as in capture.yaml (every field validated on load).

@@ -436,7 +436,7 @@ tc::CollisionModel pair_type_model(tc::ShapeType link, tc::ShapeType target) {
 // (--traj-frames, default 64: one planner evaluation has tens to a hundred
 // via points); the calls cycle through 32 such batches, and as many calls
 // are timed as fill about 0.3 s.  (4 to 64 frames a call, i.e. outputs from
-// L2-sized to 2.6 MB, gave the same rates within noise on the dev VM.)
+// L2-sized to 2.6 MB, gave the same rates within noise.)
 int g_traj_frames = 64;
 template <class S>
 void bench_cpu_trajectory(const char* name, const tc::CollisionModel& model) {

@@ -604,7 +604,7 @@ int run_seed_study(const std::string& path, int n_cells, int points, int max_nei
 // every cell of the grid refined to P points per axis (or every K-th: --stride), the
 // scenario's cold starts and one run from each converged axis neighbour of a seed table,
 // each traced per SLSQP iteration, preconditioned as CellSolver runs them (--plain: in x,
-// as before session 14).  One line per run: cell, kind, start, whether its end is
+// as planner version 1 ran).  One line per run: cell, kind, start, whether its end is
 // feasible, iterations, NLopt's reason, the end's cost, then the scaled violation at each iteration
 // (max over rows of violation / tolerance, bounds by their raw excess; 0 = feasible).
 // The lines are the data; the stop rules are judged from them offline.

@@ -1,4 +1,4 @@
-// trajlut: the command line tool.  One binary, one subcommand per use case of SPEC.md §1:
+// trajlut: the command line tool.  One binary, one subcommand per use case (docs/cli.md):
 //   run (embedded farm), submit/status/cancel (cluster), export, query (online phase),
 //   solve (one cell, for debugging), keygen (CURVE keys for deploy/).
 #include <CLI/CLI.hpp>

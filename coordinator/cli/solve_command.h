@@ -1,7 +1,7 @@
 #pragma once
 // `trajlut solve SCENARIO --param name=value ... [--json] [--out FILE]
 //                [--baseline] [--gpu] [--check]`: solves one cell and prints
-// the result and its timings (SPEC §1.4).
+// the result and its timings (docs/cli.md).
 #include <CLI/CLI.hpp>
 
 namespace trajlut::cli {

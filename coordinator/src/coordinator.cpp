@@ -760,11 +760,11 @@ struct Coordinator::Impl {
   // Seeds for a cell, at most max_seeds, per axis and direction (axis order,
   // -1 first): the linear extrapolation 2 x(near) - x(far) along the axis when
   // the neighbour and the cell beyond it are both converged, then the
-  // neighbour itself.  Measured on capture.yaml refined to 5 points per axis
-  // (trajlut-bench-planner seeds): the neighbour's spline starts ~0.09 off the
-  // grasp orientation for one attitude step and the run takes 20-55 SLSQP
-  // iterations; along the attitude axes the extrapolation starts 1e-3..3e-2 off
-  // and takes 7-30.  Across a change of local optimum it is worse than the
+  // neighbour itself.  Along the attitude axes the extrapolation starts much
+  // nearer the cell's grasp orientation than the neighbour's spline does and
+  // takes fewer SLSQP iterations (trajlut-bench-planner seeds shows both);
+  // docs/planner.md.
+  // Across a change of local optimum it is worse than the
   // neighbour, so both go: the worker evaluates every seed once at the cell
   // and runs the least violating first (CellSolver::solve).
   int add_seeds(JobState& job, std::int64_t cell_id, proto::Cell* msg) {

@@ -43,8 +43,8 @@ __device__ __forceinline__ void flat_pairs(const A* __restrict__ a, const B* __r
   if constexpr (kFull) {
     // Results go through shared memory and out as consecutive 4-byte words:
     // each thread storing its own 40- or 80-byte result makes every warp
-    // store hit 32 slots that far apart (30-40% of copy bandwidth on an H100,
-    // against 98% for distances only).
+    // store hit 32 slots that far apart (a fraction of the copy bandwidth,
+    // where distances only reach nearly all of it).
     static_assert(sizeof(Out) % sizeof(unsigned) == 0, "result must be whole words");
     __shared__ Out staged[kFlatThreads<A, B, kFull>];
     for (std::size_t base = static_cast<std::size_t>(blockIdx.x) * blockDim.x; base < n; base += stride) {

@@ -1,8 +1,8 @@
 // Soft-min rows on the device (softmin_rows.h says what a row is): a block
 // per row, after the frame kernels in the same stream.  Why: the planner's
 // CPU then receives 39 rows (catch) instead of 1,170 full results and does not
-// chain them (on the H200 host the CPU rows took 35 of a gradient
-// evaluation's 64 us of collision).
+// chain them (the CPU rows were about half of a gradient evaluation's
+// collision time).
 //
 // Same bits as the CPU rows (TrajectoryProblem::collision_rows with the AVX-512
 // chaining kernel): every sum runs in the CPU's order (the rows' sum and T
@@ -43,8 +43,8 @@ __device__ __forceinline__ void first_minimum(double& m, int& k) {
 }
 
 // One block of kRowThreads per row.  Why that many: one warp per row ran at
-// ~17 cycles per instruction (each SM held one warp, every latency exposed)
-// and took ~20 us for catch's 39 rows; threads over (via point, joint) and
+// many cycles per instruction (each SM held one warp, every latency
+// exposed); threads over (via point, joint) and
 // over columns leave only the two sums in k order to one thread.
 constexpr int kRowThreads = 256;
 

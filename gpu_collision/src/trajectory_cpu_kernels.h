@@ -162,8 +162,8 @@ inline void store_block(const GroupRun<A, B>& g, std::size_t k, const Result<sca
         flat_lanes::D8 f[10];
         for (int c = 0; c < 10; ++c) std::memcpy(&f[c], reinterpret_cast<const double*>(&d[c]) + 8 * h, sizeof(f[c]));
         if (consecutive && std::is_same_v<S, float>) {
-          // Measured (dev VM, Zen 5): float blocks 1.2-1.3x faster this way,
-          // double blocks 1.1x slower (shuffle-bound there).
+          // Float blocks are faster this way; double blocks slower (they are
+          // shuffle-bound there; docs/decisions.md).
           flat_lanes::store_records8_consecutive(f, &out0[8 * h].distance);
         } else if (consecutive) {
           flat_lanes::store_records8(f, [&](int l) { return &out0[8 * h + l].distance; });
@@ -213,7 +213,7 @@ inline void store_block(const GroupRun<A, B>& g, std::size_t k, const Result<sca
 // chain of about 140 cycles (three clamped projections, the noise
 // rejection, a square root) but only about 60 cycles of issue, and the
 // out-of-order window overlapped consecutive blocks little (a block about
-// every 107 cycles on the dev VM's Zen 5).  The tie-break normals (a
+// well above the issue time apart).  The tie-break normals (a
 // branch, rare) come after both main parts; distances do not need them.
 // Scheduling reorders independent instructions only: every value is the
 // same IEEE operation on the same operands, so the bits are those of
@@ -224,8 +224,8 @@ inline void store_block(const GroupRun<A, B>& g, std::size_t k, const Result<sca
 // the output records: with the full result's swap, transpose and record
 // stores in the same function the two blocks held ~30 vectors and spilled,
 // and the stores waited behind the chains.  A chunk of block pairs first,
-// then its stores (capsule_full_chunk): 1.24x on the dev VM (1.56 -> 1.94e8
-// pairs/s double, 2.31 -> 2.71e8 float; bench/results/collision-cpu-2026-12-22.txt).
+// then its stores (capsule_full_chunk), so the stores no longer wait behind
+// the chains (docs/performance.md, trajlut-bench-collision).
 // Distances (Out = double): each block's distance stored directly.
 template <class S, bool kFull, class Out>
 TRAJLUT_SCHEDULE_FIRST_PASS void capsule_block_pair(const GroupRun<Capsule<S>, Capsule<S>> g,  // g by value: as in run
@@ -251,7 +251,7 @@ TRAJLUT_SCHEDULE_FIRST_PASS void capsule_block_pair(const GroupRun<Capsule<S>, C
   }
 }
 // Full results of the fast block pairs from k on (up to kChunkBlocks
-// blocks; the dev VM measured 4, 8 and 16 alike): evaluated into a scratch
+// blocks; 4, 8 and 16 ran alike): evaluated into a scratch
 // array, then stored.  Returns the first block not done (k when block k
 // and k + W are not a fast pair).
 template <class S>
@@ -312,9 +312,9 @@ inline void run(const GroupRun<A, B>& run_in, Out* out) {
 // poses broadcast or gathered, through place() itself on lanes
 // (Prim<V<S>>: the same operations per lane as place<Prim<S>> on one
 // geometry, so the same bits), the lanes then written out as records; the
-// tail one by one.  One by one, placement was ~14% of sphere-sphere's full
-// results and ~9% of capsule-capsule's on the dev VM
-// (bench/results/collision-cpu-placement-2026-12-22.txt).
+// tail one by one.  One by one, placement was a visible share of the
+// cheap pairs' full results (sphere-sphere, capsule-capsule) in a profile
+// of the trajectory evaluator.
 template <template <class> class Prim, class S>
 inline void place_side(const PlacementSide<S>& side, const Pose<S>* X_W, Prim<S>* placed) {
   constexpr int W = kWidth<S>;

@@ -56,7 +56,7 @@ TEST(CudaCallPlan, EnvironmentVariable) {
   EXPECT_THROW(default_call_plan(), std::invalid_argument);
   ASSERT_EQ(setenv("TRAJLUT_CUDA_CALL", "auto", 1), 0);
   EXPECT_EQ(call_plan_name(default_call_plan()), "auto/auto");
-  // Empty or unset: the plan checked on the H100 in session 6, auto/auto.
+  // Empty or unset: the verified plan (kVerifiedCallPlan), auto/auto.
   ASSERT_EQ(setenv("TRAJLUT_CUDA_CALL", "", 1), 0);
   EXPECT_EQ(call_plan_name(default_call_plan()), "auto/auto");
   ASSERT_EQ(unsetenv("TRAJLUT_CUDA_CALL"), 0);

@@ -152,8 +152,8 @@ std::pair<V, V> directions_at_angle(Rng& rng, double angle) {
 // (-0.05, 0)), B's interior there: the closest pair is A's end p0 against B,
 // at about |s*| |dA| sin(angle) (1e-10 to 1e-7).  Projecting back onto A
 // leaves s a few ulps inside A by rounding; the core must still not report
-// the lines' distance (about 0): review finding of session 4, 1233 of 20000
-// such cases were off by up to 3.5e-9 before the fix.
+// the lines' distance (about 0): before the fix such cases were off by up
+// to a few 1e-9.
 TEST(SegmentSegment, NearlyParallelLinesMeetJustOutsideA) {
   Rng rng(13500);
   const double angles[] = {1.5e-8, 1e-7, 1e-6};

@@ -1,7 +1,7 @@
 // Solved cells of the shipped examples, re-checked independently on a
 // via-point grid ten times finer; determinism; seeds; input errors.
-// (The full 20+ cells per example run in trajlut-bench-planner, saved to
-// bench/results/planner-cpu.txt: too slow for ctest.)
+// (The full 20+ cells per example run in `trajlut-bench-planner cells`,
+// docs/performance.md; too slow for ctest.)
 #include <gtest/gtest.h>
 
 #include <cstdio>

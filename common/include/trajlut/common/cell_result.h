@@ -16,8 +16,8 @@ namespace trajlut {
 // way to the same iterates).  A job's cells all come from one planner
 // version: workers of another version are refused (READY), and resuming a
 // job started by another version starts a new job instead (spec_hash).
-//   1: SLSQP in the spline coefficients (sessions 1-13; not recorded then)
-//   2: SLSQP in preconditioned coefficients (PreconditionedProblem, session 14)
+//   1: SLSQP in the spline coefficients (its spec_hash names no version)
+//   2: SLSQP in preconditioned coefficients (PreconditionedProblem)
 inline constexpr int kPlannerVersion = 2;
 
 enum class CellStatus : int { kConverged = 0, kInfeasible = 1, kFailed = 2 };

@@ -1,5 +1,5 @@
 #pragma once
-// A scenario: one problem family "intercept a moving grasp frame" (SPEC §3),
+// A scenario: one problem family "intercept a moving grasp frame" (docs/planner.md),
 // loaded from YAML (yaml-cpp) plus the robot's URDF (urdfdom).
 //
 // The YAML schema is documented field by field in examples/capture.yaml;

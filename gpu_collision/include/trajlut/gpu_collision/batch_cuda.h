@@ -205,13 +205,13 @@ struct CallPlan {
 CallPlan parse_call_plan(const std::string& name);
 std::string call_plan_name(const CallPlan& plan);
 // The programs' plan, auto/auto (one frame-row kernel with mapped io up to
-// kFrameRowsMaxFrames frames, per-group kernels beyond): checked on an H100 in
-// session 6 (bench/results/h100-2026-12-15b: trajlut-gpu-check bit-identical
-// in double for every plan, the planner's GPU-vs-CPU agreement at 100%
-// bit-identical cells) and faster at the planner's sizes (capture's call
-// 52.9 -> 33.0 us, catch 52.3 -> 25.9); the rows call as a graph
-// (CallLaunch::kAuto) checked the same way on H100s in session 13
-// (bench/results/session13-2026-12-22: catch's call 37.7 -> 35.1 us).
+// kFrameRowsMaxFrames frames, per-group kernels beyond): the plan that
+// trajlut-gpu-check verifies bit-identical in double against the CPU (as it
+// does every plan), the one the planner's GPU-vs-CPU agreement runs with,
+// and the fastest at the planner's sizes; the rows call goes as a graph
+// (CallLaunch::kAuto), checked the same way.  Timings: docs/performance.md,
+// trajlut-bench-gpu-call.
+//
 inline constexpr CallPlan kVerifiedCallPlan{CallKernels::kAuto, CallIo::kAuto, CallLaunch::kAuto};
 // The plan of the evaluators make_evaluator(kCuda) makes: that of the
 // environment variable TRAJLUT_CUDA_CALL when it is set and not empty (to

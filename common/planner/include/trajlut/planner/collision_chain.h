@@ -39,7 +39,7 @@ inline int chain_lanes_pad(int n) { return (n + kChainLanes - 1) / kChainLanes *
 // An array whose start is 64-byte aligned (one lane block of doubles, one
 // cache line), so the kernel's block loads and stores do not straddle two
 // cache lines (with std::vector's 16-byte alignment the accumulator's block
-// store took ~11% of the kernel's samples; rows 2-4% faster aligned, dev VM).
+// store showed up in the kernel's profile; docs/decisions.md).
 // Sized once; a copy keeps its contents (possibly unaligned).
 template <class T>
 class LaneArray {

@@ -12,9 +12,9 @@
 // c = det(L)^(1/n_ctrl), the cost's Hessian in y is a multiple of the identity:
 // its shape is right from the first iteration, its size (T, the weight, the
 // constraints' curvature) is left for the updates to learn.  T is not mapped.
-// Measured: capture's 4 cold starts 296.6 -> 168.8 SLSQP iterations per cell,
-// seeded cells 44.2 -> 21.9, catch unchanged
-// (bench/results/planner-preconditioned-cpu-2026-12-22.txt).
+// So cold and seeded capture cells take far fewer SLSQP iterations (catch,
+// whose Hessian is better conditioned, about the same); figures in
+// docs/performance.md, trajlut-bench-planner cells (--plain runs in x).
 //
 // In y the control points' bounds are not boxes: they become linear rows
 // (+-(M y)_k - bound <= 0, appended after the problem's own inequality rows,

@@ -24,8 +24,8 @@ struct SlsqpSettings {
   // a cache hit: one evaluation per accepted point instead of two, at the price
   // of gradients wasted on rejected trial points.  The iterates are the same
   // bits either way (the values do not depend on whether gradients were
-  // computed).  Measured faster on both examples (bench/results/
-  // planner-gradient-always-*.txt); false: gradients only when asked.
+  // computed).  Faster per cell on both examples (docs/decisions.md);
+  // false: gradients only when asked.
   bool gradient_every_evaluation = true;
 };
 

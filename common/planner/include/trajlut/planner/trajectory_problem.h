@@ -1,5 +1,5 @@
 #pragma once
-// One table cell as a smooth nonlinear program (SPEC §3).
+// One table cell as a smooth nonlinear program (docs/planner.md).
 //
 // Decision vector x = [P (n_joints * n_ctrl, joint-major), T]:
 //   q_j(s) = sum_i N_i(s) P_{j,i},  s = t / T in [0, 1],  P_{j,0} = P_{j,1} = q0_j
@@ -66,10 +66,10 @@ enum class TerminalForm {
   kEquality,
   // Three inequalities |e|^2 / tol^2 - 1 <= 0 (position, orientation with
   // tol -> sin(tol), velocity): exactly the scenario's "within tolerance".
-  // Measured on the same 6 spread capture cells (2026-12-14): 0 converged
-  // (13.6 s/cell) against the equality form's 4 (3.9 s/cell): SLSQP ends on
-  // the tolerance boundary, ~1e-5 outside (that run predates the 1e-6 s
-  // velocity-row tolerance; its misses were terminal rows).  Not the default; kept for
+  // On spread capture cells it converged in fewer cells than the equality
+  // form, and slower: SLSQP ends on the tolerance boundary, slightly outside
+  // (docs/decisions.md).
+  // Not the default; kept for
   // scenarios whose exact match is unreachable but |e| <= tol is not.
   kNormInequality,
 };
