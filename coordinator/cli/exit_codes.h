@@ -1,5 +1,5 @@
 #pragma once
-// Exit codes of the `trajlut` command line tool (documented in README.md, "Exit codes",
+// Exit codes of the `trajlut` command line tool (documented in docs/cli.md, "Exit codes",
 // and printed by `trajlut --help`).  Scripts may rely on them: they are part of the CLI's
 // stable interface.
 #include <stdexcept>
@@ -18,7 +18,7 @@ enum class Exit : int {
   kInterrupted = 130  // stopped by SIGINT/SIGTERM; `trajlut run` resumes when re-run
 };
 
-// Help text for the exit codes, shared by `trajlut --help` and the README.
+// Help text for the exit codes, shared by `trajlut --help` and docs/cli.md.
 inline const char* exit_codes_help() {
   return "Exit codes:\n"
          "  0    success\n"

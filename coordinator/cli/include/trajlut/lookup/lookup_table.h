@@ -7,7 +7,7 @@
 //   trajlut::lookup::Match m = table.nearest(params);
 //   // m.cell.result.coefficients / .T: a Seed for planner::CellSolver
 //
-// Reads the SQLite schema of coordinator/store_schema.h (README, "SQLite schema"); never
+// Reads the SQLite schema of coordinator/store_schema.h (docs/schema.md); never
 // writes: the file is opened with SQLITE_OPEN_READONLY, so a lookup cannot change a table,
 // even while the coordinator is still filling it (WAL readers see the last commit).
 #include <cstdint>
