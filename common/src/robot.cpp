@@ -58,67 +58,76 @@ struct Builder {
     RobotBody& b = bodies[body];
     b.links.push_back(link.name);
     const int link_slot = static_cast<int>(b.links.size()) - 1;
-    if (link.inertial) {
-      const urdf::Inertial& in = *link.inertial;
-      if (!(in.mass >= 0) || !std::isfinite(in.mass))
-        fail("link '" + link.name + "': inertial mass must be >= 0 (got " + std::to_string(in.mass) + ")");
-      Eigen::Matrix3d I_I;
-      I_I << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
-      if (!I_I.allFinite()) fail("link '" + link.name + "': inertia is not finite");
-      // Physically valid inertia: positive semi-definite (a point mass has I = 0).
-      // -1e-12 kg m^2 absorbs the rounding of printed URDF values.
-      const double min_eig = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(I_I).eigenvalues().minCoeff();
-      if (min_eig < -1e-12)
-        fail("link '" + link.name + "': inertia is not positive semi-definite (smallest eigenvalue " +
-             std::to_string(min_eig) + ")");
-      const Eigen::Isometry3d X_B_I = X_B_L * to_isometry(in.origin);
-      RigidInertia part;
-      part.mass = in.mass;
-      part.p_B_com = X_B_I.translation();
-      part.I_com = X_B_I.linear() * I_I * X_B_I.linear().transpose();
-      merge_inertia(b.inertia, part);
-    }
+    if (link.inertial) add_inertial(link, b, X_B_L);
     for (std::size_t k = 0; k < link.collision_array.size(); ++k) {
-      const urdf::Collision& col = *link.collision_array[k];
-      if (!col.geometry) fail("link '" + link.name + "': collision without geometry");
-      CollisionShape s;
-      s.name = col.name.empty() ? link.name + "#" + std::to_string(k) : col.name;
-      s.X_B_G = X_B_L * to_isometry(col.origin);
-      switch (col.geometry->type) {
-        case urdf::Geometry::SPHERE: {
-          const auto& g = static_cast<const urdf::Sphere&>(*col.geometry);
-          s.type = collision::ShapeType::kSphere;
-          s.radius = g.radius;
-          break;
-        }
-        case urdf::Geometry::BOX: {
-          const auto& g = static_cast<const urdf::Box&>(*col.geometry);
-          s.type = collision::ShapeType::kObb;
-          s.half = 0.5 * Eigen::Vector3d(g.dim.x, g.dim.y, g.dim.z);
-          break;
-        }
-        case urdf::Geometry::CYLINDER: {
-          const auto& g = static_cast<const urdf::Cylinder&>(*col.geometry);
-          s.type = collision::ShapeType::kCapsule;
-          s.radius = g.radius;
-          s.half_length = 0.5 * g.length;
-          // Named "capsule...": the capsule itself.  Otherwise the capsule
-          // enclosing the cylinder (same radius and segment; caps overhang by r).
-          s.exact = col.name.rfind("capsule", 0) == 0;
-          break;
-        }
-        default:
-          fail("link '" + link.name + "': collision '" + s.name +
-               "' is a mesh; only sphere, box and cylinder (capsule) are supported");
-      }
-      if (!(s.radius >= 0) || !(s.half_length >= 0) || !(s.half.minCoeff() >= 0) ||
-          !std::isfinite(s.radius + s.half_length + s.half.sum()))
-        fail("link '" + link.name + "': collision '" + s.name + "' has a negative or non-finite size");
+      const CollisionShape s = collision_shape(link, k, X_B_L);
       for (const auto& other : b.shapes)
         if (other.name == s.name) fail("link '" + link.name + "': duplicate collision name '" + s.name + "' in body '" + b.name + "'");
       b.shapes.push_back(s);
       b.link_of_shape.push_back(link_slot);
     }
+  }
+
+  // The link's inertial, merged into its body's inertia.
+  void add_inertial(const urdf::Link& link, RobotBody& b, const Eigen::Isometry3d& X_B_L) const {
+    const urdf::Inertial& in = *link.inertial;
+    if (!(in.mass >= 0) || !std::isfinite(in.mass))
+      fail("link '" + link.name + "': inertial mass must be >= 0 (got " + std::to_string(in.mass) + ")");
+    Eigen::Matrix3d I_I;
+    I_I << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
+    if (!I_I.allFinite()) fail("link '" + link.name + "': inertia is not finite");
+    // Physically valid inertia: positive semi-definite (a point mass has I = 0).
+    // -1e-12 kg m^2 absorbs the rounding of printed URDF values.
+    const double min_eig = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(I_I).eigenvalues().minCoeff();
+    if (min_eig < -1e-12)
+      fail("link '" + link.name + "': inertia is not positive semi-definite (smallest eigenvalue " +
+           std::to_string(min_eig) + ")");
+    const Eigen::Isometry3d X_B_I = X_B_L * to_isometry(in.origin);
+    RigidInertia part;
+    part.mass = in.mass;
+    part.p_B_com = X_B_I.translation();
+    part.I_com = X_B_I.linear() * I_I * X_B_I.linear().transpose();
+    merge_inertia(b.inertia, part);
+  }
+
+  // Collision k of the link as a shape in the body frame.
+  CollisionShape collision_shape(const urdf::Link& link, std::size_t k, const Eigen::Isometry3d& X_B_L) const {
+    const urdf::Collision& col = *link.collision_array[k];
+    if (!col.geometry) fail("link '" + link.name + "': collision without geometry");
+    CollisionShape s;
+    s.name = col.name.empty() ? link.name + "#" + std::to_string(k) : col.name;
+    s.X_B_G = X_B_L * to_isometry(col.origin);
+    switch (col.geometry->type) {
+      case urdf::Geometry::SPHERE: {
+        const auto& g = static_cast<const urdf::Sphere&>(*col.geometry);
+        s.type = collision::ShapeType::kSphere;
+        s.radius = g.radius;
+        break;
+      }
+      case urdf::Geometry::BOX: {
+        const auto& g = static_cast<const urdf::Box&>(*col.geometry);
+        s.type = collision::ShapeType::kObb;
+        s.half = 0.5 * Eigen::Vector3d(g.dim.x, g.dim.y, g.dim.z);
+        break;
+      }
+      case urdf::Geometry::CYLINDER: {
+        const auto& g = static_cast<const urdf::Cylinder&>(*col.geometry);
+        s.type = collision::ShapeType::kCapsule;
+        s.radius = g.radius;
+        s.half_length = 0.5 * g.length;
+        // Named "capsule...": the capsule itself.  Otherwise the capsule
+        // enclosing the cylinder (same radius and segment; caps overhang by r).
+        s.exact = col.name.rfind("capsule", 0) == 0;
+        break;
+      }
+      default:
+        fail("link '" + link.name + "': collision '" + s.name +
+             "' is a mesh; only sphere, box and cylinder (capsule) are supported");
+    }
+    if (!(s.radius >= 0) || !(s.half_length >= 0) || !(s.half.minCoeff() >= 0) ||
+        !std::isfinite(s.radius + s.half_length + s.half.sum()))
+      fail("link '" + link.name + "': collision '" + s.name + "' has a negative or non-finite size");
+    return s;
   }
 
   void visit(const urdf::Link& link, int body, const Eigen::Isometry3d& X_B_L) {

@@ -128,11 +128,9 @@ class Field {
   std::string path_;
 };
 
-// {xyz: [..], rpy: [..]}, both optional (identity).
-Eigen::Isometry3d parse_pose(const Field& f) {
+// The fields xyz and rpy of a map, both optional (identity); the caller checks the map's keys.
+Eigen::Isometry3d pose_fields(const Field& f) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  if (!f.defined()) return X;
-  f.only_keys({"xyz", "rpy"});
   const Field xyz = f.child("xyz");
   const Field rpy = f.child("rpy");
   if (xyz.defined()) X.translation() = xyz.as_vec3();
@@ -141,6 +139,13 @@ Eigen::Isometry3d parse_pose(const Field& f) {
     X.linear() = rotation_from_rpy(r.x(), r.y(), r.z());
   }
   return X;
+}
+
+// {xyz: [..], rpy: [..]}, both optional (identity).
+Eigen::Isometry3d parse_pose(const Field& f) {
+  if (!f.defined()) return Eigen::Isometry3d::Identity();
+  f.only_keys({"xyz", "rpy"});
+  return pose_fields(f);
 }
 
 // Inertia {ixx, iyy, izz, ixy?, ixz?, iyz?} about the COM: positive definite
@@ -177,13 +182,7 @@ CollisionShape parse_shape(const Field& f, const std::string& default_name) {
   if (s.name.empty() || s.name.find('/') != std::string::npos) name.fail("shape name must be non-empty and contain no '/'");
   const Field type = f.required("type");
   const std::string t = type.as_string();
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  if (f.child("xyz").defined()) X.translation() = f.child("xyz").as_vec3();
-  if (f.child("rpy").defined()) {
-    const Eigen::Vector3d r = f.child("rpy").as_vec3();
-    X.linear() = rotation_from_rpy(r.x(), r.y(), r.z());
-  }
-  s.X_B_G = X;
+  s.X_B_G = pose_fields(f);
   auto forbid = [&f, &t](const char* key) {
     if (f.child(key).defined()) f.child(key).fail("not a field of a " + t);
   };
@@ -369,7 +368,264 @@ YAML::Node parse_yaml(const std::string& file, const std::string& text) {
   }
 }
 
+// The base block; X_Base_Root: the robot's mount on the base.
+BaseModel parse_base(const Field& base, Scenario& sc, Eigen::Isometry3d& X_Base_Root) {
+  base.only_keys({"type", "pose", "mount", "mass", "com", "inertia", "shapes"});
+  BaseModel bm;
+  const Field btype = base.required("type");
+  const std::string bt = btype.as_string();
+  if (bt == "fixed") {
+    bm.type = BaseType::kFixed;
+  } else if (bt == "free_floating") {
+    bm.type = BaseType::kFreeFloating;
+  } else {
+    btype.fail("unknown base type '" + bt + "' (expected fixed or free_floating)");
+  }
+  if (bm.type == BaseType::kFreeFloating || base.child("mass").defined()) bm.inertia.mass = base.positive("mass");
+  if (base.child("com").defined()) bm.inertia.p_B_com = base.child("com").as_vec3();
+  if (bm.type == BaseType::kFreeFloating || base.child("inertia").defined())
+    bm.inertia.I_com = parse_inertia(base.required("inertia"));
+  bm.shapes = parse_shapes(base.child("shapes"), "base");
+  sc.base_pose = BasePose::from_isometry(parse_pose(base.child("pose")));
+  X_Base_Root = parse_pose(base.child("mount"));
+  return bm;
+}
+
+// The robot block: the URDF (from the source's files) and the gripper frame.
+void parse_robot(const Field& robot, const ScenarioSource& source, const Eigen::Isometry3d& X_Base_Root,
+                 const BaseModel& bm, Scenario& sc) {
+  robot.only_keys({"urdf", "gripper"});
+  const Field urdf = robot.required("urdf");
+  const std::string urdf_ref = urdf.as_string();
+  const auto file_it = source.files.find(urdf_ref);
+  if (file_it == source.files.end()) urdf.fail("file '" + urdf_ref + "' is not in the scenario source");
+  try {
+    sc.robot = RobotModel::from_urdf(file_it->second, resolve_relative(source.path, urdf_ref), X_Base_Root, bm);
+  } catch (const RobotModelError& e) {
+    urdf.fail(e.what());
+  }
+  const Field gripper = robot.required("gripper");
+  gripper.only_keys({"link", "xyz", "rpy"});
+  const Field glink = gripper.required("link");
+  const std::string gl = glink.as_string();
+  if (sc.robot.frame_index(gl) < 0) glink.fail("unknown URDF link '" + gl + "'");
+  const Eigen::Isometry3d X_L_G = pose_fields(gripper);
+  if (sc.robot.frame_index("trajlut_gripper") >= 0) glink.fail("the URDF may not define a link named trajlut_gripper");
+  sc.gripper_frame = sc.robot.add_frame("trajlut_gripper", gl, X_L_G);
+  if (sc.robot.frames()[sc.gripper_frame].body == 0)
+    glink.fail("gripper link '" + gl + "' does not move with any joint");
+}
+
+void parse_motion(const Field& motion, Scenario& sc) {
+  motion.only_keys({"type", "gravity"});
+  const Field mtype = motion.required("type");
+  const std::string mt = mtype.as_string();
+  if (mt == "tumbling") {
+    sc.motion.type = MotionType::kTumbling;
+    if (motion.child("gravity").defined()) motion.child("gravity").fail("a tumbling target has no gravity (use type: ballistic)");
+  } else if (mt == "ballistic") {
+    sc.motion.type = MotionType::kBallistic;
+    sc.motion.gravity_W = motion.required("gravity").as_vec3();
+  } else {
+    mtype.fail("unknown motion type '" + mt + "' (expected tumbling or ballistic)");
+  }
+}
+
+void parse_initial_state(const Field& init, Scenario& sc) {
+  init.only_keys({"position", "rotation_vector", "velocity", "angular_velocity"});
+  sc.nominal_initial.p_W = init.required("position").as_vec3();
+  sc.nominal_initial.q_WB = quaternion_from_rotation_vector(
+      init.child("rotation_vector").defined() ? init.child("rotation_vector").as_vec3() : Eigen::Vector3d::Zero());
+  sc.nominal_initial.v_W = init.child("velocity").defined() ? init.child("velocity").as_vec3() : Eigen::Vector3d::Zero();
+  sc.nominal_initial.w_B =
+      init.child("angular_velocity").defined() ? init.child("angular_velocity").as_vec3() : Eigen::Vector3d::Zero();
+}
+
+// The target block: body, grasp frame, motion and nominal initial state.
+void parse_target(const Field& target, Scenario& sc) {
+  target.only_keys({"name", "mass", "inertia", "shapes", "grasp", "motion", "initial_state"});
+  sc.target.name = target.child("name").defined() ? target.child("name").as_string() : "target";
+  sc.target.mass = target.positive("mass");
+  sc.target.I_B = parse_inertia(target.required("inertia"));
+  sc.target.shapes = parse_shapes(target.required("shapes"), "target");
+  if (sc.target.shapes.empty()) target.required("shapes").fail("the target needs at least one collision shape");
+  const Field grasp = target.required("grasp");
+  grasp.only_keys({"xyz", "rpy", "feature"});
+  sc.target.X_B_G = pose_fields(grasp);
+  if (grasp.child("feature").defined()) {
+    const Field feat = grasp.child("feature");
+    sc.target.grasp_feature = feat.as_string();
+    if (sc.target.shape_index(sc.target.grasp_feature) < 0)
+      feat.fail("unknown target shape '" + sc.target.grasp_feature + "'");
+  }
+  parse_motion(target.required("motion"), sc);
+  parse_initial_state(target.required("initial_state"), sc);
+}
+
+// One task-space axis; `axes`: the axes before it, `cells`: their product of sizes (updated).
+GridAxis parse_axis(const Field& ax, const std::vector<GridAxis>& axes, std::int64_t& cells) {
+  ax.only_keys({"param", "lo", "hi", "n"});
+  GridAxis a;
+  const Field pname = ax.required("param");
+  a.name = pname.as_string();
+  const auto& names = parameter_names();
+  if (std::find(names.begin(), names.end(), a.name) == names.end())
+    pname.fail("unknown parameter '" + a.name + "' (expected one of: " + join(names) + ")");
+  for (const auto& other : axes)
+    if (other.name == a.name) pname.fail("parameter '" + a.name + "' appears on two axes");
+  a.lo = ax.required("lo").as_double();
+  a.hi = ax.required("hi").as_double();
+  const Field nf = ax.required("n");
+  a.n = nf.as_int();
+  if (a.n < 1) nf.fail("n must be >= 1 (got " + std::to_string(a.n) + ")");
+  if (a.hi < a.lo) ax.child("hi").fail("empty range: hi < lo");
+  if (a.n > 1 && !(a.hi > a.lo)) ax.child("hi").fail("n > 1 needs hi > lo (a zero-width range repeats one cell)");
+  if (a.n == 1 && a.hi != a.lo) nf.fail("n == 1 needs lo == hi (one grid point at lo)");
+  // 1e12 cells: far beyond any table; keeps n_cells() within int64 with margin.
+  if (static_cast<double>(cells) * a.n > 1e12) nf.fail("the grid has more than 1e12 cells");
+  cells *= a.n;
+  return a;
+}
+
+void parse_task_space(const Field& ts, Scenario& sc) {
+  if (!ts.node().IsSequence() || ts.node().size() == 0) ts.fail("expected a non-empty list of axes");
+  std::int64_t cells = 1;
+  for (std::size_t i = 0; i < ts.node().size(); ++i) sc.axes.push_back(parse_axis(ts.item(i), sc.axes, cells));
+}
+
+// An integer field that must be >= lowest.
+int int_at_least(const Field& parent, const std::string& key, int lowest, const std::string& what) {
+  const Field f = parent.required(key);
+  const int v = f.as_int();
+  if (v < lowest) f.fail(what);
+  return v;
+}
+
+void parse_q0(const Field& q0, Scenario& sc) {
+  const auto v = q0.as_doubles(sc.robot.n_joints());
+  sc.q0 = Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+  for (int j = 0; j < sc.robot.n_joints(); ++j) {
+    const RobotJoint& jt = sc.robot.joints()[j];
+    if (sc.q0[j] < jt.lower || sc.q0[j] > jt.upper) {
+      std::ostringstream os;
+      os << "joint '" << jt.name << "' value " << sc.q0[j] << " is outside its limits [" << jt.lower << ", "
+         << jt.upper << "]";
+      q0.item(j).fail(os.str());
+    }
+  }
+}
+
+// The problem block: start configuration, spline size, duration range, tolerances, weights.
+void parse_problem(const Field& pr, const BaseModel& bm, Scenario& sc) {
+  pr.only_keys({"q0", "via_points", "control_points", "T_min", "T_max", "tolerances", "weights"});
+  parse_q0(pr.required("q0"), sc);
+  sc.n_via = int_at_least(pr, "via_points", 2, "need at least 2 via points (t = 0 and t = T)");
+  sc.n_ctrl = int_at_least(pr, "control_points", 1, "need at least 1 free control point per joint");
+  sc.T_min = pr.positive("T_min");
+  sc.T_max = pr.positive("T_max");
+  if (!(sc.T_min < sc.T_max)) pr.child("T_max").fail("T_max must be > T_min");
+  const Field tol = pr.required("tolerances");
+  tol.only_keys({"position", "orientation", "velocity"});
+  sc.tolerances.position = tol.positive("position");
+  sc.tolerances.orientation = tol.positive("orientation");
+  sc.tolerances.velocity = tol.positive("velocity");
+  const Field w = pr.required("weights");
+  w.only_keys({"joint_acceleration", "base_attitude"});
+  sc.weights.joint_acceleration = w.non_negative("joint_acceleration");
+  if (w.child("base_attitude").defined()) {
+    sc.weights.base_attitude = w.non_negative("base_attitude");
+    if (bm.type == BaseType::kFixed && sc.weights.base_attitude != 0)
+      w.child("base_attitude").fail("a fixed base has no attitude disturbance: leave it out or set 0");
+  }
+}
+
+void parse_solver(const Field& so, Scenario& sc) {
+  so.only_keys({"max_evaluations", "ftol_rel", "xtol_rel", "starts"});
+  sc.solver.max_evaluations = int_at_least(so, "max_evaluations", 1, "must be >= 1");
+  sc.solver.ftol_rel = so.non_negative("ftol_rel");
+  sc.solver.xtol_rel = so.non_negative("xtol_rel");
+  sc.solver.starts = int_at_least(so, "starts", 1, "must be >= 1");
+}
+
+// A collision entry's group names (a or b) and their geometry indices.
+std::pair<std::vector<std::string>, std::vector<int>> resolve_groups(const Field& f, const Scenario& sc,
+                                                                     const GeometryTable& g) {
+  const auto names = f.as_names();
+  std::vector<int> out;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    std::string err;
+    const auto ids = resolve_group(sc, g, names[i], err);
+    if (!err.empty()) (f.node().IsSequence() ? f.item(i) : f).fail(err);
+    out.insert(out.end(), ids.begin(), ids.end());
+  }
+  return std::make_pair(names, out);
+}
+
+// The collision block: margin, the checked pairs and their exemptions (each
+// exemption on pairs that collision.pairs checks).
+void parse_collision(const Field& col, Scenario& sc) {
+  col.only_keys({"safety_margin", "pairs", "exemptions"});
+  sc.safety_margin = col.non_negative("safety_margin");
+  const GeometryTable g = geometry_table(sc);
+  PairSet pairs;
+  std::set<std::pair<int, int>> seen;
+  const Field cp = col.required("pairs");
+  if (!cp.node().IsSequence() || cp.node().size() == 0) cp.fail("expected a non-empty list of {a, b} entries");
+  for (std::size_t i = 0; i < cp.node().size(); ++i) {
+    const Field e = cp.item(i);
+    e.only_keys({"a", "b"});
+    const auto A = resolve_groups(e.required("a"), sc, g);
+    const auto B = resolve_groups(e.required("b"), sc, g);
+    std::set<std::pair<int, int>> local;
+    PairSet local_pairs;
+    add_pairs(A.second, B.second, g, local_pairs, local);
+    if (local_pairs.empty()) e.fail("every geometry pair of this entry lies on a single body: nothing to check");
+    add_pairs(A.second, B.second, g, pairs, seen);
+    sc.collision_pairs.push_back({A.first, B.first});
+  }
+  const Field ex = col.child("exemptions");
+  if (!ex.defined()) return;
+  if (!ex.node().IsSequence()) ex.fail("expected a list of {a, b, after} entries");
+  for (std::size_t i = 0; i < ex.node().size(); ++i) {
+    const Field e = ex.item(i);
+    e.only_keys({"a", "b", "after"});
+    const auto A = resolve_groups(e.required("a"), sc, g);
+    const auto B = resolve_groups(e.required("b"), sc, g);
+    const Field after = e.required("after");
+    const double frac = after.as_double();
+    if (!(frac > 0 && frac <= 1)) after.fail("must be in (0, 1] (fraction of T)");
+    PairSet ep;
+    std::set<std::pair<int, int>> es;
+    add_pairs(A.second, B.second, g, ep, es);
+    if (ep.empty()) e.fail("every geometry pair of this exemption lies on a single body");
+    for (const auto& p : ep)
+      if (!seen.count(p))
+        e.fail("exempts " + g.name[p.first] + " vs " + g.name[p.second] + ", which collision.pairs does not check");
+    sc.collision_exemptions.push_back({A.first, B.first, frac});
+  }
+}
+
 }  // namespace
+
+Scenario parse_scenario(const ScenarioSource& source) {
+  const std::string& file = source.path;
+  const YAML::Node root = parse_yaml(file, source.yaml);
+  const Field top(file, root, "");
+  top.only_keys({"name", "robot", "base", "target", "task_space", "collision", "problem", "solver"});
+  Scenario sc;
+  sc.source_path = file;
+  sc.name = top.required("name").as_string();
+  Eigen::Isometry3d X_Base_Root = Eigen::Isometry3d::Identity();
+  const BaseModel bm = parse_base(top.required("base"), sc, X_Base_Root);
+  parse_robot(top.required("robot"), source, X_Base_Root, bm, sc);
+  parse_target(top.required("target"), sc);
+  parse_task_space(top.required("task_space"), sc);
+  parse_problem(top.required("problem"), bm, sc);
+  parse_solver(top.required("solver"), sc);
+  parse_collision(top.required("collision"), sc);
+  return sc;
+}
+
 
 ScenarioError::ScenarioError(const std::string& file, const std::string& field, const std::string& what)
     : std::runtime_error(file + ": " + field + ": " + what), file_(file), field_(field) {}
@@ -392,262 +648,6 @@ ScenarioSource read_scenario_source(const std::string& path) {
 }
 
 Scenario load_scenario(const std::string& path) { return parse_scenario(read_scenario_source(path)); }
-
-Scenario parse_scenario(const ScenarioSource& source) {
-  const std::string& file = source.path;
-  const YAML::Node root = parse_yaml(file, source.yaml);
-  const Field top(file, root, "");
-  top.only_keys({"name", "robot", "base", "target", "task_space", "collision", "problem", "solver"});
-  Scenario sc;
-  sc.source_path = file;
-  sc.name = top.required("name").as_string();
-
-  // ---- base ---------------------------------------------------------------
-  const Field base = top.required("base");
-  base.only_keys({"type", "pose", "mount", "mass", "com", "inertia", "shapes"});
-  BaseModel bm;
-  const Field btype = base.required("type");
-  const std::string bt = btype.as_string();
-  if (bt == "fixed") {
-    bm.type = BaseType::kFixed;
-  } else if (bt == "free_floating") {
-    bm.type = BaseType::kFreeFloating;
-  } else {
-    btype.fail("unknown base type '" + bt + "' (expected fixed or free_floating)");
-  }
-  if (bm.type == BaseType::kFreeFloating || base.child("mass").defined()) bm.inertia.mass = base.positive("mass");
-  if (base.child("com").defined()) bm.inertia.p_B_com = base.child("com").as_vec3();
-  if (bm.type == BaseType::kFreeFloating || base.child("inertia").defined())
-    bm.inertia.I_com = parse_inertia(base.required("inertia"));
-  bm.shapes = parse_shapes(base.child("shapes"), "base");
-  sc.base_pose = BasePose::from_isometry(parse_pose(base.child("pose")));
-  const Eigen::Isometry3d X_Base_Root = parse_pose(base.child("mount"));
-
-  // ---- robot --------------------------------------------------------------
-  const Field robot = top.required("robot");
-  robot.only_keys({"urdf", "gripper"});
-  const Field urdf = robot.required("urdf");
-  const std::string urdf_ref = urdf.as_string();
-  const auto file_it = source.files.find(urdf_ref);
-  if (file_it == source.files.end()) urdf.fail("file '" + urdf_ref + "' is not in the scenario source");
-  try {
-    sc.robot = RobotModel::from_urdf(file_it->second, resolve_relative(file, urdf_ref), X_Base_Root, bm);
-  } catch (const RobotModelError& e) {
-    urdf.fail(e.what());
-  }
-  const Field gripper = robot.required("gripper");
-  gripper.only_keys({"link", "xyz", "rpy"});
-  const Field glink = gripper.required("link");
-  const std::string gl = glink.as_string();
-  if (sc.robot.frame_index(gl) < 0) glink.fail("unknown URDF link '" + gl + "'");
-  {
-    Eigen::Isometry3d X_L_G = Eigen::Isometry3d::Identity();
-    if (gripper.child("xyz").defined()) X_L_G.translation() = gripper.child("xyz").as_vec3();
-    if (gripper.child("rpy").defined()) {
-      const Eigen::Vector3d r = gripper.child("rpy").as_vec3();
-      X_L_G.linear() = rotation_from_rpy(r.x(), r.y(), r.z());
-    }
-    if (sc.robot.frame_index("trajlut_gripper") >= 0) glink.fail("the URDF may not define a link named trajlut_gripper");
-    sc.gripper_frame = sc.robot.add_frame("trajlut_gripper", gl, X_L_G);
-  }
-  if (sc.robot.frames()[sc.gripper_frame].body == 0)
-    glink.fail("gripper link '" + gl + "' does not move with any joint");
-
-  // ---- target -------------------------------------------------------------
-  const Field target = top.required("target");
-  target.only_keys({"name", "mass", "inertia", "shapes", "grasp", "motion", "initial_state"});
-  sc.target.name = target.child("name").defined() ? target.child("name").as_string() : "target";
-  sc.target.mass = target.positive("mass");
-  sc.target.I_B = parse_inertia(target.required("inertia"));
-  sc.target.shapes = parse_shapes(target.required("shapes"), "target");
-  if (sc.target.shapes.empty()) target.required("shapes").fail("the target needs at least one collision shape");
-  const Field grasp = target.required("grasp");
-  grasp.only_keys({"xyz", "rpy", "feature"});
-  {
-    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-    if (grasp.child("xyz").defined()) X.translation() = grasp.child("xyz").as_vec3();
-    if (grasp.child("rpy").defined()) {
-      const Eigen::Vector3d r = grasp.child("rpy").as_vec3();
-      X.linear() = rotation_from_rpy(r.x(), r.y(), r.z());
-    }
-    sc.target.X_B_G = X;
-  }
-  if (grasp.child("feature").defined()) {
-    const Field feat = grasp.child("feature");
-    sc.target.grasp_feature = feat.as_string();
-    if (sc.target.shape_index(sc.target.grasp_feature) < 0)
-      feat.fail("unknown target shape '" + sc.target.grasp_feature + "'");
-  }
-  const Field motion = target.required("motion");
-  motion.only_keys({"type", "gravity"});
-  const Field mtype = motion.required("type");
-  const std::string mt = mtype.as_string();
-  if (mt == "tumbling") {
-    sc.motion.type = MotionType::kTumbling;
-    if (motion.child("gravity").defined()) motion.child("gravity").fail("a tumbling target has no gravity (use type: ballistic)");
-  } else if (mt == "ballistic") {
-    sc.motion.type = MotionType::kBallistic;
-    sc.motion.gravity_W = motion.required("gravity").as_vec3();
-  } else {
-    mtype.fail("unknown motion type '" + mt + "' (expected tumbling or ballistic)");
-  }
-  const Field init = target.required("initial_state");
-  init.only_keys({"position", "rotation_vector", "velocity", "angular_velocity"});
-  sc.nominal_initial.p_W = init.required("position").as_vec3();
-  sc.nominal_initial.q_WB = quaternion_from_rotation_vector(
-      init.child("rotation_vector").defined() ? init.child("rotation_vector").as_vec3() : Eigen::Vector3d::Zero());
-  sc.nominal_initial.v_W = init.child("velocity").defined() ? init.child("velocity").as_vec3() : Eigen::Vector3d::Zero();
-  sc.nominal_initial.w_B =
-      init.child("angular_velocity").defined() ? init.child("angular_velocity").as_vec3() : Eigen::Vector3d::Zero();
-
-  // ---- task space ---------------------------------------------------------
-  const Field ts = top.required("task_space");
-  if (!ts.node().IsSequence() || ts.node().size() == 0) ts.fail("expected a non-empty list of axes");
-  std::int64_t cells = 1;
-  for (std::size_t i = 0; i < ts.node().size(); ++i) {
-    const Field ax = ts.item(i);
-    ax.only_keys({"param", "lo", "hi", "n"});
-    GridAxis a;
-    const Field pname = ax.required("param");
-    a.name = pname.as_string();
-    const auto& names = parameter_names();
-    if (std::find(names.begin(), names.end(), a.name) == names.end())
-      pname.fail("unknown parameter '" + a.name + "' (expected one of: " + join(names) + ")");
-    for (const auto& other : sc.axes)
-      if (other.name == a.name) pname.fail("parameter '" + a.name + "' appears on two axes");
-    a.lo = ax.required("lo").as_double();
-    a.hi = ax.required("hi").as_double();
-    const Field nf = ax.required("n");
-    a.n = nf.as_int();
-    if (a.n < 1) nf.fail("n must be >= 1 (got " + std::to_string(a.n) + ")");
-    if (a.hi < a.lo) ax.child("hi").fail("empty range: hi < lo");
-    if (a.n > 1 && !(a.hi > a.lo)) ax.child("hi").fail("n > 1 needs hi > lo (a zero-width range repeats one cell)");
-    if (a.n == 1 && a.hi != a.lo) nf.fail("n == 1 needs lo == hi (one grid point at lo)");
-    // 1e12 cells: far beyond any table; keeps n_cells() within int64 with margin.
-    if (static_cast<double>(cells) * a.n > 1e12) nf.fail("the grid has more than 1e12 cells");
-    cells *= a.n;
-    sc.axes.push_back(a);
-  }
-
-  // ---- problem ------------------------------------------------------------
-  const Field pr = top.required("problem");
-  pr.only_keys({"q0", "via_points", "control_points", "T_min", "T_max", "tolerances", "weights"});
-  {
-    const Field q0 = pr.required("q0");
-    const auto v = q0.as_doubles(sc.robot.n_joints());
-    sc.q0 = Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
-    for (int j = 0; j < sc.robot.n_joints(); ++j) {
-      const RobotJoint& jt = sc.robot.joints()[j];
-      if (sc.q0[j] < jt.lower || sc.q0[j] > jt.upper) {
-        std::ostringstream os;
-        os << "joint '" << jt.name << "' value " << sc.q0[j] << " is outside its limits [" << jt.lower << ", "
-           << jt.upper << "]";
-        q0.item(j).fail(os.str());
-      }
-    }
-  }
-  {
-    const Field f = pr.required("via_points");
-    sc.n_via = f.as_int();
-    if (sc.n_via < 2) f.fail("need at least 2 via points (t = 0 and t = T)");
-  }
-  {
-    const Field f = pr.required("control_points");
-    sc.n_ctrl = f.as_int();
-    if (sc.n_ctrl < 1) f.fail("need at least 1 free control point per joint");
-  }
-  sc.T_min = pr.positive("T_min");
-  sc.T_max = pr.positive("T_max");
-  if (!(sc.T_min < sc.T_max)) pr.child("T_max").fail("T_max must be > T_min");
-  {
-    const Field tol = pr.required("tolerances");
-    tol.only_keys({"position", "orientation", "velocity"});
-    sc.tolerances.position = tol.positive("position");
-    sc.tolerances.orientation = tol.positive("orientation");
-    sc.tolerances.velocity = tol.positive("velocity");
-  }
-  {
-    const Field w = pr.required("weights");
-    w.only_keys({"joint_acceleration", "base_attitude"});
-    sc.weights.joint_acceleration = w.non_negative("joint_acceleration");
-    if (w.child("base_attitude").defined()) {
-      sc.weights.base_attitude = w.non_negative("base_attitude");
-      if (bm.type == BaseType::kFixed && sc.weights.base_attitude != 0)
-        w.child("base_attitude").fail("a fixed base has no attitude disturbance: leave it out or set 0");
-    }
-  }
-
-  // ---- solver -------------------------------------------------------------
-  const Field so = top.required("solver");
-  so.only_keys({"max_evaluations", "ftol_rel", "xtol_rel", "starts"});
-  {
-    const Field f = so.required("max_evaluations");
-    sc.solver.max_evaluations = f.as_int();
-    if (sc.solver.max_evaluations < 1) f.fail("must be >= 1");
-  }
-  sc.solver.ftol_rel = so.non_negative("ftol_rel");
-  sc.solver.xtol_rel = so.non_negative("xtol_rel");
-  {
-    const Field f = so.required("starts");
-    sc.solver.starts = f.as_int();
-    if (sc.solver.starts < 1) f.fail("must be >= 1");
-  }
-
-  // ---- collision matrix ---------------------------------------------------
-  const Field col = top.required("collision");
-  col.only_keys({"safety_margin", "pairs", "exemptions"});
-  sc.safety_margin = col.non_negative("safety_margin");
-  const GeometryTable g = geometry_table(sc);
-  PairSet pairs;
-  std::set<std::pair<int, int>> seen;
-  auto resolve = [&](const Field& f) {
-    const auto names = f.as_names();
-    std::vector<int> out;
-    for (std::size_t i = 0; i < names.size(); ++i) {
-      std::string err;
-      const auto ids = resolve_group(sc, g, names[i], err);
-      if (!err.empty()) (f.node().IsSequence() ? f.item(i) : f).fail(err);
-      out.insert(out.end(), ids.begin(), ids.end());
-    }
-    return std::make_pair(names, out);
-  };
-  const Field cp = col.required("pairs");
-  if (!cp.node().IsSequence() || cp.node().size() == 0) cp.fail("expected a non-empty list of {a, b} entries");
-  for (std::size_t i = 0; i < cp.node().size(); ++i) {
-    const Field e = cp.item(i);
-    e.only_keys({"a", "b"});
-    const auto A = resolve(e.required("a"));
-    const auto B = resolve(e.required("b"));
-    std::set<std::pair<int, int>> local;
-    PairSet local_pairs;
-    add_pairs(A.second, B.second, g, local_pairs, local);
-    if (local_pairs.empty()) e.fail("every geometry pair of this entry lies on a single body: nothing to check");
-    add_pairs(A.second, B.second, g, pairs, seen);
-    sc.collision_pairs.push_back({A.first, B.first});
-  }
-  const Field ex = col.child("exemptions");
-  if (ex.defined()) {
-    if (!ex.node().IsSequence()) ex.fail("expected a list of {a, b, after} entries");
-    for (std::size_t i = 0; i < ex.node().size(); ++i) {
-      const Field e = ex.item(i);
-      e.only_keys({"a", "b", "after"});
-      const auto A = resolve(e.required("a"));
-      const auto B = resolve(e.required("b"));
-      const Field after = e.required("after");
-      const double frac = after.as_double();
-      if (!(frac > 0 && frac <= 1)) after.fail("must be in (0, 1] (fraction of T)");
-      PairSet ep;
-      std::set<std::pair<int, int>> es;
-      add_pairs(A.second, B.second, g, ep, es);
-      if (ep.empty()) e.fail("every geometry pair of this exemption lies on a single body");
-      for (const auto& p : ep)
-        if (!seen.count(p))
-          e.fail("exempts " + g.name[p.first] + " vs " + g.name[p.second] + ", which collision.pairs does not check");
-      sc.collision_exemptions.push_back({A.first, B.first, frac});
-    }
-  }
-  return sc;
-}
 
 std::int64_t Scenario::n_cells() const {
   std::int64_t n = 1;

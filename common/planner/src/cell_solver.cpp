@@ -38,6 +38,18 @@ std::string worst_violation(const TrajectoryProblem& problem, const Evaluation& 
   return name;
 }
 
+// The start that solve() keeps: the feasible run of lowest cost; without any,
+// the run of smallest violation (reported infeasible).
+struct BestRun {
+  std::vector<double> x;  // empty: no start ran to an answer
+  bool feasible = false;
+  double cost = std::numeric_limits<double>::infinity();
+  double violation = std::numeric_limits<double>::infinity();
+  std::string reason;
+  int n_errors = 0;  // starts that failed in NLopt
+  std::string last_error;
+};
+
 }  // namespace
 
 SlsqpSettings slsqp_settings(const Scenario& scenario) {
@@ -56,6 +68,13 @@ struct CellSolver::Impl {
   std::unique_ptr<TrajectoryProblem> problem;
   std::unique_ptr<PreconditionedProblem> preconditioned;  // when config.precondition
   Evaluation eval;
+
+  // The steps of solve(), in its order.
+  int max_starts(bool seeded) const;
+  void add_seed_starts(const std::vector<Seed>& seeds, int max_starts, std::vector<std::vector<double>>& starts,
+                       CellResult& result);
+  BestRun run_starts(const std::vector<std::vector<double>>& starts, size_t n_seeds, CellResult& result);
+  void write_solution(const BestRun& best, CellResult& result);
 };
 
 CellSolver::CellSolver(std::shared_ptr<const Scenario> scenario, const SolverConfig& config)
@@ -80,6 +99,139 @@ CellSolver::~CellSolver() = default;
 TrajectoryProblem& CellSolver::problem() { return *impl_->problem; }
 const ScenarioCollision& CellSolver::collision_model() const { return impl_->collision; }
 
+int CellSolver::Impl::max_starts(bool seeded) const {
+  const int scenario_starts = config.max_starts > 0 ? config.max_starts : scenario->solver.starts;
+  return seeded && config.max_seeded_starts > 0 ? std::min(scenario_starts, config.max_seeded_starts)
+                                                : scenario_starts;
+}
+
+void CellSolver::Impl::add_seed_starts(const std::vector<Seed>& seeds, int max_starts,
+                                       std::vector<std::vector<double>>& starts, CellResult& result) {
+  // Best seed first, judged at this cell: every seed is evaluated once
+  // (no gradient) and they run in order of raw constraint violation,
+  // then cost.  All axis neighbours are one grid step away, so distance
+  // cannot rank them; the seed that already nearly satisfies this cell's
+  // terminal and collision rows is the one that converges in the fewest
+  // iterations.  Ties keep the caller's order.
+  struct Ranked {
+    double violation, cost;
+    size_t index;
+    std::vector<double> x;
+  };
+  const int n_z = problem->n_joints() * problem->n_ctrl();
+  std::vector<Ranked> ranked;
+  const auto& lb = problem->lower_bounds();
+  const auto& ub = problem->upper_bounds();
+  for (size_t i = 0; i < seeds.size(); ++i) {
+    const Seed& s = seeds[i];
+    if (static_cast<int>(s.coefficients.size()) != n_z) {
+      throw std::invalid_argument("CellSolver::solve: seed has " + std::to_string(s.coefficients.size()) +
+                                  " coefficients, expected " + std::to_string(n_z));
+    }
+    std::vector<double> x = s.coefficients;
+    x.push_back(s.T);
+    for (size_t k = 0; k < x.size(); ++k) x[k] = std::clamp(x[k], lb[k], ub[k]);  // as run_slsqp does
+    problem->evaluate(x.data(), false, eval);
+    ++result.evaluations;
+    const double v = max_violation(*problem, x, eval);
+    // A non-finite row or cost ranks last (NaN would break the ordering).
+    const double inf = std::numeric_limits<double>::infinity();
+    ranked.push_back({std::isfinite(v) ? v : inf, std::isfinite(eval.cost) ? eval.cost : inf, i, std::move(x)});
+  }
+  std::stable_sort(ranked.begin(), ranked.end(), [](const Ranked& a, const Ranked& b) {
+    return a.violation != b.violation ? a.violation < b.violation : a.cost < b.cost;
+  });
+  // One start of the budget stays heuristic (when the budget has more
+  // than one): a cell whose seeds all fail (an infeasible region, a
+  // neighbour in another basin) still gets a cold guess, as a cell
+  // without neighbours would.
+  const size_t max_seeds = static_cast<size_t>(std::max(1, max_starts - 1));
+  for (size_t i = 0; i < ranked.size() && i < max_seeds; ++i) starts.push_back(std::move(ranked[i].x));
+}
+
+BestRun CellSolver::Impl::run_starts(const std::vector<std::vector<double>>& starts, size_t n_seeds,
+                                     CellResult& result) {
+  const Scenario& sc = *scenario;
+  SlsqpSettings settings = slsqp_settings(sc);
+  settings.gradient_every_evaluation = config.gradient_every_evaluation;
+  // Ties keep the earlier start.
+  BestRun best;
+  size_t n_run = 0;
+  bool seed_converged = false;
+  for (size_t s = 0; s < starts.size(); ++s) {
+    if (seed_converged && config.stop_at_converged_seed) break;
+    ++n_run;
+    SlsqpRun run;
+    if (preconditioned) {
+      run = run_slsqp(*preconditioned, preconditioned->to_y(starts[s]), settings);
+      run.x = preconditioned->to_x_within_bounds(run.x);
+    } else {
+      run = run_slsqp(*problem, starts[s], settings);
+    }
+    result.evaluations += run.evaluations;
+    result.iterations += run.iterations;
+    if (run.solver_error) {
+      ++best.n_errors;
+      best.last_error = run.reason;
+      continue;
+    }
+    problem->evaluate(run.x.data(), false, eval);
+    const Tolerances& tol = sc.tolerances;
+    const bool feasible = is_feasible(*problem, run.x, eval) && std::isfinite(eval.cost) &&
+                          problem->terminal_position_error() <= tol.position &&
+                          problem->terminal_angle_error() <= tol.orientation &&
+                          problem->terminal_velocity_error() <= tol.velocity;
+    const double violation = max_violation(*problem, run.x, eval);
+    const bool better = feasible ? (!best.feasible || eval.cost < best.cost)
+                                 : (!best.feasible && violation < best.violation);
+    if (better) {
+      best.x = run.x;
+      best.feasible = feasible;
+      best.cost = eval.cost;
+      best.violation = violation;
+      best.reason = feasible ? run.reason : run.reason + "; worst: " + worst_violation(*problem, eval);
+      result.best_start = static_cast<int>(s);
+    }
+    if (feasible && s < n_seeds) seed_converged = true;
+  }
+  result.starts = static_cast<int>(n_run);
+  return best;
+}
+
+void CellSolver::Impl::write_solution(const BestRun& best, CellResult& result) {
+  TrajectoryProblem& pr = *problem;
+  pr.evaluate(best.x.data(), false, eval);
+  result.status = best.feasible ? CellStatus::kConverged : CellStatus::kInfeasible;
+  result.reason = best.reason;
+  if (best.n_errors > 0) result.reason += "; " + std::to_string(best.n_errors) + " start(s) failed in NLopt";
+  result.cost = eval.cost;
+  result.max_violation = std::max(0.0, max_violation(pr, best.x, eval));
+  result.T = best.x.back();
+  result.coefficients.assign(best.x.begin(), best.x.end() - 1);
+  result.t_via.resize(pr.n_via());
+  result.q_via.resize(static_cast<size_t>(pr.n_via()) * pr.n_joints());
+  const bool free_base = scenario->robot.base_type() == BaseType::kFreeFloating;
+  if (free_base) result.base_pose_via.resize(static_cast<size_t>(pr.n_via()) * 7);
+  for (int k = 0; k < pr.n_via(); ++k) {
+    result.t_via[k] = pr.s_via()[k] * result.T;
+    for (int j = 0; j < pr.n_joints(); ++j) {
+      result.q_via[static_cast<size_t>(k) * pr.n_joints() + j] = pr.q_via()[k][j];
+    }
+    if (free_base) {
+      const BasePose& b = pr.base_via()[k];
+      double* o = &result.base_pose_via[static_cast<size_t>(k) * 7];
+      o[0] = b.p_W.x();
+      o[1] = b.p_W.y();
+      o[2] = b.p_W.z();
+      o[3] = b.q_W_Base.w();
+      o[4] = b.q_W_Base.x();
+      o[5] = b.q_W_Base.y();
+      o[6] = b.q_W_Base.z();
+    }
+  }
+  result.min_signed_distance = pr.min_enforced_distance();
+}
+
 CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::vector<Seed>& seeds) {
   const Scenario& sc = *impl_->scenario;
   if (cell_params.size() != sc.axes.size()) {
@@ -89,7 +241,6 @@ CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::
   }
   const auto t_start = Clock::now();
   TrajectoryProblem& problem = *impl_->problem;
-  Evaluation& eval = impl_->eval;
   problem.timers().reset();
 
   CellResult result;
@@ -102,142 +253,19 @@ CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::
 
     // Initial guesses: seeds first (when allowed), then heuristics.
     const bool seeded = impl_->config.use_seeds && !seeds.empty();
-    const int scenario_starts = impl_->config.max_starts > 0 ? impl_->config.max_starts : sc.solver.starts;
-    const int max_starts = seeded && impl_->config.max_seeded_starts > 0
-                               ? std::min(scenario_starts, impl_->config.max_seeded_starts)
-                               : scenario_starts;
+    const int max_starts = impl_->max_starts(seeded);
     std::vector<std::vector<double>> starts;
-    const int n_z = problem.n_joints() * problem.n_ctrl();
-    if (seeded) {
-      // Best seed first, judged at this cell: every seed is evaluated once
-      // (no gradient) and they run in order of raw constraint violation,
-      // then cost.  All axis neighbours are one grid step away, so distance
-      // cannot rank them; the seed that already nearly satisfies this cell's
-      // terminal and collision rows is the one that converges in the fewest
-      // iterations.  Ties keep the caller's order.
-      struct Ranked {
-        double violation, cost;
-        size_t index;
-        std::vector<double> x;
-      };
-      std::vector<Ranked> ranked;
-      const auto& lb = problem.lower_bounds();
-      const auto& ub = problem.upper_bounds();
-      for (size_t i = 0; i < seeds.size(); ++i) {
-        const Seed& s = seeds[i];
-        if (static_cast<int>(s.coefficients.size()) != n_z) {
-          throw std::invalid_argument("CellSolver::solve: seed has " + std::to_string(s.coefficients.size()) +
-                                      " coefficients, expected " + std::to_string(n_z));
-        }
-        std::vector<double> x = s.coefficients;
-        x.push_back(s.T);
-        for (size_t k = 0; k < x.size(); ++k) x[k] = std::clamp(x[k], lb[k], ub[k]);  // as run_slsqp does
-        problem.evaluate(x.data(), false, eval);
-        ++result.evaluations;
-        const double v = max_violation(problem, x, eval);
-        // A non-finite row or cost ranks last (NaN would break the ordering).
-        const double inf = std::numeric_limits<double>::infinity();
-        ranked.push_back({std::isfinite(v) ? v : inf, std::isfinite(eval.cost) ? eval.cost : inf, i, std::move(x)});
-      }
-      std::stable_sort(ranked.begin(), ranked.end(), [](const Ranked& a, const Ranked& b) {
-        return a.violation != b.violation ? a.violation < b.violation : a.cost < b.cost;
-      });
-      // One start of the budget stays heuristic (when the budget has more
-      // than one): a cell whose seeds all fail (an infeasible region, a
-      // neighbour in another basin) still gets a cold guess, as a cell
-      // without neighbours would.
-      const size_t max_seeds = static_cast<size_t>(std::max(1, max_starts - 1));
-      for (size_t i = 0; i < ranked.size() && i < max_seeds; ++i) starts.push_back(std::move(ranked[i].x));
-    }
+    if (seeded) impl_->add_seed_starts(seeds, max_starts, starts, result);
     const size_t n_seeds = starts.size();
     const int n_heuristic = max_starts - static_cast<int>(n_seeds);
     for (auto& x : heuristic_guesses(sc, target, problem, n_heuristic)) starts.push_back(std::move(x));
 
-    SlsqpSettings settings = slsqp_settings(sc);
-    settings.gradient_every_evaluation = impl_->config.gradient_every_evaluation;
-
-    // Keep the feasible run of lowest cost; without any, the run of smallest
-    // violation (reported infeasible).  Ties keep the earlier start.
-    std::vector<double> best_x;
-    bool best_feasible = false;
-    double best_cost = std::numeric_limits<double>::infinity();
-    double best_violation = std::numeric_limits<double>::infinity();
-    std::string best_reason;
-    int n_errors = 0;
-    std::string last_error;
-    size_t n_run = 0;
-    bool seed_converged = false;
-    for (size_t s = 0; s < starts.size(); ++s) {
-      if (seed_converged && impl_->config.stop_at_converged_seed) break;
-      ++n_run;
-      SlsqpRun run;
-      if (impl_->preconditioned) {
-        run = run_slsqp(*impl_->preconditioned, impl_->preconditioned->to_y(starts[s]), settings);
-        run.x = impl_->preconditioned->to_x_within_bounds(run.x);
-      } else {
-        run = run_slsqp(problem, starts[s], settings);
-      }
-      result.evaluations += run.evaluations;
-      result.iterations += run.iterations;
-      if (run.solver_error) {
-        ++n_errors;
-        last_error = run.reason;
-        continue;
-      }
-      problem.evaluate(run.x.data(), false, eval);
-      const Tolerances& tol = sc.tolerances;
-      const bool feasible = is_feasible(problem, run.x, eval) && std::isfinite(eval.cost) &&
-                            problem.terminal_position_error() <= tol.position &&
-                            problem.terminal_angle_error() <= tol.orientation &&
-                            problem.terminal_velocity_error() <= tol.velocity;
-      const double violation = max_violation(problem, run.x, eval);
-      const bool better = feasible ? (!best_feasible || eval.cost < best_cost)
-                                   : (!best_feasible && violation < best_violation);
-      if (better) {
-        best_x = run.x;
-        best_feasible = feasible;
-        best_cost = eval.cost;
-        best_violation = violation;
-        best_reason = feasible ? run.reason : run.reason + "; worst: " + worst_violation(problem, eval);
-        result.best_start = static_cast<int>(s);
-      }
-      if (feasible && s < n_seeds) seed_converged = true;
-    }
-    result.starts = static_cast<int>(n_run);
-    if (best_x.empty()) {
+    const BestRun best = impl_->run_starts(starts, n_seeds, result);
+    if (best.x.empty()) {
       result.status = CellStatus::kFailed;
-      result.reason = starts.empty() ? "no initial guess" : "every start failed in NLopt: " + last_error;
+      result.reason = starts.empty() ? "no initial guess" : "every start failed in NLopt: " + best.last_error;
     } else {
-      problem.evaluate(best_x.data(), false, eval);
-      result.status = best_feasible ? CellStatus::kConverged : CellStatus::kInfeasible;
-      result.reason = best_reason;
-      if (n_errors > 0) result.reason += "; " + std::to_string(n_errors) + " start(s) failed in NLopt";
-      result.cost = eval.cost;
-      result.max_violation = std::max(0.0, max_violation(problem, best_x, eval));
-      result.T = best_x.back();
-      result.coefficients.assign(best_x.begin(), best_x.end() - 1);
-      result.t_via.resize(problem.n_via());
-      result.q_via.resize(static_cast<size_t>(problem.n_via()) * problem.n_joints());
-      const bool free_base = sc.robot.base_type() == BaseType::kFreeFloating;
-      if (free_base) result.base_pose_via.resize(static_cast<size_t>(problem.n_via()) * 7);
-      for (int k = 0; k < problem.n_via(); ++k) {
-        result.t_via[k] = problem.s_via()[k] * result.T;
-        for (int j = 0; j < problem.n_joints(); ++j) {
-          result.q_via[static_cast<size_t>(k) * problem.n_joints() + j] = problem.q_via()[k][j];
-        }
-        if (free_base) {
-          const BasePose& b = problem.base_via()[k];
-          double* o = &result.base_pose_via[static_cast<size_t>(k) * 7];
-          o[0] = b.p_W.x();
-          o[1] = b.p_W.y();
-          o[2] = b.p_W.z();
-          o[3] = b.q_W_Base.w();
-          o[4] = b.q_W_Base.x();
-          o[5] = b.q_W_Base.y();
-          o[6] = b.q_W_Base.z();
-        }
-      }
-      result.min_signed_distance = problem.min_enforced_distance();
+      impl_->write_solution(best, result);
     }
   } catch (const std::invalid_argument&) {
     throw;  // caller's error (parameters, seeds): not a solver result

@@ -94,8 +94,19 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
   if (options_.softmin_beta <= 0) throw std::invalid_argument("TrajectoryProblem: softmin_beta must be > 0");
   if (options_.base_substeps < 1) throw std::invalid_argument("TrajectoryProblem: base_substeps must be >= 1");
 
-  // Bounds: joint limits on every free control point, T in [T_min, T_max].
-  const Eigen::VectorXd lo = scenario.robot.lower_limits(), hi = scenario.robot.upper_limits();
+  set_bounds();
+  set_via_basis();
+  set_collision_rows();
+  set_tolerances();
+  size_scratch();
+  set_chain_layout();
+  set_joint_path();
+  set_device_rows();
+}
+
+void TrajectoryProblem::set_bounds() {
+  // Joint limits on every free control point, T in [T_min, T_max].
+  const Eigen::VectorXd lo = sc_.robot.lower_limits(), hi = sc_.robot.upper_limits();
   lb_.resize(n_x_);
   ub_.resize(n_x_);
   for (int j = 0; j < nj_; ++j) {
@@ -104,9 +115,11 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
       ub_[j * nc_ + i] = hi[j];
     }
   }
-  lb_[nz_] = scenario.T_min;
-  ub_[nz_] = scenario.T_max;
+  lb_[nz_] = sc_.T_min;
+  ub_[nz_] = sc_.T_max;
+}
 
+void TrajectoryProblem::set_via_basis() {
   s_via_.resize(nv_);
   N_.resize(static_cast<size_t>(nv_) * np_);
   dN_.resize(static_cast<size_t>(nv_) * np_);
@@ -115,8 +128,9 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
     s_via_[k] = static_cast<double>(k) / (nv_ - 1);
     basis_.evaluate(s_via_[k], &N_[k * np_], &dN_[k * np_], dd.data());
   }
+}
 
-  // Collision rows.
+void TrajectoryProblem::set_collision_rows() {
   const int n_pairs = static_cast<int>(col_.model.pairs.size());
   row_of_.assign(static_cast<size_t>(nv_) * n_pairs, -1);
   int row = 2 * nj_ * nc_;
@@ -147,7 +161,9 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
   const bool eq_form = options_.terminal == TerminalForm::kEquality;
   n_ineq_ = row + (eq_form ? 0 : 3);
   n_eq_ = eq_form ? 9 : 0;
+}
 
+void TrajectoryProblem::set_tolerances() {
   // Tolerances.  The terminal equalities: each component within tol / sqrt(3),
   // so the norm is within the scenario's tolerance (orientation rows are
   // sin(angle) * axis).
@@ -157,7 +173,8 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
   // (|e|^2 / tol^2 - 1): 1e-6, half a ppm of the tolerance.
   ineq_tol_.assign(n_ineq_, 1e-6);
   const double inv_sqrt3 = 1.0 / std::sqrt(3.0);
-  const Tolerances& tol = scenario.tolerances;
+  const Tolerances& tol = sc_.tolerances;
+  const bool eq_form = options_.terminal == TerminalForm::kEquality;
   if (!(tol.orientation > 0 && tol.orientation < 1.5 && tol.position > 0 && tol.velocity > 0)) {
     // sin(angle) is monotonic below pi/2: the orientation row needs tol < pi/2.
     throw std::invalid_argument("TrajectoryProblem: tolerances must be > 0 and orientation < 1.5 rad");
@@ -171,11 +188,12 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
                std::sin(tol.orientation) * inv_sqrt3, tol.velocity * inv_sqrt3,
                tol.velocity * inv_sqrt3, tol.velocity * inv_sqrt3};
   }
+}
 
-  // Scratch, sized once.
+void TrajectoryProblem::size_scratch() {
   Scratch& S = *scratch_;
   S.data.reserve(nv_);
-  for (int k = 0; k < nv_; ++k) S.data.emplace_back(scenario.robot);
+  for (int k = 0; k < nv_; ++k) S.data.emplace_back(sc_.robot);
   S.target.resize(nv_);
   S.poses.resize(static_cast<size_t>(nv_) * col_.model.n_bodies);
   S.P.resize(nj_, np_);
@@ -196,18 +214,22 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
   S.d_dqdot.resize(6, nj_);
   S.e_jac.assign(9 * static_cast<size_t>(n_x_), 0.0);
   S.qd.resize(nj_);
-  S.vmax = scenario.robot.velocity_limits();
+  S.vmax = sc_.robot.velocity_limits();
   S.Dq.resize(3, nj_);
   S.Dqd.resize(3, nj_);
   q_.assign(nv_, Eigen::VectorXd::Zero(nj_));
   qs_.assign(nv_, Eigen::VectorXd::Zero(nj_));
-  base_.assign(nv_, scenario.base_pose);
+  base_.assign(nv_, sc_.base_pose);
   dbase_.assign(nv_, Eigen::MatrixXd::Zero(7, nz_));
+}
 
+void TrajectoryProblem::set_chain_layout() {
+  Scratch& S = *scratch_;
+  const int n_pairs = static_cast<int>(col_.model.pairs.size());
   // Joint ancestry: joint i supports joint j when i's body is j's body or an
   // ancestor of it.
-  const auto& bodies = scenario.robot.bodies();
-  const auto& joints = scenario.robot.joints();
+  const auto& bodies = sc_.robot.bodies();
+  const auto& joints = sc_.robot.joints();
   S.supports.assign(nj_, std::vector<char>(nj_, 0));
   for (int j = 0; j < nj_; ++j) {
     for (int b = joints[j].body; b >= 0; b = bodies[b].parent) {
@@ -217,9 +239,9 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
   // Chaining kernel lane masks.
   revolute_lanes_.assign(njp_, 0);
   for (int j = 0; j < nj_; ++j) revolute_lanes_[j] = joints[j].type == JointType::kRevolute ? -1 : 0;
-  moves_lanes_.assign(static_cast<size_t>(scenario.robot.n_bodies()) * njp_, 0);
-  for (int b = 0; b < scenario.robot.n_bodies(); ++b) {
-    for (const int j : scenario.robot.supporting_joints(b)) moves_lanes_[static_cast<size_t>(b) * njp_ + j] = -1;
+  moves_lanes_.assign(static_cast<size_t>(sc_.robot.n_bodies()) * njp_, 0);
+  for (int b = 0; b < sc_.robot.n_bodies(); ++b) {
+    for (const int j : sc_.robot.supporting_joints(b)) moves_lanes_[static_cast<size_t>(b) * njp_ + j] = -1;
   }
   S.term.njp = njp_;
   S.term.revolute = revolute_lanes_.data();
@@ -231,10 +253,10 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
     for (int side = 0; side < 2; ++side) {
       const int body = col_.model.geometries[geoms[side]].body;
       pair_side_body_[2 * p + side] = body;
-      pair_side_kind_[2 * p + side] = body < scenario.robot.n_bodies() ? SideKind::kArm
-                                      : body == col_.base_body        ? SideKind::kBase
-                                      : body == col_.target_body      ? SideKind::kTarget
-                                                                      : SideKind::kStatic;
+      pair_side_kind_[2 * p + side] = body < sc_.robot.n_bodies() ? SideKind::kArm
+                                      : body == col_.base_body   ? SideKind::kBase
+                                      : body == col_.target_body ? SideKind::kTarget
+                                                                 : SideKind::kStatic;
     }
   }
   // Local support of the cubic basis: at most 4 of the free control points'
@@ -248,7 +270,10 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
       basis_hi_[k] = i + 1;
     }
   }
+}
 
+void TrajectoryProblem::set_joint_path() {
+  Scratch& S = *scratch_;
   // The joint path in s for the base integration (q(s), q'(s)), and the
   // chaining of the base twist's derivatives to the free control points:
   // dq_j/dP_{j,i} = N_i(s), dq'_j/dP_{j,i} = N_i'(s), nonzero only for the
@@ -277,7 +302,11 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
       qs[j] = d;
     }
   };
+}
 
+void TrajectoryProblem::set_device_rows() {
+  Scratch& S = *scratch_;
+  const int n_pairs = static_cast<int>(col_.model.pairs.size());
   // Soft-min rows on the evaluator (ProblemOptions::softmin_rows_on_device).
   device_rows_ = options_.softmin_rows_on_device && options_.layout == CollisionLayout::kSoftMinPerPair &&
                  !free_base_ && !pair_of_row_.empty() && evaluator_.supports_softmin_rows();
@@ -571,167 +600,184 @@ void TrajectoryProblem::collision_rows(bool with_gradient, Evaluation& out) {
   if (with_gradient) {
     for (size_t i = 0; i < S.results.size(); ++i) S.distances[i] = S.results[i].distance;
   }
-
   const int n_pairs = static_cast<int>(col_.model.pairs.size());
-  const double margin = sc_.safety_margin;
-  const int row0 = 2 * nj_ * nc_;
-
-  // Sets S.term up for pair p: its sides on arm bodies (the per-term fields follow in add_gradient).
-  auto start_pair = [&](int p) {
-    ChainTerm& t = S.term;
-    t.n_sides = 0;
-    for (int side = 0; side < 2; ++side) {
-      if (pair_side_kind_[2 * p + side] != SideKind::kArm) continue;
-      ChainSide& cs = t.side[t.n_sides++];
-      cs.moves = &moves_lanes_[static_cast<size_t>(pair_side_body_[2 * p + side]) * njp_];
-      cs.sign = side == 0 ? -1.0 : 1.0;
-    }
-  };
-  // Adds weight * d(distance)/dx of pair p at via k (after start_pair(p)):
-  // the spline columns to S.acc (i-major, collision_chain.h), the T column to
-  // row_T.  d(distance) = n . (dp_B - dp_A) for witness points moving with
-  // their bodies: through the joints that move each body and the spline
-  // basis (only the <= 4 functions nonzero at s_k), the rigid motion of the
-  // whole robot with the base, and for the target t_k = s_k T.
-  auto add_gradient = [&](int k, int p, double weight, double& row_T) {
-    ++timers_.distance_gradients;
-    const auto& r = S.results[static_cast<size_t>(k) * n_pairs + p];
-    const double n[3] = {r.n_AB_W.x, r.n_AB_W.y, r.n_AB_W.z};
-    const Eigen::Vector3d& p_base = base_[k].p_W;
-    ChainTerm& t = S.term;
-    t.axis_W = &S.axis_lanes[static_cast<size_t>(k) * 3 * njp_];
-    t.p_W_J = &S.origin_lanes[static_cast<size_t>(k) * 3 * njp_];
-    for (int c = 0; c < 3; ++c) t.n_W[c] = n[c];
-    t.weight = weight;
-    t.N = &N_[static_cast<size_t>(k) * np_];
-    t.basis_lo = basis_lo_[k];
-    t.basis_hi = basis_hi_[k];
-    // [sum sign n; sum sign (w - p_base) x n], element by element as Eigen's
-    // g.head<3>() += sign * n; g.tail<3>() += sign * (w - p_base).cross(n).
-    double g_base[6] = {0, 0, 0, 0, 0, 0};
-    bool base_moves = false;
-    int arm_side = 0;
-    for (int side = 0; side < 2; ++side) {
-      const SideKind kind = pair_side_kind_[2 * p + side];
-      const double sign = side == 0 ? -1.0 : 1.0;
-      const collision::Vec3<double>& wv = side == 0 ? r.p_A_W : r.p_B_W;
-      const double w[3] = {wv.x, wv.y, wv.z};
-      if (kind == SideKind::kArm) {
-        double* w_W = t.side[arm_side++].w_W;
-        for (int c = 0; c < 3; ++c) w_W[c] = w[c];
-      }
-      if (kind == SideKind::kArm || kind == SideKind::kBase) {
-        base_moves = true;
-        if (!free_base_) continue;
-        const double d[3] = {w[0] - p_base[0], w[1] - p_base[1], w[2] - p_base[2]};
-        const double dxn[3] = {d[1] * n[2] - d[2] * n[1], d[2] * n[0] - d[0] * n[2], d[0] * n[1] - d[1] * n[0]};
-        for (int c = 0; c < 3; ++c) {
-          g_base[c] += sign * n[c];
-          g_base[3 + c] += sign * dxn[c];
-        }
-      } else if (kind == SideKind::kTarget) {
-        // t_k = s_k T moves the target: its rate at the witness point along n
-        // (softmin_rows.h's order, which the device rows repeat).
-        const TargetState& ts = S.target[k];
-        row_T += sign * weight * collision::softmin_target_rate(n, w, ts.p_W.data(), ts.v_W.data(), ts.w_W.data()) *
-                 s_via_[k];
-      }
-    }
-    // Rigid motion of the whole robot: dp = dp_base + dtheta x (p - p_base).
-    double wg[6];
-    t.base_cols = 0;
-    t.wg = nullptr;  // wg lives only for this term
-    t.D_base = nullptr;
-    if (free_base_ && base_moves) {
-      for (int c = 0; c < 6; ++c) wg[c] = weight * g_base[c];
-      t.wg = wg;
-      t.D_base = &S.D_chain[static_cast<size_t>(k) * 6 * chain_ld_];
-      t.base_cols = S.base_cols[k];
-    }
-    add_chain_term(t, S.acc.data());
-  };
-  // The row's spline columns from S.acc (which then starts over at +0).
-  auto write_row = [&](double* row) {
-    write_spline_columns(S.acc.data(), row);
-    std::fill(S.acc.data(), S.acc.data() + chain_ld_, 0.0);
-  };
-
   double dmin = std::numeric_limits<double>::infinity();
   for (int p = 0; p < n_pairs; ++p) dmin = std::min(dmin, S.distances[p]);  // via 0: always enforced
   if (options_.layout == CollisionLayout::kPerViaPoint) {
-    for (int k = 1; k < nv_; ++k) {
-      for (int p = 0; p < n_pairs; ++p) {
-        const int r = row_of_[k * n_pairs + p];
-        if (r < 0) continue;
-        const double d = S.distances[static_cast<size_t>(k) * n_pairs + p];
-        dmin = std::min(dmin, d);
-        out.ineq[r] = margin - d;
-        if (with_gradient) {
-          double* row = &out.ineq_jac[static_cast<size_t>(r) * n_x_];
-          start_pair(p);
-          add_gradient(k, p, -1.0, row[nz_]);
-          write_row(row);
-        }
-      }
-    }
+    dmin = per_via_rows(with_gradient, dmin, out);
   } else {
-    // Distances per pair, contiguous over the via points.
-    for (int k = 0; k < nv_; ++k) {
-      for (int p = 0; p < n_pairs; ++p) {
-        S.dist[static_cast<size_t>(p) * nv_ + k] = S.distances[static_cast<size_t>(k) * n_pairs + p];
-      }
-    }
-    // softmin = dmin_p - 1/beta log sum_k exp(-beta (d_k - dmin_p)): shifted by the
-    // pair's own minimum so no exponent is positive (no overflow).
-    const double beta = options_.softmin_beta;
-    for (int c = 0; c < static_cast<int>(pair_of_row_.size()); ++c) {
-      const int p = pair_of_row_[c];
-      const int r = row0 + c;
-      const int k_end = via_end_[c];
-      const double* d = &S.dist[static_cast<size_t>(p) * nv_];
-      double m = std::numeric_limits<double>::infinity();
-      int k_min = 1;
-      for (int k = 1; k < k_end; ++k) {
-        if (d[k] < m) {
-          m = d[k];
-          k_min = k;
-        }
-      }
-      // The minimum's own term (exp(0) = 1) first, then the others in order:
-      // with the sum >= 1 from the start, every term below 2^-53 leaves it
-      // unchanged (round to nearest; e^-37 = 8.5e-17 < 2^-53 = 1.1e-16,
-      // softmin_exp within 2 ulp) and has a gradient weight below 1e-12 (skipped below), so
-      // none of them needs its exp call (summing in via order computed those
-      // before the minimum's via: about half of them).
-      double sum = 1.0;
-      S.soft_e[k_min] = 1.0;
-      for (int k = 1; k < k_end; ++k) {
-        if (k == k_min) continue;
-        const double x = -beta * (d[k] - m);
-        if (x < -37.0) {
-          S.soft_e[k] = 0.0;
-          continue;
-        }
-        S.soft_e[k] = collision::softmin_exp(x);  // the device rows' exp (same bits)
-        sum += S.soft_e[k];
-      }
-      dmin = std::min(dmin, m);
-      out.ineq[r] = softmin_row_value(margin, m, sum, beta);
-      if (with_gradient) {
-        double* row = &out.ineq_jac[static_cast<size_t>(r) * n_x_];
-        start_pair(p);
-        for (int k = 1; k < k_end; ++k) {
-          const double w = S.soft_e[k] / sum;
-          // Weights below 1e-12 change the row by less than 1e-12 of a distance gradient.
-          if (w < 1e-12) continue;
-          add_gradient(k, p, -w, row[nz_]);
-        }
-        write_row(row);
-      }
-    }
+    dmin = softmin_rows(with_gradient, dmin, out);
   }
   min_distance_ = dmin;
   timers_.collision_s += seconds_since(t0);
+}
+
+double TrajectoryProblem::per_via_rows(bool with_gradient, double dmin, Evaluation& out) {
+  const Scratch& S = *scratch_;
+  const int n_pairs = static_cast<int>(col_.model.pairs.size());
+  const double margin = sc_.safety_margin;
+  for (int k = 1; k < nv_; ++k) {
+    for (int p = 0; p < n_pairs; ++p) {
+      const int r = row_of_[k * n_pairs + p];
+      if (r < 0) continue;
+      const double d = S.distances[static_cast<size_t>(k) * n_pairs + p];
+      dmin = std::min(dmin, d);
+      out.ineq[r] = margin - d;
+      if (with_gradient) {
+        double* row = &out.ineq_jac[static_cast<size_t>(r) * n_x_];
+        start_pair(p);
+        add_distance_gradient(k, p, -1.0, row[nz_]);
+        write_chained_row(row);
+      }
+    }
+  }
+  return dmin;
+}
+
+double TrajectoryProblem::softmin_rows(bool with_gradient, double dmin, Evaluation& out) {
+  Scratch& S = *scratch_;
+  const int n_pairs = static_cast<int>(col_.model.pairs.size());
+  const double margin = sc_.safety_margin;
+  const int row0 = 2 * nj_ * nc_;
+  // Distances per pair, contiguous over the via points.
+  for (int k = 0; k < nv_; ++k) {
+    for (int p = 0; p < n_pairs; ++p) {
+      S.dist[static_cast<size_t>(p) * nv_ + k] = S.distances[static_cast<size_t>(k) * n_pairs + p];
+    }
+  }
+  // softmin = dmin_p - 1/beta log sum_k exp(-beta (d_k - dmin_p)): shifted by the
+  // pair's own minimum so no exponent is positive (no overflow).
+  const double beta = options_.softmin_beta;
+  for (int c = 0; c < static_cast<int>(pair_of_row_.size()); ++c) {
+    const int p = pair_of_row_[c];
+    const int r = row0 + c;
+    const int k_end = via_end_[c];
+    const double* d = &S.dist[static_cast<size_t>(p) * nv_];
+    double m = std::numeric_limits<double>::infinity();
+    int k_min = 1;
+    for (int k = 1; k < k_end; ++k) {
+      if (d[k] < m) {
+        m = d[k];
+        k_min = k;
+      }
+    }
+    const double sum = softmin_weights(d, k_min, k_end, m);
+    dmin = std::min(dmin, m);
+    out.ineq[r] = softmin_row_value(margin, m, sum, beta);
+    if (with_gradient) {
+      double* row = &out.ineq_jac[static_cast<size_t>(r) * n_x_];
+      start_pair(p);
+      for (int k = 1; k < k_end; ++k) {
+        const double w = S.soft_e[k] / sum;
+        // Weights below 1e-12 change the row by less than 1e-12 of a distance gradient.
+        if (w < 1e-12) continue;
+        add_distance_gradient(k, p, -w, row[nz_]);
+      }
+      write_chained_row(row);
+    }
+  }
+  return dmin;
+}
+
+double TrajectoryProblem::softmin_weights(const double* d, int k_min, int k_end, double m) {
+  Scratch& S = *scratch_;
+  const double beta = options_.softmin_beta;
+  // The minimum's own term (exp(0) = 1) first, then the others in order:
+  // with the sum >= 1 from the start, every term below 2^-53 leaves it
+  // unchanged (round to nearest; e^-37 = 8.5e-17 < 2^-53 = 1.1e-16,
+  // softmin_exp within 2 ulp) and has a gradient weight below 1e-12 (skipped
+  // in softmin_rows), so none of them needs its exp call (summing in via order
+  // computed those before the minimum's via: about half of them).
+  double sum = 1.0;
+  S.soft_e[k_min] = 1.0;
+  for (int k = 1; k < k_end; ++k) {
+    if (k == k_min) continue;
+    const double x = -beta * (d[k] - m);
+    if (x < -37.0) {
+      S.soft_e[k] = 0.0;
+      continue;
+    }
+    S.soft_e[k] = collision::softmin_exp(x);  // the device rows' exp (same bits)
+    sum += S.soft_e[k];
+  }
+  return sum;
+}
+
+void TrajectoryProblem::start_pair(int p) {
+  ChainTerm& t = scratch_->term;
+  t.n_sides = 0;
+  for (int side = 0; side < 2; ++side) {
+    if (pair_side_kind_[2 * p + side] != SideKind::kArm) continue;
+    ChainSide& cs = t.side[t.n_sides++];
+    cs.moves = &moves_lanes_[static_cast<size_t>(pair_side_body_[2 * p + side]) * njp_];
+    cs.sign = side == 0 ? -1.0 : 1.0;
+  }
+}
+
+void TrajectoryProblem::add_distance_gradient(int k, int p, double weight, double& row_T) {
+  Scratch& S = *scratch_;
+  const int n_pairs = static_cast<int>(col_.model.pairs.size());
+  ++timers_.distance_gradients;
+  const auto& r = S.results[static_cast<size_t>(k) * n_pairs + p];
+  const double n[3] = {r.n_AB_W.x, r.n_AB_W.y, r.n_AB_W.z};
+  const Eigen::Vector3d& p_base = base_[k].p_W;
+  ChainTerm& t = S.term;
+  t.axis_W = &S.axis_lanes[static_cast<size_t>(k) * 3 * njp_];
+  t.p_W_J = &S.origin_lanes[static_cast<size_t>(k) * 3 * njp_];
+  for (int c = 0; c < 3; ++c) t.n_W[c] = n[c];
+  t.weight = weight;
+  t.N = &N_[static_cast<size_t>(k) * np_];
+  t.basis_lo = basis_lo_[k];
+  t.basis_hi = basis_hi_[k];
+  // [sum sign n; sum sign (w - p_base) x n], element by element as Eigen's
+  // g.head<3>() += sign * n; g.tail<3>() += sign * (w - p_base).cross(n).
+  double g_base[6] = {0, 0, 0, 0, 0, 0};
+  bool base_moves = false;
+  int arm_side = 0;
+  for (int side = 0; side < 2; ++side) {
+    const SideKind kind = pair_side_kind_[2 * p + side];
+    const double sign = side == 0 ? -1.0 : 1.0;
+    const collision::Vec3<double>& wv = side == 0 ? r.p_A_W : r.p_B_W;
+    const double w[3] = {wv.x, wv.y, wv.z};
+    if (kind == SideKind::kArm) {
+      double* w_W = t.side[arm_side++].w_W;
+      for (int c = 0; c < 3; ++c) w_W[c] = w[c];
+    }
+    if (kind == SideKind::kArm || kind == SideKind::kBase) {
+      base_moves = true;
+      if (!free_base_) continue;
+      const double d[3] = {w[0] - p_base[0], w[1] - p_base[1], w[2] - p_base[2]};
+      const double dxn[3] = {d[1] * n[2] - d[2] * n[1], d[2] * n[0] - d[0] * n[2], d[0] * n[1] - d[1] * n[0]};
+      for (int c = 0; c < 3; ++c) {
+        g_base[c] += sign * n[c];
+        g_base[3 + c] += sign * dxn[c];
+      }
+    } else if (kind == SideKind::kTarget) {
+      // t_k = s_k T moves the target: its rate at the witness point along n
+      // (softmin_rows.h's order, which the device rows repeat).
+      const TargetState& ts = S.target[k];
+      row_T += sign * weight * collision::softmin_target_rate(n, w, ts.p_W.data(), ts.v_W.data(), ts.w_W.data()) *
+               s_via_[k];
+    }
+  }
+  // Rigid motion of the whole robot: dp = dp_base + dtheta x (p - p_base).
+  double wg[6];
+  t.base_cols = 0;
+  t.wg = nullptr;  // wg lives only for this term
+  t.D_base = nullptr;
+  if (free_base_ && base_moves) {
+    for (int c = 0; c < 6; ++c) wg[c] = weight * g_base[c];
+    t.wg = wg;
+    t.D_base = &S.D_chain[static_cast<size_t>(k) * 6 * chain_ld_];
+    t.base_cols = S.base_cols[k];
+  }
+  add_chain_term(t, S.acc.data());
+}
+
+void TrajectoryProblem::write_chained_row(double* row) {
+  Scratch& S = *scratch_;
+  write_spline_columns(S.acc.data(), row);
+  std::fill(S.acc.data(), S.acc.data() + chain_ld_, 0.0);
 }
 
 // A collision row's spline columns (joint-major, as SLSQP sees them) from the

@@ -170,12 +170,40 @@ class TrajectoryProblem final : public SmoothProblem {
 
  private:
   struct Scratch;
+  // The constructor's steps, in its order (each reads what the earlier set).
+  void set_bounds();
+  void set_via_basis();       // s_via_, N_, dN_
+  void set_collision_rows();  // row maps, n_ineq_, n_eq_
+  void set_tolerances();
+  void size_scratch();
+  void set_chain_layout();    // joint ancestry, lane masks, pair sides, basis support
+  void set_joint_path();      // the base integration's callbacks
+  void set_device_rows();     // registers the soft-min rows with the evaluator when it computes them
   // The parts of evaluate(), in the order it runs them (see overlap_collision).
   void base_chain_layout();
   void evaluate_cost_and_velocity(double T, bool with_gradient, Evaluation& out);
   void chain_lanes();
   void finish_collision(bool with_gradient);
   void collision_rows(bool with_gradient, Evaluation& out);
+  // The rows of collision_rows by layout; each takes the smallest distance so
+  // far and returns it lowered by the distances its rows enforce.
+  double per_via_rows(bool with_gradient, double dmin, Evaluation& out);
+  double softmin_rows(bool with_gradient, double dmin, Evaluation& out);
+  // Per via k in [1, k_end) the soft-min's terms exp(-beta (d_k - m)) into
+  // Scratch::soft_e (k_min: the minimum m's via), and their sum.
+  double softmin_weights(const double* d, int k_min, int k_end, double m);
+  // Sets the chaining term up for pair p: its sides on arm bodies (the
+  // per-term fields follow in add_distance_gradient).
+  void start_pair(int p);
+  // Adds weight * d(distance)/dx of pair p at via k (after start_pair(p)):
+  // the spline columns to Scratch::acc (i-major, collision_chain.h), the T
+  // column to row_T.  d(distance) = n . (dp_B - dp_A) for witness points
+  // moving with their bodies: through the joints that move each body and the
+  // spline basis (only the <= 4 functions nonzero at s_k), the rigid motion of
+  // the whole robot with the base, and for the target t_k = s_k T.
+  void add_distance_gradient(int k, int p, double weight, double& row_T);
+  // A row's spline columns from Scratch::acc (which then starts over at +0).
+  void write_chained_row(double* row);
   void collision_rows_from_device(Evaluation& out);
   void write_spline_columns(const double* acc, double* row) const;
   void target_lanes();
