@@ -16,7 +16,7 @@ robot:
 
 base:
   type: free_floating
-  pose: {xyz: [0, 0, 0], rpy: [0, 0, 0]}   # X_W_Base at t = 0
+  pose: {xyz: [0, 0, 0], rpy: [0, 0, 0]}   # X_WBase at t = 0
   # The arm's root link on the +z face of the bus, 0.30 m in from its +x edge (toward the target).
   mount: {xyz: [0.45, 0, 0.75], rpy: [0, 0, 0]}
   # ~500 kg class servicer (SPEC §3; e.g. DLR's DEOS servicer was planned at ~ 550 kg).

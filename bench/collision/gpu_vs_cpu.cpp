@@ -89,8 +89,8 @@ struct Comparison {
   }
   template <class S>
   void add_result(const tc::DistanceResult<S>& g, const tc::DistanceResult<S>& c) {
-    const double point = std::max(vec_diff(g.p_A_W, c.p_A_W), vec_diff(g.p_B_W, c.p_B_W));
-    const tc::Vec3<S> e = (g.p_B_W - g.p_A_W) - g.distance * g.n_AB_W;
+    const double point = std::max(vec_diff(g.p_WCa, c.p_WCa), vec_diff(g.p_WCb, c.p_WCb));
+    const tc::Vec3<S> e = (g.p_WCb - g.p_WCa) - g.distance * g.n_AB_W;
     const double inconsistency =
         std::max({std::abs(double(e.x)), std::abs(double(e.y)), std::abs(double(e.z)),
                   std::abs(std::sqrt(double(tc::squared_norm(g.n_AB_W))) - 1.0)});
@@ -140,7 +140,7 @@ struct BitCheck {
   }
   void add_result(const tc::DistanceResult<double>& g, const tc::DistanceResult<double>& c) {
     add_distance(g.distance, c.distance);
-    const bool p_ok = same_bits(g.p_A_W, c.p_A_W) && same_bits(g.p_B_W, c.p_B_W);
+    const bool p_ok = same_bits(g.p_WCa, c.p_WCa) && same_bits(g.p_WCb, c.p_WCb);
     const bool n_ok = same_bits(g.n_AB_W, c.n_AB_W);
     points += !p_ok;
     normal += !n_ok;
@@ -285,7 +285,7 @@ void check_trajectory(const std::string& what, const tc::CollisionModel& model, 
       // consistency test runs at the computation's precision.
       const auto to_s = [](const tc::DistanceResult<double>& r) {
         const auto v = [](const tc::Vec3<double>& a) { return tc::Vec3<S>{S(a.x), S(a.y), S(a.z)}; };
-        return tc::DistanceResult<S>{S(r.distance), v(r.p_A_W), v(r.p_B_W), v(r.n_AB_W)};
+        return tc::DistanceResult<S>{S(r.distance), v(r.p_WCa), v(r.p_WCb), v(r.n_AB_W)};
       };
       full.add_result(to_s(rg[i]), to_s(rc[i]));
       dist.add<S>(dg[i], rc[i].distance, 0, 0, 0);

@@ -23,18 +23,18 @@ Eigen::Isometry3d to_isometry(const urdf::Pose& pose) {
 void merge_inertia(RigidInertia& total, const RigidInertia& part) {
   const double m = total.mass + part.mass;
   if (m <= 0) return;  // both massless: nothing to merge, and no division by zero
-  const Eigen::Vector3d c = (total.mass * total.p_B_com + part.mass * part.p_B_com) / m;
+  const Eigen::Vector3d c = (total.mass * total.p_BBcm + part.mass * part.p_BBcm) / m;
   auto shifted = [&c](const RigidInertia& r) -> Eigen::Matrix3d {
-    const Eigen::Vector3d d = r.p_B_com - c;
+    const Eigen::Vector3d d = r.p_BBcm - c;
     return r.I_com + r.mass * (d.squaredNorm() * Eigen::Matrix3d::Identity() - d * d.transpose());
   };
   const Eigen::Matrix3d I = shifted(total) + shifted(part);
   total.mass = m;
-  total.p_B_com = c;
+  total.p_BBcm = c;
   total.I_com = I;
 }
 
-// The motion of a movable joint: X_J_C(q).
+// The motion of a movable joint: X_JC(q).
 Eigen::Isometry3d joint_motion(const RobotJoint& joint, double q) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   if (joint.type == JointType::kRevolute) {
@@ -53,14 +53,14 @@ struct Builder {
 
   [[noreturn]] void fail(const std::string& what) const { throw RobotModelError(source + ": " + what); }
 
-  void add_link(const urdf::Link& link, int body, const Eigen::Isometry3d& X_B_L) {
-    frames.push_back({link.name, body, X_B_L});
+  void add_link(const urdf::Link& link, int body, const Eigen::Isometry3d& X_BL) {
+    frames.push_back({link.name, body, X_BL});
     RobotBody& b = bodies[body];
     b.links.push_back(link.name);
     const int link_slot = static_cast<int>(b.links.size()) - 1;
-    if (link.inertial) add_inertial(link, b, X_B_L);
+    if (link.inertial) add_inertial(link, b, X_BL);
     for (std::size_t k = 0; k < link.collision_array.size(); ++k) {
-      const CollisionShape s = collision_shape(link, k, X_B_L);
+      const CollisionShape s = collision_shape(link, k, X_BL);
       for (const auto& other : b.shapes)
         if (other.name == s.name) fail("link '" + link.name + "': duplicate collision name '" + s.name + "' in body '" + b.name + "'");
       b.shapes.push_back(s);
@@ -69,7 +69,7 @@ struct Builder {
   }
 
   // The link's inertial, merged into its body's inertia.
-  void add_inertial(const urdf::Link& link, RobotBody& b, const Eigen::Isometry3d& X_B_L) const {
+  void add_inertial(const urdf::Link& link, RobotBody& b, const Eigen::Isometry3d& X_BL) const {
     const urdf::Inertial& in = *link.inertial;
     if (!(in.mass >= 0) || !std::isfinite(in.mass))
       fail("link '" + link.name + "': inertial mass must be >= 0 (got " + std::to_string(in.mass) + ")");
@@ -82,21 +82,21 @@ struct Builder {
     if (min_eig < -1e-12)
       fail("link '" + link.name + "': inertia is not positive semi-definite (smallest eigenvalue " +
            std::to_string(min_eig) + ")");
-    const Eigen::Isometry3d X_B_I = X_B_L * to_isometry(in.origin);
+    const Eigen::Isometry3d X_BI = X_BL * to_isometry(in.origin);
     RigidInertia part;
     part.mass = in.mass;
-    part.p_B_com = X_B_I.translation();
-    part.I_com = X_B_I.linear() * I_I * X_B_I.linear().transpose();
+    part.p_BBcm = X_BI.translation();
+    part.I_com = X_BI.linear() * I_I * X_BI.linear().transpose();
     merge_inertia(b.inertia, part);
   }
 
   // Collision k of the link as a shape in the body frame.
-  CollisionShape collision_shape(const urdf::Link& link, std::size_t k, const Eigen::Isometry3d& X_B_L) const {
+  CollisionShape collision_shape(const urdf::Link& link, std::size_t k, const Eigen::Isometry3d& X_BL) const {
     const urdf::Collision& col = *link.collision_array[k];
     if (!col.geometry) fail("link '" + link.name + "': collision without geometry");
     CollisionShape s;
     s.name = col.name.empty() ? link.name + "#" + std::to_string(k) : col.name;
-    s.X_B_G = X_B_L * to_isometry(col.origin);
+    s.X_BG = X_BL * to_isometry(col.origin);
     switch (col.geometry->type) {
       case urdf::Geometry::SPHERE: {
         const auto& g = static_cast<const urdf::Sphere&>(*col.geometry);
@@ -130,16 +130,16 @@ struct Builder {
     return s;
   }
 
-  void visit(const urdf::Link& link, int body, const Eigen::Isometry3d& X_B_L) {
-    add_link(link, body, X_B_L);
+  void visit(const urdf::Link& link, int body, const Eigen::Isometry3d& X_BL) {
+    add_link(link, body, X_BL);
     for (std::size_t c = 0; c < link.child_joints.size(); ++c) {
       const urdf::Joint& j = *link.child_joints[c];
       const urdf::Link& child = *link.child_links[c];
       if (child.name != j.child_link_name) fail("internal: urdfdom child order mismatch at joint '" + j.name + "'");
-      const Eigen::Isometry3d X_B_J = X_B_L * to_isometry(j.parent_to_joint_origin_transform);
+      const Eigen::Isometry3d X_BJ = X_BL * to_isometry(j.parent_to_joint_origin_transform);
       switch (j.type) {
         case urdf::Joint::FIXED:
-          visit(child, body, X_B_J);
+          visit(child, body, X_BJ);
           break;
         case urdf::Joint::REVOLUTE:
         case urdf::Joint::PRISMATIC: {
@@ -163,7 +163,7 @@ struct Builder {
           nb.name = child.name;
           nb.parent = body;
           nb.joint = static_cast<int>(joints.size());
-          nb.X_P_J = X_B_J;
+          nb.X_PJ = X_BJ;
           bodies.push_back(nb);
           joints.push_back(rj);
           visit(child, new_body, Eigen::Isometry3d::Identity());
@@ -222,15 +222,15 @@ void check_size(const char* what, Eigen::Index got, Eigen::Index want) {
 
 Eigen::Isometry3d BasePose::isometry() const {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear() = q_W_Base.normalized().toRotationMatrix();
+  X.linear() = q_WBase.normalized().toRotationMatrix();
   X.translation() = p_W;
   return X;
 }
 
-BasePose BasePose::from_isometry(const Eigen::Isometry3d& X_W_Base) {
+BasePose BasePose::from_isometry(const Eigen::Isometry3d& X_WBase) {
   BasePose p;
-  p.p_W = X_W_Base.translation();
-  p.q_W_Base = Eigen::Quaterniond(X_W_Base.linear()).normalized();
+  p.p_W = X_WBase.translation();
+  p.q_WBase = Eigen::Quaterniond(X_WBase.linear()).normalized();
   return p;
 }
 
@@ -248,9 +248,9 @@ void BaseIntegrationScratch::resize(int n_joints, int m_new) {
 }
 
 RobotData::RobotData(const RobotModel& model, int n_sensitivity)
-    : X_W_B(model.n_bodies(), Eigen::Isometry3d::Identity()),
+    : X_WB(model.n_bodies(), Eigen::Isometry3d::Identity()),
       axis_W(Matrix3Xd::Zero(3, model.n_joints())),
-      p_W_J(Matrix3Xd::Zero(3, model.n_joints())),
+      p_WJ(Matrix3Xd::Zero(3, model.n_joints())),
       H_bm(Matrix6Xd::Zero(6, model.n_joints())),
       H_m(Eigen::MatrixXd::Zero(model.n_joints(), model.n_joints())),
       M_B(model.n_bodies(), Matrix6d::Zero()),
@@ -263,7 +263,7 @@ RobotData::RobotData(const RobotModel& model, int n_sensitivity)
 }
 
 RobotModel RobotModel::from_urdf(const std::string& urdf_text, const std::string& source_name,
-                                 const Eigen::Isometry3d& X_Base_Root, BaseModel base) {
+                                 const Eigen::Isometry3d& X_BaseRoot, BaseModel base) {
   const urdf::ModelInterfaceSharedPtr urdf_model = urdf::parseURDF(urdf_text);
   if (!urdf_model) throw RobotModelError(source_name + ": not a valid URDF (urdfdom could not parse it)");
   const urdf::LinkConstSharedPtr root = urdf_model->getRoot();
@@ -273,7 +273,7 @@ RobotModel RobotModel::from_urdf(const std::string& urdf_text, const std::string
   b.source = source_name;
   RobotBody root_body;
   root_body.name = root->name;
-  root_body.X_P_J = X_Base_Root;
+  root_body.X_PJ = X_BaseRoot;
   b.bodies.push_back(root_body);
   b.visit(*root, 0, Eigen::Isometry3d::Identity());
   if (b.joints.empty()) throw RobotModelError(source_name + ": URDF has no revolute or prismatic joint");
@@ -323,11 +323,11 @@ int RobotModel::body_of_link(const std::string& link) const {
 }
 
 int RobotModel::add_frame(const std::string& name, const std::string& parent_frame,
-                          const Eigen::Isometry3d& X_Parent_New) {
+                          const Eigen::Isometry3d& X_ParentNew) {
   const int parent = frame_index(parent_frame);
   if (parent < 0) throw RobotModelError("add_frame '" + name + "': unknown parent frame '" + parent_frame + "'");
   if (frame_index(name) >= 0) throw RobotModelError("add_frame: frame '" + name + "' already exists");
-  frames_.push_back({name, frames_[parent].body, frames_[parent].X_B_F * X_Parent_New});
+  frames_.push_back({name, frames_[parent].body, frames_[parent].X_BF * X_ParentNew});
   return static_cast<int>(frames_.size()) - 1;
 }
 
@@ -352,27 +352,27 @@ double RobotModel::total_mass() const {
   return m;
 }
 
-void RobotModel::forward_kinematics(const Eigen::Isometry3d& X_W_Base,
+void RobotModel::forward_kinematics(const Eigen::Isometry3d& X_WBase,
                                     const Eigen::Ref<const Eigen::VectorXd>& q, RobotData& data) const {
   check_size("forward_kinematics q", q.size(), n_joints());
-  check_size("forward_kinematics data", static_cast<Eigen::Index>(data.X_W_B.size()), n_bodies());
-  data.X_W_Base = X_W_Base;
-  data.X_W_B[0] = X_W_Base * bodies_[0].X_P_J;
+  check_size("forward_kinematics data", static_cast<Eigen::Index>(data.X_WB.size()), n_bodies());
+  data.X_WBase = X_WBase;
+  data.X_WB[0] = X_WBase * bodies_[0].X_PJ;
   for (int k = 1; k < n_bodies(); ++k) {
     const RobotBody& b = bodies_[k];
     const RobotJoint& j = joints_[b.joint];
-    const Eigen::Isometry3d X_W_J = data.X_W_B[b.parent] * b.X_P_J;
-    data.X_W_B[k] = X_W_J * joint_motion(j, q[b.joint]);
+    const Eigen::Isometry3d X_WJ = data.X_WB[b.parent] * b.X_PJ;
+    data.X_WB[k] = X_WJ * joint_motion(j, q[b.joint]);
     // Both motions leave the axis fixed in J, so J's axis in W is the child's.
-    data.axis_W.col(b.joint) = X_W_J.linear() * j.axis_J;
-    data.p_W_J.col(b.joint) = X_W_J.translation();
+    data.axis_W.col(b.joint) = X_WJ.linear() * j.axis_J;
+    data.p_WJ.col(b.joint) = X_WJ.translation();
   }
 }
 
 Eigen::Isometry3d RobotModel::frame_pose(int frame, const RobotData& data) const {
   if (frame < 0 || frame >= static_cast<int>(frames_.size()))
     throw std::out_of_range("frame_pose: frame index " + std::to_string(frame));
-  return data.X_W_B[frames_[frame].body] * frames_[frame].X_B_F;
+  return data.X_WB[frames_[frame].body] * frames_[frame].X_BF;
 }
 
 void RobotModel::point_jacobian(int body, const Eigen::Vector3d& p_W, const RobotData& data,
@@ -383,7 +383,7 @@ void RobotModel::point_jacobian(int body, const Eigen::Vector3d& p_W, const Robo
   for (const int j : supports_[body]) {
     const Eigen::Vector3d a = data.axis_W.col(j);
     if (joints_[j].type == JointType::kRevolute) {
-      J.block<3, 1>(0, j) = a.cross(p_W - data.p_W_J.col(j));
+      J.block<3, 1>(0, j) = a.cross(p_W - data.p_WJ.col(j));
       J.block<3, 1>(3, j) = a;
     } else {
       J.block<3, 1>(0, j) = a;
@@ -396,9 +396,9 @@ const std::vector<int>& RobotModel::supporting_joints(int body) const {
   return supports_[body];
 }
 
-Matrix6d RobotModel::base_point_jacobian(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_W_Base) {
+Matrix6d RobotModel::base_point_jacobian(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_WBase) {
   Matrix6d A = Matrix6d::Identity();
-  A.block<3, 3>(0, 3) = -skew(p_W - p_W_Base);
+  A.block<3, 3>(0, 3) = -skew(p_W - p_WBase);
   return A;
 }
 
@@ -407,18 +407,18 @@ namespace {
 // data.M_B (every body's spatial inertia at the Base origin) and
 // data.H_b = the base's + the sum of M_B, after forward_kinematics.
 void body_inertias(const RobotModel& model, RobotData& data) {
-  const Eigen::Vector3d p_b = data.X_W_Base.translation();
+  const Eigen::Vector3d p_b = data.X_WBase.translation();
   const RigidInertia& base = model.base().inertia;
-  const Eigen::Matrix3d R_b = data.X_W_Base.linear();
-  data.H_b = spatial_inertia(base.mass, data.X_W_Base * base.p_B_com - p_b, R_b * base.I_com * R_b.transpose());
+  const Eigen::Matrix3d R_b = data.X_WBase.linear();
+  data.H_b = spatial_inertia(base.mass, data.X_WBase * base.p_BBcm - p_b, R_b * base.I_com * R_b.transpose());
   for (int k = 0; k < model.n_bodies(); ++k) {
     const RigidInertia& in = model.bodies()[k].inertia;
     if (in.mass <= 0 && in.I_com.isZero(0)) {  // massless link: contributes nothing
       data.M_B[k].setZero();
       continue;
     }
-    const Eigen::Matrix3d R = data.X_W_B[k].linear();
-    data.M_B[k] = spatial_inertia(in.mass, data.X_W_B[k] * in.p_B_com - p_b, R * in.I_com * R.transpose());
+    const Eigen::Matrix3d R = data.X_WB[k].linear();
+    data.M_B[k] = spatial_inertia(in.mass, data.X_WB[k] * in.p_BBcm - p_b, R * in.I_com * R.transpose());
     data.H_b += data.M_B[k];
   }
 }
@@ -430,14 +430,14 @@ void body_inertias(const RobotModel& model, RobotData& data) {
 // Jacobian sum; equal up to round-off).
 void base_inertia(const RobotModel& model, RobotData& data) {
   body_inertias(model, data);
-  const Eigen::Vector3d p_b = data.X_W_Base.translation();
+  const Eigen::Vector3d p_b = data.X_WBase.translation();
   const auto& bodies = model.bodies();
   for (int k = 1; k < model.n_bodies(); ++k) {
     const int j = bodies[k].joint;
     const Eigen::Vector3d a = data.axis_W.col(j);
     if (model.joints()[j].type == JointType::kRevolute) {
-      // A point at the Base origin turning about the axis through p_W_J: v = (p_W_J - p_b) x a.
-      data.S_J.col(j) << (data.p_W_J.col(j) - p_b).cross(a), a;
+      // A point at the Base origin turning about the axis through p_WJ: v = (p_WJ - p_b) x a.
+      data.S_J.col(j) << (data.p_WJ.col(j) - p_b).cross(a), a;
     } else {
       data.S_J.col(j) << a, Eigen::Vector3d::Zero();
     }
@@ -457,15 +457,15 @@ void base_inertia(const RobotModel& model, RobotData& data) {
 }  // namespace
 
 void RobotModel::system_inertia(RobotData& data) const {
-  const Eigen::Vector3d p_b = data.X_W_Base.translation();
+  const Eigen::Vector3d p_b = data.X_WBase.translation();
   data.H_bm.setZero();
   data.H_m.setZero();
   body_inertias(*this, data);
   for (int k = 1; k < n_bodies(); ++k) {  // the root body is rigid with the base: no joint columns
     const RigidInertia& in = bodies_[k].inertia;
     if (in.mass <= 0 && in.I_com.isZero(0)) continue;  // massless link: contributes nothing
-    const Eigen::Matrix3d R = data.X_W_B[k].linear();
-    const Eigen::Vector3d c_W = data.X_W_B[k] * in.p_B_com;
+    const Eigen::Matrix3d R = data.X_WB[k].linear();
+    const Eigen::Vector3d c_W = data.X_WB[k] * in.p_BBcm;
     const Eigen::Matrix3d I_W = R * in.I_com * R.transpose();
     point_jacobian(k, c_W, data, data.J_scratch);
     const auto Jv = data.J_scratch.topRows<3>();
@@ -497,12 +497,12 @@ Vector6d RobotModel::base_twist_local(const Eigen::Ref<const Eigen::VectorXd>& q
   return data.H_b_ldlt.solve(rhs);
 }
 
-Vector6d RobotModel::base_twist(const Eigen::Isometry3d& X_W_Base, const Eigen::Ref<const Eigen::VectorXd>& q,
+Vector6d RobotModel::base_twist(const Eigen::Isometry3d& X_WBase, const Eigen::Ref<const Eigen::VectorXd>& q,
                                 const Eigen::Ref<const Eigen::VectorXd>& qdot, RobotData& data) const {
   const Vector6d nu = base_twist_local(q, qdot, data);
   Vector6d out;
-  out.head<3>() = X_W_Base.linear() * nu.head<3>();
-  out.tail<3>() = X_W_Base.linear() * nu.tail<3>();
+  out.head<3>() = X_WBase.linear() * nu.head<3>();
+  out.tail<3>() = X_WBase.linear() * nu.tail<3>();
   return out;
 }
 
@@ -557,25 +557,25 @@ Vector6d RobotModel::base_twist_local_derivatives(const Eigen::Ref<const Eigen::
   return nu;
 }
 
-Vector6d RobotModel::momentum(const Eigen::Isometry3d& X_W_Base, const Vector6d& nu_W,
+Vector6d RobotModel::momentum(const Eigen::Isometry3d& X_WBase, const Vector6d& nu_W,
                               const Eigen::Ref<const Eigen::VectorXd>& q,
                               const Eigen::Ref<const Eigen::VectorXd>& qdot, RobotData& data) const {
   check_size("momentum qdot", qdot.size(), n_joints());
-  forward_kinematics(X_W_Base, q, data);
+  forward_kinematics(X_WBase, q, data);
   system_inertia(data);
   // Rows of H_b, H_bm give [P; L about the base origin].
   Vector6d h = data.H_b * nu_W + data.H_bm * qdot;
-  h.tail<3>() += X_W_Base.translation().cross(h.head<3>());
+  h.tail<3>() += X_WBase.translation().cross(h.head<3>());
   return h;
 }
 
-Eigen::Vector3d RobotModel::center_of_mass(const Eigen::Isometry3d& X_W_Base,
+Eigen::Vector3d RobotModel::center_of_mass(const Eigen::Isometry3d& X_WBase,
                                            const Eigen::Ref<const Eigen::VectorXd>& q, RobotData& data) const {
-  forward_kinematics(X_W_Base, q, data);
-  Eigen::Vector3d sum = base_.inertia.mass * (X_W_Base * base_.inertia.p_B_com);
+  forward_kinematics(X_WBase, q, data);
+  Eigen::Vector3d sum = base_.inertia.mass * (X_WBase * base_.inertia.p_BBcm);
   double m = base_.inertia.mass;
   for (int k = 0; k < n_bodies(); ++k) {
-    sum += bodies_[k].inertia.mass * (data.X_W_B[k] * bodies_[k].inertia.p_B_com);
+    sum += bodies_[k].inertia.mass * (data.X_WB[k] * bodies_[k].inertia.p_BBcm);
     m += bodies_[k].inertia.mass;
   }
   if (!(m > 0)) throw std::logic_error("center_of_mass: the system has no mass");
@@ -664,10 +664,10 @@ void integrate_core(const BasePose& initial, const TwistAt& twist_at, BaseIntegr
     w->S.setZero();
   }
   Vector7d x;
-  const Eigen::Quaterniond q0 = initial.q_W_Base.normalized();
+  const Eigen::Quaterniond q0 = initial.q_WBase.normalized();
   x << initial.p_W, q0.w(), q0.x(), q0.y(), q0.z();
   out[0] = initial;
-  out[0].q_W_Base = q0;
+  out[0].q_WBase = q0;
   Vector6d nu_a = twist_at(t_via[0], sens ? &w->U_a : nullptr);
   for (std::size_t k = 0; k + 1 < t_via.size(); ++k) {
     const double h = (t_via[k + 1] - t_via[k]) / substeps;
@@ -711,7 +711,7 @@ void integrate_core(const BasePose& initial, const TwistAt& twist_at, BaseIntegr
       if (sens) w->U_a.swap(w->U_b);  // U_b is overwritten by the next step's end
     }
     out[k + 1].p_W = x.head<3>();
-    out[k + 1].q_W_Base = Eigen::Quaterniond(x[3], x[4], x[5], x[6]);
+    out[k + 1].q_WBase = Eigen::Quaterniond(x[3], x[4], x[5], x[6]);
     if (sens) (*d_out)[k + 1] = w->S;
   }
 }
@@ -720,7 +720,7 @@ void integrate_core(const BasePose& initial, const TwistAt& twist_at, BaseIntegr
 
 Eigen::Matrix<double, 7, 1> base_pose_rate(const BasePose& pose, const Vector6d& nu_local) {
   Vector7d x;
-  const Eigen::Quaterniond q = pose.q_W_Base.normalized();
+  const Eigen::Quaterniond q = pose.q_WBase.normalized();
   x << pose.p_W, q.w(), q.x(), q.y(), q.z();
   return BaseOde::rate(x, nu_local);
 }

@@ -182,7 +182,7 @@ CollisionShape parse_shape(const Field& f, const std::string& default_name) {
   if (s.name.empty() || s.name.find('/') != std::string::npos) name.fail("shape name must be non-empty and contain no '/'");
   const Field type = f.required("type");
   const std::string t = type.as_string();
-  s.X_B_G = pose_fields(f);
+  s.X_BG = pose_fields(f);
   auto forbid = [&f, &t](const char* key) {
     if (f.child(key).defined()) f.child(key).fail("not a field of a " + t);
   };
@@ -368,8 +368,8 @@ YAML::Node parse_yaml(const std::string& file, const std::string& text) {
   }
 }
 
-// The base block; X_Base_Root: the robot's mount on the base.
-BaseModel parse_base(const Field& base, Scenario& sc, Eigen::Isometry3d& X_Base_Root) {
+// The base block; X_BaseRoot: the robot's mount on the base.
+BaseModel parse_base(const Field& base, Scenario& sc, Eigen::Isometry3d& X_BaseRoot) {
   base.only_keys({"type", "pose", "mount", "mass", "com", "inertia", "shapes"});
   BaseModel bm;
   const Field btype = base.required("type");
@@ -382,17 +382,17 @@ BaseModel parse_base(const Field& base, Scenario& sc, Eigen::Isometry3d& X_Base_
     btype.fail("unknown base type '" + bt + "' (expected fixed or free_floating)");
   }
   if (bm.type == BaseType::kFreeFloating || base.child("mass").defined()) bm.inertia.mass = base.positive("mass");
-  if (base.child("com").defined()) bm.inertia.p_B_com = base.child("com").as_vec3();
+  if (base.child("com").defined()) bm.inertia.p_BBcm = base.child("com").as_vec3();
   if (bm.type == BaseType::kFreeFloating || base.child("inertia").defined())
     bm.inertia.I_com = parse_inertia(base.required("inertia"));
   bm.shapes = parse_shapes(base.child("shapes"), "base");
   sc.base_pose = BasePose::from_isometry(parse_pose(base.child("pose")));
-  X_Base_Root = parse_pose(base.child("mount"));
+  X_BaseRoot = parse_pose(base.child("mount"));
   return bm;
 }
 
 // The robot block: the URDF (from the source's files) and the gripper frame.
-void parse_robot(const Field& robot, const ScenarioSource& source, const Eigen::Isometry3d& X_Base_Root,
+void parse_robot(const Field& robot, const ScenarioSource& source, const Eigen::Isometry3d& X_BaseRoot,
                  const BaseModel& bm, Scenario& sc) {
   robot.only_keys({"urdf", "gripper"});
   const Field urdf = robot.required("urdf");
@@ -400,7 +400,7 @@ void parse_robot(const Field& robot, const ScenarioSource& source, const Eigen::
   const auto file_it = source.files.find(urdf_ref);
   if (file_it == source.files.end()) urdf.fail("file '" + urdf_ref + "' is not in the scenario source");
   try {
-    sc.robot = RobotModel::from_urdf(file_it->second, resolve_relative(source.path, urdf_ref), X_Base_Root, bm);
+    sc.robot = RobotModel::from_urdf(file_it->second, resolve_relative(source.path, urdf_ref), X_BaseRoot, bm);
   } catch (const RobotModelError& e) {
     urdf.fail(e.what());
   }
@@ -409,9 +409,9 @@ void parse_robot(const Field& robot, const ScenarioSource& source, const Eigen::
   const Field glink = gripper.required("link");
   const std::string gl = glink.as_string();
   if (sc.robot.frame_index(gl) < 0) glink.fail("unknown URDF link '" + gl + "'");
-  const Eigen::Isometry3d X_L_G = pose_fields(gripper);
+  const Eigen::Isometry3d X_LG = pose_fields(gripper);
   if (sc.robot.frame_index("trajlut_gripper") >= 0) glink.fail("the URDF may not define a link named trajlut_gripper");
-  sc.gripper_frame = sc.robot.add_frame("trajlut_gripper", gl, X_L_G);
+  sc.gripper_frame = sc.robot.add_frame("trajlut_gripper", gl, X_LG);
   if (sc.robot.frames()[sc.gripper_frame].body == 0)
     glink.fail("gripper link '" + gl + "' does not move with any joint");
 }
@@ -451,7 +451,7 @@ void parse_target(const Field& target, Scenario& sc) {
   if (sc.target.shapes.empty()) target.required("shapes").fail("the target needs at least one collision shape");
   const Field grasp = target.required("grasp");
   grasp.only_keys({"xyz", "rpy", "feature"});
-  sc.target.X_B_G = pose_fields(grasp);
+  sc.target.X_BG = pose_fields(grasp);
   if (grasp.child("feature").defined()) {
     const Field feat = grasp.child("feature");
     sc.target.grasp_feature = feat.as_string();
@@ -615,9 +615,9 @@ Scenario parse_scenario(const ScenarioSource& source) {
   Scenario sc;
   sc.source_path = file;
   sc.name = top.required("name").as_string();
-  Eigen::Isometry3d X_Base_Root = Eigen::Isometry3d::Identity();
-  const BaseModel bm = parse_base(top.required("base"), sc, X_Base_Root);
-  parse_robot(top.required("robot"), source, X_Base_Root, bm, sc);
+  Eigen::Isometry3d X_BaseRoot = Eigen::Isometry3d::Identity();
+  const BaseModel bm = parse_base(top.required("base"), sc, X_BaseRoot);
+  parse_robot(top.required("robot"), source, X_BaseRoot, bm, sc);
   parse_target(top.required("target"), sc);
   parse_task_space(top.required("task_space"), sc);
   parse_problem(top.required("problem"), bm, sc);
@@ -749,7 +749,7 @@ ScenarioCollision Scenario::collision() const {
     collision::GeometrySpec spec{};
     spec.type = s.type;
     spec.body = g.body[i];
-    spec.X_BG = to_collision_pose(s.X_B_G);
+    spec.X_BG = to_collision_pose(s.X_BG);
     spec.radius = s.radius;
     spec.half_length = s.half_length;
     spec.half = {s.half.x(), s.half.y(), s.half.z()};
@@ -785,13 +785,13 @@ ScenarioCollision Scenario::collision() const {
   return out;
 }
 
-void Scenario::fill_collision_poses(const RobotData& data, const Eigen::Isometry3d& X_W_Base,
-                                    const Eigen::Isometry3d& X_W_Target, collision::Pose<double>* out) const {
+void Scenario::fill_collision_poses(const RobotData& data, const Eigen::Isometry3d& X_WBase,
+                                    const Eigen::Isometry3d& X_WTarget, collision::Pose<double>* out) const {
   const int nb = robot.n_bodies();
-  if (static_cast<int>(data.X_W_B.size()) != nb) throw std::invalid_argument("fill_collision_poses: data size");
-  for (int k = 0; k < nb; ++k) out[k] = to_collision_pose(data.X_W_B[k]);
-  out[nb] = to_collision_pose(X_W_Base);
-  out[nb + 1] = to_collision_pose(X_W_Target);
+  if (static_cast<int>(data.X_WB.size()) != nb) throw std::invalid_argument("fill_collision_poses: data size");
+  for (int k = 0; k < nb; ++k) out[k] = to_collision_pose(data.X_WB[k]);
+  out[nb] = to_collision_pose(X_WBase);
+  out[nb + 1] = to_collision_pose(X_WTarget);
 }
 
 }  // namespace trajlut

@@ -58,7 +58,7 @@ Eigen::Isometry3d TargetState::X_WB() const {
 
 TargetTrajectory::TargetTrajectory(const TargetModel& model, const MotionModel& motion,
                                    const TargetInitialState& initial, double t_max, double step)
-    : I_B_(model.I_B), X_B_G_(model.X_B_G), motion_(motion), initial_(initial), t_max_(t_max), step_(step) {
+    : I_B_(model.I_B), X_B_G_(model.X_BG), motion_(motion), initial_(initial), t_max_(t_max), step_(step) {
   if (!(t_max >= 0) || !std::isfinite(t_max)) throw std::invalid_argument("TargetTrajectory: t_max must be finite and >= 0");
   if (!(step > 0)) throw std::invalid_argument("TargetTrajectory: step must be > 0");
   const Eigen::LLT<Eigen::Matrix3d> llt(I_B_);
@@ -106,10 +106,10 @@ void TargetTrajectory::state_at(double t, TargetState& out) const {
   out.v_W = initial_.v_W + t * g;
   out.a_W = g;
   const Eigen::Vector3d r_W = R * X_B_G_.translation();  // COM -> grasp origin, in W
-  out.X_W_G.linear() = R * X_B_G_.linear();
-  out.X_W_G.translation() = out.p_W + r_W;
-  out.v_W_G = out.v_W + out.w_W.cross(r_W);
-  out.a_W_G = out.a_W + out.alpha_W.cross(r_W) + out.w_W.cross(out.w_W.cross(r_W));
+  out.X_WG.linear() = R * X_B_G_.linear();
+  out.X_WG.translation() = out.p_W + r_W;
+  out.v_WG = out.v_W + out.w_W.cross(r_W);
+  out.a_WG = out.a_W + out.alpha_W.cross(r_W) + out.w_W.cross(out.w_W.cross(r_W));
 }
 
 double TargetTrajectory::kinetic_energy(const TargetState& s) const { return 0.5 * s.w_B.dot(I_B_ * s.w_B); }

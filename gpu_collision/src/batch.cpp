@@ -67,11 +67,11 @@ void BatchEvaluator::check_idle(const char* what) const {
                            mode_name(call_.mode) + ") is pending; finish() it first");
 }
 
-void BatchEvaluator::begin_evaluate(const std::vector<Pose<double>>& X_W_bodies, int n_frames, ResultMode mode) {
+void BatchEvaluator::begin_evaluate(const std::vector<Pose<double>>& X_WB, int n_frames, ResultMode mode) {
   check_idle("begin_evaluate");
   if (mode == ResultMode::kSoftminRows)
     throw std::logic_error("BatchEvaluator::begin_evaluate: soft-min rows are begun with begin_softmin_rows");
-  const PendingCall call{&X_W_bodies, n_frames, mode, {}};
+  const PendingCall call{&X_WB, n_frames, mode, {}};
   start(call);  // throws to refuse the call: nothing pending then
   call_ = call;
   pending_ = true;
@@ -110,7 +110,7 @@ int BatchEvaluator::set_softmin_rows(const SoftminRowSpec& spec) {
   return softmin_rows_id_;
 }
 
-void BatchEvaluator::begin_softmin_rows(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+void BatchEvaluator::begin_softmin_rows(const std::vector<Pose<double>>& X_WB, int n_frames,
                                         const SoftminRowInputs& inputs) {
   check_idle("begin_softmin_rows");
   if (!supports_softmin_rows())
@@ -123,7 +123,7 @@ void BatchEvaluator::begin_softmin_rows(const std::vector<Pose<double>>& X_W_bod
                            std::to_string(inputs.rows_id) + ", this evaluator holds rows " +
                            std::to_string(softmin_rows_id_) +
                            " (another problem set its rows here since: one problem with device rows per evaluator)");
-  const PendingCall call{&X_W_bodies, n_frames, ResultMode::kSoftminRows, inputs};
+  const PendingCall call{&X_WB, n_frames, ResultMode::kSoftminRows, inputs};
   start(call);
   call_ = call;
   pending_ = true;
@@ -145,11 +145,11 @@ void BatchEvaluator::complete_softmin_rows(const PendingCall&, SoftminRows&) {
 void BatchEvaluator::start(const PendingCall&) {}
 
 void BatchEvaluator::complete_full(const PendingCall& call, std::vector<DistanceResult<double>>& out) {
-  evaluate(*call.X_W_bodies, call.n_frames, out);
+  evaluate(*call.X_WB, call.n_frames, out);
 }
 
 void BatchEvaluator::complete_distances(const PendingCall& call, std::vector<double>& out) {
-  evaluate_distances(*call.X_W_bodies, call.n_frames, out);
+  evaluate_distances(*call.X_WB, call.n_frames, out);
 }
 
 std::unique_ptr<BatchEvaluator> make_evaluator(const CollisionModel& model, Backend backend,

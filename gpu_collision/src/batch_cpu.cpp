@@ -80,36 +80,36 @@ class CpuEvaluator final : public BatchEvaluator {
     for (const PairGroup& g : tables_.groups) visit_pair_type<S>(g.type_a, g.type_b, [](auto, auto) {});
   }
 
-  void evaluate(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+  void evaluate(const std::vector<Pose<double>>& X_WB, int n_frames,
                 std::vector<DistanceResult<double>>& out) override {
     check_idle("evaluate");
     const std::size_t n_pairs = tables_.n_pairs;
-    out.resize(checked_frames(X_W_bodies, n_frames) * n_pairs);
-    run(X_W_bodies, n_frames, [&](const GroupPlan&, const auto& g, std::size_t r0, std::vector<double>&) {
+    out.resize(checked_frames(X_WB, n_frames) * n_pairs);
+    run(X_WB, n_frames, [&](const GroupPlan&, const auto& g, std::size_t r0, std::vector<double>&) {
       detail::trajectory_kernel(g, out.data() + r0 * n_pairs);
     });
   }
 
-  void evaluate_distances(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+  void evaluate_distances(const std::vector<Pose<double>>& X_WB, int n_frames,
                           std::vector<double>& out) override {
     check_idle("evaluate_distances");
     const std::size_t n_pairs = tables_.n_pairs;
-    out.resize(checked_frames(X_W_bodies, n_frames) * n_pairs);
-    run(X_W_bodies, n_frames, [&](const GroupPlan&, const auto& g, std::size_t r0, std::vector<double>&) {
+    out.resize(checked_frames(X_WB, n_frames) * n_pairs);
+    run(X_WB, n_frames, [&](const GroupPlan&, const auto& g, std::size_t r0, std::vector<double>&) {
       detail::trajectory_kernel_distance(g, out.data() + r0 * n_pairs);
     });
   }
 
-  void evaluate_min_per_frame(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+  void evaluate_min_per_frame(const std::vector<Pose<double>>& X_WB, int n_frames,
                               std::vector<FrameMinimum>& out) override {
     check_idle("evaluate_min_per_frame");
-    out.assign(checked_frames(X_W_bodies, n_frames), FrameMinimum{std::numeric_limits<double>::infinity(), -1});
+    out.assign(checked_frames(X_WB, n_frames), FrameMinimum{std::numeric_limits<double>::infinity(), -1});
     // The run's distances go to a per-thread scratch (slot k: frame-major,
     // k = f * n_group_pairs + j), then into the frames' minima.  float ->
     // double is exact and monotone, so comparing in double keeps the order
     // of the S-precision distances; `better` is a total order on (distance,
     // pair), so the minimum does not depend on the visiting order.
-    run(X_W_bodies, n_frames,
+    run(X_WB, n_frames,
         [&](const GroupPlan& plan, const auto& g, std::size_t r0, std::vector<double>& scratch) {
           scratch.resize(g.n);
           auto dense = g;
@@ -134,11 +134,11 @@ class CpuEvaluator final : public BatchEvaluator {
  protected:
   // Two-phase call: begin_evaluate only checks the pose count; finish
   // computes through evaluate*() (the base's complete_* hooks; batch.h says why).
-  void start(const PendingCall& call) override { checked_frames(*call.X_W_bodies, call.n_frames); }
+  void start(const PendingCall& call) override { checked_frames(*call.X_WB, call.n_frames); }
 
  private:
-  std::size_t checked_frames(const std::vector<Pose<double>>& X_W_bodies, int n_frames) const {
-    detail::check_pose_count(X_W_bodies.size(), n_frames, tables_.n_bodies);
+  std::size_t checked_frames(const std::vector<Pose<double>>& X_WB, int n_frames) const {
+    detail::check_pose_count(X_WB.size(), n_frames, tables_.n_bodies);
     return static_cast<std::size_t>(n_frames);
   }
 
@@ -205,8 +205,8 @@ class CpuEvaluator final : public BatchEvaluator {
   // setting) runs here on the evaluator's own workspace; several threads each
   // get a fresh one (thread start-up allocates anyway).
   template <class Emit>
-  void run(const std::vector<Pose<double>>& X_W_bodies, int n_frames, const Emit& emit) {
-    const Pose<S>* X = pose_data(X_W_bodies);
+  void run(const std::vector<Pose<double>>& X_WB, int n_frames, const Emit& emit) {
+    const Pose<S>* X = pose_data(X_WB);
     const auto chunk = [&](std::size_t f0, std::size_t f1, Workspace& ws) {
       const std::size_t n_bodies = tables_.n_bodies;
       for (const GroupPlan& plan : plans_) {
@@ -249,12 +249,12 @@ class CpuEvaluator final : public BatchEvaluator {
     });
   }
 
-  const Pose<S>* pose_data(const std::vector<Pose<double>>& X_W_bodies) {
+  const Pose<S>* pose_data(const std::vector<Pose<double>>& X_WB) {
     if constexpr (std::is_same_v<S, double>) {
-      return X_W_bodies.data();
+      return X_WB.data();
     } else {
-      poses_.resize(X_W_bodies.size());
-      for (std::size_t i = 0; i < X_W_bodies.size(); ++i) poses_[i] = cast_pose<S>(X_W_bodies[i]);
+      poses_.resize(X_WB.size());
+      for (std::size_t i = 0; i < X_WB.size(); ++i) poses_[i] = cast_pose<S>(X_WB[i]);
       return poses_.data();
     }
   }

@@ -114,19 +114,19 @@ void CudaEvaluator<S>::mark(int stage) {
 // them to the device on the stream.  Returns the poses' address for the
 // kernels.  The caller has checked the pose count.
 template <class S>
-const Pose<S>* CudaEvaluator<S>::upload(const std::vector<Pose<double>>& X_W_bodies, bool mapped) {
+const Pose<S>* CudaEvaluator<S>::upload(const std::vector<Pose<double>>& X_WB, bool mapped) {
   const auto t0 = Clock::now();
   call_profiled_ = profiling_;
   TRAJLUT_CUDA_CHECK(cudaSetDevice(device_));  // the calling thread may not be the constructing one
   profile_.select_us = us_between(t0, Clock::now());
-  const std::size_t n = X_W_bodies.size();
+  const std::size_t n = X_WB.size();
   h_poses_.reserve(n);
   if constexpr (std::is_same_v<S, double>) {
     static_assert(sizeof(Pose<double>) == 12 * sizeof(double), "a pose is its 12 doubles (R row-major, then p)");
-    stream_doubles(reinterpret_cast<double*>(h_poses_.data()), reinterpret_cast<const double*>(X_W_bodies.data()),
+    stream_doubles(reinterpret_cast<double*>(h_poses_.data()), reinterpret_cast<const double*>(X_WB.data()),
                    12 * n);
   } else {
-    for (std::size_t i = 0; i < n; ++i) h_poses_.data()[i] = cast_pose<S>(X_W_bodies[i]);
+    for (std::size_t i = 0; i < n; ++i) h_poses_.data()[i] = cast_pose<S>(X_WB[i]);
   }
   store_fence();  // these stores, and the soft-min rows' inputs streamed before them
   enqueue_start_ = Clock::now();
@@ -194,7 +194,7 @@ void CudaEvaluator<S>::drain_stream() noexcept {
 // The whole call on the stream; nothing waits for it here.
 template <class S>
 void CudaEvaluator<S>::start(const PendingCall& call) {
-  detail::check_pose_count(call.X_W_bodies->size(), call.n_frames, model_.n_bodies());  // before profile_ changes
+  detail::check_pose_count(call.X_WB->size(), call.n_frames, model_.n_bodies());  // before profile_ changes
   try {
     enqueue(call);
   } catch (...) {
@@ -208,7 +208,7 @@ void CudaEvaluator<S>::enqueue(const PendingCall& call) {
   if (call.mode == ResultMode::kSoftminRows) return enqueue_softmin_rows(call);
   const Resolved how = resolve(call.n_frames, true);
   profile_ = {how.rows ? CallKernels::kFrameRows : CallKernels::kPerGroup, how.mapped ? CallIo::kMapped : CallIo::kCopy};
-  const Pose<S>* poses = upload(*call.X_W_bodies, how.mapped);
+  const Pose<S>* poses = upload(*call.X_WB, how.mapped);
   const std::size_t n = static_cast<std::size_t>(call.n_frames) * model_.n_pairs();
   if (call.mode == ResultMode::kFull) {
     h_full_.reserve(n);
@@ -344,7 +344,7 @@ void CudaEvaluator<S>::enqueue_softmin_rows(const PendingCall& call) {
       stream_doubles(dst + lanes, call.rows.origin + k * lanes, lanes);
       if (target) stream_doubles(dst + 2 * lanes, call.rows.target + static_cast<std::size_t>(k) * 9, 9);
     }  // upload's store_fence() orders these too
-    const Pose<S>* poses = upload(*call.X_W_bodies, how.mapped);
+    const Pose<S>* poses = upload(*call.X_WB, how.mapped);
     const std::size_t n = static_cast<std::size_t>(call.n_frames) * model_.n_pairs();
     d_full_.reserve(n);
     const std::size_t n_out = softmin_rows_size(spec);
@@ -406,31 +406,31 @@ void CudaEvaluator<S>::complete_softmin_rows(const PendingCall&, SoftminRows& ou
 }
 
 template <class S>
-void CudaEvaluator<S>::evaluate(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+void CudaEvaluator<S>::evaluate(const std::vector<Pose<double>>& X_WB, int n_frames,
                                 std::vector<DistanceResult<double>>& out) {
   check_idle("evaluate");
-  begin_evaluate(X_W_bodies, n_frames, ResultMode::kFull);
+  begin_evaluate(X_WB, n_frames, ResultMode::kFull);
   finish(out);
 }
 
 template <class S>
-void CudaEvaluator<S>::evaluate_distances(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+void CudaEvaluator<S>::evaluate_distances(const std::vector<Pose<double>>& X_WB, int n_frames,
                                           std::vector<double>& out) {
   check_idle("evaluate_distances");
-  begin_evaluate(X_W_bodies, n_frames, ResultMode::kDistances);
+  begin_evaluate(X_WB, n_frames, ResultMode::kDistances);
   finish(out);
 }
 
 template <class S>
-void CudaEvaluator<S>::evaluate_min_per_frame(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+void CudaEvaluator<S>::evaluate_min_per_frame(const std::vector<Pose<double>>& X_WB, int n_frames,
                                               std::vector<FrameMinimum>& out) {
   check_idle("evaluate_min_per_frame");
-  detail::check_pose_count(X_W_bodies.size(), n_frames, model_.n_bodies());  // before profile_ changes
+  detail::check_pose_count(X_WB.size(), n_frames, model_.n_bodies());  // before profile_ changes
   const Resolved how = resolve(n_frames, false);  // the per-group kernels' reduction
   const std::size_t n = static_cast<std::size_t>(n_frames) * model_.n_groups();
   try {
     profile_ = {CallKernels::kPerGroup, how.mapped ? CallIo::kMapped : CallIo::kCopy};
-    const Pose<S>* poses = upload(X_W_bodies, how.mapped);
+    const Pose<S>* poses = upload(X_WB, how.mapped);
     h_min_.reserve(n);
     if (!how.mapped) d_min_.reserve(n);
     detail::MinCandidate<S>* minima = how.mapped ? h_min_.device_data() : d_min_.data();

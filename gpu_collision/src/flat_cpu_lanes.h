@@ -512,17 +512,17 @@ inline V<S> sat_overlap_v(const SatBestV<S>& best, V<S>& inv_len) {
   return best.r / len;
 }
 
-// pairs::rotation_A_B: RA^T RB by dot products of the columns, or RA^T for
+// pairs::rotation_AB: RA^T RB by dot products of the columns, or RA^T for
 // B an AABB.
 template <class S>
-inline Mat3<V<S>> rotation_A_B_v(const Mat3<V<S>>& RA, const Mat3<V<S>>& RB) {
+inline Mat3<V<S>> rotation_AB_v(const Mat3<V<S>>& RA, const Mat3<V<S>>& RB) {
   Mat3<V<S>> R_AB;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) R_AB.m[i][j] = dot_v<S>(col_v<S>(RA, i), col_v<S>(RB, j));
   return R_AB;
 }
 template <class S>
-inline Mat3<V<S>> rotation_A_B_v(const Mat3<V<S>>& RA, pairs::IdentityRotation) {
+inline Mat3<V<S>> rotation_AB_v(const Mat3<V<S>>& RA, pairs::IdentityRotation) {
   Mat3<V<S>> R_AB;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) R_AB.m[i][j] = RA.m[j][i];
@@ -540,7 +540,7 @@ template <class S, class RotB>
 inline Result<S> box_box_fast_v(const V3<S>& cA, const Mat3<V<S>>& RA, const V3<S>& hA, const V3<S>& cB,
                                 const RotB& RB, const V3<S>& hB, M<S>& certified) {
   using Traits = pairs::ScalarTraits<S>;
-  const Mat3<V<S>> R_AB = rotation_A_B_v<S>(RA, RB);
+  const Mat3<V<S>> R_AB = rotation_AB_v<S>(RA, RB);
   const V3<S> t = transpose_mul(RA, cB - cA);
   const auto radius = [&](const V3<S>& u) {
     const V3<S> uB = transpose_mul(R_AB, u);

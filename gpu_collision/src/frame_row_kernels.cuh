@@ -42,7 +42,7 @@ struct RowGroupArgs {
 
 template <class S>
 struct RowArgs {
-  const Pose<S>* X_W_bodies;  // device memory or mapped pinned host memory
+  const Pose<S>* X_WB;  // device memory or mapped pinned host memory
   int n_frames;
   int n_bodies;
   int n_pairs;
@@ -65,11 +65,11 @@ struct RowGroupTables {
 // group's tables (tables[gi] for ModelTables::groups[gi]).
 template <class S>
 RowArgs<S> row_args(const ModelTables& t, const FrameRowLayout& layout, const RowGroupTables<S>* tables,
-                    const Pose<S>* X_W_bodies, int n_frames, const FrameCopy<S>& copy = {}) {
+                    const Pose<S>* X_WB, int n_frames, const FrameCopy<S>& copy = {}) {
   if (t.groups.size() > static_cast<std::size_t>(kMaxRowGroups))
     throw std::logic_error("row_args: more pair groups than canonical pair types");
   RowArgs<S> args{};
-  args.X_W_bodies = X_W_bodies;
+  args.X_WB = X_WB;
   args.n_frames = n_frames;
   args.n_bodies = t.n_bodies;
   args.n_pairs = t.n_pairs;
@@ -135,7 +135,7 @@ __global__ void __launch_bounds__(kRowThreads)
     {
       // Scalar by scalar: consecutive threads read consecutive words (one
       // coalesced read, also over PCIe from mapped host memory).
-      const S* src = reinterpret_cast<const S*>(args.X_W_bodies + static_cast<std::size_t>(f) * args.n_bodies);
+      const S* src = reinterpret_cast<const S*>(args.X_WB + static_cast<std::size_t>(f) * args.n_bodies);
       S* dst = reinterpret_cast<S*>(X_W);
       for (int i = threadIdx.x; i < n_pose_scalars; i += blockDim.x) dst[i] = src[i];
       // The ride-along scalars, read in the same pass (also from mapped host memory).

@@ -154,7 +154,7 @@ __global__ void __launch_bounds__(kRowThreads)
     const double weight = -w;
     const DistanceResult<double>& r = R[static_cast<std::size_t>(k) * a.n_pairs + p];
     const double n[3] = {r.n_AB_W.x, r.n_AB_W.y, r.n_AB_W.z};
-    const double wit[2][3] = {{r.p_A_W.x, r.p_A_W.y, r.p_A_W.z}, {r.p_B_W.x, r.p_B_W.y, r.p_B_W.z}};
+    const double wit[2][3] = {{r.p_WCa.x, r.p_WCa.y, r.p_WCa.z}, {r.p_WCb.x, r.p_WCb.y, r.p_WCb.z}};
     if (j == 0) {
       for (int s = 0; s < 2; ++s) {
         tc[2 * k + s] = 0.0;

@@ -41,7 +41,7 @@ constexpr std::size_t kDefaultSharedBytes = 48 * 1024;
 
 template <class S>
 struct TrajectoryArgs {
-  const Pose<S>* X_W_bodies;
+  const Pose<S>* X_WB;
   int n_frames;
   int n_bodies;
   int frames_per_block;
@@ -104,7 +104,7 @@ __device__ __forceinline__ void trajectory_pairs(const TrajectoryArgs<detail::sc
   // The frames' poses are contiguous in global memory: copy them scalar by
   // scalar so consecutive threads read consecutive words.
   {
-    const S* src = reinterpret_cast<const S*>(args.X_W_bodies + static_cast<std::size_t>(f0) * args.n_bodies);
+    const S* src = reinterpret_cast<const S*>(args.X_WB + static_cast<std::size_t>(f0) * args.n_bodies);
     S* dst = reinterpret_cast<S*>(X_W);
     const int n_scalars = nf * args.n_bodies * static_cast<int>(sizeof(Pose<S>) / sizeof(S));
     for (int i = threadIdx.x; i < n_scalars; i += blockDim.x) dst[i] = src[i];
@@ -196,7 +196,7 @@ __global__ void __launch_bounds__(kTrajBlock) deferred_kernel(const TrajectoryAr
   using S = detail::scalar_t<A>;
   const unsigned n = *args.n_deferred;
   const auto placed = [&](int f, const PairRef& p, A& a, B& b) {
-    const Pose<S>* X_W = args.X_W_bodies + static_cast<std::size_t>(f) * args.n_bodies;
+    const Pose<S>* X_W = args.X_WB + static_cast<std::size_t>(f) * args.n_bodies;
     const detail::GeometryRecord<S>& ga = args.geoms_a[p.a];
     const detail::GeometryRecord<S>& gb = args.geoms_b[p.b];
     a = detail::place<A>(ga, X_W[ga.body]);
@@ -276,11 +276,11 @@ DeviceModel<S>::DeviceModel(const CollisionModel& model) : tables_(build_tables(
 
 template <class S>
 template <class Out>
-int DeviceModel<S>::launch_rows(const Pose<S>* X_W_bodies, int n_frames, Out* out, cudaStream_t stream,
+int DeviceModel<S>::launch_rows(const Pose<S>* X_WB, int n_frames, Out* out, cudaStream_t stream,
                                 const FrameCopy<S>& copy) const {
   if (n_frames < 0) throw std::invalid_argument("DeviceModel::launch_rows: n_frames < 0");
   if (n_frames == 0 || groups_.empty()) return 0;
-  if (X_W_bodies == nullptr || out == nullptr) throw std::invalid_argument("DeviceModel::launch_rows: null pointer");
+  if (X_WB == nullptr || out == nullptr) throw std::invalid_argument("DeviceModel::launch_rows: null pointer");
   if (!rows_fit_)
     throw std::runtime_error("DeviceModel::launch_rows: one frame of this model (" + std::to_string(tables_.n_bodies) +
                              " bodies, " + std::to_string(tables_.n_pairs) + " pairs) needs " +
@@ -292,7 +292,7 @@ int DeviceModel<S>::launch_rows(const Pose<S>* X_W_bodies, int n_frames, Out* ou
     tables[gi] = {groups_[gi].geoms_a.data(), groups_[gi].geoms_b.data(), groups_[gi].pairs.data()};
   if (copy.per_frame < 0 || (copy.per_frame > 0 && (copy.src == nullptr || copy.dst == nullptr)))
     throw std::invalid_argument("DeviceModel::launch_rows: a frame copy needs per_frame >= 0 and both pointers");
-  const kernels::RowArgs<S> args = kernels::row_args(tables_, rows_, tables, X_W_bodies, n_frames, copy);
+  const kernels::RowArgs<S> args = kernels::row_args(tables_, rows_, tables, X_WB, n_frames, copy);
   const unsigned grid = static_cast<unsigned>(n_frames);  // a block per frame
   kernels::frame_row_kernel<S, Out><<<grid, kernels::row_threads(rows_), rows_.shared_bytes(sizeof(Out)), stream>>>(
       args, out);
@@ -301,13 +301,13 @@ int DeviceModel<S>::launch_rows(const Pose<S>* X_W_bodies, int n_frames, Out* ou
 }
 
 template <class S>
-int DeviceModel<S>::launch_rows_full(const Pose<S>* X_W_bodies, int n_frames, DistanceResult<S>* out,
+int DeviceModel<S>::launch_rows_full(const Pose<S>* X_WB, int n_frames, DistanceResult<S>* out,
                                      cudaStream_t stream, const FrameCopy<S>& copy) const {
-  return launch_rows(X_W_bodies, n_frames, out, stream, copy);
+  return launch_rows(X_WB, n_frames, out, stream, copy);
 }
 template <class S>
-int DeviceModel<S>::launch_rows_distances(const Pose<S>* X_W_bodies, int n_frames, S* out, cudaStream_t stream) const {
-  return launch_rows(X_W_bodies, n_frames, out, stream, FrameCopy<S>{});
+int DeviceModel<S>::launch_rows_distances(const Pose<S>* X_WB, int n_frames, S* out, cudaStream_t stream) const {
+  return launch_rows(X_WB, n_frames, out, stream, FrameCopy<S>{});
 }
 
 template <class S>

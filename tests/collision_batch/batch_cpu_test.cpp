@@ -135,8 +135,8 @@ TEST(BatchCpu, TrajectoryEqualsBruteForceLoop) {
       // inputs away from measure-zero ties, which random inputs avoid.
       const std::string what = "frame " + std::to_string(f) + " pair " + std::to_string(k);
       ASSERT_NEAR(got.distance, ref.distance, 1e-12) << what;
-      expect_vec_near(got.p_A_W, ref.p_A_W, 1e-9, what + " p_A_W");
-      expect_vec_near(got.p_B_W, ref.p_B_W, 1e-9, what + " p_B_W");
+      expect_vec_near(got.p_WCa, ref.p_WCa, 1e-9, what + " p_WCa");
+      expect_vec_near(got.p_WCb, ref.p_WCb, 1e-9, what + " p_WCb");
       expect_vec_near(got.n_AB_W, ref.n_AB_W, 1e-9, what + " n_AB_W");
       overlapping += ref.distance < 0;
     }
@@ -195,8 +195,8 @@ TEST(BatchCpu, ReversedPairIsSwappedResult) {
         ASSERT_EQ(std::memcmp(&fwd, &rev, sizeof(fwd)), 0) << what;
       }
       ASSERT_NEAR(fwd.distance, rev.distance, 1e-12) << what;
-      expect_vec_near(fwd.p_A_W, rev.p_A_W, 1e-12, what + " p_A_W");
-      expect_vec_near(fwd.p_B_W, rev.p_B_W, 1e-12, what + " p_B_W");
+      expect_vec_near(fwd.p_WCa, rev.p_WCa, 1e-12, what + " p_WCa");
+      expect_vec_near(fwd.p_WCb, rev.p_WCb, 1e-12, what + " p_WCb");
       expect_vec_near(fwd.n_AB_W, rev.n_AB_W, 1e-12, what + " n_AB_W");
     }
 }
@@ -219,7 +219,7 @@ TEST(BatchCpu, AabbIgnoresBodyRotation) {
   const Aabb<double> expected_box{transform(X_WB0, {0.1, 0.2, 0.3}), {0.2, 0.3, 0.4}};
   const DistanceResult<double> ref = signed_distance(expected_box, Sphere<double>{X_WB1.p, 0.1});
   EXPECT_NEAR(out[0].distance, ref.distance, 1e-12);  // same reason as TrajectoryEqualsBruteForceLoop
-  expect_vec_near(out[0].p_A_W, ref.p_A_W, 1e-12, "p_A_W");
+  expect_vec_near(out[0].p_WCa, ref.p_WCa, 1e-12, "p_WCa");
 }
 
 TEST(BatchCpu, FloatAgreesWithDouble) {

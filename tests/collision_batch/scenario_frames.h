@@ -23,17 +23,17 @@ inline std::vector<Pose<double>> scenario_frames(const Scenario& sc, const Scena
   const Eigen::Isometry3d X_W_Base0 = sc.base_pose.isometry();
   // Nominal target place: the arm mount's reach (examples/capture.yaml: COM
   // 1.45 m ahead of and 0.5 m above the mount); a random pose around it.
-  const Eigen::Vector3d p_target_nominal = (X_W_Base0 * sc.robot.X_Base_Root()).translation() +
+  const Eigen::Vector3d p_target_nominal = (X_W_Base0 * sc.robot.X_BaseRoot()).translation() +
                                            Eigen::Vector3d(1.45, 0, 0.5);
   std::vector<Pose<double>> X(static_cast<std::size_t>(n_frames) * col.model.n_bodies);
   Eigen::VectorXd q(sc.robot.n_joints());
   for (int f = 0; f < n_frames; ++f) {
     for (int j = 0; j < q.size(); ++j) q[j] = rng.uniform(lo[j], hi[j]);
-    Eigen::Isometry3d X_W_Base = X_W_Base0 * from_collision_pose(rng.pose(0.05));
-    Eigen::Isometry3d X_W_Target = from_collision_pose(rng.pose(0.4));
-    X_W_Target.translation() += p_target_nominal;
-    sc.robot.forward_kinematics(X_W_Base, q, data);
-    sc.fill_collision_poses(data, data.X_W_Base, X_W_Target, X.data() + static_cast<std::size_t>(f) * col.model.n_bodies);
+    Eigen::Isometry3d X_WBase = X_W_Base0 * from_collision_pose(rng.pose(0.05));
+    Eigen::Isometry3d X_WTarget = from_collision_pose(rng.pose(0.4));
+    X_WTarget.translation() += p_target_nominal;
+    sc.robot.forward_kinematics(X_WBase, q, data);
+    sc.fill_collision_poses(data, data.X_WBase, X_WTarget, X.data() + static_cast<std::size_t>(f) * col.model.n_bodies);
   }
   return X;
 }

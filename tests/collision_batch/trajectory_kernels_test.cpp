@@ -230,7 +230,7 @@ TEST(TrajectoryKernels, SceneHasDegenerateConfigurations) {
   for (const DistanceResult<double>& r : ref) {
     touching += r.distance == 0;
     overlapping += r.distance < 0;
-    coincident_witnesses += std::memcmp(&r.p_A_W, &r.p_B_W, sizeof(r.p_A_W)) == 0;
+    coincident_witnesses += std::memcmp(&r.p_WCa, &r.p_WCb, sizeof(r.p_WCa)) == 0;
   }
   // At least 100,000 evaluations of every pair type (model pairs x frames).
   int per_type[4][4] = {};
@@ -354,19 +354,19 @@ TEST(TrajectoryKernels, CaptureModelBitIdentical) {
   RobotData data(sc.robot);
   const Eigen::VectorXd lo = sc.robot.lower_limits(), hi = sc.robot.upper_limits();
   const Eigen::Isometry3d X_W_Base0 = sc.base_pose.isometry();
-  const Eigen::Vector3d p_target = (X_W_Base0 * sc.robot.X_Base_Root()).translation() + Eigen::Vector3d(1.2, 0, 0.4);
+  const Eigen::Vector3d p_target = (X_W_Base0 * sc.robot.X_BaseRoot()).translation() + Eigen::Vector3d(1.2, 0, 0.4);
   const int n_frames = 2000;
   std::vector<Pose<double>> X(static_cast<std::size_t>(n_frames) * col.model.n_bodies);
   Eigen::VectorXd q(sc.robot.n_joints());
   for (int f = 0; f < n_frames; ++f) {
     for (int j = 0; j < q.size(); ++j) q[j] = rng.uniform(lo[j], hi[j]);
-    Eigen::Isometry3d X_W_Target = Eigen::Isometry3d::Identity();
+    Eigen::Isometry3d X_WTarget = Eigen::Isometry3d::Identity();
     const Mat3<double> R = rng.rotation();
     for (int i = 0; i < 3; ++i)
-      for (int k = 0; k < 3; ++k) X_W_Target.linear()(i, k) = R.m[i][k];
-    X_W_Target.translation() = p_target + Eigen::Vector3d(rng.uniform(-0.4, 0.4), rng.uniform(-0.4, 0.4), rng.uniform(-0.4, 0.4));
+      for (int k = 0; k < 3; ++k) X_WTarget.linear()(i, k) = R.m[i][k];
+    X_WTarget.translation() = p_target + Eigen::Vector3d(rng.uniform(-0.4, 0.4), rng.uniform(-0.4, 0.4), rng.uniform(-0.4, 0.4));
     sc.robot.forward_kinematics(X_W_Base0, q, data);
-    sc.fill_collision_poses(data, X_W_Base0, X_W_Target, X.data() + static_cast<std::size_t>(f) * col.model.n_bodies);
+    sc.fill_collision_poses(data, X_W_Base0, X_WTarget, X.data() + static_cast<std::size_t>(f) * col.model.n_bodies);
   }
   ASSERT_GT(col.model.pairs.size(), 20u);
   check_evaluator_equals_scalar<double>(col.model, X, n_frames);

@@ -27,7 +27,7 @@ RobotModel light_servicer() {
   BaseModel base;
   base.type = BaseType::kFreeFloating;
   base.inertia.mass = 40;
-  base.inertia.p_B_com = {0.05, -0.02, 0.1};
+  base.inertia.p_BBcm = {0.05, -0.02, 0.1};
   base.inertia.I_com << 2.0, 0.1, 0.0, 0.1, 3.0, -0.2, 0.0, -0.2, 4.0;
   Eigen::Isometry3d mount = Eigen::Isometry3d::Identity();
   mount.translation() = Eigen::Vector3d(0.3, 0.1, 0.4);
@@ -60,7 +60,7 @@ struct SineTrajectory {
 BasePose initial_pose() {
   BasePose p;
   p.p_W = {1.0, -0.5, 0.25};
-  p.q_W_Base = Eigen::Quaterniond(Eigen::AngleAxisd(0.6, Eigen::Vector3d(0.2, -1, 0.4).normalized()));
+  p.q_WBase = Eigen::Quaterniond(Eigen::AngleAxisd(0.6, Eigen::Vector3d(0.2, -1, 0.4).normalized()));
   return p;
 }
 
@@ -72,13 +72,13 @@ struct BodyState {
   Eigen::Matrix3d I_com_B;
 };
 std::vector<BodyState> body_states(const RobotModel& m, RobotData& d, const BasePose& base, const Eigen::VectorXd& q) {
-  const Eigen::Isometry3d X_W_Base = base.isometry();
-  m.forward_kinematics(X_W_Base, q, d);
+  const Eigen::Isometry3d X_WBase = base.isometry();
+  m.forward_kinematics(X_WBase, q, d);
   std::vector<BodyState> out;
-  out.push_back({m.base().inertia.mass, X_W_Base * m.base().inertia.p_B_com, X_W_Base.linear(), m.base().inertia.I_com});
+  out.push_back({m.base().inertia.mass, X_WBase * m.base().inertia.p_BBcm, X_WBase.linear(), m.base().inertia.I_com});
   for (int k = 0; k < m.n_bodies(); ++k) {
     const auto& in = m.bodies()[k].inertia;
-    out.push_back({in.mass, d.X_W_B[k] * in.p_B_com, d.X_W_B[k].linear(), in.I_com});
+    out.push_back({in.mass, d.X_WB[k] * in.p_BBcm, d.X_WB[k].linear(), in.I_com});
   }
   return out;
 }
@@ -111,8 +111,8 @@ TEST(FreeFloating, IntegratedBaseConservesMomentumAndCentreOfMass) {
     traj(t_via[k], q, qdot);
     max_com_drift = std::max(max_com_drift, (m.center_of_mass(poses[k].isometry(), q, d) - com0).norm());
     max_base_shift = std::max(max_base_shift, (poses[k].p_W - initial_pose().p_W).norm());
-    max_base_turn = std::max(max_base_turn, poses[k].q_W_Base.angularDistance(initial_pose().q_W_Base));
-    EXPECT_NEAR(poses[k].q_W_Base.norm(), 1.0, 1e-15);
+    max_base_turn = std::max(max_base_turn, poses[k].q_WBase.angularDistance(initial_pose().q_WBase));
+    EXPECT_NEAR(poses[k].q_WBase.norm(), 1.0, 1e-15);
   }
   // The base really moves (a 40 kg base under a 23 kg arm): centimetres and degrees.
   EXPECT_GT(max_base_shift, 0.02);
@@ -183,7 +183,7 @@ RobotModel light_tree() {
   BaseModel base;
   base.type = BaseType::kFreeFloating;
   base.inertia.mass = 15;
-  base.inertia.p_B_com = {-0.05, 0.03, 0.02};
+  base.inertia.p_BBcm = {-0.05, 0.03, 0.02};
   base.inertia.I_com << 0.6, 0.02, 0.0, 0.02, 0.8, -0.05, 0.0, -0.05, 0.7;
   Eigen::Isometry3d mount = Eigen::Isometry3d::Identity();
   mount.translation() = Eigen::Vector3d(0.2, -0.1, 0.3);
@@ -325,11 +325,11 @@ TEST(FreeFloating, PoseSensitivityMatchesFiniteDifferences) {
   integrate_base(m, d, initial_pose(), base_traj, t_via, 3, plain);
   for (std::size_t k = 0; k < t_via.size(); ++k) {
     EXPECT_LT((poses[k].p_W - plain[k].p_W).norm(), 1e-15);
-    EXPECT_LT(poses[k].q_W_Base.angularDistance(plain[k].q_W_Base), 1e-14);
+    EXPECT_LT(poses[k].q_WBase.angularDistance(plain[k].q_WBase), 1e-14);
   }
   const auto flat = [](const BasePose& p) {
     Eigen::Matrix<double, 7, 1> x;
-    x << p.p_W, p.q_W_Base.w(), p.q_W_Base.x(), p.q_W_Base.y(), p.q_W_Base.z();
+    x << p.p_W, p.q_WBase.w(), p.q_WBase.x(), p.q_WBase.y(), p.q_WBase.z();
     return x;
   };
   double max_abs = 0;
@@ -368,7 +368,7 @@ TEST(FreeFloating, FixedBaseStaysPut) {
   integrate_base(m, d, initial_pose(), SineTrajectory(7, 1), {0, 0.5, 1.0}, 4, poses);
   for (const auto& p : poses) {
     EXPECT_EQ(p.p_W, initial_pose().p_W);
-    EXPECT_LT(p.q_W_Base.angularDistance(initial_pose().q_W_Base), 1e-15);
+    EXPECT_LT(p.q_WBase.angularDistance(initial_pose().q_WBase), 1e-15);
   }
   Eigen::VectorXd q = Eigen::VectorXd::Zero(7), qdot = Eigen::VectorXd::Ones(7);
   EXPECT_EQ(m.base_twist_local(q, qdot, d), Vector6d::Zero());

@@ -80,7 +80,7 @@ TEST(RobotModel, StructureAndFolding) {
   EXPECT_EQ(m.bodies()[3].links, (std::vector<std::string>{"l3", "tip"}));
   // Folded inertia: l3 is massless, tip 0.5 kg at (0.1, 0, 0) of l3.
   EXPECT_DOUBLE_EQ(m.bodies()[3].inertia.mass, 0.5);
-  EXPECT_NEAR((m.bodies()[3].inertia.p_B_com - Eigen::Vector3d(0.1, 0, 0)).norm(), 0, 1e-15);
+  EXPECT_NEAR((m.bodies()[3].inertia.p_BBcm - Eigen::Vector3d(0.1, 0, 0)).norm(), 0, 1e-15);
   EXPECT_DOUBLE_EQ(m.velocity_limits()[2], 0.5);
   EXPECT_DOUBLE_EQ(m.lower_limits()[1], -2);
   // Unnamed collisions are named "<link>#k".
@@ -120,21 +120,21 @@ TEST(RobotModel, CylinderMapsToEnclosingCapsuleAndCapsuleConvention) {
 TEST(RobotModel, ForwardKinematicsMatchesHandComputedChain) {
   const RobotModel m = chain();
   RobotData d(m);
-  const Eigen::Isometry3d X_W_Base = pose({1, 2, 3}, Rx(0.3) * Rz(-0.2));
-  const Eigen::Isometry3d X_Base_Root = pose({0.1, -0.2, 0.3}, Rz(0.4));
+  const Eigen::Isometry3d X_WBase = pose({1, 2, 3}, Rx(0.3) * Rz(-0.2));
+  const Eigen::Isometry3d X_BaseRoot = pose({0.1, -0.2, 0.3}, Rz(0.4));
   for (const Eigen::Vector3d& q : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.7, -1.1, 0.25),
                                   Eigen::Vector3d(-2.5, 1.9, 0.05)}) {
-    m.forward_kinematics(X_W_Base, q, d);
-    // By hand: X_W_l1 = X_W_Base X_Base_Root Trans(0,0,0.1) Rz(q1);
+    m.forward_kinematics(X_WBase, q, d);
+    // By hand: X_W_l1 = X_WBase X_BaseRoot Trans(0,0,0.1) Rz(q1);
     // X_l1_l2 = Trans(0.5,0,0) Rx(pi/2) Rz(q2); X_l2_l3 = Trans(0,0,0.2 + q3); tip = l3 * Trans(0.1,0,0).
-    const Eigen::Isometry3d l1 = X_W_Base * X_Base_Root * pose({0, 0, 0.1}, Rz(q[0]));
+    const Eigen::Isometry3d l1 = X_WBase * X_BaseRoot * pose({0, 0, 0.1}, Rz(q[0]));
     const Eigen::Isometry3d l2 = l1 * pose({0.5, 0, 0}, Rx(M_PI / 2) * Rz(q[1]));
     const Eigen::Isometry3d l3 = l2 * pose({0, 0, 0.2 + q[2]});
     const Eigen::Isometry3d tip = l3 * pose({0.1, 0, 0});
     // 1e-14: a few rounded rotations of unit-size numbers.
-    EXPECT_LT((d.X_W_B[1].matrix() - l1.matrix()).norm(), 1e-14);
-    EXPECT_LT((d.X_W_B[2].matrix() - l2.matrix()).norm(), 1e-14);
-    EXPECT_LT((d.X_W_B[3].matrix() - l3.matrix()).norm(), 1e-14);
+    EXPECT_LT((d.X_WB[1].matrix() - l1.matrix()).norm(), 1e-14);
+    EXPECT_LT((d.X_WB[2].matrix() - l2.matrix()).norm(), 1e-14);
+    EXPECT_LT((d.X_WB[3].matrix() - l3.matrix()).norm(), 1e-14);
     EXPECT_LT((m.frame_pose(m.frame_index("tip"), d).matrix() - tip.matrix()).norm(), 1e-14);
     // Joint 2's axis in W is l1's rotation times Rx(pi/2) z = -y of l1.
     EXPECT_LT((d.axis_W.col(1) - l1.linear() * Eigen::Vector3d(0, -1, 0)).norm(), 1e-14);
@@ -149,9 +149,9 @@ Eigen::Vector3d fd_omega(const Eigen::Matrix3d& Rp, const Eigen::Matrix3d& Rm, d
 
 void check_jacobian_fd(const RobotModel& m, const Eigen::VectorXd& q, int body, const Eigen::Vector3d& p_B) {
   RobotData d(m);
-  const Eigen::Isometry3d X_W_Base = pose({0.3, -0.1, 0.2}, Rz(0.7) * Rx(-0.4));
-  m.forward_kinematics(X_W_Base, q, d);
-  const Eigen::Vector3d p_W = d.X_W_B[body] * p_B;
+  const Eigen::Isometry3d X_WBase = pose({0.3, -0.1, 0.2}, Rz(0.7) * Rx(-0.4));
+  m.forward_kinematics(X_WBase, q, d);
+  const Eigen::Vector3d p_W = d.X_WB[body] * p_B;
   Matrix6Xd J(6, m.n_joints());
   m.point_jacobian(body, p_W, d, J);
   const double h = 1e-6;
@@ -159,10 +159,10 @@ void check_jacobian_fd(const RobotModel& m, const Eigen::VectorXd& q, int body, 
     Eigen::VectorXd qp = q, qm = q;
     qp[j] += h;
     qm[j] -= h;
-    m.forward_kinematics(X_W_Base, qp, d);
-    const Eigen::Isometry3d Xp = d.X_W_B[body];
-    m.forward_kinematics(X_W_Base, qm, d);
-    const Eigen::Isometry3d Xm = d.X_W_B[body];
+    m.forward_kinematics(X_WBase, qp, d);
+    const Eigen::Isometry3d Xp = d.X_WB[body];
+    m.forward_kinematics(X_WBase, qm, d);
+    const Eigen::Isometry3d Xm = d.X_WB[body];
     const Eigen::Vector3d v = (Xp * p_B - Xm * p_B) / (2 * h);
     const Eigen::Vector3d w = fd_omega(Xp.linear(), Xm.linear(), h);
     // Central differences at h = 1e-6: truncation ~h^2 = 1e-12, round-off ~1e-16/h = 1e-10.
@@ -200,7 +200,7 @@ TEST(RobotModel, HotPathsDoNotAllocate) {
   g_allocs = 0;
   g_count_allocs = true;
   m.forward_kinematics(X, q, d);
-  m.point_jacobian(3, d.X_W_B[3].translation(), d, J);
+  m.point_jacobian(3, d.X_WB[3].translation(), d, J);
   m.system_inertia(d);
   const Vector6d nu = m.base_twist_local(q, qdot, d);
   const Vector6d nu2 = m.base_twist_local_derivatives(q, qdot, d, dq, dqdot);

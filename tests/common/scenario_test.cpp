@@ -102,12 +102,12 @@ TEST(Scenario, CollisionModelLayoutAndExamplesStartCollisionFree) {
     EXPECT_EQ(exempt, 1);  // gripper box vs handle / ball
     const auto evaluator = collision::make_evaluator(col.model, collision::Backend::kCpu, collision::Precision::kDouble);
     RobotData d(sc.robot);
-    const Eigen::Isometry3d X_W_Base = sc.base_pose.isometry();
-    sc.robot.forward_kinematics(X_W_Base, sc.q0, d);
+    const Eigen::Isometry3d X_WBase = sc.base_pose.isometry();
+    sc.robot.forward_kinematics(X_WBase, sc.q0, d);
     for (std::int64_t cell = 0; cell < sc.n_cells(); cell += 13) {
       const TargetTrajectory tr(sc.target, sc.motion, sc.target_initial_state(sc.cell_params(cell)), sc.T_max);
       std::vector<collision::Pose<double>> poses(col.model.n_bodies);
-      sc.fill_collision_poses(d, X_W_Base, tr.state_at(0).X_WB(), poses.data());
+      sc.fill_collision_poses(d, X_WBase, tr.state_at(0).X_WB(), poses.data());
       std::vector<double> dist;
       evaluator->evaluate_distances(poses, 1, dist);
       for (std::size_t k = 0; k < dist.size(); ++k)

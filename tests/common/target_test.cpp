@@ -15,8 +15,8 @@ TargetModel satellite() {
   t.name = "sat";
   t.mass = 250;
   t.I_B = Eigen::Vector3d(118.75, 45.63, 127.71).asDiagonal();  // the capture example's target
-  t.X_B_G.translation() = Eigen::Vector3d(-0.7, 0, 0);
-  t.X_B_G.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  t.X_BG.translation() = Eigen::Vector3d(-0.7, 0, 0);
+  t.X_BG.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
   return t;
 }
 
@@ -80,7 +80,7 @@ TEST(Target, BallisticMatchesClosedForm) {
     EXPECT_LT((s.p_W - p).norm(), 1e-14);  // same closed form: round-off only
     EXPECT_LT((s.v_W - v).norm(), 1e-14);
     EXPECT_EQ(s.a_W, motion.gravity_W);
-    EXPECT_LT((s.X_W_G.translation() - p).norm(), 1e-14);  // grasp frame at the centre
+    EXPECT_LT((s.X_WG.translation() - p).norm(), 1e-14);  // grasp frame at the centre
   }
   EXPECT_THROW(tr.state_at(1.6), std::out_of_range);
   EXPECT_THROW(tr.state_at(-0.1), std::out_of_range);
@@ -96,14 +96,14 @@ TEST(Target, GraspFrameDerivativesMatchFiniteDifferences) {
   const double h = 1e-4;
   for (const double time : {0.5, 4.321, 11.0}) {
     const TargetState s = tr.state_at(time), sp = tr.state_at(time + h), sm = tr.state_at(time - h);
-    const Eigen::Vector3d v_fd = (sp.X_W_G.translation() - sm.X_W_G.translation()) / (2 * h);
-    const Eigen::Vector3d a_fd = (sp.v_W_G - sm.v_W_G) / (2 * h);
+    const Eigen::Vector3d v_fd = (sp.X_WG.translation() - sm.X_WG.translation()) / (2 * h);
+    const Eigen::Vector3d a_fd = (sp.v_WG - sm.v_WG) / (2 * h);
     const Eigen::Vector3d alpha_fd = (sp.w_W - sm.w_W) / (2 * h);
-    const Eigen::AngleAxisd aa(sp.X_W_G.linear() * sm.X_W_G.linear().transpose());
+    const Eigen::AngleAxisd aa(sp.X_WG.linear() * sm.X_WG.linear().transpose());
     const Eigen::Vector3d w_fd = aa.angle() * aa.axis() / (2 * h);
     // Central differences at h = 1e-4 s, |w| ~ 0.12 rad/s: truncation (w h)^2 ~ 1e-10 relative.
-    EXPECT_LT((v_fd - s.v_W_G).norm(), 1e-10);
-    EXPECT_LT((a_fd - s.a_W_G).norm(), 1e-9);
+    EXPECT_LT((v_fd - s.v_WG).norm(), 1e-10);
+    EXPECT_LT((a_fd - s.a_WG).norm(), 1e-9);
     EXPECT_LT((alpha_fd - s.alpha_W).norm(), 1e-9);
     EXPECT_LT((w_fd - s.w_W).norm(), 1e-10);
   }

@@ -46,7 +46,7 @@ struct Expected {
 // and both witnesses on the surfaces of their primitives.
 template <class T, class A, class B>
 void expect_invariants(const DistanceResult<T>& r, const A& a_d, const B& b_d, double tol, const std::string& what) {
-  const V n = to_double(r.n_AB_W), pA = to_double(r.p_A_W), pB = to_double(r.p_B_W);
+  const V n = to_double(r.n_AB_W), pA = to_double(r.p_WCa), pB = to_double(r.p_WCb);
   ASSERT_TRUE(std::isfinite(r.distance) && std::isfinite(n.x + n.y + n.z) && std::isfinite(pA.x + pA.y + pA.z) &&
               std::isfinite(pB.x + pB.y + pB.z))
       << what;
@@ -81,12 +81,12 @@ void check_one(const A& a, const B& b, const Pose<double>& X, const Expected& e,
     EXPECT_NEAR(dot(to_double(ab.n_AB_W), axis) / norm(axis), 0.0, tol) << what << " normal not perpendicular";
   }
   if (e.p_A) {
-    EXPECT_LE(max_abs(to_double(ab.p_A_W) - X * *e.p_A), tol) << what << " p_A";
-    EXPECT_LE(max_abs(to_double(ba.p_B_W) - X * *e.p_A), tol) << what << " p_A (B,A)";
+    EXPECT_LE(max_abs(to_double(ab.p_WCa) - X * *e.p_A), tol) << what << " p_A";
+    EXPECT_LE(max_abs(to_double(ba.p_WCb) - X * *e.p_A), tol) << what << " p_A (B,A)";
   }
   if (e.p_B) {
-    EXPECT_LE(max_abs(to_double(ab.p_B_W) - X * *e.p_B), tol) << what << " p_B";
-    EXPECT_LE(max_abs(to_double(ba.p_A_W) - X * *e.p_B), tol) << what << " p_B (B,A)";
+    EXPECT_LE(max_abs(to_double(ab.p_WCb) - X * *e.p_B), tol) << what << " p_B";
+    EXPECT_LE(max_abs(to_double(ba.p_WCa) - X * *e.p_B), tol) << what << " p_B (B,A)";
   }
 }
 

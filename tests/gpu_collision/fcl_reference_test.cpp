@@ -103,8 +103,8 @@ void classify_separated(const A& a, const B& b, const DistanceResult<double>& ou
   }
   if (fcl_d > ours.distance) {
     // Ours is realised: witnesses on both surfaces at distance d.
-    const bool realised = std::fabs(point_sd(a, ours.p_A_W)) < 1e-9 && std::fabs(point_sd(b, ours.p_B_W)) < 1e-9 &&
-                          std::fabs(norm(ours.p_B_W - ours.p_A_W) - ours.distance) < 1e-9;
+    const bool realised = std::fabs(point_sd(a, ours.p_WCa)) < 1e-9 && std::fabs(point_sd(b, ours.p_WCb)) < 1e-9 &&
+                          std::fabs(norm(ours.p_WCb - ours.p_WCa) - ours.distance) < 1e-9;
     realised ? ++st.gjk_above : ++st.unexplained;
     return;
   }

@@ -101,7 +101,7 @@ TEST(Properties, ZeroLengthCapsuleEqualsSphere) {
       const auto rc = signed_distance(c, b), rs = signed_distance(s, b);
       ASSERT_NEAR(rc.distance, rs.distance, 1e-12) << shape_name<B>();
       ASSERT_LE(max_abs(rc.n_AB_W - rs.n_AB_W), 1e-12) << shape_name<B>();
-      ASSERT_LE(max_abs(rc.p_B_W - rs.p_B_W), 1e-12) << shape_name<B>();
+      ASSERT_LE(max_abs(rc.p_WCb - rs.p_WCb), 1e-12) << shape_name<B>();
       const auto rc2 = signed_distance(b, c), rs2 = signed_distance(b, s);
       ASSERT_NEAR(rc2.distance, rs2.distance, 1e-12) << shape_name<B>();
     }

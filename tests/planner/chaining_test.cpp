@@ -37,7 +37,7 @@ struct ScalarSide {
   double sign;
   Eigen::Vector3d w;
 };
-void scalar_term(const Eigen::Matrix3Xd& axis_W, const Eigen::Matrix3Xd& p_W_J, const std::vector<bool>& revolute,
+void scalar_term(const Eigen::Matrix3Xd& axis_W, const Eigen::Matrix3Xd& p_WJ, const std::vector<bool>& revolute,
                  const Eigen::Vector3d& n, const std::vector<ScalarSide>& sides, double weight, const double* N,
                  int lo, int hi, int nc, const Vector6d* g_base, const Matrix6Xd* D, double* row) {
   const int nj = static_cast<int>(revolute.size());
@@ -45,7 +45,7 @@ void scalar_term(const Eigen::Matrix3Xd& axis_W, const Eigen::Matrix3Xd& p_W_J, 
   for (const ScalarSide& s : sides) {
     for (const int j : s.joints) {
       const Eigen::Vector3d a = axis_W.col(j);
-      gq[j] += s.sign * (revolute[j] ? n.dot(a.cross(s.w - p_W_J.col(j))) : n.dot(a));
+      gq[j] += s.sign * (revolute[j] ? n.dot(a.cross(s.w - p_WJ.col(j))) : n.dot(a));
     }
   }
   if (!sides.empty()) {
@@ -114,7 +114,7 @@ TEST_P(PlannerChainingIsa, KernelMatchesTheScalarTermBitForBit) {
         ChainTerm t;
         t.njp = njp;
         t.axis_W = axis_l.data();
-        t.p_W_J = origin_l.data();
+        t.p_WJ = origin_l.data();
         t.revolute = rev_l.data();
         for (int c = 0; c < 3; ++c) t.n_W[c] = n[c];
         std::vector<std::vector<long long>> moves(2, std::vector<long long>(njp, 0));
@@ -226,10 +226,10 @@ void check_rows(const std::string& file, CollisionLayout layout) {
     std::vector<collision::DistanceResult<double>> results;
     std::vector<Matrix6Xd> D(nv);
     for (int k = 0; k < nv; ++k) {
-      const Eigen::Isometry3d X_W_Base = problem.base_via()[k].isometry();
-      robot.forward_kinematics(X_W_Base, problem.q_via()[k], data[k]);
+      const Eigen::Isometry3d X_WBase = problem.base_via()[k].isometry();
+      robot.forward_kinematics(X_WBase, problem.q_via()[k], data[k]);
       target.state_at(problem.s_via()[k] * T, ts[k]);
-      sc->fill_collision_poses(data[k], X_W_Base, ts[k].X_WB(), &poses[static_cast<size_t>(k) * nb]);
+      sc->fill_collision_poses(data[k], X_WBase, ts[k].X_WB(), &poses[static_cast<size_t>(k) * nb]);
       if (free_base) problem.base_sensitivity(k, D[k]);
     }
     evaluator->evaluate(poses, nv, results);
@@ -245,7 +245,7 @@ void check_rows(const std::string& file, CollisionLayout layout) {
       const int geoms[2] = {col.model.pairs[p].first, col.model.pairs[p].second};
       for (int side = 0; side < 2; ++side) {
         const double sign = side == 0 ? -1.0 : 1.0;
-        const auto& wc = side == 0 ? r.p_A_W : r.p_B_W;
+        const auto& wc = side == 0 ? r.p_WCa : r.p_WCb;
         const Eigen::Vector3d w(wc.x, wc.y, wc.z);
         const int body = col.model.geometries[geoms[side]].body;
         if (body < n_arm) sides.push_back({robot.supporting_joints(body), sign, w});
@@ -260,7 +260,7 @@ void check_rows(const std::string& file, CollisionLayout layout) {
                      problem.s_via()[k];
         }
       }
-      scalar_term(data[k].axis_W, data[k].p_W_J, revolute, n, sides, weight, &N[static_cast<size_t>(k) * np], lo[k],
+      scalar_term(data[k].axis_W, data[k].p_WJ, revolute, n, sides, weight, &N[static_cast<size_t>(k) * np], lo[k],
                   hi[k], nc, free_base && base_moves ? &g_base : nullptr, &D[k], row);
     };
     auto enforced = [&](int k, int p) { return problem.s_via()[k] <= col.enforce_until[p] + 1e-12; };

@@ -40,9 +40,9 @@ class ReadsPosesAtBegin final : public test::ForwardingEvaluator {
  protected:
   void start(const PendingCall& call) override {
     if (call.mode == collision::ResultMode::kFull) {
-      inner_.evaluate(*call.X_W_bodies, call.n_frames, full_);
+      inner_.evaluate(*call.X_WB, call.n_frames, full_);
     } else {
-      inner_.evaluate_distances(*call.X_W_bodies, call.n_frames, distances_);
+      inner_.evaluate_distances(*call.X_WB, call.n_frames, distances_);
     }
   }
   void complete_full(const PendingCall&, std::vector<collision::DistanceResult<double>>& out) override { out = full_; }
@@ -63,8 +63,8 @@ Outputs evaluate_at(TrajectoryProblem& problem, const std::vector<double>& x, bo
   problem.evaluate(x.data(), with_gradient, o.e);
   for (const auto& q : problem.q_via()) o.q.insert(o.q.end(), q.data(), q.data() + q.size());
   for (const BasePose& b : problem.base_via()) {
-    o.base.insert(o.base.end(), {b.p_W.x(), b.p_W.y(), b.p_W.z(), b.q_W_Base.w(), b.q_W_Base.x(), b.q_W_Base.y(),
-                                 b.q_W_Base.z()});
+    o.base.insert(o.base.end(), {b.p_W.x(), b.p_W.y(), b.p_W.z(), b.q_WBase.w(), b.q_WBase.x(), b.q_WBase.y(),
+                                 b.q_WBase.z()});
   }
   o.extra = {problem.min_enforced_distance(), problem.terminal_position_error(), problem.terminal_angle_error(),
              problem.terminal_velocity_error()};

@@ -223,10 +223,10 @@ void CellSolver::Impl::write_solution(const BestRun& best, CellResult& result) {
       o[0] = b.p_W.x();
       o[1] = b.p_W.y();
       o[2] = b.p_W.z();
-      o[3] = b.q_W_Base.w();
-      o[4] = b.q_W_Base.x();
-      o[5] = b.q_W_Base.y();
-      o[6] = b.q_W_Base.z();
+      o[3] = b.q_WBase.w();
+      o[4] = b.q_WBase.x();
+      o[5] = b.q_WBase.y();
+      o[6] = b.q_WBase.z();
     }
   }
   result.min_signed_distance = pr.min_enforced_distance();

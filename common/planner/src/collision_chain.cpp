@@ -34,7 +34,7 @@ typedef long long Mask __attribute__((vector_size(kChainLanes * sizeof(long long
   if (t.n_sides > 0) {
     for (int j0 = 0; j0 < njp; j0 += kChainLanes) {
       const Lanes a0 = load(t.axis_W + j0), a1 = load(t.axis_W + njp + j0), a2 = load(t.axis_W + 2 * njp + j0);
-      const Lanes p0 = load(t.p_W_J + j0), p1 = load(t.p_W_J + njp + j0), p2 = load(t.p_W_J + 2 * njp + j0);
+      const Lanes p0 = load(t.p_WJ + j0), p1 = load(t.p_WJ + njp + j0), p2 = load(t.p_WJ + 2 * njp + j0);
       const Mask revolute = load(t.revolute + j0);
       // n . a_j: the prismatic column.
       const Lanes along_axis = (a0 * n0 + a1 * n1) + a2 * n2;

@@ -5,7 +5,7 @@
 
 namespace trajlut::planner {
 
-double solve_ik(const Scenario& sc, const Eigen::Isometry3d& X_W_Base, const Eigen::Isometry3d& X_W_goal,
+double solve_ik(const Scenario& sc, const Eigen::Isometry3d& X_WBase, const Eigen::Isometry3d& X_WGoal,
                 Eigen::VectorXd& q, int max_iterations) {
   const RobotModel& robot = sc.robot;
   RobotData data(robot);
@@ -18,15 +18,15 @@ double solve_ik(const Scenario& sc, const Eigen::Isometry3d& X_W_Base, const Eig
   // stretched arm reaching for a far grasp) at a small loss of convergence rate.
   const double lambda2 = 0.05 * 0.05;
   for (int it = 0; it < max_iterations; ++it) {
-    robot.forward_kinematics(X_W_Base, q, data);
-    const Eigen::Isometry3d X_W_E = robot.frame_pose(sc.gripper_frame, data);
+    robot.forward_kinematics(X_WBase, q, data);
+    const Eigen::Isometry3d X_WE = robot.frame_pose(sc.gripper_frame, data);
     Vector6d e;
-    e.head<3>() = X_W_goal.translation() - X_W_E.translation();
+    e.head<3>() = X_WGoal.translation() - X_WE.translation();
     e.tail<3>() = rotation_vector_from_quaternion(
-        Eigen::Quaterniond(X_W_goal.rotation() * X_W_E.rotation().transpose()));
+        Eigen::Quaterniond(X_WGoal.rotation() * X_WE.rotation().transpose()));
     err = e.head<3>().norm() + e.tail<3>().norm();
     if (err < 1e-6) break;
-    robot.point_jacobian(body, X_W_E.translation(), data, J);
+    robot.point_jacobian(body, X_WE.translation(), data, J);
     const Eigen::MatrixXd JJt = J * J.transpose() + lambda2 * Eigen::MatrixXd::Identity(6, 6);
     Eigen::VectorXd dq = J.transpose() * JJt.ldlt().solve(e);
     // Steps of at most 0.3 rad per joint keep the linearisation meaningful.
@@ -51,13 +51,13 @@ std::vector<std::vector<double>> heuristic_guesses(const Scenario& sc, const Tar
   const int nf = sizeof(fractions) / sizeof(fractions[0]);
   const int nj = problem.n_joints(), nc = problem.n_ctrl();
   const auto& u = problem.basis().knots();
-  const Eigen::Isometry3d X_W_Base = sc.base_pose.isometry();
+  const Eigen::Isometry3d X_WBase = sc.base_pose.isometry();
   const Eigen::VectorXd lo = sc.robot.lower_limits(), hi = sc.robot.upper_limits();
   for (int h = 0; h < n; ++h) {
     const double T = sc.T_min + fractions[h % nf] * (sc.T_max - sc.T_min);
     Eigen::VectorXd q = sc.q0;
     const TargetState ts = target.state_at(T);
-    solve_ik(sc, X_W_Base, ts.X_W_G, q);
+    solve_ik(sc, X_WBase, ts.X_WG, q);
     std::vector<double> x(static_cast<size_t>(nj) * nc + 1);
     for (int i = 2; i < nc + 2; ++i) {
       const double xi = (u[i + 1] + u[i + 2] + u[i + 3]) / 3.0;  // Greville abscissa of P_i

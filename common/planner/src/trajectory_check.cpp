@@ -74,9 +74,9 @@ TrajectoryCheck check_trajectory(const Scenario& sc, const std::vector<double>& 
                                       std::abs(q[j] - result.q_via[static_cast<size_t>(k) * nj + j]));
       }
     }
-    const Eigen::Isometry3d X_W_Base = base[f].isometry();
-    sc.robot.forward_kinematics(X_W_Base, q, data);
-    sc.fill_collision_poses(data, X_W_Base, target.state_at(t[f]).X_WB(), &poses[static_cast<size_t>(f) * nb]);
+    const Eigen::Isometry3d X_WBase = base[f].isometry();
+    sc.robot.forward_kinematics(X_WBase, q, data);
+    sc.fill_collision_poses(data, X_WBase, target.state_at(t[f]).X_WB(), &poses[static_cast<size_t>(f) * nb]);
   }
   std::vector<collision::DistanceResult<double>> out;
   auto evaluator = collision::make_evaluator(col.model, collision::Backend::kCpu, collision::Precision::kDouble);
@@ -102,19 +102,19 @@ TrajectoryCheck check_trajectory(const Scenario& sc, const std::vector<double>& 
   // Terminal errors at s = 1.
   eval(1.0, q, qs);
   const Eigen::VectorXd qd = qs / T;
-  const Eigen::Isometry3d X_W_Base = base.back().isometry();
-  const Vector6d nu = sc.robot.base_twist(X_W_Base, q, qd, data);  // runs its own kinematics
-  sc.robot.forward_kinematics(X_W_Base, q, data);
-  const Eigen::Isometry3d X_W_E = sc.robot.frame_pose(sc.gripper_frame, data);
+  const Eigen::Isometry3d X_WBase = base.back().isometry();
+  const Vector6d nu = sc.robot.base_twist(X_WBase, q, qd, data);  // runs its own kinematics
+  sc.robot.forward_kinematics(X_WBase, q, data);
+  const Eigen::Isometry3d X_WE = sc.robot.frame_pose(sc.gripper_frame, data);
   Matrix6Xd J(6, nj);
-  sc.robot.point_jacobian(sc.robot.frames()[sc.gripper_frame].body, X_W_E.translation(), data, J);
-  const Vector6d twist_E = RobotModel::base_point_jacobian(X_W_E.translation(), X_W_Base.translation()) * nu +
+  sc.robot.point_jacobian(sc.robot.frames()[sc.gripper_frame].body, X_WE.translation(), data, J);
+  const Vector6d twist_E = RobotModel::base_point_jacobian(X_WE.translation(), X_WBase.translation()) * nu +
                            J * qd;
   const TargetState ts = target.state_at(T);
-  c.terminal_position_error = (X_W_E.translation() - ts.X_W_G.translation()).norm();
+  c.terminal_position_error = (X_WE.translation() - ts.X_WG.translation()).norm();
   c.terminal_angle_error =
-      rotation_vector_from_quaternion(Eigen::Quaterniond(X_W_E.rotation().transpose() * ts.X_W_G.rotation())).norm();
-  c.terminal_velocity_error = (twist_E.head<3>() - ts.v_W_G).norm();
+      rotation_vector_from_quaternion(Eigen::Quaterniond(X_WE.rotation().transpose() * ts.X_WG.rotation())).norm();
+  c.terminal_velocity_error = (twist_E.head<3>() - ts.v_WG).norm();
   return c;
 }
 

@@ -406,10 +406,10 @@ void TrajectoryProblem::evaluate(const double* x, bool with_gradient, Evaluation
   // Kinematics and target at every via point, then the batch's body poses.
   const int nb = col_.model.n_bodies;
   for (int k = 0; k < nv_; ++k) {
-    const Eigen::Isometry3d X_W_Base = base_[k].isometry();
-    sc_.robot.forward_kinematics(X_W_Base, q_[k], S.data[k]);
+    const Eigen::Isometry3d X_WBase = base_[k].isometry();
+    sc_.robot.forward_kinematics(X_WBase, q_[k], S.data[k]);
     target_->state_at(s_via_[k] * T, S.target[k]);
-    sc_.fill_collision_poses(S.data[k], X_W_Base, S.target[k].X_WB(), &S.poses[static_cast<size_t>(k) * nb]);
+    sc_.fill_collision_poses(S.data[k], X_WBase, S.target[k].X_WB(), &S.poses[static_cast<size_t>(k) * nb]);
   }
   timers_.dynamics_s += seconds_since(t_dyn0);
 
@@ -476,7 +476,7 @@ void TrajectoryProblem::base_chain_layout() {
         const int z = spline_col(j, i), zc = chain_col(j, i);
         Vector6d d;
         d.head<3>() = dbase_[k].block<3, 1>(0, z);
-        d.tail<3>() = rotation_perturbation(base_[k].q_W_Base, dbase_[k].block<4, 1>(3, z));
+        d.tail<3>() = rotation_perturbation(base_[k].q_WBase, dbase_[k].block<4, 1>(3, z));
         for (int c = 0; c < 6; ++c) D[c * chain_ld_ + zc] = d[c];
         if (!(d.array() == 0.0).all()) i_end = std::max(i_end, i + 1);
         if (k == nv_ - 1) S.D_base_T.col(z) = d;
@@ -505,7 +505,7 @@ void TrajectoryProblem::evaluate_cost_and_velocity(double T, bool with_gradient,
   if (with_gradient) out.cost_grad[nz_] = -3.0 * out.cost / T;
   if (free_base_ && sc_.weights.base_attitude > 0) {
     const Eigen::Vector3d r =
-        rotation_vector_from_quaternion(base_[nv_ - 1].q_W_Base * sc_.base_pose.q_W_Base.conjugate());
+        rotation_vector_from_quaternion(base_[nv_ - 1].q_WBase * sc_.base_pose.q_WBase.conjugate());
     out.cost += sc_.weights.base_attitude * r.squaredNorm();
     // d|r|^2 = 2 r^T J_l^-1(r) dtheta = 2 r^T dtheta (r is an eigenvector of J_l^-1).
     if (with_gradient) {
@@ -553,7 +553,7 @@ void TrajectoryProblem::chain_lanes() {
     for (int j = 0; j < nj_; ++j) {
       for (int c = 0; c < 3; ++c) {
         axis[c * njp_ + j] = data.axis_W(c, j);
-        origin[c * njp_ + j] = data.p_W_J(c, j);
+        origin[c * njp_ + j] = data.p_WJ(c, j);
       }
     }
   }
@@ -723,7 +723,7 @@ void TrajectoryProblem::add_distance_gradient(int k, int p, double weight, doubl
   const Eigen::Vector3d& p_base = base_[k].p_W;
   ChainTerm& t = S.term;
   t.axis_W = &S.axis_lanes[static_cast<size_t>(k) * 3 * njp_];
-  t.p_W_J = &S.origin_lanes[static_cast<size_t>(k) * 3 * njp_];
+  t.p_WJ = &S.origin_lanes[static_cast<size_t>(k) * 3 * njp_];
   for (int c = 0; c < 3; ++c) t.n_W[c] = n[c];
   t.weight = weight;
   t.N = &N_[static_cast<size_t>(k) * np_];
@@ -737,7 +737,7 @@ void TrajectoryProblem::add_distance_gradient(int k, int p, double weight, doubl
   for (int side = 0; side < 2; ++side) {
     const SideKind kind = pair_side_kind_[2 * p + side];
     const double sign = side == 0 ? -1.0 : 1.0;
-    const collision::Vec3<double>& wv = side == 0 ? r.p_A_W : r.p_B_W;
+    const collision::Vec3<double>& wv = side == 0 ? r.p_WCa : r.p_WCb;
     const double w[3] = {wv.x, wv.y, wv.z};
     if (kind == SideKind::kArm) {
       double* w_W = t.side[arm_side++].w_W;
@@ -832,14 +832,14 @@ void TrajectoryProblem::evaluate_terminal(const double* x, bool with_gradient, E
   const double T = x[nz_];
   const int k = nv_ - 1;
   const RobotData& data = S.data[k];
-  const Eigen::Isometry3d X_W_E = sc_.robot.frame_pose(sc_.gripper_frame, data);
+  const Eigen::Isometry3d X_WE = sc_.robot.frame_pose(sc_.gripper_frame, data);
   const int body_E = sc_.robot.frames()[sc_.gripper_frame].body;
-  const Eigen::Vector3d p_E = X_W_E.translation();
+  const Eigen::Vector3d p_E = X_WE.translation();
   sc_.robot.point_jacobian(body_E, p_E, data, S.J);
   Eigen::VectorXd& qd = S.qd;
   qd = qs_[k] / T;
   const Eigen::Vector3d p_base = base_[k].p_W;
-  const Eigen::Matrix3d R_base = base_[k].q_W_Base.toRotationMatrix();
+  const Eigen::Matrix3d R_base = base_[k].q_WBase.toRotationMatrix();
   const Eigen::Vector3d r_E = p_E - p_base;
 
   Eigen::Vector3d v_E = S.J.topRows<3>() * qd;
@@ -852,9 +852,9 @@ void TrajectoryProblem::evaluate_terminal(const double* x, bool with_gradient, E
 
   TargetState ts;
   target_->state_at(T, ts);
-  const Eigen::Vector3d p_G = ts.X_W_G.translation();
-  const Eigen::Matrix3d M = X_W_E.rotation() * ts.X_W_G.rotation().transpose();
-  const Eigen::Vector3d e_p = p_E - p_G, e_R = half_vee_antisym(M), e_v = v_E - ts.v_W_G;
+  const Eigen::Vector3d p_G = ts.X_WG.translation();
+  const Eigen::Matrix3d M = X_WE.rotation() * ts.X_WG.rotation().transpose();
+  const Eigen::Vector3d e_p = p_E - p_G, e_R = half_vee_antisym(M), e_v = v_E - ts.v_WG;
   for (int i = 0; i < 3; ++i) {
     S.e[i] = e_p[i];
     S.e[3 + i] = e_R[i];
@@ -896,7 +896,7 @@ void TrajectoryProblem::terminal_jacobian(double T, const TargetState& ts, const
   Scratch& S = *scratch_;
   const int k = nv_ - 1;
   const RobotData& data = S.data[k];
-  const Eigen::Matrix3d R_base = base_[k].q_W_Base.toRotationMatrix();
+  const Eigen::Matrix3d R_base = base_[k].q_WBase.toRotationMatrix();
   const Eigen::VectorXd& qd = S.qd;
 
   // Orientation rows: de = L_E w_E + L_G w_G for angular perturbations of the
@@ -969,7 +969,7 @@ void TrajectoryProblem::terminal_jacobian(double T, const TargetState& ts, const
   }
   // T: the grasp frame moves (v_G, w), its velocity changes (a_G), and
   // qdot = q'/T scales.
-  const Eigen::Vector3d gT_p = -ts.v_W_G, gT_R = L_G * ts.w_W, gT_v = -ts.a_W_G - Dqd * qd / T;
+  const Eigen::Vector3d gT_p = -ts.v_WG, gT_R = L_G * ts.w_W, gT_v = -ts.a_WG - Dqd * qd / T;
   for (int c = 0; c < 3; ++c) {
     jac(c, nz_) = gT_p[c];
     jac(3 + c, nz_) = gT_R[c];

@@ -33,7 +33,7 @@ using Matrix3Xd = Eigen::Matrix<double, 3, Eigen::Dynamic>;
 struct CollisionShape {
   std::string name;  // unique within its body (URDF collision name, or "<link>#<k>")
   collision::ShapeType type = collision::ShapeType::kSphere;
-  Eigen::Isometry3d X_B_G = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_BG = Eigen::Isometry3d::Identity();
   double radius = 0;
   double half_length = 0;
   Eigen::Vector3d half = Eigen::Vector3d::Zero();

@@ -12,16 +12,16 @@
 //
 // Frames
 //   W     world (inertial).
-//   Base  the base's body frame; its pose X_W_Base is the free-floating state
+//   Base  the base's body frame; its pose X_WBase is the free-floating state
 //         (constant for a fixed base).  Base twists are taken at Base's origin.
 //   B_k   body k of the arm.  URDF links joined by fixed joints are folded into
 //         one body; the body frame is the frame of the folded group's top link
 //         (the child link of the body's movable joint).  Body 0 is the root
 //         body (the URDF root link and everything fixed to it); it is rigidly
-//         attached to the base at X_Base_Root (the mount).  Bodies are in
+//         attached to the base at X_BaseRoot (the mount).  Bodies are in
 //         topological order: bodies[k].parent < k.
 //   J     a movable joint's frame, = the child link frame at q = 0.  URDF:
-//         X_P_C(q) = X_P_J * Rot(axis_J, q) (revolute) or * Trans(axis_J q).
+//         X_PC(q) = X_PJ * Rot(axis_J, q) (revolute) or * Trans(axis_J q).
 //
 // Joint order (= the order of q): body order, i.e. depth-first from the root,
 // siblings in urdfdom's child order (alphabetical by joint name).  For a
@@ -67,7 +67,7 @@ enum class BaseType { kFixed, kFreeFloating };
 // Mass properties of one rigid body in its own frame B.
 struct RigidInertia {
   double mass = 0;                                   // [kg]
-  Eigen::Vector3d p_B_com = Eigen::Vector3d::Zero(); // centre of mass in B [m]
+  Eigen::Vector3d p_BBcm = Eigen::Vector3d::Zero(); // centre of mass in B [m]
   Eigen::Matrix3d I_com = Eigen::Matrix3d::Zero();   // about the COM, B's axes [kg m^2]
 };
 
@@ -75,9 +75,9 @@ struct RobotBody {
   std::string name;   // the URDF link that begins this body
   int parent = -1;    // parent body; -1 for the root body
   int joint = -1;     // the movable joint that moves this body (index into q); -1 for the root
-  // Root: X_Base_Root (the mount).  Others: joint frame J in the parent body frame
+  // Root: X_BaseRoot (the mount).  Others: joint frame J in the parent body frame
   // (any fixed joints between the two movable joints are folded in).
-  Eigen::Isometry3d X_P_J = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_PJ = Eigen::Isometry3d::Identity();
   RigidInertia inertia;                  // merged over the folded links
   std::vector<CollisionShape> shapes;    // merged over the folded links, in B
   std::vector<std::string> links;        // URDF links folded into this body (first = name)
@@ -98,7 +98,7 @@ struct RobotJoint {
 struct RobotFrame {
   std::string name;
   int body = -1;
-  Eigen::Isometry3d X_B_F = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_BF = Eigen::Isometry3d::Identity();
 };
 
 // The base the arm is mounted on.  Free-floating: inertia.mass > 0 and I_com
@@ -109,12 +109,12 @@ struct BaseModel {
   std::vector<CollisionShape> shapes;   // in Base
 };
 
-// Base pose: position of Base's origin in W and orientation q_W_Base.
+// Base pose: position of Base's origin in W and orientation q_WBase.
 struct BasePose {
   Eigen::Vector3d p_W = Eigen::Vector3d::Zero();
-  Eigen::Quaterniond q_W_Base = Eigen::Quaterniond::Identity();
+  Eigen::Quaterniond q_WBase = Eigen::Quaterniond::Identity();
   Eigen::Isometry3d isometry() const;
-  static BasePose from_isometry(const Eigen::Isometry3d& X_W_Base);
+  static BasePose from_isometry(const Eigen::Isometry3d& X_WBase);
 };
 
 class RobotModel;
@@ -140,10 +140,10 @@ struct RobotData {
   explicit RobotData(const RobotModel& model, int n_sensitivity = 0);
 
   // forward_kinematics results.
-  Eigen::Isometry3d X_W_Base = Eigen::Isometry3d::Identity();
-  std::vector<Eigen::Isometry3d> X_W_B;  // per body
+  Eigen::Isometry3d X_WBase = Eigen::Isometry3d::Identity();
+  std::vector<Eigen::Isometry3d> X_WB;  // per body
   Matrix3Xd axis_W;                      // per joint: unit joint axis in W
-  Matrix3Xd p_W_J;                       // per joint: joint origin in W
+  Matrix3Xd p_WJ;                       // per joint: joint origin in W
 
   // system_inertia results (world axes, reference point = Base origin):
   // H = [H_b H_bm; H_bm^T H_m].  H_m is the arm's joint-space inertia.
@@ -179,10 +179,10 @@ using JointTrajectorySensitivityFn =
 class RobotModel {
  public:
   // Parses URDF text (urdf::parseURDF).  source_name (usually the file path)
-  // appears in error messages.  X_Base_Root: pose of the URDF root link in the
+  // appears in error messages.  X_BaseRoot: pose of the URDF root link in the
   // base frame (the arm's mount).  Throws RobotModelError.
   static RobotModel from_urdf(const std::string& urdf_text, const std::string& source_name,
-                              const Eigen::Isometry3d& X_Base_Root, BaseModel base);
+                              const Eigen::Isometry3d& X_BaseRoot, BaseModel base);
 
   int n_joints() const { return static_cast<int>(joints_.size()); }
   int n_bodies() const { return static_cast<int>(bodies_.size()); }
@@ -191,7 +191,7 @@ class RobotModel {
   const std::vector<RobotFrame>& frames() const { return frames_; }
   const BaseModel& base() const { return base_; }
   BaseType base_type() const { return base_.type; }
-  const Eigen::Isometry3d& X_Base_Root() const { return bodies_.front().X_P_J; }
+  const Eigen::Isometry3d& X_BaseRoot() const { return bodies_.front().X_PJ; }
   const std::string& name() const { return name_; }
 
   // Index lookups; -1 when absent.
@@ -201,11 +201,11 @@ class RobotModel {
   // Body that carries a URDF link (folded links included); -1 when absent.
   int body_of_link(const std::string& link) const;
 
-  // Adds a frame X_F_new relative to an existing frame; returns its index.
+  // Adds a frame (pose X_ParentNew in an existing frame Parent); returns its index.
   // Throws RobotModelError for an unknown parent or a duplicate name.  Call
   // while building (before the model is shared).
   int add_frame(const std::string& name, const std::string& parent_frame,
-                const Eigen::Isometry3d& X_Parent_New);
+                const Eigen::Isometry3d& X_ParentNew);
 
   Eigen::VectorXd lower_limits() const;
   Eigen::VectorXd upper_limits() const;
@@ -214,8 +214,8 @@ class RobotModel {
   double total_mass() const;
 
   // ---- Kinematics (allocation-free) --------------------------------------
-  // Fills data.X_W_Base, data.X_W_B, data.axis_W, data.p_W_J.
-  void forward_kinematics(const Eigen::Isometry3d& X_W_Base,
+  // Fills data.X_WBase, data.X_WB, data.axis_W, data.p_WJ.
+  void forward_kinematics(const Eigen::Isometry3d& X_WBase,
                           const Eigen::Ref<const Eigen::VectorXd>& q, RobotData& data) const;
   // Pose of a frame in W (after forward_kinematics).
   Eigen::Isometry3d frame_pose(int frame, const RobotData& data) const;
@@ -228,11 +228,11 @@ class RobotModel {
   // The joints between the root and `body` (those that move it, the nonzero
   // columns of its point_jacobian), ascending.
   const std::vector<int>& supporting_joints(int body) const;
-  // Maps the base twist [v_Base; w_Base] (W, at Base's origin p_W_Base) to the
+  // Maps the base twist [v_Base; w_Base] (W, at Base's origin p_WBase) to the
   // twist of a point p_W fixed to any body of the system: [I, -[p-p_b]x; 0, I].
   // Full point twist on a free-floating base: base_point_jacobian * base twist
   // + point_jacobian * qdot.
-  static Matrix6d base_point_jacobian(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_W_Base);
+  static Matrix6d base_point_jacobian(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_WBase);
 
   // ---- Free-floating dynamics ---------------------------------------------
   // System inertia at the last forward_kinematics (fills data.H_b, H_bm, H_m).
@@ -248,8 +248,8 @@ class RobotModel {
   // S_J and M_sub, but not H_m.  Zero for a fixed base.
   Vector6d base_twist_local(const Eigen::Ref<const Eigen::VectorXd>& q,
                             const Eigen::Ref<const Eigen::VectorXd>& qdot, RobotData& data) const;
-  // The same twist in W: [R_W_Base v; R_W_Base w], at Base's origin.
-  Vector6d base_twist(const Eigen::Isometry3d& X_W_Base, const Eigen::Ref<const Eigen::VectorXd>& q,
+  // The same twist in W: [R_WBase v; R_WBase w], at Base's origin.
+  Vector6d base_twist(const Eigen::Isometry3d& X_WBase, const Eigen::Ref<const Eigen::VectorXd>& q,
                       const Eigen::Ref<const Eigen::VectorXd>& qdot, RobotData& data) const;
   // Derivatives of base_twist_local, both analytic, 6 x n_joints, zero for a
   // fixed base: d_dqdot = -H_b^-1 H_bm; d_dq from differentiating zero momentum
@@ -263,11 +263,11 @@ class RobotModel {
   // Total momentum [P; L] in W, L about W's origin, for base twist nu_W (in W,
   // at Base's origin).  For tests: zero along a trajectory integrated by
   // integrate_base.
-  Vector6d momentum(const Eigen::Isometry3d& X_W_Base, const Vector6d& nu_W,
+  Vector6d momentum(const Eigen::Isometry3d& X_WBase, const Vector6d& nu_W,
                     const Eigen::Ref<const Eigen::VectorXd>& q,
                     const Eigen::Ref<const Eigen::VectorXd>& qdot, RobotData& data) const;
   // Centre of mass of the whole system (base + arm) in W.
-  Eigen::Vector3d center_of_mass(const Eigen::Isometry3d& X_W_Base,
+  Eigen::Vector3d center_of_mass(const Eigen::Isometry3d& X_WBase,
                                  const Eigen::Ref<const Eigen::VectorXd>& q, RobotData& data) const;
 
  private:
@@ -282,8 +282,8 @@ class RobotModel {
 
 // ---- Base pose integration -------------------------------------------------
 // Integrates the free-floating base pose along a joint trajectory, from
-// `initial` at t_via[0], with classical RK4 on (p_W, q_W_Base):
-//   p_dot = R_W_Base v_local,  q_dot = 1/2 q (x) (0, w_local)
+// `initial` at t_via[0], with classical RK4 on (p_W, q_WBase):
+//   p_dot = R_WBase v_local,  q_dot = 1/2 q (x) (0, w_local)
 // where [v_local; w_local] = base_twist_local(q(t), qdot(t)); `substeps` equal
 // RK4 steps per via interval (>= 1), the quaternion renormalised after each
 // step.  out[k] is the pose at t_via[k] (out resized to t_via.size();

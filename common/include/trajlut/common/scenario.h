@@ -81,7 +81,7 @@ struct Tolerances {
 
 struct CostWeights {
   double joint_acceleration = 1.0;  // on integral of |qddot|^2 dt
-  double base_attitude = 0.0;       // on |log(q_W_Base(T) q_W_Base(0)^-1)|^2 [rad^2]; free-floating only
+  double base_attitude = 0.0;       // on |log(q_WBase(T) q_WBase(0)^-1)|^2 [rad^2]; free-floating only
 };
 
 struct SolverSettings {
@@ -128,7 +128,7 @@ struct Scenario {
   std::string source_path;
 
   RobotModel robot;                // includes the base (type, inertia, shapes, mount)
-  BasePose base_pose;              // X_W_Base at t = 0 (constant for a fixed base)
+  BasePose base_pose;              // X_WBase at t = 0 (constant for a fixed base)
   int gripper_frame = -1;          // index into robot.frames()
 
   TargetModel target;
@@ -173,8 +173,8 @@ struct Scenario {
   // Writes the batch's per-frame body poses: arm bodies from `data` (after
   // forward_kinematics), then the base, then the target.  out must hold
   // robot.n_bodies() + 2 poses.
-  void fill_collision_poses(const RobotData& data, const Eigen::Isometry3d& X_W_Base,
-                            const Eigen::Isometry3d& X_W_Target,
+  void fill_collision_poses(const RobotData& data, const Eigen::Isometry3d& X_WBase,
+                            const Eigen::Isometry3d& X_WTarget,
                             collision::Pose<double>* out) const;
 };
 

@@ -29,7 +29,7 @@ struct TargetModel {
   double mass = 0;                                   // [kg], > 0
   Eigen::Matrix3d I_B = Eigen::Matrix3d::Identity(); // about the COM, B's axes [kg m^2], SPD
   std::vector<CollisionShape> shapes;                // in B; names unique
-  Eigen::Isometry3d X_B_G = Eigen::Isometry3d::Identity();  // grasp frame
+  Eigen::Isometry3d X_BG = Eigen::Isometry3d::Identity();  // grasp frame
   std::string grasp_feature;  // name of the shape the gripper closes on ("" if none)
   int shape_index(const std::string& name) const;    // -1 when absent
 };
@@ -60,11 +60,11 @@ struct TargetState {
   Eigen::Vector3d w_W = Eigen::Vector3d::Zero();       // angular velocity
   Eigen::Vector3d w_B = Eigen::Vector3d::Zero();       // the same, in B
   Eigen::Vector3d alpha_W = Eigen::Vector3d::Zero();   // angular acceleration
-  // Grasp frame quantities, in W.  d/dt of the grasp pose is (v_W_G, w_W);
-  // d/dt of v_W_G is a_W_G.
-  Eigen::Isometry3d X_W_G = Eigen::Isometry3d::Identity();
-  Eigen::Vector3d v_W_G = Eigen::Vector3d::Zero();     // velocity of G's origin
-  Eigen::Vector3d a_W_G = Eigen::Vector3d::Zero();     // acceleration of G's origin
+  // Grasp frame quantities, in W.  d/dt of the grasp pose is (v_WG, w_W);
+  // d/dt of v_WG is a_WG.
+  Eigen::Isometry3d X_WG = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d v_WG = Eigen::Vector3d::Zero();     // velocity of G's origin
+  Eigen::Vector3d a_WG = Eigen::Vector3d::Zero();     // acceleration of G's origin
 
   Eigen::Isometry3d X_WB() const;
 };

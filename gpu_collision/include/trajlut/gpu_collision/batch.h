@@ -6,7 +6,7 @@
 //
 // A CollisionModel lists geometries rigidly attached to bodies (robot links,
 // the servicer base, target bodies) and the pairs to check (the collision
-// matrix).  One "frame" is one set of body poses X_W_body (one via point of
+// matrix).  One "frame" is one set of body poses X_WB (one via point of
 // one candidate trajectory).  evaluate() computes every pair at every frame in
 // one call: n_frames x n_pairs DistanceResults, frame-major
 // (out[f * n_pairs + k] is pair k at frame f), optionally reduced.
@@ -67,16 +67,16 @@ struct EvaluatorOptions {
 class BatchEvaluator {
  public:
   virtual ~BatchEvaluator() = default;
-  // X_W_bodies: n_frames * model.n_bodies poses, frame-major.
+  // X_WB: n_frames * model.n_bodies poses, frame-major.
   // out: n_frames * n_pairs results (resized by the call, reused across calls).
-  virtual void evaluate(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+  virtual void evaluate(const std::vector<Pose<double>>& X_WB, int n_frames,
                         std::vector<DistanceResult<double>>& out) = 0;
   // Signed distances only (out[f * n_pairs + k]): a tenth of the bytes of
   // evaluate(), for callers that need no witness points.
-  virtual void evaluate_distances(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+  virtual void evaluate_distances(const std::vector<Pose<double>>& X_WB, int n_frames,
                                   std::vector<double>& out) = 0;
   // The closest pair per frame (out[f]), reduced on the device.
-  virtual void evaluate_min_per_frame(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+  virtual void evaluate_min_per_frame(const std::vector<Pose<double>>& X_WB, int n_frames,
                                       std::vector<FrameMinimum>& out) = 0;
   virtual int n_pairs() const = 0;
   virtual Backend backend() const = 0;
@@ -98,7 +98,7 @@ class BatchEvaluator {
   //    (one thread cannot overlap anyway, so computing in finish costs
   //    nothing, writes straight into `out` with no staging buffer or copy, and
   //    reads the poses as late as any backend may).
-  // Caller's duties (not checked): X_W_bodies stays alive and unchanged from
+  // Caller's duties (not checked): X_WB stays alive and unchanged from
   // begin_evaluate until finish returns (the CPU reads it in finish), and `out`
   // is not read by anyone during finish.
   // Misuse throws, and a call that throws std::logic_error changes nothing:
@@ -108,11 +108,11 @@ class BatchEvaluator {
   //    std::logic_error (the pending call stays pending);
   //  - evaluate*, evaluate_min_per_frame while a call is pending:
   //    std::logic_error (on the evaluators make_evaluator makes);
-  //  - X_W_bodies.size() != n_frames * n_bodies, n_frames < 0:
+  //  - X_WB.size() != n_frames * n_bodies, n_frames < 0:
   //    std::invalid_argument from begin_evaluate, and nothing is pending.
   // An error while computing (CUDA) is thrown by finish; the call is over
   // then (pending() is false).
-  void begin_evaluate(const std::vector<Pose<double>>& X_W_bodies, int n_frames, ResultMode mode);
+  void begin_evaluate(const std::vector<Pose<double>>& X_WB, int n_frames, ResultMode mode);
   void finish(std::vector<DistanceResult<double>>& out);
   void finish(std::vector<double>& out);
   // True between a begin_evaluate that returned and its finish.
@@ -125,7 +125,7 @@ class BatchEvaluator {
   // set_softmin_rows validates and keeps the description (std::invalid_argument
   // naming the field; std::logic_error where !supports_softmin_rows() or a
   // call is pending) and returns its id (> 0, new for every call);
-  // begin_softmin_rows queues the batch of X_W_bodies and the rows (the inputs
+  // begin_softmin_rows queues the batch of X_WB and the rows (the inputs
   // are read before it returns; std::logic_error when inputs.rows_id is not
   // the id of the description held, i.e. another problem set its rows on this
   // evaluator since; std::invalid_argument when n_frames or the pose count do
@@ -134,13 +134,13 @@ class BatchEvaluator {
   // with device rows per evaluator.
   virtual bool supports_softmin_rows() const { return false; }
   int set_softmin_rows(const SoftminRowSpec& spec);
-  void begin_softmin_rows(const std::vector<Pose<double>>& X_W_bodies, int n_frames, const SoftminRowInputs& inputs);
+  void begin_softmin_rows(const std::vector<Pose<double>>& X_WB, int n_frames, const SoftminRowInputs& inputs);
   void finish(SoftminRows& out);
 
  protected:
   // The recorded call, for the backends' hooks below.
   struct PendingCall {
-    const std::vector<Pose<double>>* X_W_bodies;
+    const std::vector<Pose<double>>* X_WB;
     int n_frames;
     ResultMode mode;
     SoftminRowInputs rows;  // kSoftminRows only
@@ -172,7 +172,7 @@ class BatchEvaluator {
 // is usable (callers decide on fallback explicitly, never silently).  An
 // invalid model (index out of range, negative size, NaN) throws
 // std::invalid_argument; evaluate() throws std::invalid_argument when
-// X_W_bodies.size() != n_frames * n_bodies.  Pose rotations are taken as
+// X_WB.size() != n_frames * n_bodies.  Pose rotations are taken as
 // given (not re-orthonormalized).
 //
 // One evaluator per thread: an evaluator is not thread-safe, but several

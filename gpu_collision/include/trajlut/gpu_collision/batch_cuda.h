@@ -105,9 +105,9 @@ class DeviceModel {
   // Throws std::runtime_error when !frame_rows_fit() (a frame's poses,
   // primitives and row exceed the block's shared memory).  One operation.
   // launch_rows_full also copies `copy` frame by frame (FrameCopy).
-  int launch_rows_full(const Pose<S>* X_W_bodies, int n_frames, DistanceResult<S>* out, cudaStream_t stream,
+  int launch_rows_full(const Pose<S>* X_WB, int n_frames, DistanceResult<S>* out, cudaStream_t stream,
                        const FrameCopy<S>& copy = {}) const;
-  int launch_rows_distances(const Pose<S>* X_W_bodies, int n_frames, S* out, cudaStream_t stream) const;
+  int launch_rows_distances(const Pose<S>* X_WB, int n_frames, S* out, cudaStream_t stream) const;
   bool frame_rows_fit() const { return rows_fit_; }
   const FrameRowLayout& frame_row_layout() const { return rows_; }
 
@@ -125,7 +125,7 @@ class DeviceModel {
   template <int kMode>
   int launch(const Pose<S>* d_X_W_bodies, int n_frames, void* d_out, cudaStream_t stream) const;
   template <class Out>
-  int launch_rows(const Pose<S>* X_W_bodies, int n_frames, Out* out, cudaStream_t stream,
+  int launch_rows(const Pose<S>* X_WB, int n_frames, Out* out, cudaStream_t stream,
                   const FrameCopy<S>& copy) const;
 
   ModelTables tables_;
@@ -260,11 +260,11 @@ class CudaEvaluator final : public BatchEvaluator {
   // buffers freed next.
   ~CudaEvaluator() override;
 
-  void evaluate(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+  void evaluate(const std::vector<Pose<double>>& X_WB, int n_frames,
                 std::vector<DistanceResult<double>>& out) override;
-  void evaluate_distances(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+  void evaluate_distances(const std::vector<Pose<double>>& X_WB, int n_frames,
                           std::vector<double>& out) override;
-  void evaluate_min_per_frame(const std::vector<Pose<double>>& X_W_bodies, int n_frames,
+  void evaluate_min_per_frame(const std::vector<Pose<double>>& X_WB, int n_frames,
                               std::vector<FrameMinimum>& out) override;
   int n_pairs() const override { return model_.n_pairs(); }
   Backend backend() const override { return Backend::kCuda; }
@@ -292,7 +292,7 @@ class CudaEvaluator final : public BatchEvaluator {
   Resolved resolve(int n_frames, bool rows_possible) const;
   void enqueue(const PendingCall& call);  // start's body
   void drain_stream() noexcept;
-  const Pose<S>* upload(const std::vector<Pose<double>>& X_W_bodies, bool mapped);
+  const Pose<S>* upload(const std::vector<Pose<double>>& X_WB, bool mapped);
   template <class T>
   void enqueue_download(PinnedBuffer<T>& host, const DeviceBuffer<T>& device, std::size_t n, bool mapped);
   void wait();

@@ -75,7 +75,7 @@ DistanceResult<double> to_double(const DistanceResult<S>& r) {
   const auto v = [](const Vec3<S>& a) {
     return Vec3<double>{static_cast<double>(a.x), static_cast<double>(a.y), static_cast<double>(a.z)};
   };
-  return {static_cast<double>(r.distance), v(r.p_A_W), v(r.p_B_W), v(r.n_AB_W)};
+  return {static_cast<double>(r.distance), v(r.p_WCa), v(r.p_WCb), v(r.n_AB_W)};
 }
 
 // Calls f(A{}, B{}) with default-constructed primitives of the canonical pair

@@ -9,8 +9,8 @@ struct DistanceResult {
   // Signed distance: separation when apart, minus the penetration depth
   // (shortest separating translation) when overlapping.
   S distance;
-  Vec3<S> p_A_W;   // witness point on A, in W
-  Vec3<S> p_B_W;   // witness point on B, in W; p_B_W - p_A_W == distance * n_AB_W
+  Vec3<S> p_WCa;   // witness point on A, in W
+  Vec3<S> p_WCb;   // witness point on B, in W; p_WCb - p_WCa == distance * n_AB_W
   Vec3<S> n_AB_W;  // unit normal from A to B: moving B by +t n raises distance by t
 };
 
@@ -25,18 +25,18 @@ struct TwistGradient {
 };
 
 template <class S>
-TRAJLUT_HD TwistGradient<S> gradient_wrt_B(const DistanceResult<S>& r, Vec3<S> o_B_W) {
-  return {r.n_AB_W, cross(r.p_B_W - o_B_W, r.n_AB_W)};
+TRAJLUT_HD TwistGradient<S> gradient_wrt_B(const DistanceResult<S>& r, Vec3<S> p_WBo) {
+  return {r.n_AB_W, cross(r.p_WCb - p_WBo, r.n_AB_W)};
 }
 template <class S>
-TRAJLUT_HD TwistGradient<S> gradient_wrt_A(const DistanceResult<S>& r, Vec3<S> o_A_W) {
-  return {-r.n_AB_W, -cross(r.p_A_W - o_A_W, r.n_AB_W)};
+TRAJLUT_HD TwistGradient<S> gradient_wrt_A(const DistanceResult<S>& r, Vec3<S> p_WAo) {
+  return {-r.n_AB_W, -cross(r.p_WCa - p_WAo, r.n_AB_W)};
 }
 
 // Swap roles: the (B, A) query's result from the (A, B) one.
 template <class S>
 TRAJLUT_HD DistanceResult<S> swapped(const DistanceResult<S>& r) {
-  return {r.distance, r.p_B_W, r.p_A_W, -r.n_AB_W};
+  return {r.distance, r.p_WCb, r.p_WCa, -r.n_AB_W};
 }
 
 }  // namespace trajlut::collision

@@ -17,7 +17,7 @@
 //
 // Result (distance_result.h): distance = separation when apart, minus the
 // penetration depth (length of the shortest separating translation) when
-// overlapping; p_B_W - p_A_W = distance * n_AB_W; n_AB_W unit, from A to B.
+// overlapping; p_WCb - p_WCa = distance * n_AB_W; n_AB_W unit, from A to B.
 // Never NaN for finite input with radii and half extents >= 0; the
 // tie-breaks of degenerate configurations are documented in each pair file.
 #include "trajlut/gpu_collision/pairs/sphere_sphere.h"

@@ -72,7 +72,7 @@ struct ChainSide {
 struct ChainTerm {
   int njp = 0;                         // joints padded to kChainLanes
   const double* axis_W = nullptr;      // the via point's joint axes, [c * njp + j] (padding lanes 0)
-  const double* p_W_J = nullptr;       // the via point's joint origins, same layout
+  const double* p_WJ = nullptr;       // the via point's joint origins, same layout
   const long long* revolute = nullptr;  // njp lane masks: all ones for revolute joints
   double n_W[3] = {0, 0, 0};           // unit normal A to B
   int n_sides = 0;                     // sides on arm bodies (0, 1 or 2), in side order A, B

@@ -23,10 +23,10 @@ namespace trajlut::planner {
 std::vector<std::vector<double>> heuristic_guesses(const Scenario& scenario, const TargetTrajectory& target,
                                                    const TrajectoryProblem& problem, int n);
 
-// Damped least-squares IK of the gripper frame onto X_W_goal (base at
-// X_W_Base), within the joint limits.  Returns the final position + angle
+// Damped least-squares IK of the gripper frame onto X_WGoal (base at
+// X_WBase), within the joint limits.  Returns the final position + angle
 // error norm |dp| + |dtheta| [m + rad].
-double solve_ik(const Scenario& scenario, const Eigen::Isometry3d& X_W_Base, const Eigen::Isometry3d& X_W_goal,
+double solve_ik(const Scenario& scenario, const Eigen::Isometry3d& X_WBase, const Eigen::Isometry3d& X_WGoal,
                 Eigen::VectorXd& q, int max_iterations = 200);
 
 }  // namespace trajlut::planner

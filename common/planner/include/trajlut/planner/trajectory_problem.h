@@ -8,7 +8,7 @@
 //
 // Cost  w_acc * T^-3 * sum_j P_j^T G P_j   (= integral |qddot|^2 dt, exact: G is
 //       the Gram matrix of the basis' second derivatives)
-//     + w_att * |log(q_W_Base(T) q_W_Base(0)^-1)|^2   (free-floating base only).
+//     + w_att * |log(q_WBase(T) q_WBase(0)^-1)|^2   (free-floating base only).
 //
 // Bounds  joint position limits on every free control point (convex hull of
 //         a B-spline: conservative and exact, no constraint rows needed);

@@ -187,14 +187,14 @@ TRAJLUT_HD SatBest<S> box_box_sat(const Mat3<S>& R_AB, Vec3<S> t, Vec3<S> hA, Ve
 // whose entries are RA's without the products (same values up to the sign
 // of a zero, see IdentityRotation).
 template <class S>
-TRAJLUT_HD Mat3<S> rotation_A_B(const Mat3<S>& RA, const Mat3<S>& RB) {
+TRAJLUT_HD Mat3<S> rotation_AB(const Mat3<S>& RA, const Mat3<S>& RB) {
   Mat3<S> R_AB;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) R_AB.m[i][j] = dot(RA.col(i), RB.col(j));
   return R_AB;
 }
 template <class S>
-TRAJLUT_HD Mat3<S> rotation_A_B(const Mat3<S>& RA, IdentityRotation) {
+TRAJLUT_HD Mat3<S> rotation_AB(const Mat3<S>& RA, IdentityRotation) {
   Mat3<S> R_AB;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) R_AB.m[i][j] = RA.m[j][i];
@@ -228,7 +228,7 @@ TRAJLUT_HD Mat3<S> rotation_A_B(const Mat3<S>& RA, IdentityRotation) {
 template <bool kSearch, class S, class RotB>
 TRAJLUT_HD bool box_box_core_impl(Vec3<S> cA, const Mat3<S>& RA, Vec3<S> hA, Vec3<S> cB, const RotB& RB,
                                   Vec3<S> hB, DistanceResult<S>& out) {
-  const Mat3<S> R_AB = rotation_A_B(RA, RB);  // columns: B's axes in A's frame
+  const Mat3<S> R_AB = rotation_AB(RA, RB);  // columns: B's axes in A's frame
   const Vec3<S> t = transpose_mul(RA, cB - cA);
   const auto radius = [&](Vec3<S> u) {
     const Vec3<S> uB = transpose_mul(R_AB, u);
@@ -257,7 +257,7 @@ TRAJLUT_HD bool box_box_core_impl(Vec3<S> cA, const Mat3<S>& RA, Vec3<S> hA, Vec
       else cp = closest_box_box_local(hA, t, R_AB, hB, n_sat);
     }
     const DistanceResult<S> r = point_point(cp.a, cp.b, n_sat);
-    out = {r.distance, cA + RA * r.p_A_W, cA + RA * r.p_B_W, RA * r.n_AB_W};
+    out = {r.distance, cA + RA * r.p_WCa, cA + RA * r.p_WCb, RA * r.n_AB_W};
     return true;
   }
   const S depth = overlap;

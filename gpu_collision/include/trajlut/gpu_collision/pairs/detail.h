@@ -148,7 +148,7 @@ TRAJLUT_HD Vec3<S> reject(Vec3<S> v, Vec3<S> axis) {
 // same and the witnesses move along it: p_B - p_A = (d - rA - rB) n holds.
 template <class S>
 TRAJLUT_HD DistanceResult<S> inflate(const DistanceResult<S>& r, S rA, S rB) {
-  return {r.distance - rA - rB, r.p_A_W + rA * r.n_AB_W, r.p_B_W - rB * r.n_AB_W, r.n_AB_W};
+  return {r.distance - rA - rB, r.p_WCa + rA * r.n_AB_W, r.p_WCb - rB * r.n_AB_W, r.n_AB_W};
 }
 
 }  // namespace trajlut::collision::pairs

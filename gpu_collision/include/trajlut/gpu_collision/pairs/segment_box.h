@@ -166,7 +166,7 @@ TRAJLUT_HD bool segment_box_core_impl(Vec3<S> p0, Vec3<S> p1, Vec3<S> center, co
       else cp = closest_segment_box_local(q0, q1, half);
     }
     const DistanceResult<S> r = point_point(cp.a, cp.b, n_sat);
-    out = {r.distance, center + R * r.p_A_W, center + R * r.p_B_W, R * r.n_AB_W};
+    out = {r.distance, center + R * r.p_WCa, center + R * r.p_WCb, R * r.n_AB_W};
     return true;
   }
   const S depth = overlap;
