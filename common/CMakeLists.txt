@@ -1,11 +1,13 @@
-# trajlut::common — geometry, robot and target models, scenario loading, config, logging.
+# trajlut::common — geometry, robot and target models, scenario loading, config, logging,
+# and JSON text with the one number policy (trajlut/common/json.h).
 find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
 
 add_library(trajlut_common STATIC
   src/cell_result.cpp
   src/geometry.cpp
-  src/json_text.cpp
+  src/json.cpp
   src/robot.cpp
   src/target.cpp
   src/scenario.cpp
@@ -14,8 +16,10 @@ add_library(trajlut::common ALIAS trajlut_common)
 set_target_properties(trajlut_common PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(trajlut_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(trajlut_common
-  PUBLIC trajlut::gpu_collision Eigen3::Eigen spdlog::spdlog
+  PUBLIC trajlut::gpu_collision Eigen3::Eigen spdlog::spdlog nlohmann_json::nlohmann_json
   PRIVATE yaml-cpp PkgConfig::URDFDOM)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/planner/CMakeLists.txt)
-  add_subdirectory(planner)
-endif()
+foreach(dir planner store)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()

@@ -1,7 +1,6 @@
-# trajlut::coordinator — the coordinator library (ROUTER, scheduler, SQLite
-# store, control client) and the trajlut-coordinator daemon.  cli/ is the
-# `trajlut` command line, built on this library.
-find_package(SQLite3 REQUIRED)
+# trajlut::coordinator — the coordinator library (ROUTER, scheduler, control
+# client, on the table store of common/store) and the trajlut-coordinator daemon.
+# cli/ is the `trajlut` command line, built on this library.
 find_package(CLI11 REQUIRED)
 pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
@@ -9,16 +8,14 @@ pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 add_library(trajlut_coordinator STATIC
   src/coordinator.cpp
   src/client.cpp
-  src/store.cpp
-  src/job_grid.cpp
-  src/sqlite_util.cpp)
+  src/job_grid.cpp)
 add_library(trajlut::coordinator ALIAS trajlut_coordinator)
 target_include_directories(trajlut_coordinator
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(trajlut_coordinator
-  PUBLIC trajlut::proto trajlut::common
-  PRIVATE PkgConfig::ZMQ PkgConfig::SYSTEMD SQLite::SQLite3 spdlog::spdlog Threads::Threads)
+  PUBLIC trajlut::proto trajlut::common trajlut::store_writer
+  PRIVATE PkgConfig::ZMQ PkgConfig::SYSTEMD spdlog::spdlog Threads::Threads)
 
 add_executable(trajlut-coordinator src/main.cpp)
 target_link_libraries(trajlut-coordinator PRIVATE trajlut::coordinator trajlut::proto CLI11::CLI11 spdlog::spdlog)

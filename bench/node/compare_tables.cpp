@@ -4,11 +4,11 @@
 //                          [--label-a TEXT] [--label-b TEXT]
 //
 // Reads both files read-only through the documented schema (PRAGMA user_version 1,
-// coordinator/include/trajlut/coordinator/store_schema.h).  Default job: the highest job_id in
+// common/store/include/trajlut/store/schema.h).  Default job: the highest job_id in
 // each file.  Cells are matched by their parameter values (not by cell_id: the two tables may
 // use different grids, e.g. a sub-grid), which must agree within 1e-9 absolute per axis (the
-// values come from the same lo + (hi - lo) i / (n - 1) formula and are stored with 17
-// significant digits, so equal cells match exactly; 1e-9 only absorbs a grid written by hand).
+// values come from the same lo + (hi - lo) i / (n - 1) formula and are stored as text that
+// parses back to the same double, so equal cells match exactly; 1e-9 only absorbs a grid written by hand).
 //
 // A common cell is one with a stored result (cells.status not NULL) in both tables.  Verdicts:
 //   same optimum     both converged, |cost_A - cost_B| <= 1e-6 max(|cost_A|, |cost_B|) (a zero
@@ -49,7 +49,6 @@
 #include <sqlite3.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -60,47 +59,28 @@
 #include <string>
 #include <vector>
 
-#include "trajlut/common/json_text.h"
+#include "trajlut/common/json.h"
+#include "trajlut/store/schema.h"
+#include "trajlut/store/sqlite.h"
 
 namespace {
 
-using trajlut::json_string;
+using trajlut::Json;
 
-constexpr int kSchemaVersion = 1;     // the store's PRAGMA user_version this tool reads
+using trajlut::store::kSchemaVersion;
 constexpr double kParamTol = 1e-9;    // see the header comment
 constexpr double kCostRelTol = 1e-6;  // the solver's ftol_rel
 constexpr double kJointTol = 1e-4;    // rad
 constexpr double kNearCostRelTol = 1e-4;  // the solver's stopping accuracy, see the header comment
 constexpr double kNearJointTol = 3e-2;    // rad
 
-// '[1.5,-2,3e-4]' -> numbers; throws on anything else (a corrupt table is an error, not skipped).
-std::vector<double> parse_json_numbers(const char* text, const std::string& what) {
-  std::vector<double> v;
-  if (!text) return v;
-  const char* p = text;
-  auto skip = [&p] {
-    while (*p == ' ' || *p == '\n' || *p == '\t' || *p == '\r') ++p;
-  };
-  skip();
-  if (*p != '[') throw std::runtime_error(what + ": not a JSON array: " + std::string(text).substr(0, 40));
-  ++p;
-  skip();
-  if (*p == ']') return v;
-  while (true) {
-    char* end = nullptr;
-    errno = 0;
-    const double x = std::strtod(p, &end);
-    if (end == p) throw std::runtime_error(what + ": bad number in JSON array near '" + std::string(p).substr(0, 20) + "'");
-    v.push_back(x);
-    p = end;
-    skip();
-    if (*p == ',') {
-      ++p;
-      skip();
-      continue;
-    }
-    if (*p == ']') return v;
-    throw std::runtime_error(what + ": bad JSON array near '" + std::string(p).substr(0, 20) + "'");
+// A JSON array column -> numbers ('' for NULL); a corrupt table is an error, not skipped.
+std::vector<double> numbers(const trajlut::store::Statement& q, int col, const std::string& what) {
+  if (q.is_null(col)) return {};
+  try {
+    return trajlut::parse_json_numbers(q.text(col));
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(what + ": " + e.what());
   }
 }
 
@@ -152,51 +132,19 @@ struct Table {
   Work work_not_converged;  // cells that ended infeasible or failed: all their starts ran
 };
 
-struct DbClose {
-  void operator()(sqlite3* d) const { sqlite3_close(d); }
-};
-using DbPtr = std::unique_ptr<sqlite3, DbClose>;
-
-class Query {
- public:
-  Query(sqlite3* db, const std::string& path, const char* sql) : db_(db), path_(path) {
-    if (sqlite3_prepare_v2(db, sql, -1, &s_, nullptr) != SQLITE_OK) {
-      throw std::runtime_error(path + ": " + sqlite3_errmsg(db) + " (is it a trajlut table?)");
-    }
-  }
-  ~Query() { sqlite3_finalize(s_); }
-  Query(const Query&) = delete;
-  Query& operator=(const Query&) = delete;
-  void bind(int i, std::int64_t v) { sqlite3_bind_int64(s_, i, v); }
-  bool step() {
-    const int rc = sqlite3_step(s_);
-    if (rc == SQLITE_ROW) return true;
-    if (rc == SQLITE_DONE) return false;
-    throw std::runtime_error(path_ + ": " + sqlite3_errmsg(db_));
-  }
-  bool null(int c) const { return sqlite3_column_type(s_, c) == SQLITE_NULL; }
-  std::int64_t i64(int c) const { return sqlite3_column_int64(s_, c); }
-  double real(int c) const { return sqlite3_column_double(s_, c); }
-  std::string text(int c) const {
-    const auto* t = sqlite3_column_text(s_, c);
-    return t ? reinterpret_cast<const char*>(t) : "";
-  }
-  const char* ctext(int c) const { return reinterpret_cast<const char*>(sqlite3_column_text(s_, c)); }
-
- private:
-  sqlite3* db_;
-  std::string path_;
-  sqlite3_stmt* s_ = nullptr;
-};
+using Query = trajlut::store::Statement;
 
 Table load(const std::string& path, std::int64_t job_id) {
-  sqlite3* raw = nullptr;
-  const int rc = sqlite3_open_v2(path.c_str(), &raw, SQLITE_OPEN_READONLY, nullptr);
-  DbPtr db(raw);
-  if (rc != SQLITE_OK) throw std::runtime_error(path + ": cannot open read-only: " + sqlite3_errstr(rc));
+  const trajlut::store::Database db = [&path] {
+    try {
+      return trajlut::store::Database(path, SQLITE_OPEN_READONLY);
+    } catch (const trajlut::store::SqliteError& e) {
+      throw std::runtime_error(path + ": cannot open read-only: " + e.message());
+    }
+  }();
   {
-    Query v(db.get(), path, "PRAGMA user_version");
-    const std::int64_t version = v.step() ? v.i64(0) : 0;
+    Query v(db, "PRAGMA user_version");
+    const std::int64_t version = v.step() ? v.int64(0) : 0;
     if (version != kSchemaVersion) {
       throw std::runtime_error(path + ": schema version " + std::to_string(version) + ", this tool reads version " +
                                std::to_string(kSchemaVersion));
@@ -205,26 +153,26 @@ Table load(const std::string& path, std::int64_t job_id) {
   Table t;
   t.path = path;
   if (job_id == 0) {
-    Query q(db.get(), path, "SELECT MAX(job_id) FROM jobs");
-    if (!q.step() || q.null(0)) throw std::runtime_error(path + ": holds no job");
-    job_id = q.i64(0);
+    Query q(db, "SELECT MAX(job_id) FROM jobs");
+    if (!q.step() || q.is_null(0)) throw std::runtime_error(path + ": holds no job");
+    job_id = q.int64(0);
   }
   {
-    Query q(db.get(), path, "SELECT name, scenario_name, n_cells, created_at FROM jobs WHERE job_id = ?1");
+    Query q(db, "SELECT name, scenario_name, n_cells, created_at FROM jobs WHERE job_id = ?1");
     q.bind(1, job_id);
     if (!q.step()) throw std::runtime_error(path + ": no job " + std::to_string(job_id));
     t.job_id = job_id;
     t.job_name = q.text(0);
     t.scenario_name = q.text(1);
-    t.n_cells = q.i64(2);
+    t.n_cells = q.int64(2);
     t.created_at = q.real(3);
   }
   {
-    Query q(db.get(), path, "SELECT name FROM axes WHERE job_id = ?1 ORDER BY axis_index");
+    Query q(db, "SELECT name FROM axes WHERE job_id = ?1 ORDER BY axis_index");
     q.bind(1, job_id);
     while (q.step()) t.axes.push_back(q.text(0));
   }
-  Query q(db.get(), path,
+  Query q(db,
           "SELECT cell_id, params, state, status, reason, cost, T, max_violation, n_joints, n_via, q_via, wall_s, "
           "collision_s, gpu_wait_s, dynamics_s, solver_s, worker, backend, gpu_name, n_seeds, stored_at, "
           "starts, iterations, evaluations FROM cells WHERE job_id = ?1 ORDER BY cell_id");
@@ -232,21 +180,21 @@ Table load(const std::string& path, std::int64_t job_id) {
   std::map<std::string, int> workers;
   while (q.step()) {
     Cell c;
-    c.cell_id = q.i64(0);
+    c.cell_id = q.int64(0);
     const std::string where = path + ": cell " + std::to_string(c.cell_id);
-    c.params = parse_json_numbers(q.ctext(1), where + " params");
+    c.params = numbers(q, 1, where + " params");
     if (c.params.size() != t.axes.size()) throw std::runtime_error(where + ": params size differs from the axes");
     c.state = q.text(2);
-    c.has_result = !q.null(3);
+    c.has_result = !q.is_null(3);
     if (c.has_result) {
       c.status = q.text(3);
       c.reason = q.text(4);
       c.cost = q.real(5);
       c.T = q.real(6);
       c.max_violation = q.real(7);
-      c.n_joints = static_cast<int>(q.i64(8));
-      c.n_via = static_cast<int>(q.i64(9));
-      c.q_via = parse_json_numbers(q.ctext(10), where + " q_via");
+      c.n_joints = static_cast<int>(q.int64(8));
+      c.n_via = static_cast<int>(q.int64(9));
+      c.q_via = numbers(q, 10, where + " q_via");
       c.wall = q.real(11);
       c.collision = q.real(12);
       c.gpu_wait = q.real(13);
@@ -254,12 +202,12 @@ Table load(const std::string& path, std::int64_t job_id) {
       c.solver = q.real(15);
       c.worker = q.text(16);
       c.backend = q.text(17);
-      if (!q.null(18) && !q.text(18).empty()) t.gpu_name = q.text(18);
-      c.n_seeds = q.null(19) ? 0 : static_cast<int>(q.i64(19));
+      if (!q.is_null(18) && !q.text(18).empty()) t.gpu_name = q.text(18);
+      c.n_seeds = q.is_null(19) ? 0 : static_cast<int>(q.int64(19));
       c.stored_at = q.real(20);
-      c.starts = static_cast<int>(q.i64(21));
-      c.iterations = static_cast<int>(q.i64(22));
-      c.evaluations = static_cast<int>(q.i64(23));
+      c.starts = static_cast<int>(q.int64(21));
+      c.iterations = static_cast<int>(q.int64(22));
+      c.evaluations = static_cast<int>(q.int64(23));
       if (c.status == "converged" && c.q_via.size() != static_cast<std::size_t>(c.n_via) * c.n_joints) {
         throw std::runtime_error(where + ": q_via holds " + std::to_string(c.q_via.size()) + " values, not n_via x n_joints");
       }
@@ -376,14 +324,6 @@ std::string counts_text(const std::map<std::string, int>& m) {
   return s.empty() ? "none" : s;
 }
 
-// JSON numbers: non-finite values (max_dq of differently sampled cells) become null.
-std::string jnum(double x) {
-  if (!std::isfinite(x)) return "null";
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.9g", x);
-  return buf;
-}
-
 struct Summary {
   int common = 0, same = 0, other = 0, same_status = 0, status_differs = 0, a_converged = 0;
   int b_lower = 0, b_higher = 0;  // both converged, cost outside the tolerance
@@ -452,40 +392,43 @@ void print_table_text(const char* label, const Table& t) {
   }
 }
 
-void print_table_json(const Table& t) {
-  std::printf("{\"path\":%s,\"job_id\":%lld,\"job_name\":%s,\"scenario\":%s,\"n_cells\":%lld,"
-              "\"results\":%d,\"steady_cells_per_hour\":%s,\"status\":{",
-              json_string(t.path).c_str(), static_cast<long long>(t.job_id), json_string(t.job_name).c_str(),
-              json_string(t.scenario_name).c_str(), static_cast<long long>(t.n_cells), t.n_results,
-              jnum(t.steady_cells_per_hour).c_str());
-  bool first = true;
-  for (const auto& [k, v] : t.status_counts) {
-    std::printf("%s%s:%d", first ? "" : ",", json_string(k).c_str(), v);
-    first = false;
-  }
-  std::printf("},\"backend\":{");
-  first = true;
-  for (const auto& [k, v] : t.backend_counts) {
-    std::printf("%s%s:%d", first ? "" : ",", json_string(k).c_str(), v);
-    first = false;
-  }
-  std::printf("},\"work\":{");
-  first = true;
+Json table_json(const Table& t) {
+  Json o;
+  o["path"] = t.path;
+  o["job_id"] = t.job_id;
+  o["job_name"] = t.job_name;
+  o["scenario"] = t.scenario_name;
+  o["n_cells"] = t.n_cells;
+  o["results"] = t.n_results;
+  o["steady_cells_per_hour"] = t.steady_cells_per_hour;
+  o["status"] = Json::object();
+  for (const auto& [k, v] : t.status_counts) o["status"][k] = v;
+  o["backend"] = Json::object();
+  for (const auto& [k, v] : t.backend_counts) o["backend"][k] = v;
+  Json& work = o["work"];
   for (const auto& [name, w] : {std::pair<const char*, const Table::Work&>{"all", t.work_all},
                                 {"seeded", t.work_seeded},
                                 {"cold", t.work_cold}}) {
-    std::printf("%s\"%s\":{\"cells\":%d,\"starts\":%s,\"iterations\":%s,\"evaluations\":%s,\"wall_s\":%s,"
-                "\"ms_per_iteration\":%s}",
-                first ? "" : ",", name, w.n, jnum(w.starts).c_str(), jnum(w.iterations).c_str(),
-                jnum(w.evaluations).c_str(), jnum(w.wall).c_str(), jnum(w.ms_per_iteration).c_str());
-    first = false;
+    Json& wj = work[name];
+    wj["cells"] = w.n;
+    wj["starts"] = w.starts;
+    wj["iterations"] = w.iterations;
+    wj["evaluations"] = w.evaluations;
+    wj["wall_s"] = w.wall;
+    wj["ms_per_iteration"] = w.ms_per_iteration;
   }
-  std::printf("},\"gpu_name\":%s,\"workers\":%d,\"seeded\":%d,\"span_s\":%s,\"cells_per_hour\":%s,"
-              "\"mean_s\":{\"wall\":%s,\"collision\":%s,\"gpu_wait\":%s,\"dynamics\":%s,\"solver\":%s}}",
-              json_string(t.gpu_name).c_str(), t.n_workers, t.n_seeded,
-              jnum(t.n_results ? t.last_stored - t.created_at : 0.0).c_str(), jnum(t.cells_per_hour).c_str(),
-              jnum(t.mean_wall).c_str(), jnum(t.mean_collision).c_str(), jnum(t.mean_gpu_wait).c_str(),
-              jnum(t.mean_dynamics).c_str(), jnum(t.mean_solver).c_str());
+  o["gpu_name"] = t.gpu_name;
+  o["workers"] = t.n_workers;
+  o["seeded"] = t.n_seeded;
+  o["span_s"] = t.n_results ? t.last_stored - t.created_at : 0.0;
+  o["cells_per_hour"] = t.cells_per_hour;
+  Json& mean = o["mean_s"];
+  mean["wall"] = t.mean_wall;
+  mean["collision"] = t.mean_collision;
+  mean["gpu_wait"] = t.mean_gpu_wait;
+  mean["dynamics"] = t.mean_dynamics;
+  mean["solver"] = t.mean_solver;
+  return o;
 }
 
 // The few lines of the node benchmark's final table: one row per table, then the ratio and agreement.
@@ -570,32 +513,45 @@ int run(const std::string& path_a, const std::string& path_b, std::int64_t job_a
     return 0;
   }
   if (json) {
-    std::printf("{\"a\":");
-    print_table_json(a);
-    std::printf(",\"b\":");
-    print_table_json(b);
-    std::printf(",\"throughput_ratio_b_over_a\":%s,\"tolerances\":{\"cost_rel\":%g,\"joint_rad\":%g,\"param_abs\":%g},"
-                "\"agreement\":{\"common\":%d,\"same_optimum\":%d,\"other_optimum\":%d,\"same_status\":%d,"
-                "\"status_differs\":%d,\"a_converged\":%d,\"b_cost_lower\":%d,\"b_cost_higher\":%d,\"identical\":%d,"
-                "\"other_within_stopping_accuracy\":%d,"
-                "\"same_optimum_pct\":%s,\"status_differs_pct\":%s,"
-                "\"worst_rel_cost\":%s,\"worst_max_dq\":%s,\"worst_dT\":%s},\"cells\":[",
-                jnum(ratio).c_str(), kCostRelTol, kJointTol, kParamTol, s.common, s.same, s.other, s.same_status,
-                s.status_differs, s.a_converged, s.b_lower, s.b_higher, s.identical, s.near,
-                jnum(pct(s.same, s.common)).c_str(),
-                jnum(pct(s.status_differs, s.common)).c_str(), jnum(s.worst_rel_cost).c_str(),
-                jnum(s.worst_dq).c_str(), jnum(s.worst_dT).c_str());
-    for (std::size_t i = 0; i < pairs.size(); ++i) {
-      const Pair& p = pairs[i];
-      std::printf("%s{\"params\":[", i ? "," : "");
-      for (std::size_t k = 0; k < p.a->params.size(); ++k) std::printf("%s%s", k ? "," : "", jnum(p.a->params[k]).c_str());
-      std::printf("],\"cell_a\":%lld,\"cell_b\":%lld,\"status_a\":\"%s\",\"status_b\":\"%s\",\"cost_a\":%s,"
-                  "\"cost_b\":%s,\"rel_cost\":%s,\"max_dq\":%s,\"dT\":%s,\"verdict\":\"%s\",\"identical\":%s}",
-                  static_cast<long long>(p.a->cell_id), static_cast<long long>(p.b->cell_id), p.a->status.c_str(),
-                  p.b->status.c_str(), jnum(p.a->cost).c_str(), jnum(p.b->cost).c_str(), jnum(p.rel_cost).c_str(),
-                  jnum(p.max_dq).c_str(), jnum(p.dT).c_str(), to_string(p.verdict), p.identical ? "true" : "false");
+    Json doc;
+    doc["a"] = table_json(a);
+    doc["b"] = table_json(b);
+    doc["throughput_ratio_b_over_a"] = ratio;
+    doc["tolerances"] = {{"cost_rel", kCostRelTol}, {"joint_rad", kJointTol}, {"param_abs", kParamTol}};
+    Json& agree = doc["agreement"];
+    agree["common"] = s.common;
+    agree["same_optimum"] = s.same;
+    agree["other_optimum"] = s.other;
+    agree["same_status"] = s.same_status;
+    agree["status_differs"] = s.status_differs;
+    agree["a_converged"] = s.a_converged;
+    agree["b_cost_lower"] = s.b_lower;
+    agree["b_cost_higher"] = s.b_higher;
+    agree["identical"] = s.identical;
+    agree["other_within_stopping_accuracy"] = s.near;
+    agree["same_optimum_pct"] = pct(s.same, s.common);
+    agree["status_differs_pct"] = pct(s.status_differs, s.common);
+    agree["worst_rel_cost"] = s.worst_rel_cost;
+    agree["worst_max_dq"] = s.worst_dq;
+    agree["worst_dT"] = s.worst_dT;
+    Json& cells = doc["cells"] = Json::array();
+    for (const Pair& p : pairs) {
+      Json c;
+      c["params"] = p.a->params;
+      c["cell_a"] = p.a->cell_id;
+      c["cell_b"] = p.b->cell_id;
+      c["status_a"] = p.a->status;
+      c["status_b"] = p.b->status;
+      c["cost_a"] = p.a->cost;
+      c["cost_b"] = p.b->cost;
+      c["rel_cost"] = p.rel_cost;
+      c["max_dq"] = p.max_dq;
+      c["dT"] = p.dT;
+      c["verdict"] = to_string(p.verdict);
+      c["identical"] = p.identical;
+      cells.push_back(std::move(c));
     }
-    std::printf("]}\n");
+    std::printf("%s\n", doc.dump().c_str());
     return 0;
   }
   print_table_text("A", a);

@@ -12,7 +12,7 @@
 // spread over the grid (spread_order: a time-capped run is an unbiased sample, not the grid's
 // first part), and stores each result as soon as it is solved, in a new SQLite file with the
 // farm's documented schema
-// (coordinator/include/trajlut/coordinator/store_schema.h), so trajlut-compare-tables,
+// (common/store/include/trajlut/store/schema.h), so trajlut-compare-tables,
 // `trajlut export` and sqlite3 read it like a coordinator's table.
 //
 // The file holds one job with one row per grid cell (as the schema requires); cells outside
@@ -44,10 +44,13 @@
 #include <thread>
 #include <vector>
 
+#include "trajlut/common/json.h"
 #include "trajlut/common/scenario.h"
-#include "trajlut/coordinator/store_schema.h"
 #include "trajlut/gpu_collision/batch.h"
 #include "trajlut/planner/cell_solver.h"
+#include "trajlut/store/fnv.h"
+#include "trajlut/store/schema.h"
+#include "trajlut/store/sqlite.h"
 
 namespace {
 
@@ -61,98 +64,30 @@ double unix_now() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
-// The store's convention: JSON arrays with 17 significant digits (exact round trip).
-std::string json_array(const std::vector<double>& v) {
-  std::string s = "[";
-  char buf[40];
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    std::snprintf(buf, sizeof buf, "%s%.17g", i ? "," : "", v[i]);
-    s += buf;
-  }
-  return s + "]";
+// The spec hash a coordinator would store, of the scenario text and its files.  Only an
+// identity for this file's job (the coordinator also hashes the grid); nothing compares it
+// across files.
+std::string scenario_hash(const trajlut::ScenarioSource& src) {
+  trajlut::store::Fnv1a64 h;
+  h.field(src.yaml);
+  for (const auto& [path, content] : src.files) h.field(path).field(content);
+  return h.hex();
 }
 
-// FNV-1a 64 over the scenario text and its files, as hex.  Only an identity for this file's
-// job (the coordinator also hashes the grid); nothing compares it across files.
-std::string fnv1a_hex(const trajlut::ScenarioSource& src) {
-  std::uint64_t h = 1469598103934665603ull;
-  auto feed = [&h](const std::string& s) {
-    for (const unsigned char c : s) {
-      h ^= c;
-      h *= 1099511628211ull;
-    }
-  };
-  feed(src.yaml);
-  for (const auto& [path, content] : src.files) {
-    feed(path);
-    feed(content);
+using trajlut::json_array;
+using trajlut::store::Database;
+using Stmt = trajlut::store::Statement;
+
+Database create_table_file(const std::string& path) {
+  if (std::filesystem::exists(path)) {
+    throw std::runtime_error(path + ": exists; trajlut-node-serial writes a new table (remove it first)");
   }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
+  try {
+    return Database(path, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
+  } catch (const trajlut::store::SqliteError& e) {
+    throw std::runtime_error(path + ": cannot create: " + e.message());
+  }
 }
-
-class Db {
- public:
-  explicit Db(const std::string& path) : path_(path) {
-    if (std::filesystem::exists(path)) {
-      throw std::runtime_error(path + ": exists; trajlut-node-serial writes a new table (remove it first)");
-    }
-    sqlite3* raw = nullptr;
-    const int rc = sqlite3_open_v2(path.c_str(), &raw, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr);
-    db_.reset(raw);
-    if (rc != SQLITE_OK) throw std::runtime_error(path + ": cannot create: " + sqlite3_errstr(rc));
-  }
-  void exec(const std::string& sql) {
-    char* err = nullptr;
-    if (sqlite3_exec(db_.get(), sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
-      const std::string msg = err ? err : "unknown error";
-      sqlite3_free(err);
-      throw std::runtime_error(path_ + ": " + msg);
-    }
-  }
-  // A prepared statement, finalized on scope exit.
-  struct Stmt {
-    Stmt(Db& db, const char* sql) : db_(db) {
-      if (sqlite3_prepare_v2(db.db_.get(), sql, -1, &s, nullptr) != SQLITE_OK) {
-        throw std::runtime_error(db.path_ + ": prepare: " + sqlite3_errmsg(db.db_.get()));
-      }
-    }
-    ~Stmt() { sqlite3_finalize(s); }
-    Stmt(const Stmt&) = delete;
-    Stmt& operator=(const Stmt&) = delete;
-    Stmt& text(int i, const std::string& v) {
-      sqlite3_bind_text(s, i, v.c_str(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
-      return *this;
-    }
-    Stmt& real(int i, double v) {
-      sqlite3_bind_double(s, i, v);
-      return *this;
-    }
-    Stmt& integer(int i, std::int64_t v) {
-      sqlite3_bind_int64(s, i, v);
-      return *this;
-    }
-    Stmt& blob(int i, const std::string& v) {
-      sqlite3_bind_blob(s, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
-      return *this;
-    }
-    void run() {
-      if (sqlite3_step(s) != SQLITE_DONE) throw std::runtime_error(db_.path_ + ": " + sqlite3_errmsg(db_.db_.get()));
-      sqlite3_reset(s);
-      sqlite3_clear_bindings(s);
-    }
-    Db& db_;
-    sqlite3_stmt* s = nullptr;
-  };
-
- private:
-  struct Close {
-    void operator()(sqlite3* d) const { sqlite3_close(d); }
-  };
-  std::string path_;
-  std::unique_ptr<sqlite3, Close> db_;
-};
 
 std::vector<std::int64_t> spread_cells(std::int64_t total, int n) {
   std::vector<std::int64_t> ids;
@@ -183,80 +118,80 @@ std::vector<std::size_t> spread_order(std::size_t n) {
 
 constexpr std::int64_t kJobId = 1;
 
-void write_job(Db& db, const trajlut::ScenarioSource& src, const Scenario& sc, const std::string& name,
+void write_job(const Database& db, const trajlut::ScenarioSource& src, const Scenario& sc, const std::string& name,
                double created_at) {
-  db.exec("PRAGMA application_id = 1414288724;");  // 0x544C5554 'TLUT', as the coordinator's store
+  db.exec("PRAGMA application_id = " + std::to_string(trajlut::store::kApplicationId) + ";");
   db.exec("BEGIN IMMEDIATE;");
-  db.exec(trajlut::coordinator::kSchemaSql);
-  db.exec("PRAGMA user_version = " + std::to_string(trajlut::coordinator::kSchemaVersion) + ";");
-  Db::Stmt job(db,
+  db.exec(trajlut::store::kSchemaSql);
+  db.exec("PRAGMA user_version = " + std::to_string(trajlut::store::kSchemaVersion) + ";");
+  Stmt job(db,
                "INSERT INTO jobs (job_id, name, state, spec_hash, scenario_name, scenario_yaml, n_axes, n_cells, "
                "created_at) VALUES (?1, ?2, 'running', ?3, ?4, ?5, ?6, ?7, ?8)");
-  job.integer(1, kJobId)
-      .text(2, name)
-      .text(3, fnv1a_hex(src))
-      .text(4, sc.name)
-      .text(5, src.yaml)
-      .integer(6, static_cast<std::int64_t>(sc.axes.size()))
-      .integer(7, sc.n_cells())
-      .real(8, created_at)
+  job.bind(1, kJobId)
+      .bind(2, name)
+      .bind(3, scenario_hash(src))
+      .bind(4, sc.name)
+      .bind(5, src.yaml)
+      .bind(6, static_cast<std::int64_t>(sc.axes.size()))
+      .bind(7, sc.n_cells())
+      .bind(8, created_at)
       .run();
-  Db::Stmt file(db, "INSERT INTO job_files (job_id, path, content) VALUES (?1, ?2, ?3)");
-  for (const auto& [path, content] : src.files) file.integer(1, kJobId).text(2, path).blob(3, content).run();
-  Db::Stmt axis(db, "INSERT INTO axes (job_id, axis_index, name, min, max, points) VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
+  Stmt file(db, "INSERT INTO job_files (job_id, path, content) VALUES (?1, ?2, ?3)");
+  for (const auto& [path, content] : src.files) file.bind(1, kJobId).bind(2, path).bind_blob(3, content).run();
+  Stmt axis(db, "INSERT INTO axes (job_id, axis_index, name, min, max, points) VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
   for (std::size_t k = 0; k < sc.axes.size(); ++k) {
-    axis.integer(1, kJobId)
-        .integer(2, static_cast<std::int64_t>(k))
-        .text(3, sc.axes[k].name)
-        .real(4, sc.axes[k].lo)
-        .real(5, sc.axes[k].hi)
-        .integer(6, sc.axes[k].n)
+    axis.bind(1, kJobId)
+        .bind(2, static_cast<std::int64_t>(k))
+        .bind(3, sc.axes[k].name)
+        .bind(4, sc.axes[k].lo)
+        .bind(5, sc.axes[k].hi)
+        .bind(6, sc.axes[k].n)
         .run();
   }
-  Db::Stmt cell(db, "INSERT INTO cells (job_id, cell_id, params, state) VALUES (?1, ?2, ?3, 'pending')");
+  Stmt cell(db, "INSERT INTO cells (job_id, cell_id, params, state) VALUES (?1, ?2, ?3, 'pending')");
   for (std::int64_t id = 0; id < sc.n_cells(); ++id) {
-    cell.integer(1, kJobId).integer(2, id).text(3, json_array(sc.cell_params(id))).run();
+    cell.bind(1, kJobId).bind(2, id).bind(3, json_array(sc.cell_params(id))).run();
   }
   db.exec("COMMIT;");
 }
 
-void store_result(Db& db, std::int64_t cell_id, const CellResult& r, const std::string& worker,
+void store_result(const Database& db, std::int64_t cell_id, const CellResult& r, const std::string& worker,
                   const std::string& backend, const std::string& gpu_name) {
-  Db::Stmt st(db,
+  Stmt st(db,
               "UPDATE cells SET state = 'done', attempts = 1, status = ?3, reason = ?4, cost = ?5, "
               "max_violation = ?6, T = ?7, n_joints = ?8, n_ctrl = ?9, coefficients = ?10, n_via = ?11, "
               "t_via = ?12, q_via = ?13, base_pose_via = ?14, min_signed_distance = ?15, iterations = ?16, "
               "evaluations = ?17, starts = ?18, best_start = ?19, wall_s = ?20, collision_s = ?21, "
               "gpu_wait_s = ?22, dynamics_s = ?23, solver_s = ?24, worker = ?25, backend = ?26, gpu_name = ?27, "
               "attempt = 1, n_seeds = 0, stored_at = ?28 WHERE job_id = ?1 AND cell_id = ?2");
-  st.integer(1, kJobId)
-      .integer(2, cell_id)
-      .text(3, trajlut::to_string(r.status))
-      .text(4, r.reason)
-      .real(5, r.cost)
-      .real(6, r.max_violation)
-      .real(7, r.T)
-      .integer(8, r.n_joints)
-      .integer(9, r.n_ctrl)
-      .text(10, json_array(r.coefficients))
-      .integer(11, r.n_via)
-      .text(12, json_array(r.t_via))
-      .text(13, json_array(r.q_via))
-      .text(14, json_array(r.base_pose_via))
-      .real(15, r.min_signed_distance)
-      .integer(16, r.iterations)
-      .integer(17, r.evaluations)
-      .integer(18, r.starts)
-      .integer(19, r.best_start)
-      .real(20, r.time.wall_s)
-      .real(21, r.time.collision_s)
-      .real(22, r.time.gpu_wait_s)
-      .real(23, r.time.dynamics_s)
-      .real(24, r.time.solver_s)
-      .text(25, worker)
-      .text(26, backend)
-      .text(27, gpu_name)
-      .real(28, unix_now())
+  st.bind(1, kJobId)
+      .bind(2, cell_id)
+      .bind(3, trajlut::to_string(r.status))
+      .bind(4, r.reason)
+      .bind(5, r.cost)
+      .bind(6, r.max_violation)
+      .bind(7, r.T)
+      .bind(8, r.n_joints)
+      .bind(9, r.n_ctrl)
+      .bind(10, json_array(r.coefficients))
+      .bind(11, r.n_via)
+      .bind(12, json_array(r.t_via))
+      .bind(13, json_array(r.q_via))
+      .bind(14, json_array(r.base_pose_via))
+      .bind(15, r.min_signed_distance)
+      .bind(16, r.iterations)
+      .bind(17, r.evaluations)
+      .bind(18, r.starts)
+      .bind(19, r.best_start)
+      .bind(20, r.time.wall_s)
+      .bind(21, r.time.collision_s)
+      .bind(22, r.time.gpu_wait_s)
+      .bind(23, r.time.dynamics_s)
+      .bind(24, r.time.solver_s)
+      .bind(25, worker)
+      .bind(26, backend)
+      .bind(27, gpu_name)
+      .bind(28, unix_now())
       .run();
 }
 
@@ -289,7 +224,7 @@ int run(const std::string& path, const std::string& db_path, int n_cells, double
     const auto spread = spread_cells(sc->n_cells(), n_cells);
     for (const std::size_t i : spread_order(spread.size())) ids.push_back(spread[i]);
   }
-  Db db(db_path);
+  const Database db = create_table_file(db_path);
   char name[160];
   std::snprintf(name, sizeof name, "serial %s cold starts, %zu of %lld cells, %d thread%s", backend.c_str(),
                 ids.size(), static_cast<long long>(sc->n_cells()), threads, threads == 1 ? "" : "s");
@@ -338,8 +273,8 @@ int run(const std::string& path, const std::string& db_path, int n_cells, double
     std::printf("# time cap reached after %.0f s: %zu of %zu cells not solved\n", time_cap_s,
                 ids.size() - static_cast<std::size_t>(solved.load()), ids.size());
   }
-  Db::Stmt fin(db, "UPDATE jobs SET state = 'cancelled', finished_at = ?2 WHERE job_id = ?1");
-  fin.integer(1, kJobId).real(2, unix_now()).run();
+  Stmt fin(db, "UPDATE jobs SET state = 'cancelled', finished_at = ?2 WHERE job_id = ?1");
+  fin.bind(1, kJobId).bind(2, unix_now()).run();
   std::printf("# %d cells solved in %.1f s\n", solved.load(), wall);
   return 0;
 }

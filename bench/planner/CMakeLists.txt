@@ -2,4 +2,4 @@
 # solver / gpu wait), collision-row layouts, GPU-vs-CPU agreement.
 find_package(CLI11 REQUIRED)
 add_executable(trajlut-bench-planner bench_planner.cpp)
-target_link_libraries(trajlut-bench-planner PRIVATE trajlut::planner trajlut::lookup CLI11::CLI11)
+target_link_libraries(trajlut-bench-planner PRIVATE trajlut::planner trajlut::store CLI11::CLI11)

@@ -41,7 +41,7 @@
 #if defined(TRAJLUT_HAVE_CUDA)
 #include "trajlut/gpu_collision/batch_cuda.h"
 #endif
-#include "trajlut/lookup/lookup_table.h"
+#include "trajlut/store/lookup_table.h"
 #include "trajlut/planner/cell_solver.h"
 #include "trajlut/planner/initial_guess.h"
 #include "trajlut/planner/preconditioned_problem.h"

@@ -13,7 +13,7 @@
 
 #include "exit_codes.h"
 #include "text_format.h"
-#include "trajlut/coordinator/store_schema.h"
+#include "trajlut/store/schema.h"
 
 namespace trajlut::cli {
 namespace {
@@ -25,17 +25,7 @@ struct ExportOptions {
   std::uint64_t job_id = 0;
 };
 
-using Kind = ExportField::Kind;
-
-ExportField number(const std::string& name, double v) { return {name, Kind::kNumber, number_text(v)}; }
-ExportField integer(const std::string& name, long long v) {
-  return {name, Kind::kNumber, std::to_string(v)};
-}
-ExportField string(const std::string& name, const std::string& v) { return {name, Kind::kString, v}; }
-ExportField array(const std::string& name, const std::vector<double>& v) {
-  return {name, Kind::kArray, json_array(v)};
-}
-
+ExportField field(const std::string& name, Json value) { return {name, std::move(value)}; }
 void write_csv(const lookup::LookupTable& table, std::ostream& out) {
   bool header = false;
   table.for_each_cell([&](const lookup::StoredCell& cell) {
@@ -48,7 +38,7 @@ void write_csv(const lookup::LookupTable& table, std::ostream& out) {
       header = true;
     }
     for (std::size_t i = 0; i < fields.size(); ++i) {
-      out << (i ? "," : "") << csv_field(fields[i].text);
+      out << (i ? "," : "") << csv_field(csv_text(fields[i]));
     }
     out << '\n';
   });
@@ -64,39 +54,32 @@ void write_csv(const lookup::LookupTable& table, std::ostream& out) {
   }
 }
 
-std::string json_value(const ExportField& f) {
-  switch (f.kind) {
-    case Kind::kNumber:
-    case Kind::kArray: return f.text;
-    case Kind::kString: return json_string(f.text);
-    case Kind::kNull: break;
-  }
-  return "null";
-}
-
 void write_json(const lookup::LookupTable& table, std::ostream& out) {
   const lookup::JobInfo& job = table.job();
-  out << "{\"format\":\"trajlut-export\",\"schema_version\":" << coordinator::kSchemaVersion
-      << ",\n \"job\":{\"job_id\":" << job.job_id << ",\"name\":" << json_string(job.name)
-      << ",\"state\":" << json_string(job.state)
-      << ",\"scenario_name\":" << json_string(job.scenario_name) << ",\"n_cells\":" << job.n_cells
-      << ",\"created_at\":" << number_text(job.created_at) << ",\"finished_at\":"
-      << (job.finished_at ? number_text(*job.finished_at) : "null") << ",\"axes\":[";
-  for (std::size_t k = 0; k < job.axes.size(); ++k) {
-    const lookup::Axis& a = job.axes[k];
-    out << (k ? "," : "") << "{\"name\":" << json_string(a.name) << ",\"min\":" << number_text(a.min)
-        << ",\"max\":" << number_text(a.max) << ",\"points\":" << a.points << "}";
+  Json head;
+  head["job_id"] = job.job_id;
+  head["name"] = job.name;
+  head["state"] = job.state;
+  head["scenario_name"] = job.scenario_name;
+  head["n_cells"] = job.n_cells;
+  head["created_at"] = job.created_at;
+  head["finished_at"] = job.finished_at ? Json(*job.finished_at) : Json();
+  Json& axes = head["axes"] = Json::array();
+  for (const lookup::Axis& a : job.axes) {
+    Json axis;
+    axis["name"] = a.name;
+    axis["min"] = a.min;
+    axis["max"] = a.max;
+    axis["points"] = a.points;
+    axes.push_back(std::move(axis));
   }
-  out << "]},\n \"cells\":[";
+  // One cell per line, written as it is read: a table's export never has to fit in memory.
+  out << "{\"format\":\"trajlut-export\",\"schema_version\":" << store::kSchemaVersion
+      << ",\n \"job\":" << head.dump() << ",\n \"cells\":[";
   bool first = true;
   table.for_each_cell([&](const lookup::StoredCell& cell) {
-    out << (first ? "\n  {" : ",\n  {");
+    out << (first ? "\n  " : ",\n  ") << fields_object(export_fields(job, cell)).dump();
     first = false;
-    const std::vector<ExportField> fields = export_fields(job, cell);
-    for (std::size_t i = 0; i < fields.size(); ++i) {
-      out << (i ? "," : "") << json_string(fields[i].name) << ":" << json_value(fields[i]);
-    }
-    out << "}";
   });
   out << "\n ]}\n";
 }
@@ -150,51 +133,62 @@ void run_export(const ExportOptions& options) {
 
 }  // namespace
 
+std::string csv_text(const ExportField& f) {
+  if (f.value.is_string()) return f.value.get<std::string>();
+  if (f.value.is_null()) return "";
+  return f.value.dump();
+}
+
+Json fields_object(const std::vector<ExportField>& fields) {
+  Json o = Json::object();
+  for (const ExportField& f : fields) o[f.name] = f.value;
+  return o;
+}
+
 std::vector<ExportField> export_fields(const lookup::JobInfo& job, const lookup::StoredCell& cell) {
   std::vector<ExportField> f;
-  f.push_back(integer("job_id", static_cast<long long>(job.job_id)));
-  f.push_back(integer("cell_id", static_cast<long long>(cell.cell_id)));
+  f.push_back(field("job_id", job.job_id));
+  f.push_back(field("cell_id", cell.cell_id));
   for (std::size_t k = 0; k < job.axes.size(); ++k) {
-    f.push_back(number(job.axes[k].name, cell.params.at(k)));
+    f.push_back(field(job.axes[k].name, cell.params.at(k)));
   }
-  f.push_back(string("state", cell.state));
-  f.push_back(integer("attempts", cell.attempts));
-  f.push_back(integer("losses", cell.losses));
+  f.push_back(field("state", cell.state));
+  f.push_back(field("attempts", cell.attempts));
+  f.push_back(field("losses", cell.losses));
   const std::size_t first_result_field = f.size();
   const CellResult& r = cell.result;
-  f.push_back(string("status", lookup::status_name(r.status)));
-  f.push_back(string("reason", r.reason));
-  f.push_back(number("cost", r.cost));
-  f.push_back(number("max_violation", r.max_violation));
-  f.push_back(number("T", r.T));
-  f.push_back(number("min_signed_distance", r.min_signed_distance));
-  f.push_back(integer("iterations", r.iterations));
-  f.push_back(integer("evaluations", r.evaluations));
-  f.push_back(integer("starts", r.starts));
-  f.push_back(integer("best_start", r.best_start));
-  f.push_back(number("wall_s", r.time.wall_s));
-  f.push_back(number("collision_s", r.time.collision_s));
-  f.push_back(number("gpu_wait_s", r.time.gpu_wait_s));
-  f.push_back(number("dynamics_s", r.time.dynamics_s));
-  f.push_back(number("solver_s", r.time.solver_s));
-  f.push_back(string("worker", cell.worker));
-  f.push_back(string("backend", cell.backend));
-  f.push_back(string("gpu_name", cell.gpu_name));
-  f.push_back(integer("attempt", cell.attempt));
-  f.push_back(integer("n_seeds", cell.n_seeds));
-  f.push_back(number("stored_at", cell.stored_at));
-  f.push_back(integer("n_joints", r.n_joints));
-  f.push_back(integer("n_ctrl", r.n_ctrl));
-  f.push_back(integer("n_via", r.n_via));
-  f.push_back(array("coefficients", r.coefficients));
-  f.push_back(array("t_via", r.t_via));
-  f.push_back(array("q_via", r.q_via));
-  f.push_back(array("base_pose_via", r.base_pose_via));
+  f.push_back(field("status", lookup::status_name(r.status)));
+  f.push_back(field("reason", r.reason));
+  f.push_back(field("cost", r.cost));
+  f.push_back(field("max_violation", r.max_violation));
+  f.push_back(field("T", r.T));
+  f.push_back(field("min_signed_distance", r.min_signed_distance));
+  f.push_back(field("iterations", r.iterations));
+  f.push_back(field("evaluations", r.evaluations));
+  f.push_back(field("starts", r.starts));
+  f.push_back(field("best_start", r.best_start));
+  f.push_back(field("wall_s", r.time.wall_s));
+  f.push_back(field("collision_s", r.time.collision_s));
+  f.push_back(field("gpu_wait_s", r.time.gpu_wait_s));
+  f.push_back(field("dynamics_s", r.time.dynamics_s));
+  f.push_back(field("solver_s", r.time.solver_s));
+  f.push_back(field("worker", cell.worker));
+  f.push_back(field("backend", cell.backend));
+  f.push_back(field("gpu_name", cell.gpu_name));
+  f.push_back(field("attempt", cell.attempt));
+  f.push_back(field("n_seeds", cell.n_seeds));
+  f.push_back(field("stored_at", cell.stored_at));
+  f.push_back(field("n_joints", r.n_joints));
+  f.push_back(field("n_ctrl", r.n_ctrl));
+  f.push_back(field("n_via", r.n_via));
+  f.push_back(field("coefficients", r.coefficients));
+  f.push_back(field("t_via", r.t_via));
+  f.push_back(field("q_via", r.q_via));
+  f.push_back(field("base_pose_via", r.base_pose_via));
   if (!cell.has_result) {
     // Pending and leased cells: the result columns exist but are empty (NULL in SQLite).
     for (std::size_t i = first_result_field; i < f.size(); ++i) {
-      f[i].kind = Kind::kNull;
-      f[i].text.clear();
+      f[i].value = nullptr;
     }
   }
   return f;

@@ -1,7 +1,7 @@
 #pragma once
 // LookupError kinds -> the documented exit codes (exit_codes.h).
 #include "exit_codes.h"
-#include "trajlut/lookup/lookup_table.h"
+#include "trajlut/store/lookup_table.h"
 
 namespace trajlut::cli {
 

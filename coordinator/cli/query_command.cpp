@@ -4,7 +4,6 @@
 #include <iostream>
 #include <memory>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -13,7 +12,7 @@
 #include "text_format.h"
 #include "trajlut/common/scenario.h"
 #include "trajlut/gpu_collision/batch.h"
-#include "trajlut/lookup/lookup_table.h"
+#include "trajlut/store/lookup_table.h"
 #include "trajlut/planner/cell_solver.h"
 
 namespace trajlut::cli {
@@ -40,34 +39,25 @@ collision::Backend choose_backend(const std::string& name) {
   return collision::cuda_available() ? collision::Backend::kCuda : collision::Backend::kCpu;
 }
 
-std::string fields_json(const std::vector<ExportField>& fields) {
-  std::string out = "{";
-  for (std::size_t i = 0; i < fields.size(); ++i) {
-    const ExportField& f = fields[i];
-    out += (i ? "," : "") + json_string(f.name) + ":";
-    switch (f.kind) {
-      case ExportField::Kind::kNumber:
-      case ExportField::Kind::kArray: out += f.text; break;
-      case ExportField::Kind::kString: out += json_string(f.text); break;
-      case ExportField::Kind::kNull: out += "null"; break;
-    }
-  }
-  return out + "}";
-}
-
-std::string result_json(const CellResult& r) {
-  std::ostringstream o;
-  o << "{\"status\":" << json_string(lookup::status_name(r.status))
-    << ",\"reason\":" << json_string(r.reason) << ",\"cost\":" << number_text(r.cost)
-    << ",\"max_violation\":" << number_text(r.max_violation) << ",\"T\":" << number_text(r.T)
-    << ",\"min_signed_distance\":" << number_text(r.min_signed_distance)
-    << ",\"iterations\":" << r.iterations << ",\"evaluations\":" << r.evaluations
-    << ",\"wall_s\":" << number_text(r.time.wall_s) << ",\"n_joints\":" << r.n_joints
-    << ",\"n_ctrl\":" << r.n_ctrl << ",\"coefficients\":" << json_array(r.coefficients)
-    << ",\"n_via\":" << r.n_via << ",\"t_via\":" << json_array(r.t_via)
-    << ",\"q_via\":" << json_array(r.q_via) << ",\"base_pose_via\":" << json_array(r.base_pose_via)
-    << "}";
-  return o.str();
+Json result_json(const CellResult& r) {
+  Json o;
+  o["status"] = lookup::status_name(r.status);
+  o["reason"] = r.reason;
+  o["cost"] = r.cost;
+  o["max_violation"] = r.max_violation;
+  o["T"] = r.T;
+  o["min_signed_distance"] = r.min_signed_distance;
+  o["iterations"] = r.iterations;
+  o["evaluations"] = r.evaluations;
+  o["wall_s"] = r.time.wall_s;
+  o["n_joints"] = r.n_joints;
+  o["n_ctrl"] = r.n_ctrl;
+  o["coefficients"] = r.coefficients;
+  o["n_via"] = r.n_via;
+  o["t_via"] = r.t_via;
+  o["q_via"] = r.q_via;
+  o["base_pose_via"] = r.base_pose_via;
+  return o;
 }
 
 void print_result(const char* title, const CellResult& r) {
@@ -108,19 +98,17 @@ void run_query(const QueryOptions& options) {
   }
 
   if (options.json) {
-    std::string query = "{";
-    for (std::size_t k = 0; k < job.axes.size(); ++k) {
-      query += (k ? "," : "") + json_string(job.axes[k].name) + ":" + number_text(params[k]);
-    }
-    query += "}";
-    std::cout << "{\"job_id\":" << job.job_id << ",\"query\":" << query
-              << ",\"distance_grid_steps\":" << number_text(match.distance)
-              << ",\"cell\":" << fields_json(export_fields(job, match.cell));
+    Json answer;
+    answer["job_id"] = job.job_id;
+    Json& query = answer["query"] = Json::object();
+    for (std::size_t k = 0; k < job.axes.size(); ++k) query[job.axes[k].name] = params[k];
+    answer["distance_grid_steps"] = match.distance;
+    answer["cell"] = fields_object(export_fields(job, match.cell));
     if (reoptimized) {
-      std::cout << ",\"reoptimized\":" << result_json(*reoptimized)
-                << ",\"reoptimize_backend\":" << json_string(backend_used);
+      answer["reoptimized"] = result_json(*reoptimized);
+      answer["reoptimize_backend"] = backend_used;
     }
-    std::cout << "}\n";
+    std::cout << answer.dump() << "\n";
     return;
   }
   std::printf("job %llu '%s': nearest %s cell %llu at %.4g grid steps (of %zu stored, %zu converged)\n",

@@ -19,7 +19,7 @@
 #include "trajlut/coordinator/client.h"
 #include "trajlut/coordinator/coordinator.h"
 #include "trajlut/gpu_collision/batch.h"
-#include "trajlut/lookup/lookup_table.h"
+#include "trajlut/store/lookup_table.h"
 #include "trajlut/worker/worker.h"
 
 namespace trajlut::cli {

@@ -1,10 +1,9 @@
 #pragma once
-// Text output helpers shared by export/query/status: CSV fields here; numbers that
-// round-trip, JSON strings and arrays from trajlut/common/json_text.h (trajlut::number_text,
-// json_string, json_array).
+// Text output helpers shared by export/query/status: CSV fields here; JSON and the
+// number policy from trajlut/common/json.h (trajlut::Json, number_text, json_array).
 #include <string>
 
-#include "trajlut/common/json_text.h"
+#include "trajlut/common/json.h"
 
 namespace trajlut::cli {
 

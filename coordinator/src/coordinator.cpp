@@ -18,7 +18,7 @@
 #include <zmq_addon.hpp>
 
 #include "job_grid.h"
-#include "store.h"
+#include "trajlut/store/store.h"
 #include "trajlut/proto/convert.h"
 #include "trajlut/proto/curve_keys.h"
 #include "trajlut/proto/poll.h"

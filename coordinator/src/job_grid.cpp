@@ -1,10 +1,10 @@
 #include "job_grid.h"
 
 #include <algorithm>
-#include <cstdio>
 #include <stdexcept>
 
 #include "trajlut/common/scenario.h"
+#include "trajlut/store/fnv.h"
 
 namespace trajlut::coordinator {
 
@@ -14,49 +14,22 @@ namespace {
 // coordinator's per-cell state in memory).
 constexpr std::int64_t kMaxCells = 50'000'000;
 
-void fnv1a_bytes(std::uint64_t& h, const unsigned char* p, std::size_t n) {
-  for (std::size_t i = 0; i < n; ++i) {
-    h ^= p[i];
-    h *= 1099511628211ull;
-  }
-}
-
-// Each field is hashed as its 8-byte length, then its bytes, so a field
-// sequence has exactly one encoding: ("ab","c") != ("a","bc") and grids
-// {1,23} != {12,3} whatever bytes the fields hold (a separator byte alone
-// is ambiguous once a field, e.g. a binary mesh file, contains it).
-void fnv1a(std::uint64_t& h, const std::string& bytes) {
-  std::uint64_t n = bytes.size();
-  unsigned char len[8];
-  for (unsigned char& b : len) {
-    b = static_cast<unsigned char>(n & 0xff);
-    n >>= 8;
-  }
-  fnv1a_bytes(h, len, sizeof len);
-  fnv1a_bytes(h, reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size());
-}
-
 }  // namespace
 
 std::string spec_hash(const proto::JobSpec& spec, int planner_version) {
-  std::uint64_t h = 14695981039346656037ull;
-  if (planner_version >= 2) fnv1a(h, "planner " + std::to_string(planner_version));
-  fnv1a(h, spec.scenario().yaml());
+  store::Fnv1a64 h;
+  if (planner_version >= 2) h.field("planner " + std::to_string(planner_version));
+  h.field(spec.scenario().yaml());
   // files() is a map with unspecified iteration order: sort the keys.
   std::vector<std::string> paths;
   for (const auto& [path, content] : spec.scenario().files()) paths.push_back(path);
   std::sort(paths.begin(), paths.end());
-  fnv1a(h, std::to_string(paths.size()));
-  for (const std::string& p : paths) {
-    fnv1a(h, p);
-    fnv1a(h, spec.scenario().files().at(p));
-  }
+  h.field(std::to_string(paths.size()));
+  for (const std::string& p : paths) h.field(p).field(spec.scenario().files().at(p));
   // Counts first, so the file list and the grid cannot run into each other.
-  fnv1a(h, std::to_string(spec.grid().points_size()));
-  for (const int n : spec.grid().points()) fnv1a(h, std::to_string(n));
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
+  h.field(std::to_string(spec.grid().points_size()));
+  for (const int n : spec.grid().points()) h.field(std::to_string(n));
+  return h.hex();
 }
 
 NewJob build_job(const proto::JobSpec& spec) {

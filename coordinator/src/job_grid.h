@@ -7,18 +7,27 @@
 #include <string>
 #include <vector>
 
-#include "store.h"
 #include "trajlut/common/cell_result.h"
 #include "trajlut/proto/messages.pb.h"
+#include "trajlut/store/store.h"
 
 namespace trajlut::coordinator {
+
+// The coordinator's names for the store's rows (trajlut/store/store.h).
+using store::AxisRow;
+using store::CellRow;
+using store::CellState;
+using store::JobRow;
+using store::NewJob;
+using store::ResultMeta;
+using store::Store;
 
 // Throws std::invalid_argument with a message naming the field (scenario
 // errors carry the parser's "<file>: <yaml.path>: ..." message).
 NewJob build_job(const proto::JobSpec& spec);
 
 // What `trajlut run` and `submit --resume` match a running job by (FNV-1a
-// 64, hex): the scenario text, its files, the grid, and the planner version
+// 64 of trajlut/store/fnv.h, hex): the scenario text, its files, the grid, and the planner version
 // that computes the cells (trajlut::kPlannerVersion), so that a resumed
 // table never mixes two planners' results.  Versions below 2 give the hash
 // of the builds before planner versions entered it (they hashed none; 0: a

@@ -1,19 +1,16 @@
-# tests/cli: the trajlut::lookup library, the `trajlut` binary run as a child process (bad
+# tests/cli: the lookup of trajlut::store, the `trajlut` binary run as a child process (bad
 # input, end to end), and the deploy/ units through systemd-analyze verify.
-find_package(SQLite3 REQUIRED)
 find_package(Protobuf REQUIRED)
 
 add_executable(trajlut_lookup_tests lookup_table_test.cpp)
-target_include_directories(trajlut_lookup_tests PRIVATE ${PROJECT_SOURCE_DIR}/coordinator/include)
-target_link_libraries(trajlut_lookup_tests PRIVATE trajlut::lookup SQLite::SQLite3 GTest::gtest_main)
+target_link_libraries(trajlut_lookup_tests PRIVATE trajlut::store GTest::gtest_main)
 gtest_discover_tests(trajlut_lookup_tests DISCOVERY_TIMEOUT 60)
 
 # The real binary as a child process: bad input (exit codes, messages, database bytes).
 add_executable(trajlut_cli_errors_tests cli_errors_test.cpp)
-target_include_directories(trajlut_cli_errors_tests PRIVATE ${PROJECT_SOURCE_DIR}/coordinator/include)
 target_compile_definitions(trajlut_cli_errors_tests PRIVATE
   TRAJLUT_BIN="$<TARGET_FILE:trajlut>" TRAJLUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(trajlut_cli_errors_tests PRIVATE SQLite::SQLite3 GTest::gtest_main)
+target_link_libraries(trajlut_cli_errors_tests PRIVATE trajlut::store GTest::gtest_main)
 add_dependencies(trajlut_cli_errors_tests trajlut)
 gtest_discover_tests(trajlut_cli_errors_tests DISCOVERY_TIMEOUT 60)
 
@@ -29,7 +26,7 @@ target_compile_definitions(trajlut_cli_e2e_tests PRIVATE
   TRAJLUT_BIN="$<TARGET_FILE:trajlut>" TRAJLUT_COORDINATOR_BIN="$<TARGET_FILE:trajlut-coordinator>"
   TRAJLUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(trajlut_cli_e2e_tests PRIVATE
-  SQLite::SQLite3 protobuf::libprotobuf GTest::gtest_main)
+  trajlut::store protobuf::libprotobuf GTest::gtest_main)
 add_dependencies(trajlut_cli_e2e_tests trajlut trajlut-coordinator)
 gtest_discover_tests(trajlut_cli_e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 180)
 

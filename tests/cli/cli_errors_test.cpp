@@ -11,7 +11,7 @@
 
 #include "child_process.h"
 #include "fixture_db.h"
-#include "trajlut/coordinator/store_schema.h"
+#include "trajlut/store/schema.h"
 
 namespace trajlut::test {
 namespace {
@@ -30,7 +30,7 @@ class CliErrorsTest : public ::testing::Test {
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     table_ = path("table.sqlite");
-    write_fixture_table(table_, coordinator::kSchemaSql, coordinator::kSchemaVersion);
+    write_fixture_table(table_, store::kSchemaSql, store::kSchemaVersion);
     // Scenario variants live beside a copy of the robots/ folder, so relative URDF paths
     // resolve exactly as they do for examples/capture.yaml.
     fs::copy(kSource + "/examples/robots", dir_ / "robots", fs::copy_options::recursive);
@@ -166,14 +166,14 @@ TEST_F(CliErrorsTest, RunOnAForeignSqliteDatabase) {
 
 TEST_F(CliErrorsTest, RunOnANewerSchemaVersion) {
   const std::string newer = path("newer.sqlite");
-  write_fixture_table(newer, coordinator::kSchemaSql, coordinator::kSchemaVersion + 1);
+  write_fixture_table(newer, store::kSchemaSql, store::kSchemaVersion + 1);
   expect_failure({"run", kSource + "/examples/capture.yaml", "--db", newer}, 4,
-                 "schema version " + std::to_string(coordinator::kSchemaVersion + 1), newer);
+                 "schema version " + std::to_string(store::kSchemaVersion + 1), newer);
 }
 
 TEST_F(CliErrorsTest, QueryWrongSchemaVersion) {
   const std::string newer = path("newer.sqlite");
-  write_fixture_table(newer, coordinator::kSchemaSql, coordinator::kSchemaVersion + 1);
+  write_fixture_table(newer, store::kSchemaSql, store::kSchemaVersion + 1);
   expect_failure({"query", "--db", newer, "--param", "a=0", "--param", "b=0"}, 4,
                  "schema version", newer);
 }

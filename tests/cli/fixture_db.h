@@ -1,5 +1,5 @@
 #pragma once
-// A small trajlut table written with the store's own schema (coordinator/store_schema.h),
+// A small trajlut table written with the store's own schema (trajlut/store/schema.h),
 // for tests that need a valid table without running a farm.
 //
 // Grid: a in [-1, 1] x 5 (step 0.5), b in [0, 10] x 3 (step 5), c fixed at 2 (1 point);

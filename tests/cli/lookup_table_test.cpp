@@ -1,7 +1,7 @@
-// trajlut::lookup against tables written with the store's own schema (store_schema.h):
+// trajlut::lookup against tables written with the store's own schema (trajlut/store/schema.h):
 // nearest-neighbour answers vs a brute-force scan, tie-break, query validation, and the
 // file checks `trajlut run/query/export` rely on.
-#include "trajlut/lookup/lookup_table.h"
+#include "trajlut/store/lookup_table.h"
 
 #include <gtest/gtest.h>
 #include <sqlite3.h>
@@ -16,7 +16,8 @@
 #include <vector>
 
 #include "fixture_db.h"
-#include "trajlut/coordinator/store_schema.h"
+#include "trajlut/common/json.h"
+#include "trajlut/store/schema.h"
 
 namespace trajlut::lookup {
 namespace {
@@ -36,12 +37,12 @@ class LookupTableTest : public ::testing::Test {
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_);
     db_path_ = (dir_ / "table.sqlite").string();
-    write_fixture(db_path_, coordinator::kSchemaVersion);
+    write_fixture(db_path_, store::kSchemaVersion);
   }
   void TearDown() override { fs::remove_all(dir_); }
 
   static void write_fixture(const std::string& path, int user_version) {
-    test::write_fixture_table(path, coordinator::kSchemaSql, user_version);
+    test::write_fixture_table(path, store::kSchemaSql, user_version);
   }
 
   fs::path dir_;
@@ -156,7 +157,7 @@ TEST_F(LookupTableTest, InspectTableFileKinds) {
   EXPECT_THROW(inspect_table_file(text), LookupError);
 
   const std::string newer = (dir_ / "newer.sqlite").string();
-  write_fixture(newer, coordinator::kSchemaVersion + 1);
+  write_fixture(newer, store::kSchemaVersion + 1);
   try {
     LookupTable::open(newer);
     ADD_FAILURE() << "opened a newer schema";

@@ -1,14 +1,13 @@
 # Farm tests: real coordinator and worker processes on 127.0.0.1, real SQLite,
 # the real planner on a small grid of examples/catch.yaml.
-find_package(SQLite3 REQUIRED)
 pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
 
 add_executable(trajlut_farm_tests farm_test.cpp wire_test.cpp spec_hash_test.cpp farm_harness.cpp)
 # spec_hash_test.cpp tests the coordinator's private job_grid.h (spec_hash).
 target_include_directories(trajlut_farm_tests PRIVATE ${PROJECT_SOURCE_DIR}/coordinator/src)
 target_link_libraries(trajlut_farm_tests PRIVATE
-  trajlut::coordinator trajlut::proto trajlut::planner trajlut::common
-  PkgConfig::ZMQ SQLite::SQLite3 GTest::gtest_main)
+  trajlut::coordinator trajlut::store trajlut::proto trajlut::planner trajlut::common
+  PkgConfig::ZMQ GTest::gtest_main)
 target_compile_definitions(trajlut_farm_tests PRIVATE
   TRAJLUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   TRAJLUT_COORDINATOR_BIN="$<TARGET_FILE:trajlut-coordinator>"

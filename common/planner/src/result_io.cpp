@@ -3,7 +3,7 @@
 #include <cstdio>
 #include <sstream>
 
-#include "trajlut/common/json_text.h"
+#include "trajlut/common/json.h"
 
 namespace trajlut::planner {
 namespace {
@@ -17,32 +17,48 @@ std::string short_num(double v) {
 
 std::string cell_result_json(const Scenario& sc, const std::vector<double>& params, const CellResult& r,
                              const TrajectoryCheck* check) {
-  std::ostringstream o;
-  o << "{\"scenario\":" << json_string(sc.name) << ",\"params\":{";
-  for (size_t i = 0; i < sc.axes.size() && i < params.size(); ++i) {
-    o << (i ? "," : "") << json_string(sc.axes[i].name) << ":" << number_text(params[i]);
-  }
-  o << "},\"status\":" << json_string(to_string(r.status)) << ",\"reason\":" << json_string(r.reason)
-    << ",\"cost\":" << number_text(r.cost) << ",\"max_violation\":" << number_text(r.max_violation) << ",\"T\":" << number_text(r.T)
-    << ",\"n_joints\":" << r.n_joints << ",\"n_ctrl\":" << r.n_ctrl << ",\"coefficients\":" << json_array(r.coefficients)
-    << ",\"n_via\":" << r.n_via << ",\"t_via\":" << json_array(r.t_via) << ",\"q_via\":" << json_array(r.q_via)
-    << ",\"base_pose_via\":" << json_array(r.base_pose_via) << ",\"min_signed_distance\":" << number_text(r.min_signed_distance)
-    << ",\"iterations\":" << r.iterations << ",\"evaluations\":" << r.evaluations << ",\"starts\":" << r.starts
-    << ",\"best_start\":" << r.best_start << ",\"time\":{\"wall_s\":" << number_text(r.time.wall_s)
-    << ",\"collision_s\":" << number_text(r.time.collision_s) << ",\"gpu_wait_s\":" << number_text(r.time.gpu_wait_s)
-    << ",\"dynamics_s\":" << number_text(r.time.dynamics_s) << ",\"solver_s\":" << number_text(r.time.solver_s) << "}";
+  Json cell_params = Json::object();
+  for (size_t i = 0; i < sc.axes.size() && i < params.size(); ++i) cell_params[sc.axes[i].name] = params[i];
+  Json o;
+  o["scenario"] = sc.name;
+  o["params"] = std::move(cell_params);
+  o["status"] = to_string(r.status);
+  o["reason"] = r.reason;
+  o["cost"] = r.cost;
+  o["max_violation"] = r.max_violation;
+  o["T"] = r.T;
+  o["n_joints"] = r.n_joints;
+  o["n_ctrl"] = r.n_ctrl;
+  o["coefficients"] = r.coefficients;
+  o["n_via"] = r.n_via;
+  o["t_via"] = r.t_via;
+  o["q_via"] = r.q_via;
+  o["base_pose_via"] = r.base_pose_via;
+  o["min_signed_distance"] = r.min_signed_distance;
+  o["iterations"] = r.iterations;
+  o["evaluations"] = r.evaluations;
+  o["starts"] = r.starts;
+  o["best_start"] = r.best_start;
+  Json& time = o["time"];
+  time["wall_s"] = r.time.wall_s;
+  time["collision_s"] = r.time.collision_s;
+  time["gpu_wait_s"] = r.time.gpu_wait_s;
+  time["dynamics_s"] = r.time.dynamics_s;
+  time["solver_s"] = r.time.solver_s;
   if (check) {
-    o << ",\"check\":{\"n_points\":" << check->n_points << ",\"min_distance_at_via\":" << number_text(check->min_distance_at_via)
-      << ",\"min_distance_between\":" << number_text(check->min_distance_between)
-      << ",\"closest_pair\":" << json_string(check->closest_pair) << ",\"closest_s\":" << number_text(check->closest_s)
-      << ",\"position_limit_excess\":" << number_text(check->position_limit_excess)
-      << ",\"velocity_limit_excess\":" << number_text(check->velocity_limit_excess)
-      << ",\"terminal_position_error\":" << number_text(check->terminal_position_error)
-      << ",\"terminal_angle_error\":" << number_text(check->terminal_angle_error)
-      << ",\"terminal_velocity_error\":" << number_text(check->terminal_velocity_error) << "}";
+    Json& c = o["check"];
+    c["n_points"] = check->n_points;
+    c["min_distance_at_via"] = check->min_distance_at_via;
+    c["min_distance_between"] = check->min_distance_between;
+    c["closest_pair"] = check->closest_pair;
+    c["closest_s"] = check->closest_s;
+    c["position_limit_excess"] = check->position_limit_excess;
+    c["velocity_limit_excess"] = check->velocity_limit_excess;
+    c["terminal_position_error"] = check->terminal_position_error;
+    c["terminal_angle_error"] = check->terminal_angle_error;
+    c["terminal_velocity_error"] = check->terminal_velocity_error;
   }
-  o << "}";
-  return o.str();
+  return o.dump();
 }
 
 std::string cell_result_text(const Scenario& sc, const std::vector<double>& params, const CellResult& r,

@@ -1,8 +1,8 @@
 #pragma once
 // Text forms of a solved cell: a JSON object (every CellResult field, plus
 // the cell's parameters and optional fine-grid check), a human summary, and
-// the sampled trajectory as CSV for plotting.  Doubles print with %.17g so
-// they parse back to the same bits.
+// the sampled trajectory as CSV for plotting.  Numbers follow the JSON number
+// policy of trajlut/common/json.h (text that parses back to the same bits).
 #include <ostream>
 #include <string>
 #include <vector>

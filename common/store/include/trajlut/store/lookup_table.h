@@ -7,7 +7,7 @@
 //   trajlut::lookup::Match m = table.nearest(params);
 //   // m.cell.result.coefficients / .T: a Seed for planner::CellSolver
 //
-// Reads the SQLite schema of coordinator/store_schema.h (README, "SQLite schema"); never
+// Reads the SQLite schema of trajlut/store/schema.h (README, "SQLite schema"); never
 // writes: the file is opened with SQLITE_OPEN_READONLY, so a lookup cannot change a table,
 // even while the coordinator is still filling it (WAL readers see the last commit).
 #include <cstdint>
@@ -150,9 +150,5 @@ class LookupTable {
 
 // The store's text for a status: "converged", "infeasible", "failed".
 const char* status_name(CellStatus status);
-
-// JSON arrays as the store writes them ('[0.1,2,-3e-05]'), parsed strictly: throws
-// std::invalid_argument for anything but a flat array of finite numbers.
-std::vector<double> parse_json_numbers(const std::string& text);
 
 }  // namespace trajlut::lookup

@@ -1,17 +1,14 @@
-#include "store.h"
+#include "trajlut/store/store.h"
 
 #include <stdexcept>
 
-#include "sqlite_util.h"
-#include "trajlut/coordinator/store_schema.h"
+#include "trajlut/common/json.h"
 #include "trajlut/proto/convert.h"
+#include "trajlut/store/schema.h"
 
-namespace trajlut::coordinator {
+namespace trajlut::store {
 
 namespace {
-
-// PRAGMA application_id: 'TLUT', so a foreign SQLite file is recognised and refused.
-constexpr int kApplicationId = 0x544C5554;
 
 CellState parse_state(const std::string& s) {
   if (s == "pending") return CellState::kPending;
@@ -29,7 +26,26 @@ int parse_status(const std::string& s) {
 }
 
 std::string json_of(const google::protobuf::RepeatedField<double>& v) {
-  return to_json_array(v.data(), static_cast<std::size_t>(v.size()));
+  return json_array(v.data(), static_cast<std::size_t>(v.size()));
+}
+
+std::vector<double> numbers_of(const std::string& json, const char* column, std::int64_t cell) {
+  try {
+    return parse_json_numbers(json);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error("store: cells." + std::string(column) + " of cell " +
+                             std::to_string(cell) + ": " + e.what());
+  }
+}
+
+Database open_file(const std::string& path) {
+  if (path.empty()) throw std::runtime_error("store: no database path given (--db)");
+  try {
+    // Readers (trajlut query/export, sqlite3) may hold short read locks: busy timeout 5 s.
+    return Database(path, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
+  } catch (const SqliteError& e) {
+    throw std::runtime_error("cannot open database '" + path + "': " + e.message());
+  }
 }
 
 int pragma_int(sqlite3* db, const char* sql) {
@@ -80,7 +96,7 @@ struct Store::Cached {
 
 Store::Cached& Store::hot() {
   // Prepared after the schema exists (the constructor creates it first).
-  if (!hot_) hot_ = std::make_unique<Cached>(db_);
+  if (!hot_) hot_ = std::make_unique<Cached>(db_.get());
   return *hot_;
 }
 
@@ -94,21 +110,12 @@ const char* to_string(CellState s) {
   return "pending";
 }
 
-Store::Store(const std::string& path) : path_(path) {
-  if (path.empty()) throw std::runtime_error("store: no database path given (--db)");
-  if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) !=
-      SQLITE_OK) {
-    const std::string msg = db_ ? sqlite3_errmsg(db_) : "out of memory";
-    sqlite3_close(db_);
-    throw std::runtime_error("cannot open database '" + path + "': " + msg);
-  }
+Store::Store(const std::string& path) : db_(open_file(path)), path_(path) {
   try {
-    // Readers (trajlut query/export, sqlite3) may hold short read locks.
-    sqlite3_busy_timeout(db_, 5000);
     // Identify the file before changing anything in it (journal mode included).
-    const int version = pragma_int(db_, "PRAGMA user_version");
-    const int app_id = pragma_int(db_, "PRAGMA application_id");
-    if (version == 0 && pragma_int(db_, "SELECT count(*) FROM sqlite_master") != 0) {
+    const int version = pragma_int(db_.get(), "PRAGMA user_version");
+    const int app_id = pragma_int(db_.get(), "PRAGMA application_id");
+    if (version == 0 && pragma_int(db_.get(), "SELECT count(*) FROM sqlite_master") != 0) {
       throw std::runtime_error("has tables but no trajlut schema version: not a trajlut table");
     }
     if (version != 0 && app_id != kApplicationId) {
@@ -121,34 +128,32 @@ Store::Store(const std::string& path) : path_(path) {
                                "); use a newer trajlut");
     }
     {
-      Statement wal(db_, "PRAGMA journal_mode=WAL");
+      Statement wal(db_.get(), "PRAGMA journal_mode=WAL");
       if (!wal.step() || wal.text(0) != "wal") {
         throw std::runtime_error("cannot switch to WAL mode");
       }
     }
     // cache_size: 64 MiB of page cache (default 2 MiB); under load the profile
     // was dominated by pread() of cells pages evicted between iterations.
-    exec(db_, "PRAGMA synchronous=FULL; PRAGMA foreign_keys=ON; PRAGMA cache_size=-65536;");
+    exec(db_.get(), "PRAGMA synchronous=FULL; PRAGMA foreign_keys=ON; PRAGMA cache_size=-65536;");
     if (version == 0) {
       // Not a Transaction: its cached statements need the schema.  On a throw
       // the catch below closes the connection, which rolls this back.
-      exec(db_, "BEGIN IMMEDIATE");
-      exec(db_, kSchemaSql);
-      exec(db_, ("PRAGMA user_version=" + std::to_string(kSchemaVersion)).c_str());
-      exec(db_, ("PRAGMA application_id=" + std::to_string(kApplicationId)).c_str());
-      exec(db_, "COMMIT");
+      exec(db_.get(), "BEGIN IMMEDIATE");
+      exec(db_.get(), kSchemaSql);
+      exec(db_.get(), ("PRAGMA user_version=" + std::to_string(kSchemaVersion)).c_str());
+      exec(db_.get(), ("PRAGMA application_id=" + std::to_string(kApplicationId)).c_str());
+      exec(db_.get(), "COMMIT");
     }
     // 0 < version < kSchemaVersion cannot occur yet: 1 is the first schema.
   } catch (const std::exception& e) {
-    sqlite3_close(db_);
-    db_ = nullptr;
+    // db_ closes as the constructor unwinds, which rolls back an unfinished schema.
     throw std::runtime_error("database '" + path + "': " + e.what());
   }
 }
 
 Store::~Store() {
   hot_.reset();  // sqlite3_close refuses while statements are unfinalized
-  sqlite3_close(db_);
 }
 
 Store::Transaction::Transaction(Store& store) : store_(store) { store_.hot().begin.run(); }
@@ -168,14 +173,14 @@ void Store::Transaction::commit() {
 
 int Store::reset_leased() {
   Transaction tx(*this);
-  const int n = Statement(db_, "UPDATE cells SET state='pending' WHERE state='leased'").run();
+  const int n = Statement(db_.get(), "UPDATE cells SET state='pending' WHERE state='leased'").run();
   tx.commit();
   return n;
 }
 
 std::vector<JobRow> Store::load_jobs() {
   std::vector<JobRow> jobs;
-  Statement s(db_,
+  Statement s(db_.get(),
               "SELECT job_id, name, state, spec_hash, scenario_name, scenario_yaml, n_cells, "
               "created_at, coalesce(finished_at, 0) FROM jobs ORDER BY job_id");
   while (s.step()) {
@@ -192,10 +197,10 @@ std::vector<JobRow> Store::load_jobs() {
     jobs.push_back(std::move(j));
   }
   for (JobRow& j : jobs) {
-    Statement f(db_, "SELECT path, content FROM job_files WHERE job_id=?1");
+    Statement f(db_.get(), "SELECT path, content FROM job_files WHERE job_id=?1");
     f.bind(1, j.job_id);
     while (f.step()) (*j.scenario.mutable_files())[f.text(0)] = f.text(1);
-    Statement a(db_,
+    Statement a(db_.get(),
                 "SELECT name, min, max, points FROM axes WHERE job_id=?1 ORDER BY axis_index");
     a.bind(1, j.job_id);
     while (a.step()) j.axes.push_back({a.text(0), a.real(1), a.real(2), static_cast<int>(a.int64(3))});
@@ -205,7 +210,7 @@ std::vector<JobRow> Store::load_jobs() {
 
 std::vector<CellRow> Store::load_cells(std::int64_t job_id) {
   std::vector<CellRow> cells;
-  Statement s(db_,
+  Statement s(db_.get(),
               "SELECT cell_id, state, attempts, losses, params, coalesce(status, '') FROM cells "
               "WHERE job_id=?1 ORDER BY cell_id");
   s.bind(1, job_id);
@@ -215,7 +220,7 @@ std::vector<CellRow> Store::load_cells(std::int64_t job_id) {
     c.state = parse_state(s.text(1));
     c.attempts = static_cast<int>(s.int64(2));
     c.losses = static_cast<int>(s.int64(3));
-    c.params = parse_json_array(s.text(4));
+    c.params = numbers_of(s.text(4), "params", c.cell_id);
     c.status = parse_status(s.text(5));
     cells.push_back(std::move(c));
   }
@@ -223,7 +228,7 @@ std::vector<CellRow> Store::load_cells(std::int64_t job_id) {
 }
 
 std::optional<std::int64_t> Store::find_running_job(const std::string& spec_hash) {
-  Statement s(db_,
+  Statement s(db_.get(),
               "SELECT job_id FROM jobs WHERE spec_hash=?1 AND state!='cancelled' "
               "ORDER BY job_id DESC LIMIT 1");
   s.bind(1, spec_hash);
@@ -233,7 +238,7 @@ std::optional<std::int64_t> Store::find_running_job(const std::string& spec_hash
 
 std::int64_t Store::create_job(const NewJob& job, double now) {
   Transaction tx(*this);
-  Statement ins(db_,
+  Statement ins(db_.get(),
                 "INSERT INTO jobs (name, state, spec_hash, scenario_name, scenario_yaml, n_axes, "
                 "n_cells, created_at) VALUES (?1, 'running', ?2, ?3, ?4, ?5, ?6, ?7)");
   ins.bind(1, job.name)
@@ -244,12 +249,12 @@ std::int64_t Store::create_job(const NewJob& job, double now) {
       .bind(6, static_cast<std::int64_t>(job.cell_params.size()))
       .bind(7, now)
       .run();
-  const std::int64_t job_id = sqlite3_last_insert_rowid(db_);
-  Statement file(db_, "INSERT INTO job_files (job_id, path, content) VALUES (?1, ?2, ?3)");
+  const std::int64_t job_id = sqlite3_last_insert_rowid(db_.get());
+  Statement file(db_.get(), "INSERT INTO job_files (job_id, path, content) VALUES (?1, ?2, ?3)");
   for (const auto& [path, content] : job.scenario.files()) {
     file.bind(1, job_id).bind(2, path).bind_blob(3, content).run();
   }
-  Statement axis(db_,
+  Statement axis(db_.get(),
                  "INSERT INTO axes (job_id, axis_index, name, min, max, points) "
                  "VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
   for (std::size_t i = 0; i < job.axes.size(); ++i) {
@@ -257,12 +262,12 @@ std::int64_t Store::create_job(const NewJob& job, double now) {
     axis.bind(1, job_id).bind(2, static_cast<std::int64_t>(i)).bind(3, a.name).bind(4, a.min)
         .bind(5, a.max).bind(6, a.points).run();
   }
-  Statement cell(db_,
+  Statement cell(db_.get(),
                  "INSERT INTO cells (job_id, cell_id, params, state) VALUES (?1, ?2, ?3, 'pending')");
   for (std::size_t i = 0; i < job.cell_params.size(); ++i) {
     const auto& p = job.cell_params[i];
     cell.bind(1, job_id).bind(2, static_cast<std::int64_t>(i))
-        .bind(3, to_json_array(p.data(), p.size())).run();
+        .bind(3, json_array(p)).run();
   }
   tx.commit();
   return job_id;
@@ -343,7 +348,7 @@ std::vector<std::pair<std::int64_t, trajlut::Seed>> Store::converged_splines(
     if (s.step()) {
       trajlut::Seed seed;
       seed.T = s.real(0);
-      seed.coefficients = parse_json_array(s.text(1));
+      seed.coefficients = numbers_of(s.text(1), "coefficients", c);
       out.emplace_back(c, std::move(seed));
     }
     s.reset();
@@ -351,4 +356,4 @@ std::vector<std::pair<std::int64_t, trajlut::Seed>> Store::converged_splines(
   return out;
 }
 
-}  // namespace trajlut::coordinator
+}  // namespace trajlut::store

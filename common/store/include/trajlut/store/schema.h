@@ -8,15 +8,17 @@
 // are migrated in place inside one transaction.
 //
 // Conventions:
-//  - Arrays are JSON text ('[0.1,0.2]', numbers printed with 17 significant
-//    digits, so they round-trip exactly): readable with sqlite3's json_each()
-//    or Python's json.loads().
+//  - Arrays are JSON text ('[0.1,0.2]', each number the shortest text that
+//    parses back to the same double: trajlut/common/json.h): readable with
+//    sqlite3's json_each() or Python's json.loads().
 //  - Times are Unix seconds (REAL).
 //  - cells has exactly one row per grid cell of a job, created when the job is
 //    submitted; the result columns are NULL until a result is stored.
-namespace trajlut::coordinator {
+namespace trajlut::store {
 
 inline constexpr int kSchemaVersion = 1;
+// PRAGMA application_id: 'TLUT', so a foreign SQLite file is recognised and refused.
+inline constexpr int kApplicationId = 0x544C5554;
 
 inline constexpr const char* kSchemaSql = R"sql(
 CREATE TABLE jobs (
@@ -88,4 +90,4 @@ CREATE TABLE cells (
 CREATE INDEX cells_by_state ON cells (job_id, state);
 )sql";
 
-}  // namespace trajlut::coordinator
+}  // namespace trajlut::store

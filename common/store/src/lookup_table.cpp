@@ -1,11 +1,8 @@
-#include "trajlut/lookup/lookup_table.h"
-
-#include <sqlite3.h>
+#include "trajlut/store/lookup_table.h"
 
 #include <nanoflann.hpp>
 
 #include <algorithm>
-#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -15,27 +12,37 @@
 #include <set>
 #include <sstream>
 
-#include "trajlut/coordinator/store_schema.h"
+#include "trajlut/common/json.h"
+#include "trajlut/store/schema.h"
+#include "trajlut/store/sqlite.h"
 
 namespace trajlut::lookup {
 namespace {
 
-// ---- SQLite, read-only ----------------------------------------------------------------
+using store::Database;
+using store::SqliteError;
+using store::Statement;
+using store::kSchemaVersion;
 
-struct DbCloser {
-  void operator()(sqlite3* db) const { sqlite3_close(db); }
-};
-struct StmtFinalizer {
-  void operator()(sqlite3_stmt* stmt) const { sqlite3_finalize(stmt); }
-};
-using DbPtr = std::unique_ptr<sqlite3, DbCloser>;
-using StmtPtr = std::unique_ptr<sqlite3_stmt, StmtFinalizer>;
+// ---- SQLite, read-only ----------------------------------------------------------------
 
 [[noreturn]] void throw_db(const std::string& path, const std::string& what) {
   throw LookupError(ErrorKind::kBadDatabase, path + ": " + what);
 }
 
-DbPtr open_read_only(const std::string& path) {
+// Runs body; an SQLite error becomes LookupError kBadDatabase naming the file.
+template <class Body>
+auto reading(const std::string& path, Body&& body) -> decltype(body()) {
+  try {
+    return body();
+  } catch (const SqliteError& e) {
+    // SQLITE_NOTADB surfaces at the first statement for a file that is not SQLite.
+    if (e.code() == SQLITE_NOTADB) throw_db(path, "not an SQLite database (not a trajlut table)");
+    throw_db(path, "read failed: " + e.message());
+  }
+}
+
+Database open_read_only(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) {
     throw LookupError(ErrorKind::kNotFound, path + ": no such database file");
@@ -43,42 +50,13 @@ DbPtr open_read_only(const std::string& path) {
   if (std::filesystem::is_directory(path, ec)) {
     throw LookupError(ErrorKind::kBadDatabase, path + ": is a directory, not a database file");
   }
-  sqlite3* raw = nullptr;
-  // READONLY: a query or export never changes a table, whatever it is asked.
-  const int rc = sqlite3_open_v2(path.c_str(), &raw, SQLITE_OPEN_READONLY, nullptr);
-  DbPtr db(raw);
-  if (rc != SQLITE_OK) {
-    throw_db(path, std::string("cannot open: ") + (raw ? sqlite3_errmsg(raw) : sqlite3_errstr(rc)));
+  try {
+    // READONLY: a query or export never changes a table, whatever it is asked.  The
+    // coordinator may be committing right now: the busy timeout waits for its lock.
+    return Database(path, SQLITE_OPEN_READONLY);
+  } catch (const SqliteError& e) {
+    throw_db(path, "cannot open: " + e.message());
   }
-  // The coordinator may be committing right now: wait for its write lock briefly.
-  sqlite3_busy_timeout(db.get(), 5000);
-  return db;
-}
-
-StmtPtr prepare(sqlite3* db, const std::string& path, const char* sql) {
-  sqlite3_stmt* raw = nullptr;
-  const int rc = sqlite3_prepare_v2(db, sql, -1, &raw, nullptr);
-  StmtPtr stmt(raw);
-  if (rc != SQLITE_OK) {
-    // SQLITE_NOTADB surfaces here, at the first statement, for a file that is not SQLite.
-    if (rc == SQLITE_NOTADB) throw_db(path, "not an SQLite database (not a trajlut table)");
-    throw_db(path, std::string("query failed: ") + sqlite3_errmsg(db));
-  }
-  return stmt;
-}
-
-// Steps once; true for a row, false when done; throws on an error.
-bool step(sqlite3_stmt* stmt, sqlite3* db, const std::string& path) {
-  const int rc = sqlite3_step(stmt);
-  if (rc == SQLITE_ROW) return true;
-  if (rc == SQLITE_DONE) return false;
-  if (rc == SQLITE_NOTADB) throw_db(path, "not an SQLite database (not a trajlut table)");
-  throw_db(path, std::string("read failed: ") + sqlite3_errmsg(db));
-}
-
-std::string column_text(sqlite3_stmt* stmt, int i) {
-  const unsigned char* text = sqlite3_column_text(stmt, i);
-  return text ? reinterpret_cast<const char*>(text) : std::string();
 }
 
 struct SchemaInfo {
@@ -86,19 +64,21 @@ struct SchemaInfo {
   std::set<std::string> tables;
 };
 
-SchemaInfo read_schema_info(sqlite3* db, const std::string& path) {
-  SchemaInfo info;
-  StmtPtr version = prepare(db, path, "PRAGMA user_version");
-  if (!step(version.get(), db, path)) throw_db(path, "cannot read PRAGMA user_version");
-  info.user_version = sqlite3_column_int(version.get(), 0);
-  StmtPtr tables = prepare(db, path, "SELECT name FROM sqlite_master WHERE type = 'table'");
-  while (step(tables.get(), db, path)) info.tables.insert(column_text(tables.get(), 0));
-  return info;
+SchemaInfo read_schema_info(const Database& db, const std::string& path) {
+  return reading(path, [&] {
+    SchemaInfo info;
+    Statement version(db, "PRAGMA user_version");
+    if (!version.step()) throw_db(path, "cannot read PRAGMA user_version");
+    info.user_version = version.int32(0);
+    Statement tables(db, "SELECT name FROM sqlite_master WHERE type = 'table'");
+    while (tables.step()) info.tables.insert(tables.text(0));
+    return info;
+  });
 }
 
 constexpr const char* kRequiredTables[] = {"jobs", "job_files", "axes", "cells"};
 
-void check_schema(sqlite3* db, const std::string& path) {
+void check_schema(const Database& db, const std::string& path) {
   const SchemaInfo info = read_schema_info(db, path);
   const int user_version = info.user_version;
   const std::set<std::string>& names = info.tables;
@@ -108,24 +88,20 @@ void check_schema(sqlite3* db, const std::string& path) {
                          "' table; schema version " + std::to_string(user_version) + ")");
     }
   }
-  if (user_version != coordinator::kSchemaVersion) {
+  if (user_version != kSchemaVersion) {
     throw_db(path, "schema version " + std::to_string(user_version) + ", this trajlut reads " +
-                       std::to_string(coordinator::kSchemaVersion) +
-                       (user_version > coordinator::kSchemaVersion
+                       std::to_string(kSchemaVersion) +
+                       (user_version > kSchemaVersion
                             ? " (written by a newer trajlut)"
                             : " (start the coordinator once to migrate it)"));
   }
 }
 
-double column_double_or(sqlite3_stmt* stmt, int i, double fallback) {
-  return sqlite3_column_type(stmt, i) == SQLITE_NULL ? fallback : sqlite3_column_double(stmt, i);
-}
-
-std::vector<double> json_column(sqlite3_stmt* stmt, int i, const std::string& path,
+std::vector<double> json_column(const Statement& s, int i, const std::string& path,
                                 const char* column, std::uint64_t cell_id) {
-  if (sqlite3_column_type(stmt, i) == SQLITE_NULL) return {};
+  if (s.is_null(i)) return {};
   try {
-    return parse_json_numbers(column_text(stmt, i));
+    return trajlut::parse_json_numbers(s.text(i));
   } catch (const std::invalid_argument& e) {
     throw_db(path, std::string("cells.") + column + " of cell " + std::to_string(cell_id) +
                        ": " + e.what());
@@ -147,51 +123,51 @@ constexpr const char* kCellColumns =
     "min_signed_distance, iterations, evaluations, starts, best_start, wall_s, collision_s, "
     "gpu_wait_s, dynamics_s, solver_s, worker, backend, gpu_name, attempt, n_seeds, stored_at";
 
-StoredCell read_cell(sqlite3_stmt* s, std::uint64_t job_id, std::size_t n_axes,
+StoredCell read_cell(const Statement& s, std::uint64_t job_id, std::size_t n_axes,
                      const std::string& path) {
   StoredCell c;
   c.job_id = job_id;
-  c.cell_id = static_cast<std::uint64_t>(sqlite3_column_int64(s, 0));
+  c.cell_id = static_cast<std::uint64_t>(s.int64(0));
   c.params = json_column(s, 1, path, "params", c.cell_id);
   if (c.params.size() != n_axes) {
     throw_db(path, "cells.params of cell " + std::to_string(c.cell_id) + " has " +
                        std::to_string(c.params.size()) + " values for " +
                        std::to_string(n_axes) + " axes");
   }
-  c.state = column_text(s, 2);
-  c.attempts = sqlite3_column_int(s, 3);
-  c.losses = sqlite3_column_int(s, 4);
-  c.has_result = sqlite3_column_type(s, 5) != SQLITE_NULL;
+  c.state = s.text(2);
+  c.attempts = s.int32(3);
+  c.losses = s.int32(4);
+  c.has_result = !s.is_null(5);
   if (!c.has_result) return c;
   CellResult& r = c.result;
-  r.status = status_from_text(column_text(s, 5), path, c.cell_id);
-  r.reason = column_text(s, 6);
-  r.cost = column_double_or(s, 7, 0);
-  r.max_violation = column_double_or(s, 8, 0);
-  r.T = column_double_or(s, 9, 0);
-  r.n_joints = sqlite3_column_int(s, 10);
-  r.n_ctrl = sqlite3_column_int(s, 11);
+  r.status = status_from_text(s.text(5), path, c.cell_id);
+  r.reason = s.text(6);
+  r.cost = s.real_or(7, 0);
+  r.max_violation = s.real_or(8, 0);
+  r.T = s.real_or(9, 0);
+  r.n_joints = s.int32(10);
+  r.n_ctrl = s.int32(11);
   r.coefficients = json_column(s, 12, path, "coefficients", c.cell_id);
-  r.n_via = sqlite3_column_int(s, 13);
+  r.n_via = s.int32(13);
   r.t_via = json_column(s, 14, path, "t_via", c.cell_id);
   r.q_via = json_column(s, 15, path, "q_via", c.cell_id);
   r.base_pose_via = json_column(s, 16, path, "base_pose_via", c.cell_id);
-  r.min_signed_distance = column_double_or(s, 17, 0);
-  r.iterations = sqlite3_column_int(s, 18);
-  r.evaluations = sqlite3_column_int(s, 19);
-  r.starts = sqlite3_column_int(s, 20);
-  r.best_start = sqlite3_column_type(s, 21) == SQLITE_NULL ? -1 : sqlite3_column_int(s, 21);
-  r.time.wall_s = column_double_or(s, 22, 0);
-  r.time.collision_s = column_double_or(s, 23, 0);
-  r.time.gpu_wait_s = column_double_or(s, 24, 0);
-  r.time.dynamics_s = column_double_or(s, 25, 0);
-  r.time.solver_s = column_double_or(s, 26, 0);
-  c.worker = column_text(s, 27);
-  c.backend = column_text(s, 28);
-  c.gpu_name = column_text(s, 29);
-  c.attempt = sqlite3_column_int(s, 30);
-  c.n_seeds = sqlite3_column_int(s, 31);
-  c.stored_at = column_double_or(s, 32, 0);
+  r.min_signed_distance = s.real_or(17, 0);
+  r.iterations = s.int32(18);
+  r.evaluations = s.int32(19);
+  r.starts = s.int32(20);
+  r.best_start = s.is_null(21) ? -1 : s.int32(21);
+  r.time.wall_s = s.real_or(22, 0);
+  r.time.collision_s = s.real_or(23, 0);
+  r.time.gpu_wait_s = s.real_or(24, 0);
+  r.time.dynamics_s = s.real_or(25, 0);
+  r.time.solver_s = s.real_or(26, 0);
+  c.worker = s.text(27);
+  c.backend = s.text(28);
+  c.gpu_name = s.text(29);
+  c.attempt = s.int32(30);
+  c.n_seeds = s.int32(31);
+  c.stored_at = s.real_or(32, 0);
   // A converged result must carry a usable spline: the online phase seeds from it.
   if (r.coefficients.size() != static_cast<std::size_t>(r.n_joints) * r.n_ctrl) {
     throw_db(path, "cell " + std::to_string(c.cell_id) + " has " +
@@ -201,42 +177,43 @@ StoredCell read_cell(sqlite3_stmt* s, std::uint64_t job_id, std::size_t n_axes,
   return c;
 }
 
-std::vector<JobInfo> read_jobs(sqlite3* db, const std::string& path) {
+std::vector<JobInfo> read_jobs(const Database& db, const std::string& path) {
+  return reading(path, [&] {
   std::vector<JobInfo> jobs;
-  StmtPtr s = prepare(db, path,
+  Statement s(db,
                       "SELECT job_id, name, state, scenario_name, scenario_yaml, n_cells, "
                       "created_at, finished_at FROM jobs ORDER BY job_id");
-  while (step(s.get(), db, path)) {
+  while (s.step()) {
     JobInfo job;
-    job.job_id = static_cast<std::uint64_t>(sqlite3_column_int64(s.get(), 0));
-    job.name = column_text(s.get(), 1);
-    job.state = column_text(s.get(), 2);
-    job.scenario_name = column_text(s.get(), 3);
-    job.scenario_yaml = column_text(s.get(), 4);
-    job.n_cells = static_cast<std::uint64_t>(sqlite3_column_int64(s.get(), 5));
-    job.created_at = sqlite3_column_double(s.get(), 6);
-    if (sqlite3_column_type(s.get(), 7) != SQLITE_NULL) {
-      job.finished_at = sqlite3_column_double(s.get(), 7);
+    job.job_id = static_cast<std::uint64_t>(s.int64(0));
+    job.name = s.text(1);
+    job.state = s.text(2);
+    job.scenario_name = s.text(3);
+    job.scenario_yaml = s.text(4);
+    job.n_cells = static_cast<std::uint64_t>(s.int64(5));
+    job.created_at = s.real(6);
+    if (!s.is_null(7)) {
+      job.finished_at = s.real(7);
     }
     jobs.push_back(std::move(job));
   }
-  StmtPtr a = prepare(db, path,
+  Statement a(db,
                       "SELECT job_id, axis_index, name, min, max, points FROM axes "
                       "ORDER BY job_id, axis_index");
-  while (step(a.get(), db, path)) {
-    const auto job_id = static_cast<std::uint64_t>(sqlite3_column_int64(a.get(), 0));
+  while (a.step()) {
+    const auto job_id = static_cast<std::uint64_t>(a.int64(0));
     const auto it = std::find_if(jobs.begin(), jobs.end(),
                                  [&](const JobInfo& j) { return j.job_id == job_id; });
     if (it == jobs.end()) throw_db(path, "axes row for missing job " + std::to_string(job_id));
-    const int index = sqlite3_column_int(a.get(), 1);
+    const int index = a.int32(1);
     if (index != static_cast<int>(it->axes.size())) {
       throw_db(path, "axes of job " + std::to_string(job_id) + " are not numbered 0, 1, ...");
     }
     Axis axis;
-    axis.name = column_text(a.get(), 2);
-    axis.min = sqlite3_column_double(a.get(), 3);
-    axis.max = sqlite3_column_double(a.get(), 4);
-    axis.points = sqlite3_column_int(a.get(), 5);
+    axis.name = a.text(2);
+    axis.min = a.real(3);
+    axis.max = a.real(4);
+    axis.points = a.int32(5);
     if (axis.points < 1 || !(axis.min <= axis.max)) {
       throw_db(path, "axis '" + axis.name + "' of job " + std::to_string(job_id) +
                          " has an invalid range or point count");
@@ -244,6 +221,7 @@ std::vector<JobInfo> read_jobs(sqlite3* db, const std::string& path) {
     it->axes.push_back(std::move(axis));
   }
   return jobs;
+  });
 }
 
 // ---- nearest-neighbour index ----------------------------------------------------------
@@ -281,87 +259,43 @@ const char* status_name(CellStatus status) {
   return "failed";
 }
 
-std::vector<double> parse_json_numbers(const std::string& text) {
-  std::vector<double> values;
-  std::size_t i = 0;
-  const auto skip_space = [&] {
-    while (i < text.size() && std::isspace(static_cast<unsigned char>(text[i]))) ++i;
-  };
-  skip_space();
-  if (i >= text.size() || text[i] != '[') throw std::invalid_argument("not a JSON array");
-  ++i;
-  skip_space();
-  if (i < text.size() && text[i] == ']') {
-    ++i;
-  } else {
-    while (true) {
-      skip_space();
-      const char* begin = text.c_str() + i;
-      char* end = nullptr;
-      errno = 0;
-      const double v = std::strtod(begin, &end);
-      // strtod also takes "nan", "inf" and hex floats; JSON has none of those.
-      if (end == begin || errno == ERANGE || !std::isfinite(v) ||
-          std::any_of(begin, static_cast<const char*>(end),
-                      [](char ch) { return std::isalpha(static_cast<unsigned char>(ch)) &&
-                                           ch != 'e' && ch != 'E'; })) {
-        throw std::invalid_argument("not a finite JSON number at offset " + std::to_string(i));
-      }
-      values.push_back(v);
-      i = static_cast<std::size_t>(end - text.c_str());
-      skip_space();
-      if (i < text.size() && text[i] == ',') {
-        ++i;
-        continue;
-      }
-      if (i < text.size() && text[i] == ']') {
-        ++i;
-        break;
-      }
-      throw std::invalid_argument("expected ',' or ']' at offset " + std::to_string(i));
-    }
-  }
-  skip_space();
-  if (i != text.size()) throw std::invalid_argument("text after the array");
-  return values;
-}
-
 TableFile inspect_table_file(const std::string& db_path) {
   std::error_code ec;
   if (!std::filesystem::exists(db_path, ec)) return TableFile::kMissing;
-  const DbPtr db = open_read_only(db_path);
-  const SchemaInfo info = read_schema_info(db.get(), db_path);
+  const Database db = open_read_only(db_path);
+  const SchemaInfo info = read_schema_info(db, db_path);
   if (info.tables.empty() && info.user_version == 0) return TableFile::kEmpty;
   for (const char* required : kRequiredTables) {
     if (info.tables.count(required) == 0) {
       throw_db(db_path, std::string("not a trajlut table (no '") + required + "' table)");
     }
   }
-  if (info.user_version > coordinator::kSchemaVersion) {
+  if (info.user_version > kSchemaVersion) {
     throw_db(db_path, "schema version " + std::to_string(info.user_version) +
                           ", newer than this trajlut's " +
-                          std::to_string(coordinator::kSchemaVersion));
+                          std::to_string(kSchemaVersion));
   }
   // user_version 0 with trajlut's tables is not something any release wrote.
   if (info.user_version < 1) throw_db(db_path, "trajlut tables without a schema version");
-  return info.user_version == coordinator::kSchemaVersion ? TableFile::kCurrent
+  return info.user_version == kSchemaVersion ? TableFile::kCurrent
                                                           : TableFile::kOlder;
 }
 
 void check_table_file(const std::string& db_path) {
-  const DbPtr db = open_read_only(db_path);
-  check_schema(db.get(), db_path);
+  const Database db = open_read_only(db_path);
+  check_schema(db, db_path);
 }
 
 std::vector<JobInfo> list_jobs(const std::string& db_path) {
-  const DbPtr db = open_read_only(db_path);
-  check_schema(db.get(), db_path);
-  return read_jobs(db.get(), db_path);
+  const Database db = open_read_only(db_path);
+  check_schema(db, db_path);
+  return read_jobs(db, db_path);
 }
 
 struct LookupTable::Impl {
+  Impl(const std::string& db_path) : path(db_path), db(open_read_only(db_path)) {}
   std::string path;
-  DbPtr db;
+  Database db;
   JobInfo job;
   std::vector<double> step;  // grid spacing per axis; 0 for single-point axes
   Index converged;
@@ -382,11 +316,9 @@ LookupTable::LookupTable(LookupTable&&) noexcept = default;
 LookupTable& LookupTable::operator=(LookupTable&&) noexcept = default;
 
 LookupTable LookupTable::open(const std::string& db_path, std::uint64_t job_id) {
-  auto impl = std::make_unique<Impl>();
-  impl->path = db_path;
-  impl->db = open_read_only(db_path);
-  check_schema(impl->db.get(), db_path);
-  std::vector<JobInfo> jobs = read_jobs(impl->db.get(), db_path);
+  auto impl = std::make_unique<Impl>(db_path);
+  check_schema(impl->db, db_path);
+  std::vector<JobInfo> jobs = read_jobs(impl->db, db_path);
   if (jobs.empty()) throw LookupError(ErrorKind::kNotFound, db_path + ": the table has no jobs");
   if (job_id == 0) {
     if (jobs.size() > 1) {
@@ -414,20 +346,20 @@ LookupTable LookupTable::open(const std::string& db_path, std::uint64_t job_id) 
   impl->converged.cloud.dim = dim;
   impl->stored.cloud.dim = dim;
   std::vector<double> u(dim);
-  const std::string sql = "SELECT cell_id, params, status FROM cells WHERE job_id = ?1 AND "
-                          "status IS NOT NULL ORDER BY cell_id";
-  StmtPtr s = prepare(impl->db.get(), db_path, sql.c_str());
-  sqlite3_bind_int64(s.get(), 1, static_cast<sqlite3_int64>(impl->job.job_id));
-  while (step(s.get(), impl->db.get(), db_path)) {
-    const auto cell_id = static_cast<std::uint64_t>(sqlite3_column_int64(s.get(), 0));
-    const std::vector<double> params = json_column(s.get(), 1, db_path, "params", cell_id);
+  reading(db_path, [&] {
+  Statement s(impl->db, "SELECT cell_id, params, status FROM cells WHERE job_id = ?1 AND "
+                        "status IS NOT NULL ORDER BY cell_id");
+  s.bind(1, static_cast<std::int64_t>(impl->job.job_id));
+  while (s.step()) {
+    const auto cell_id = static_cast<std::uint64_t>(s.int64(0));
+    const std::vector<double> params = json_column(s, 1, db_path, "params", cell_id);
     if (params.size() != dim) {
       throw_db(db_path, "cells.params of cell " + std::to_string(cell_id) + " has " +
                             std::to_string(params.size()) + " values for " +
                             std::to_string(dim) + " axes");
     }
     impl->to_grid_units(params, u.data());
-    const bool converged = column_text(s.get(), 2) == "converged";
+    const bool converged = s.text(2) == "converged";
     for (Index* index : {&impl->stored, converged ? &impl->converged : nullptr}) {
       if (index == nullptr) continue;
       index->cloud.coords.insert(index->cloud.coords.end(), u.begin(), u.end());
@@ -435,6 +367,7 @@ LookupTable LookupTable::open(const std::string& db_path, std::uint64_t job_id) 
     }
     ++impl->n_stored;
   }
+  });
   for (Index* index : {&impl->stored, &impl->converged}) {
     if (dim > 0 && !index->cloud.cell_ids.empty()) {
       index->tree = std::make_unique<KdTree>(dim, index->cloud,
@@ -556,40 +489,36 @@ Match LookupTable::nearest(const std::vector<double>& params,
 StoredCell LookupTable::cell(std::uint64_t cell_id) const {
   const std::string sql =
       std::string("SELECT ") + kCellColumns + " FROM cells WHERE job_id = ?1 AND cell_id = ?2";
-  StmtPtr s = prepare(impl_->db.get(), impl_->path, sql.c_str());
-  sqlite3_bind_int64(s.get(), 1, static_cast<sqlite3_int64>(impl_->job.job_id));
-  sqlite3_bind_int64(s.get(), 2, static_cast<sqlite3_int64>(cell_id));
-  if (!step(s.get(), impl_->db.get(), impl_->path)) {
-    throw LookupError(ErrorKind::kNotFound, impl_->path + ": job " +
-                                                std::to_string(impl_->job.job_id) +
-                                                " has no cell " + std::to_string(cell_id));
-  }
-  return read_cell(s.get(), impl_->job.job_id, impl_->job.axes.size(), impl_->path);
+  return reading(impl_->path, [&] {
+    Statement s(impl_->db, sql);
+    s.bind(1, static_cast<std::int64_t>(impl_->job.job_id)).bind(2, static_cast<std::int64_t>(cell_id));
+    if (!s.step()) {
+      throw LookupError(ErrorKind::kNotFound, impl_->path + ": job " +
+                                                  std::to_string(impl_->job.job_id) +
+                                                  " has no cell " + std::to_string(cell_id));
+    }
+    return read_cell(s, impl_->job.job_id, impl_->job.axes.size(), impl_->path);
+  });
 }
 
 std::map<std::string, std::string> LookupTable::job_files() const {
-  std::map<std::string, std::string> files;
-  StmtPtr s = prepare(impl_->db.get(), impl_->path,
-                      "SELECT path, content FROM job_files WHERE job_id = ?1 ORDER BY path");
-  sqlite3_bind_int64(s.get(), 1, static_cast<sqlite3_int64>(impl_->job.job_id));
-  while (step(s.get(), impl_->db.get(), impl_->path)) {
-    const void* blob = sqlite3_column_blob(s.get(), 1);
-    const int size = sqlite3_column_bytes(s.get(), 1);
-    files[column_text(s.get(), 0)] =
-        blob ? std::string(static_cast<const char*>(blob), static_cast<std::size_t>(size))
-             : std::string();
-  }
-  return files;
+  return reading(impl_->path, [&] {
+    std::map<std::string, std::string> files;
+    Statement s(impl_->db, "SELECT path, content FROM job_files WHERE job_id = ?1 ORDER BY path");
+    s.bind(1, static_cast<std::int64_t>(impl_->job.job_id));
+    while (s.step()) files[s.text(0)] = s.text(1);
+    return files;
+  });
 }
 
 void LookupTable::for_each_cell(const std::function<void(const StoredCell&)>& visit) const {
   const std::string sql = std::string("SELECT ") + kCellColumns +
                           " FROM cells WHERE job_id = ?1 ORDER BY cell_id";
-  StmtPtr s = prepare(impl_->db.get(), impl_->path, sql.c_str());
-  sqlite3_bind_int64(s.get(), 1, static_cast<sqlite3_int64>(impl_->job.job_id));
-  while (step(s.get(), impl_->db.get(), impl_->path)) {
-    visit(read_cell(s.get(), impl_->job.job_id, impl_->job.axes.size(), impl_->path));
-  }
+  reading(impl_->path, [&] {
+    Statement s(impl_->db, sql);
+    s.bind(1, static_cast<std::int64_t>(impl_->job.job_id));
+    while (s.step()) visit(read_cell(s, impl_->job.job_id, impl_->job.axes.size(), impl_->path));
+  });
 }
 
 }  // namespace trajlut::lookup

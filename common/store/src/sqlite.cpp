@@ -1,17 +1,45 @@
-#include "sqlite_util.h"
+#include "trajlut/store/sqlite.h"
 
-#include <cerrno>
-#include <charconv>
-#include <cstdio>
-#include <cstdlib>
+#include <utility>
 
-namespace trajlut::coordinator {
+namespace trajlut::store {
 
 namespace {
-[[noreturn]] void fail(sqlite3* db, const std::string& what, const std::string& sql) {
-  throw std::runtime_error("sqlite: " + what + ": " + sqlite3_errmsg(db) + " (in: " + sql + ")");
+[[noreturn]] void fail(sqlite3* db, const char* stage, const std::string& sql) {
+  throw SqliteError(sqlite3_errcode(db), stage, sqlite3_errmsg(db), sql);
 }
 }  // namespace
+
+SqliteError::SqliteError(int code, const std::string& stage, const std::string& message,
+                         const std::string& sql)
+    : std::runtime_error("sqlite: " + stage + ": " + message + (sql.empty() ? "" : " (in: " + sql + ")")),
+      code_(code),
+      message_(message) {}
+
+Database::Database(const std::string& path, int flags, int busy_timeout_ms) {
+  const int rc = sqlite3_open_v2(path.c_str(), &db_, flags, nullptr);
+  if (rc != SQLITE_OK) {
+    const std::string msg = db_ ? sqlite3_errmsg(db_) : sqlite3_errstr(rc);
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw SqliteError(rc, "open", msg, "");
+  }
+  sqlite3_busy_timeout(db_, busy_timeout_ms);
+}
+
+Database::~Database() { sqlite3_close(db_); }
+
+Database::Database(Database&& other) noexcept : db_(std::exchange(other.db_, nullptr)) {}
+
+Database& Database::operator=(Database&& other) noexcept {
+  if (this != &other) {
+    sqlite3_close(db_);
+    db_ = std::exchange(other.db_, nullptr);
+  }
+  return *this;
+}
+
+void Database::exec(const std::string& sql) const { store::exec(db_, sql.c_str()); }
 
 Statement::Statement(sqlite3* db, const char* sql, bool persistent) : db_(db), sql_(sql) {
   if (sqlite3_prepare_v3(db, sql, -1, persistent ? SQLITE_PREPARE_PERSISTENT : 0, &stmt_,
@@ -55,7 +83,7 @@ bool Statement::step() {
   if (rc == SQLITE_DONE) return false;
   const std::string msg = sqlite3_errmsg(db_);
   sqlite3_reset(stmt_);
-  throw std::runtime_error("sqlite: step: " + msg + " (in: " + sql_ + ")");
+  throw SqliteError(rc, "step", msg, sql_);
 }
 
 int Statement::run() {
@@ -71,6 +99,7 @@ void Statement::reset() {
   sqlite3_clear_bindings(stmt_);
 }
 
+int Statement::columns() const { return sqlite3_column_count(stmt_); }
 std::int64_t Statement::int64(int col) const { return sqlite3_column_int64(stmt_, col); }
 double Statement::real(int col) const { return sqlite3_column_double(stmt_, col); }
 std::string Statement::text(int col) const {
@@ -85,56 +114,8 @@ void exec(sqlite3* db, const char* sql) {
   if (sqlite3_exec(db, sql, nullptr, nullptr, &err) != SQLITE_OK) {
     const std::string msg = err ? err : "unknown error";
     sqlite3_free(err);
-    throw std::runtime_error("sqlite: " + msg + " (in: " + std::string(sql).substr(0, 80) + ")");
+    throw SqliteError(sqlite3_errcode(db), "exec", msg, std::string(sql).substr(0, 80));
   }
 }
 
-std::string to_json_array(const double* values, std::size_t n) {
-  std::string out;
-  // 24 bytes is the longest shortest-round-trip double ("-2.2250738585072014e-308"), plus ','.
-  out.reserve(2 + n * 25);
-  out += '[';
-  char buf[32];
-  for (std::size_t i = 0; i < n; ++i) {
-    // Shortest representation that round-trips exactly (a third the cost of
-    // snprintf("%.17g") on the result path, and shorter text).
-    const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, values[i]);
-    if (i) out += ',';
-    out.append(buf, r.ptr);
-  }
-  out += ']';
-  return out;
-}
-
-std::vector<double> parse_json_array(const std::string& json) {
-  std::vector<double> out;
-  const char* p = json.c_str();
-  const auto skip = [&p] {
-    while (*p == ' ' || *p == '\n' || *p == '\t' || *p == '\r') ++p;
-  };
-  skip();
-  if (*p++ != '[') throw std::runtime_error("JSON array expected: " + json.substr(0, 40));
-  skip();
-  if (*p == ']') return out;
-  while (true) {
-    skip();
-    char* end = nullptr;
-    errno = 0;
-    const double v = std::strtod(p, &end);
-    if (end == p || errno == ERANGE) {
-      throw std::runtime_error("JSON number expected: " + json.substr(0, 40));
-    }
-    out.push_back(v);
-    p = end;
-    skip();
-    if (*p == ',') {
-      ++p;
-      continue;
-    }
-    if (*p == ']') break;
-    throw std::runtime_error("malformed JSON array: " + json.substr(0, 40));
-  }
-  return out;
-}
-
-}  // namespace trajlut::coordinator
+}  // namespace trajlut::store

@@ -1,9 +1,8 @@
 #pragma once
-// The SQLite store (schema: trajlut/coordinator/store_schema.h).  Used only by
-// the coordinator's event-loop thread: one connection, one writer.  WAL,
-// synchronous=FULL, every write inside BEGIN IMMEDIATE ... COMMIT, and a result
-// is committed before it is acknowledged.
-#include <sqlite3.h>
+// The coordinator's read-write SQLite store (schema: trajlut/store/schema.h).
+// Used only by the coordinator's event-loop thread: one connection, one writer.
+// WAL, synchronous=FULL, every write inside BEGIN IMMEDIATE ... COMMIT, and a
+// result is committed before it is acknowledged.
 
 #include <cstdint>
 #include <map>
@@ -14,8 +13,9 @@
 
 #include "trajlut/common/cell_result.h"
 #include "trajlut/proto/messages.pb.h"
+#include "trajlut/store/sqlite.h"
 
-namespace trajlut::coordinator {
+namespace trajlut::store {
 
 enum class CellState : std::uint8_t { kPending, kLeased, kDone, kFailed };
 const char* to_string(CellState s);
@@ -111,9 +111,9 @@ class Store {
   struct Cached;
   Cached& hot();
 
-  sqlite3* db_ = nullptr;
+  Database db_;
   std::string path_;
   std::unique_ptr<Cached> hot_;
 };
 
-}  // namespace trajlut::coordinator
+}  // namespace trajlut::store
