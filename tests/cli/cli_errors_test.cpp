@@ -156,10 +156,8 @@ TEST_F(CliErrorsTest, RunOnATextFileIsNotATable) {
 
 TEST_F(CliErrorsTest, RunOnAForeignSqliteDatabase) {
   const std::string foreign = path("foreign.sqlite");
-  sqlite3* db = nullptr;
-  ASSERT_EQ(sqlite3_open(foreign.c_str(), &db), SQLITE_OK);
-  sql_exec(db, "CREATE TABLE customers (id INTEGER PRIMARY KEY, name TEXT)");
-  sqlite3_close(db);
+  store::Database(foreign, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE)
+      .exec("CREATE TABLE customers (id INTEGER PRIMARY KEY, name TEXT)");
   expect_failure({"run", kSource + "/examples/capture.yaml", "--db", foreign}, 4,
                  "not a trajlut table", foreign);
 }

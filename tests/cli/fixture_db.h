@@ -7,12 +7,11 @@
 // 9 failed, 14 pending (no result); the rest converged.  Per cell: cost = c + 0.25,
 // T = 1 + c / 8, coefficients {c/2, -c/2, 1/8, 1 + c, 2, 3} (2 joints x 3), all exact in
 // binary so text round trips compare with ==.
-#include <sqlite3.h>
-
-#include <cstdio>
-#include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "trajlut/common/json.h"
+#include "trajlut/store/sqlite.h"
 
 namespace trajlut::test {
 
@@ -35,47 +34,27 @@ inline std::vector<double> fixture_coefficients(int cell) {
   return {0.5 * cell, -0.5 * cell, 0.125, 1.0 + cell, 2.0, 3.0};
 }
 
-inline void sql_exec(sqlite3* db, const std::string& sql) {
-  char* err = nullptr;
-  if (sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
-    const std::string what = err ? err : "sqlite3_exec failed";
-    sqlite3_free(err);
-    throw std::runtime_error(what + " in: " + sql);
-  }
-}
-
-inline std::string json_numbers(const std::vector<double>& v) {
-  std::string s = "[";
-  char buf[32];
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    std::snprintf(buf, sizeof buf, "%.17g", v[i]);
-    s += (i ? "," : "") + std::string(buf);
-  }
-  return s + "]";
-}
-
 // Writes the fixture table to path (which must not exist) with PRAGMA user_version.
 inline void write_fixture_table(const std::string& path, const char* schema_sql, int user_version) {
-  sqlite3* db = nullptr;
-  if (sqlite3_open(path.c_str(), &db) != SQLITE_OK) throw std::runtime_error("open " + path);
+  const store::Database db(path, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
   // One transaction: a commit per row would fsync 20 times.
-  sql_exec(db, "BEGIN");
-  sql_exec(db, schema_sql);
-  sql_exec(db, "PRAGMA user_version = " + std::to_string(user_version));
-  sql_exec(db, "INSERT INTO jobs VALUES (1, 'fixture', 'running', '0', 'fixture.yaml', "
+  db.exec("BEGIN");
+  db.exec(schema_sql);
+  db.exec("PRAGMA user_version = " + std::to_string(user_version));
+  db.exec("INSERT INTO jobs VALUES (1, 'fixture', 'running', '0', 'fixture.yaml', "
                "'name: x', 3, 15, 1000.5, NULL)");
-  sql_exec(db, "INSERT INTO job_files VALUES (1, 'robot.urdf', X'3c726f626f742f3e')");
-  sql_exec(db, "INSERT INTO axes VALUES (1, 0, 'a', -1, 1, 5), (1, 1, 'b', 0, 10, 3), "
+  db.exec("INSERT INTO job_files VALUES (1, 'robot.urdf', X'3c726f626f742f3e')");
+  db.exec("INSERT INTO axes VALUES (1, 0, 'a', -1, 1, 5), (1, 1, 'b', 0, 10, 3), "
                "(1, 2, 'c', 2, 2, 1)");
   for (int c = 0; c < kFixtureCells; ++c) {
-    const std::string params = "'" + json_numbers(fixture_params(c)) + "'";
+    const std::string params = "'" + json_array(fixture_params(c)) + "'";
     const char* status = fixture_status(c);
     if (status == nullptr) {
-      sql_exec(db, "INSERT INTO cells (job_id, cell_id, params, state) VALUES (1, " +
+      db.exec("INSERT INTO cells (job_id, cell_id, params, state) VALUES (1, " +
                        std::to_string(c) + ", " + params + ", 'pending')");
       continue;
     }
-    sql_exec(db,
+    db.exec(
              "INSERT INTO cells (job_id, cell_id, params, state, attempts, losses, status, "
              "reason, cost, max_violation, T, n_joints, n_ctrl, coefficients, n_via, t_via, "
              "q_via, base_pose_via, min_signed_distance, iterations, evaluations, starts, "
@@ -84,12 +63,11 @@ inline void write_fixture_table(const std::string& path, const char* schema_sql,
                  std::to_string(c) + ", " + params + ", 'done', 1, 0, '" + status + "', 'r" +
                  std::to_string(c) + "', " + std::to_string(c + 0.25) + ", 0, " +
                  std::to_string(1 + c / 8.0) + ", 2, 3, '" +
-                 json_numbers(fixture_coefficients(c)) +
+                 json_array(fixture_coefficients(c)) +
                  "', 2, '[0,1]', '[0,0,1,1]', '[]', 0.01, 7, 9, 1, 0, 0.5, 0.1, 0, 0.2, 0.2, "
                  "'w', 'cpu', '', 1, 0, 1001)");
   }
-  sql_exec(db, "COMMIT");
-  sqlite3_close(db);
+  db.exec("COMMIT");
 }
 
 }  // namespace trajlut::test

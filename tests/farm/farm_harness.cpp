@@ -170,29 +170,16 @@ proto::JobSpec small_catch_job(int points_first_axis) {
   return coordinator::make_job_spec(path, points);
 }
 
-Db::Db(const std::string& path) {
-  if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
-    throw std::runtime_error("cannot open " + path);
-  }
-  sqlite3_busy_timeout(db_, 5000);
-}
-Db::~Db() { sqlite3_close(db_); }
+Db::Db(const std::string& path) : db_(path, SQLITE_OPEN_READONLY) {}
 
 std::vector<std::vector<std::string>> Db::rows(const std::string& sql) const {
-  sqlite3_stmt* stmt = nullptr;
-  if (sqlite3_prepare_v2(db_, sql.c_str(), -1, &stmt, nullptr) != SQLITE_OK) {
-    throw std::runtime_error(std::string("sqlite: ") + sqlite3_errmsg(db_) + " in " + sql);
-  }
+  store::Statement stmt(db_, sql);
   std::vector<std::vector<std::string>> out;
-  while (sqlite3_step(stmt) == SQLITE_ROW) {
+  while (stmt.step()) {
     std::vector<std::string> row;
-    for (int c = 0; c < sqlite3_column_count(stmt); ++c) {
-      const auto* t = sqlite3_column_text(stmt, c);
-      row.emplace_back(t ? reinterpret_cast<const char*>(t) : "NULL");
-    }
+    for (int c = 0; c < stmt.columns(); ++c) row.push_back(stmt.is_null(c) ? "NULL" : stmt.text(c));
     out.push_back(std::move(row));
   }
-  sqlite3_finalize(stmt);
   return out;
 }
 

@@ -2,7 +2,6 @@
 // Test harness for tests/farm: the real daemons as child processes on
 // tcp://127.0.0.1 (coordinator port chosen by the OS and read back), a real
 // SQLite file per test, and the real control client.
-#include <sqlite3.h>
 #include <sys/types.h>
 
 #include <chrono>
@@ -13,6 +12,7 @@
 #include <vector>
 
 #include "trajlut/coordinator/client.h"
+#include "trajlut/store/sqlite.h"
 
 namespace trajlut::farm_test {
 
@@ -90,13 +90,12 @@ proto::JobSpec small_catch_job(int points_first_axis = 2);
 class Db {
  public:
   explicit Db(const std::string& path);
-  ~Db();
   std::int64_t scalar(const std::string& sql) const;
   std::string text(const std::string& sql) const;
   std::vector<std::vector<std::string>> rows(const std::string& sql) const;
 
  private:
-  sqlite3* db_ = nullptr;
+  store::Database db_;
 };
 
 std::string coordinator_bin();
