@@ -23,10 +23,3 @@ target_compile_options(trajlut_planner PRIVATE -ffp-contract=off)
 # -Wno-psabi: its 64-byte vectors are only passed between always-inline helpers.
 set_source_files_properties(src/collision_chain.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
 
-# trajlut-solve: `trajlut solve` without the rest of the CLI (the planner's
-# debugging tool).  Compiles the CLI's solve_command.cpp, which it shares.
-find_package(CLI11 REQUIRED)
-set(TRAJLUT_CLI_DIR ${PROJECT_SOURCE_DIR}/coordinator/cli)
-add_executable(trajlut-solve tools/trajlut_solve.cpp ${TRAJLUT_CLI_DIR}/solve_command.cpp)
-target_include_directories(trajlut-solve PRIVATE ${TRAJLUT_CLI_DIR})
-target_link_libraries(trajlut-solve PRIVATE trajlut::planner CLI11::CLI11)

@@ -1,4 +1,4 @@
-# coordinator/cli: the `trajlut` command line tool, and trajlut::lookup, the online-phase
+# coordinator/cli: the `trajlut` command line tool (trajlut_cli + main.cpp), and trajlut::lookup, the online-phase
 # library (nearest stored trajectory of a table, read-only) that `trajlut query` uses.
 find_package(SQLite3 REQUIRED)
 find_package(CLI11 REQUIRED)
@@ -12,8 +12,9 @@ target_include_directories(trajlut_lookup PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc
 target_include_directories(trajlut_lookup PRIVATE ${PROJECT_SOURCE_DIR}/coordinator/include)
 target_link_libraries(trajlut_lookup PUBLIC trajlut::common PRIVATE SQLite::SQLite3)
 
-set(_trajlut_cli_sources
-  main.cpp
+# trajlut_cli: the subcommands (everything but main.cpp), one library for the
+# `trajlut` executable and the tests of its parts.
+add_library(trajlut_cli STATIC
   control_commands.cpp
   export_command.cpp
   job_spec.cpp
@@ -24,9 +25,12 @@ set(_trajlut_cli_sources
   signals.cpp
   text_format.cpp
   solve_command.cpp)
-add_executable(trajlut ${_trajlut_cli_sources})
+add_library(trajlut::cli ALIAS trajlut_cli)
+target_include_directories(trajlut_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(trajlut_cli
+  PUBLIC CLI11::CLI11 trajlut::lookup trajlut::coordinator trajlut::proto trajlut::common
+  PRIVATE trajlut::worker trajlut::planner Threads::Threads)
+
+add_executable(trajlut main.cpp)
 target_compile_definitions(trajlut PRIVATE TRAJLUT_VERSION="${PROJECT_VERSION}")
-target_include_directories(trajlut PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(trajlut PRIVATE
-  trajlut::lookup trajlut::coordinator trajlut::worker trajlut::planner trajlut::proto
-  trajlut::common CLI11::CLI11 protobuf::libprotobuf Threads::Threads)
+target_link_libraries(trajlut PRIVATE trajlut::cli CLI11::CLI11)

@@ -33,8 +33,7 @@ target_link_libraries(trajlut_cli_e2e_tests PRIVATE
 add_dependencies(trajlut_cli_e2e_tests trajlut trajlut-coordinator)
 gtest_discover_tests(trajlut_cli_e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 180)
 
-# Progress arithmetic of `trajlut run` (compiled from the CLI's own source file).
-add_executable(trajlut_cli_progress_tests progress_test.cpp ${PROJECT_SOURCE_DIR}/coordinator/cli/progress.cpp)
-target_include_directories(trajlut_cli_progress_tests PRIVATE ${PROJECT_SOURCE_DIR}/coordinator/cli)
-target_link_libraries(trajlut_cli_progress_tests PRIVATE GTest::gtest_main)
+# Progress arithmetic of `trajlut run` (the CLI's library, trajlut::cli).
+add_executable(trajlut_cli_progress_tests progress_test.cpp)
+target_link_libraries(trajlut_cli_progress_tests PRIVATE trajlut::cli GTest::gtest_main)
 gtest_discover_tests(trajlut_cli_progress_tests DISCOVERY_TIMEOUT 60)
