@@ -4,8 +4,6 @@ find_package(SQLite3 REQUIRED)
 pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
 
 add_executable(trajlut_farm_tests farm_test.cpp wire_test.cpp spec_hash_test.cpp farm_harness.cpp)
-# spec_hash_test.cpp tests the coordinator's private job_grid.h (spec_hash).
-target_include_directories(trajlut_farm_tests PRIVATE ${PROJECT_SOURCE_DIR}/coordinator/src)
 target_link_libraries(trajlut_farm_tests PRIVATE
   trajlut::coordinator trajlut::proto trajlut::planner trajlut::common
   PkgConfig::ZMQ SQLite::SQLite3 GTest::gtest_main)

@@ -14,8 +14,8 @@
 #include <zmq_addon.hpp>
 
 #include "farm_harness.h"
-#include "job_grid.h"
 #include "trajlut/common/scenario.h"
+#include "trajlut/coordinator/job_grid.h"
 #include "trajlut/planner/cell_solver.h"
 #include "trajlut/proto/convert.h"
 #include "trajlut/proto/curve_keys.h"

@@ -2,7 +2,7 @@
 // different specs must not share a hash through an ambiguous encoding.
 #include <gtest/gtest.h>
 
-#include "job_grid.h"
+#include "trajlut/coordinator/job_grid.h"
 
 namespace {
 
