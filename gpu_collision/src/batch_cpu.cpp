@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "batch_impl.h"
-#include "trajectory_cpu.h"
+#include "trajlut/gpu_collision/trajectory_cpu.h"
 #include "trajlut/gpu_collision/batch_flat.h"
 #include "trajlut/gpu_collision/batch_groups.h"
 

@@ -6,7 +6,7 @@
 // those (batch_flat.h, trajectory_cpu.h).
 #include <cstddef>
 
-#include "trajectory_cpu.h"
+#include "trajlut/gpu_collision/trajectory_cpu.h"
 #include "trajlut/gpu_collision/batch_flat.h"
 
 // Each ISA's kernels have the signatures of the public ones (batch_flat.h, trajectory_cpu.h).

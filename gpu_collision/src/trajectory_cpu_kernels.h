@@ -14,7 +14,7 @@
 #include <cstring>
 
 #include "flat_cpu_kernels.h"
-#include "trajectory_cpu.h"
+#include "trajlut/gpu_collision/trajectory_cpu.h"
 
 namespace trajlut::collision::detail::trajectory_lanes {
 inline namespace TRAJLUT_CPU_ISA {

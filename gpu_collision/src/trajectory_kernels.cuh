@@ -12,7 +12,7 @@
 #include <string>
 
 #include "fast_path.cuh"
-#include "frame_row_kernels.cuh"
+#include "trajlut/gpu_collision/frame_row_kernels.cuh"
 #include "trajlut/gpu_collision/batch_cuda.h"
 
 namespace trajlut::collision::cuda {

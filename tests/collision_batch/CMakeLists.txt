@@ -6,8 +6,8 @@ gtest_discover_tests(trajlut_collision_batch_tests DISCOVERY_TIMEOUT 60 PROPERTI
 
 # The vectorized trajectory kernels against the scalar loop (bit for bit),
 # incl. examples/capture.yaml's collision model (hence trajlut::common); the
-# kernels' private header (gpu_collision/src/trajectory_cpu.h) for the
-# static checks that they exist.
+# kernels' header (trajlut/gpu_collision/trajectory_cpu.h) for the static
+# checks that they exist.
 # frame_row_emulation_test: the CUDA frame-row kernel's source run as host
 # code (needs the CUDA headers, so only where CUDA is configured).
 # batch_two_phase_test: begin_evaluate / finish against evaluate() on the
@@ -16,7 +16,6 @@ add_executable(trajlut_collision_trajectory_tests trajectory_kernels_test.cpp ba
 if(TRAJLUT_HAVE_CUDA)
   target_sources(trajlut_collision_trajectory_tests PRIVATE frame_row_emulation_test.cpp)
 endif()
-target_include_directories(trajlut_collision_trajectory_tests PRIVATE ${PROJECT_SOURCE_DIR}/gpu_collision/src)
 target_link_libraries(trajlut_collision_trajectory_tests PRIVATE trajlut::gpu_collision trajlut::common GTest::gtest_main)
 target_compile_definitions(trajlut_collision_trajectory_tests PRIVATE TRAJLUT_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 gtest_discover_tests(trajlut_collision_trajectory_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS collision_batch)

@@ -1,4 +1,4 @@
-// The frame-row kernel (gpu_collision/src/frame_row_kernels.cuh) run as host
+// The frame-row kernel (trajlut/gpu_collision/frame_row_kernels.cuh) run as host
 // code: its source compiled by g++ with the CUDA keywords shimmed, one
 // std::thread per CUDA thread of a block and a barrier for __syncthreads,
 // blocks one after another over one shared-memory array poisoned with NaN
@@ -71,7 +71,7 @@ Barrier g_block_barrier;
 
 void __syncthreads() { g_block_barrier.arrive_and_wait(); }
 
-#include "frame_row_kernels.cuh"
+#include "trajlut/gpu_collision/frame_row_kernels.cuh"
 
 // The kernel's dynamic shared memory (its block-scope extern declaration
 // names this array); as large as an H100 block may opt in to (227 KB).

@@ -1,5 +1,5 @@
 // The frame-row kernel's host-side plan (frame_row_layout, batch_groups.h):
-// the CUDA kernel (gpu_collision/src/frame_row_kernels.cuh) trusts it for
+// the CUDA kernel (trajlut/gpu_collision/frame_row_kernels.cuh) trusts it for
 // where each warp's pairs and each group's primitives are, so a wrong offset
 // would silently overwrite shared memory; the kernel itself runs only on a
 // GPU (trajlut-gpu-check, trajlut-bench-gpu-call).  Everything here is

@@ -27,7 +27,7 @@
 
 #include "cpu_isas.h"
 #include "random_scene.h"
-#include "trajectory_cpu.h"
+#include "trajlut/gpu_collision/trajectory_cpu.h"
 #include "trajlut/common/robot.h"
 #include "trajlut/common/scenario.h"
 #include "trajlut/gpu_collision/batch.h"

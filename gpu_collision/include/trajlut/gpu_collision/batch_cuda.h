@@ -99,7 +99,7 @@ class DeviceModel {
                            cudaStream_t stream) const;
 
   // The frame-row kernel (latency: one launch for the whole model, one block
-  // per frame; src/frame_row_kernels.cuh), same output layout and bits as
+  // per frame; frame_row_kernels.cuh), same output layout and bits as
   // launch_full / launch_distances.  The pointers may be pinned host memory
   // (PinnedBuffer::device_data(): zero-copy, no separate copy operation).
   // Throws std::runtime_error when !frame_rows_fit() (a frame's poses,

@@ -113,7 +113,7 @@ void visit_pair_type(ShapeType a, ShapeType b, F&& f) {
   throw std::invalid_argument("trajlut::collision: unknown shape type");
 }
 
-// The frame-row kernel's plan (src/frame_row_kernels.cuh): one block per
+// The frame-row kernel's plan (frame_row_kernels.cuh): one block per
 // frame computes every pair of the model at that frame, so a call is one
 // launch whatever the number of groups.  The block's warps are split among
 // the groups (ceil(n_p / 32) consecutive warps each, so no warp mixes two
