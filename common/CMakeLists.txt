@@ -16,6 +16,4 @@ target_include_directories(trajlut_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc
 target_link_libraries(trajlut_common
   PUBLIC trajlut::gpu_collision Eigen3::Eigen spdlog::spdlog
   PRIVATE yaml-cpp PkgConfig::URDFDOM)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/planner/CMakeLists.txt)
-  add_subdirectory(planner)
-endif()
+add_subdirectory(planner)

@@ -23,6 +23,4 @@ target_link_libraries(trajlut_coordinator
 add_executable(trajlut-coordinator src/main.cpp)
 target_link_libraries(trajlut-coordinator PRIVATE trajlut::coordinator trajlut::proto CLI11::CLI11 spdlog::spdlog)
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/CMakeLists.txt)
-  add_subdirectory(cli)
-endif()
+add_subdirectory(cli)

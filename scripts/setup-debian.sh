@@ -7,7 +7,7 @@ packages=(
   libeigen3-dev libnlopt-cxx-dev libnlopt-dev libzmq3-dev cppzmq-dev
   libprotobuf-dev protobuf-compiler libsqlite3-dev sqlite3 libspdlog-dev
   liburdfdom-dev libyaml-cpp-dev libcli11-dev libnanoflann-dev libsystemd-dev
-  libgtest-dev libgmock-dev libbenchmark-dev libfcl-dev libode-dev systemd
+  libgtest-dev libfcl-dev libode-dev systemd
 )
 missing=()
 for p in "${packages[@]}"; do

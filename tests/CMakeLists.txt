@@ -2,7 +2,5 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 foreach(dir gpu_collision collision_batch common planner farm cli)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
+  add_subdirectory(${dir})
 endforeach()

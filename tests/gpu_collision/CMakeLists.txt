@@ -18,11 +18,11 @@ target_link_libraries(trajlut_collision_math_tests PRIVATE trajlut::gpu_collisio
 gtest_discover_tests(trajlut_collision_math_tests DISCOVERY_TIMEOUT 60)
 
 # Device compile check: every pair, float and double, in a __global__ kernel,
-# so a CUDA build proves the pair headers are valid device code.
+# so a CUDA build proves the pair headers are valid device code
+# (TRAJLUT_HAVE_CUDA comes with trajlut::gpu_collision).
 if(TRAJLUT_HAVE_CUDA)
   add_library(trajlut_gpu_collision_device_check OBJECT device_compile_check.cu)
   target_link_libraries(trajlut_gpu_collision_device_check PRIVATE trajlut::gpu_collision)
-  target_compile_definitions(trajlut_gpu_collision_device_check PRIVATE TRAJLUT_HAVE_CUDA=1)
 endif()
 
 # FCL and ODE as independent references.  FCL's pkg-config file adds
