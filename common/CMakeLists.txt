@@ -12,7 +12,7 @@ add_library(trajlut_common STATIC
 )
 add_library(trajlut::common ALIAS trajlut_common)
 set_target_properties(trajlut_common PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_include_directories(trajlut_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(trajlut_common PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(trajlut_common
   PUBLIC trajlut::gpu_collision Eigen3::Eigen spdlog::spdlog
   PRIVATE yaml-cpp PkgConfig::URDFDOM)

@@ -11,7 +11,7 @@ add_library(trajlut_gpu_collision
 add_library(trajlut::gpu_collision ALIAS trajlut_gpu_collision)
 set_target_properties(trajlut_gpu_collision PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(trajlut_gpu_collision
-  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(trajlut_gpu_collision PUBLIC Threads::Threads)
 # sqrt without errno: one sqrtsd instead of a library call on the error path,

@@ -15,7 +15,7 @@ add_library(trajlut_planner STATIC
   src/result_io.cpp
 )
 add_library(trajlut::planner ALIAS trajlut_planner)
-target_include_directories(trajlut_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(trajlut_planner PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(trajlut_planner PUBLIC trajlut::common PRIVATE PkgConfig::NLOPT)
 # No FMA contraction: collision_chain.cpp's AVX-512/AVX2 clones must give the
 # bits of its SSE2 clone (and of the scalar formulas), see collision_chain.h.

@@ -7,7 +7,7 @@ find_package(Protobuf REQUIRED)
 # trajlut::lookup — small on purpose: SQLite + nanoflann, no ZeroMQ, for planners online.
 add_library(trajlut_lookup STATIC lookup_table.cpp)
 add_library(trajlut::lookup ALIAS trajlut_lookup)
-target_include_directories(trajlut_lookup PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(trajlut_lookup PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 # store_schema.h (the schema version) is a header of the coordinator's include dir.
 target_include_directories(trajlut_lookup PRIVATE ${PROJECT_SOURCE_DIR}/coordinator/include)
 target_link_libraries(trajlut_lookup PUBLIC trajlut::common PRIVATE SQLite::SQLite3)
