@@ -32,7 +32,7 @@ install(TARGETS ${TRAJLUT_EXPORTED_LIBRARIES} EXPORT trajlutTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 # The programs keep the run path of the libraries they link outside the
-# tree (libcudart under the CUDA toolkit is not on the loader's path).
+# tree (libcudart under the CUDA toolkit need not be on the loader's path).
 set_target_properties(${TRAJLUT_INSTALLED_PROGRAMS} PROPERTIES INSTALL_RPATH_USE_LINK_PATH ON)
 install(TARGETS ${TRAJLUT_INSTALLED_PROGRAMS} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
