@@ -4,7 +4,8 @@ project(trajlut VERSION 0.1.0 LANGUAGES CXX)
 # trajlut: lookup tables of optimal reference trajectories, with collision
 # constraints batched on NVIDIA GPUs and table cells farmed out over ZeroMQ.
 # Folder = target: gpu_collision/ -> trajlut::gpu_collision, common/ -> trajlut::common,
-# proto/ -> trajlut::proto, coordinator/ and worker/ -> daemons, tests/ -> ctest.
+# proto/ -> trajlut::proto, coordinator/ and worker/ -> daemons, tests/ -> ctest;
+# cmake/trajlutInstall.cmake: install() and the exported package (find_package(trajlut)).
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -51,14 +52,13 @@ add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wall> $<$<COMPILE_LANGUAGE:CXX>:-
 
 add_subdirectory(gpu_collision)
 add_subdirectory(common)
-foreach(dir proto worker coordinator)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
-endforeach()
-if(TRAJLUT_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+add_subdirectory(proto)
+add_subdirectory(worker)
+add_subdirectory(coordinator)
+if(TRAJLUT_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+include(cmake/trajlutInstall.cmake)
 if(TRAJLUT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

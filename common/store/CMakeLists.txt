@@ -11,7 +11,7 @@ find_package(nanoflann REQUIRED)
 add_library(trajlut_store STATIC src/sqlite.cpp src/fnv.cpp src/lookup_table.cpp)
 add_library(trajlut::store ALIAS trajlut_store)
 set_target_properties(trajlut_store PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_include_directories(trajlut_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(trajlut_store PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(trajlut_store PUBLIC trajlut::common SQLite::SQLite3 PRIVATE nanoflann::nanoflann)
 
 add_library(trajlut_store_writer STATIC src/store.cpp)
