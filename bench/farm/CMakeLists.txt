@@ -5,4 +5,3 @@ pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
 add_executable(trajlut-bench-farm farm_load.cpp)
 target_link_libraries(trajlut-bench-farm PRIVATE
   trajlut::coordinator trajlut::proto PkgConfig::ZMQ CLI11::CLI11 spdlog::spdlog Threads::Threads)
-target_compile_definitions(trajlut-bench-farm PRIVATE TRAJLUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -9,10 +9,11 @@
 // second.  Each result is a realistic converged CellResult (7 joints x 5 control points,
 // 30 via points; ~2.3 KB on the wire), so the coordinator also ships neighbour seeds.
 //
-//   trajlut-bench-farm [--workers 200] [--slots 2] [--cells 20000] [--client-threads 2]
-//                      [--scenario SRC/examples/catch.yaml] [--db-dir /tmp] [--heartbeat-ms 1000]
+//   trajlut-bench-farm [--run WORKERSxSLOTS]... [--cells 20000] [--client-threads 2]
+//                      [--scenario examples/catch.yaml] [--db-dir /tmp] [--heartbeat-ms 1000]
 // A benchmark, not a test: it prints a table and asserts nothing about speed.  It fails
-// (exit 1) only if the run is wrong: not every cell stored exactly once, or errors.
+// (exit 1) only if the run is wrong: not every cell stored exactly once, errors, or a
+// simulated worker refused by the coordinator (ERROR_VERSION_MISMATCH).
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -26,11 +27,14 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "trajlut/common/cell_result.h"
 #include "trajlut/common/scenario.h"
 #include "trajlut/coordinator/client.h"
 #include "trajlut/coordinator/coordinator.h"
@@ -48,9 +52,30 @@ struct Config {
   long cells = 20000;
   int client_threads = 2;
   int heartbeat_ms = 1000;
-  std::string scenario = TRAJLUT_SOURCE_DIR "/examples/catch.yaml";
+  std::string scenario = "examples/catch.yaml";  // relative to the working directory
   std::string db_dir = fs::temp_directory_path().string();
   std::vector<std::string> runs;  // "WORKERSxSLOTS" per table row
+};
+
+// Set by the first client thread whose worker the coordinator refuses to register: the run
+// cannot make progress, so it ends with that reason instead of retrying.
+class Refusal {
+ public:
+  void set(const std::string& reason) {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (!refused_.load()) reason_ = reason;
+    refused_ = true;
+  }
+  bool refused() const { return refused_.load(std::memory_order_relaxed); }
+  std::string reason() const {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    return reason_;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::atomic<bool> refused_{false};
+  std::string reason_;
 };
 
 // Per-thread tallies, merged after the run.
@@ -111,6 +136,8 @@ void register_worker(SimWorker& w, int slots) {
   ready.mutable_ready()->set_pid(::getpid());
   ready.mutable_ready()->set_backend("cpu");
   ready.mutable_ready()->set_solver_slots(slots);
+  // The coordinator registers only workers of its own planner version (PROTOCOL.md).
+  ready.mutable_ready()->set_planner_version(trajlut::kPlannerVersion);
   send(w.socket, ready);
   proto::Envelope request;
   request.mutable_request()->set_credits(slots);
@@ -120,7 +147,7 @@ void register_worker(SimWorker& w, int slots) {
 // Runs `count` simulated workers from one thread until `stop`.
 void client_thread(zmq::context_t& ctx, const std::string& endpoint, int first, int count,
                    const Config& config, const proto::CellResult& result_template,
-                   const std::atomic<bool>& stop, Tally& tally) {
+                   const std::atomic<bool>& stop, Refusal& refusal, Tally& tally) {
   std::vector<SimWorker> workers(static_cast<std::size_t>(count));
   std::vector<zmq::pollitem_t> items;
   for (int i = 0; i < count; ++i) {
@@ -140,7 +167,7 @@ void client_thread(zmq::context_t& ctx, const std::string& endpoint, int first, 
   proto::Envelope heartbeat_env;
   heartbeat_env.mutable_heartbeat();
 
-  while (!stop.load(std::memory_order_relaxed)) {
+  while (!stop.load(std::memory_order_relaxed) && !refusal.refused()) {
     // Never an infinite timeout: heartbeats and the stop flag are checked every 50 ms.
     zmq::poll(items.data(), items.size(), std::chrono::milliseconds(50));
     const Clock::time_point now = Clock::now();
@@ -174,6 +201,10 @@ void client_thread(zmq::context_t& ctx, const std::string& endpoint, int first, 
                   std::chrono::duration<double, std::milli>(Clock::now() - it->second).count());
               w.in_flight.erase(it);
             }
+          } else if (env.has_error() && env.error().code() == proto::ERROR_VERSION_MISMATCH) {
+            // Not registered, and READY again would be refused again: the run ends.
+            refusal.set(w.name + " refused by the coordinator: " + env.error().reason());
+            break;
           } else if (env.has_error() && env.error().code() == proto::ERROR_UNKNOWN_WORKER) {
             // The coordinator lost us (e.g. the host stalled past the liveness window):
             // register again, as PROTOCOL.md asks.  Counted, and the row is flagged.
@@ -245,6 +276,7 @@ RowResult run_once(const Config& base, int workers, int slots) {
 
   zmq::context_t ctx(2);
   std::atomic<bool> stop{false};
+  Refusal refusal;
   const proto::CellResult result_template = make_result();
   const int threads = std::max(1, std::min(config.client_threads, workers));
   std::vector<Tally> tallies(static_cast<std::size_t>(threads));
@@ -255,7 +287,7 @@ RowResult run_once(const Config& base, int workers, int slots) {
     const int count = workers / threads + (t < workers % threads ? 1 : 0);
     pool.emplace_back(client_thread, std::ref(ctx), coordinator.endpoint(), first, count,
                       std::cref(config), std::cref(result_template), std::cref(stop),
-                      std::ref(tallies[static_cast<std::size_t>(t)]));
+                      std::ref(refusal), std::ref(tallies[static_cast<std::size_t>(t)]));
     first += count;
   }
   // Done when every cell's result is stored (the coordinator's own count, from SQLite).
@@ -268,11 +300,18 @@ RowResult run_once(const Config& base, int workers, int slots) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     status = client.status(job.job_id()).jobs(0);
     if (status.done() + status.failed() >= status.n_cells()) break;
+    if (refusal.refused()) break;
     if (std::chrono::duration<double>(Clock::now() - t0).count() > 600) break;  // give up: 10 min
   }
   row.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
   stop = true;
   for (std::thread& t : pool) t.join();
+  if (refusal.refused()) {
+    coordinator.request_stop();
+    coordinator.wait();
+    for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(db.string() + suffix);
+    throw std::runtime_error(refusal.reason());
+  }
   const proto::StatusReply final_status = client.status(job.job_id());
   row.counters = final_status.counters();
   row.stored = static_cast<long>(final_status.jobs(0).done());
@@ -302,8 +341,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--client-threads", config.client_threads,
                  "threads driving the simulated workers")->capture_default_str();
-  app.add_option("--scenario", config.scenario, "scenario whose axes the grid uses")
-      ->capture_default_str();
+  app.add_option("--scenario", config.scenario,
+                 "scenario whose axes the grid uses (default: examples/catch.yaml of the working directory)")
+      ->check(CLI::ExistingFile);
   app.add_option("--db-dir", config.db_dir, "directory of the benchmark's SQLite files")
       ->capture_default_str();
   app.add_option("--heartbeat-ms", config.heartbeat_ms, "heartbeat interval")->capture_default_str();
@@ -312,6 +352,11 @@ int main(int argc, char** argv) {
   // The coordinator logs every worker's READY/DISCONNECT at info: noise at 200+ workers.
   spdlog::set_level(spdlog::level::warn);
   if (config.runs.empty()) config.runs = {"200x1", "200x2", "400x2"};
+  if (!fs::is_regular_file(config.scenario)) {
+    std::fprintf(stderr, "trajlut-bench-farm: scenario %s not found (run from the repository root, or pass --scenario)\n",
+                 config.scenario.c_str());
+    return 2;
+  }
 
   char host[256] = {};
   ::gethostname(host, sizeof host - 1);
