@@ -49,8 +49,17 @@ find_package(PkgConfig REQUIRED)
 
 add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wall> $<$<COMPILE_LANGUAGE:CXX>:-Wextra>)
 
+# Before any folder: bench/ registers its smoke runs (label bench-smoke) as tests too.
+if(TRAJLUT_BUILD_TESTS)
+  enable_testing()
+endif()
+
 add_subdirectory(gpu_collision)
 add_subdirectory(common)
+# Header-only helpers shared by tests/ and bench/ (trajlut::test_support).
+if(TRAJLUT_BUILD_TESTS OR TRAJLUT_BUILD_BENCH)
+  add_subdirectory(tests/support)
+endif()
 foreach(dir proto worker coordinator)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
@@ -60,6 +69,5 @@ if(TRAJLUT_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.t
   add_subdirectory(bench)
 endif()
 if(TRAJLUT_BUILD_TESTS)
-  enable_testing()
   add_subdirectory(tests)
 endif()

@@ -1,4 +1,5 @@
-# Each folder under tests/ mirrors a component and has its own CMakeLists.txt.
+# Each folder under tests/ mirrors a component and has its own CMakeLists.txt (tests/support,
+# the helpers shared with bench/, is added by the top-level CMakeLists.txt).
 find_package(GTest REQUIRED)
 include(GoogleTest)
 foreach(dir gpu_collision collision_batch common planner farm cli)

@@ -2,7 +2,7 @@
 // call goes, and the call plans (batch_cuda.h, CallPlan) side by side in one
 // process.  A program, not a test: it prints tables (needs a GPU).
 //
-//   trajlut-bench-gpu-call [--scenario YAML]... [--frames F] [--calls N] [--sweep]
+//   trajlut-bench-gpu-call [--scenario YAML]... [--frames F] [--calls N] [--sweep] [--help]
 //
 // Per scenario (default examples/capture.yaml and examples/catch.yaml), at
 // its via-point count of frames (or F) of random states:
@@ -26,7 +26,10 @@
 //     frame, and in that group's per-group kernels;
 //  5. with --sweep, the same plans at 30 .. 8192 frames (full results): where
 //     the frame-row kernel stops paying (kFrameRowsMaxFrames).
-// Exit code 0 when every plan's double results equal the CPU's bit for bit.
+// Exit code 0 when every plan's double results equal the CPU's bit for bit;
+// 77 when there is no usable CUDA device (ctest's SKIP_RETURN_CODE).
+#include <CLI/CLI.hpp>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -36,11 +39,11 @@
 #include <string>
 #include <vector>
 
-#include "scenario_frames.h"
 #include "trajlut/common/scenario.h"
 #include "trajlut/gpu_collision/batch.h"
 #include "trajlut/gpu_collision/batch_cuda.h"
 #include "trajlut/gpu_collision/cuda_support.h"
+#include "trajlut/test_support/scenario_frames.h"
 
 namespace tc = trajlut::collision;
 namespace cu = trajlut::collision::cuda;
@@ -48,6 +51,7 @@ namespace cu = trajlut::collision::cuda;
 namespace {
 
 using Clock = std::chrono::steady_clock;
+constexpr int kNoGpuExit = 77;
 
 // The call before the frame-row kernel, the frame-row kernel with copies and
 // in place, and auto (at these sizes frame-rows/mapped).
@@ -331,24 +335,16 @@ int main(int argc, char** argv) {
   std::vector<std::string> scenarios;
   int frames = 0, calls = 2000;
   bool sweep = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--scenario" && i + 1 < argc) {
-      scenarios.push_back(argv[++i]);
-    } else if (arg == "--frames" && i + 1 < argc) {
-      frames = std::stoi(argv[++i]);
-    } else if (arg == "--calls" && i + 1 < argc) {
-      calls = std::stoi(argv[++i]);
-    } else if (arg == "--sweep") {
-      sweep = true;
-    } else {
-      std::fprintf(stderr, "usage: %s [--scenario YAML]... [--frames F] [--calls N] [--sweep]\n", argv[0]);
-      return 2;
-    }
-  }
-  if (calls < 10) {
-    std::fprintf(stderr, "--calls must be >= 10\n");
-    return 2;
+  CLI::App app{"trajlut-bench-gpu-call: where the time of a planner-sized CUDA collision call goes, per call plan"};
+  app.add_option("--scenario", scenarios, "scenario (repeatable; default examples/capture.yaml and examples/catch.yaml)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--frames", frames, "frames per call (default: the scenario's via points)")->check(CLI::PositiveNumber);
+  app.add_option("--calls", calls, "calls timed per plan and mode")->capture_default_str()->check(CLI::Range(10, 1 << 30));
+  app.add_flag("--sweep", sweep, "also the plans at 30 .. 8192 frames");
+  CLI11_PARSE(app, argc, argv);
+  if (!tc::cuda_available()) {
+    std::printf("trajlut-bench-gpu-call: no usable CUDA device, nothing measured\n");
+    return kNoGpuExit;
   }
   if (scenarios.empty()) scenarios = {"examples/capture.yaml", "examples/catch.yaml"};
   try {

@@ -1,7 +1,7 @@
 // trajlut-gpu-check: the CUDA batch path against the CPU batch path on the
 // same inputs, on a machine with a GPU (not part of ctest: CI has no GPU).
 //
-//   trajlut-gpu-check [--pairs N] [--frames F] [--scenario YAML]
+//   trajlut-gpu-check [--pairs N] [--frames F] [--scenario YAML] [--help]
 //
 // 1. Flat lists: N (default 10 M) random pairs per pair type, float and
 //    double; GPU output poisoned with NaN before each launch.
@@ -18,7 +18,10 @@
 // reach the same optimum only so): every field of every result, 0 ulp; the
 // mismatches are counted and any one fails the check.  Float keeps the
 // tolerances below (nvcc contracts into fused multiply-adds there).
-// Exit code 0 only when every check passes.
+// Exit code 0 only when every check passes; 77 when there is no usable CUDA
+// device (nothing checked: ctest's SKIP_RETURN_CODE).
+#include <CLI/CLI.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -31,17 +34,19 @@
 #include <thread>
 #include <vector>
 
-#include "random_scene.h"
-#include "scenario_frames.h"
 #include "trajlut/common/scenario.h"
 #include "trajlut/gpu_collision/batch.h"
 #include "trajlut/gpu_collision/batch_cuda.h"
 #include "trajlut/gpu_collision/batch_flat.h"
+#include "trajlut/test_support/random_scene.h"
+#include "trajlut/test_support/scenario_frames.h"
 
 namespace tc = trajlut::collision;
 using tc::testing::RandomScene;
 
 namespace {
+
+constexpr int kNoGpuExit = 77;
 
 // Float GPU vs CPU tolerances.  Both run the same source; nvcc contracts
 // a*b+c into fused multiply-adds in float (not in double: --fmad=false) and
@@ -460,18 +465,20 @@ int main(int argc, char** argv) {
   std::size_t n = 10'000'000;
   int frames = 20'000;
   std::string scenario = "examples/capture.yaml";
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--pairs" && i + 1 < argc) {
-      n = std::stoull(argv[++i]);
-    } else if (arg == "--frames" && i + 1 < argc) {
-      frames = std::stoi(argv[++i]);
-    } else if (arg == "--scenario" && i + 1 < argc) {
-      scenario = argv[++i];
-    } else {
-      std::fprintf(stderr, "usage: %s [--pairs N] [--frames F] [--scenario YAML]\n", argv[0]);
-      return 2;
-    }
+  CLI::App app{"trajlut-gpu-check: the CUDA batch path against the CPU batch path, bit for bit in double"};
+  app.add_option("--pairs", n, "random pairs per pair type and precision (flat lists)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--frames", frames, "frames of the trajectory-layout checks")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--scenario", scenario, "scenario whose collision model is checked")
+      ->capture_default_str()
+      ->check(CLI::ExistingFile);
+  CLI11_PARSE(app, argc, argv);
+  if (!tc::cuda_available()) {
+    std::printf("trajlut-gpu-check: no usable CUDA device, nothing checked\n");
+    return kNoGpuExit;
   }
   try {
     tc::cuda::init_device();

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "random_scene.h"
+#include "trajlut/test_support/random_scene.h"
 #include "trajlut/gpu_collision/batch.h"
 #include "trajlut/gpu_collision/batch_flat.h"
 #include "trajlut/gpu_collision/signed_distance.h"

@@ -17,8 +17,8 @@
 #include <string>
 #include <vector>
 
-#include "random_scene.h"
-#include "scenario_frames.h"
+#include "trajlut/test_support/random_scene.h"
+#include "trajlut/test_support/scenario_frames.h"
 #include "trajlut/common/scenario.h"
 #include "trajlut/gpu_collision/batch.h"
 

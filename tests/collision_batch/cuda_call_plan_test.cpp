@@ -1,6 +1,6 @@
 // The CUDA call plans' names (batch_cuda.h): host code, runnable without a
 // GPU; TRAJLUT_CUDA_CALL and the GPU programs (trajlut-bench-gpu-call,
-// trajlut-gpu-check, bench/collision/gpu-call-ab.sh) name plans this way.
+// trajlut-gpu-check) name plans this way.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -56,7 +56,7 @@ TEST(CudaCallPlan, EnvironmentVariable) {
   EXPECT_THROW(default_call_plan(), std::invalid_argument);
   ASSERT_EQ(setenv("TRAJLUT_CUDA_CALL", "auto", 1), 0);
   EXPECT_EQ(call_plan_name(default_call_plan()), "auto/auto");
-  // Empty or unset: the plan checked on the H100 in session 6, auto/auto.
+  // Empty or unset: the verified plan (kVerifiedCallPlan), auto/auto.
   ASSERT_EQ(setenv("TRAJLUT_CUDA_CALL", "", 1), 0);
   EXPECT_EQ(call_plan_name(default_call_plan()), "auto/auto");
   ASSERT_EQ(unsetenv("TRAJLUT_CUDA_CALL"), 0);

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "cpu_isas.h"
-#include "random_scene.h"
+#include "trajlut/test_support/random_scene.h"
 #include "trajlut/gpu_collision/batch_flat.h"
 #include "trajlut/gpu_collision/signed_distance.h"
 

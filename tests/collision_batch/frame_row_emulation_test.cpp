@@ -81,8 +81,8 @@ alignas(16) unsigned char shared_raw[227 * 1024];
 
 #include <gtest/gtest.h>
 
-#include "random_scene.h"
-#include "scenario_frames.h"
+#include "trajlut/test_support/random_scene.h"
+#include "trajlut/test_support/scenario_frames.h"
 #include "trajlut/common/scenario.h"
 #include "trajlut/gpu_collision/batch.h"
 

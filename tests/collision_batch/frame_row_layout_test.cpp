@@ -11,7 +11,7 @@
 #include <utility>
 #include <vector>
 
-#include "random_scene.h"
+#include "trajlut/test_support/random_scene.h"
 #include "trajlut/gpu_collision/batch_groups.h"
 
 namespace trajlut::collision {

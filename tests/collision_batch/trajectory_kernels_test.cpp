@@ -26,7 +26,7 @@
 #include <Eigen/Geometry>
 
 #include "cpu_isas.h"
-#include "random_scene.h"
+#include "trajlut/test_support/random_scene.h"
 #include "trajectory_cpu.h"
 #include "trajlut/common/robot.h"
 #include "trajlut/common/scenario.h"

@@ -6,7 +6,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "random_scene.h"
+#include "trajlut/test_support/random_scene.h"
 #include "trajlut/common/robot.h"
 #include "trajlut/common/scenario.h"
 #include "trajlut/gpu_collision/batch.h"
