@@ -1,7 +1,7 @@
 // trajlut-bench-dynamics: microseconds per call of the free-floating base
 // dynamics the planner runs in every evaluation, for a scenario's robot.
 //
-//   trajlut-bench-dynamics [SCENARIO] [--repeats R]
+//   trajlut-bench-dynamics [SCENARIO] [--repeats R] [--help]   (SCENARIO: default examples/capture.yaml)
 //
 // Rows:
 //   base_twist_local                  nu(q, qdot) alone
@@ -13,11 +13,12 @@
 // Inputs are fixed-seed random configurations within the joint limits and a smooth joint path
 // in s in [0, 1] that is linear in z, shaped like the planner's B-spline (each joint depends
 // on its own n_ctrl variables).  Each row: the median over R repeats of the mean over a batch.
+#include <CLI/CLI.hpp>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <random>
 #include <string>
 #include <vector>
@@ -76,21 +77,12 @@ struct HarmonicPath {
 int main(int argc, char** argv) {
   std::string path = "examples/capture.yaml";
   int repeats = 15;
-  for (int a = 1; a < argc; ++a) {
-    const std::string arg = argv[a];
-    if (arg == "--repeats" && a + 1 < argc) {
-      repeats = std::atoi(argv[++a]);
-    } else if (!arg.empty() && arg[0] != '-') {
-      path = arg;
-    } else {
-      std::fprintf(stderr, "usage: trajlut-bench-dynamics [SCENARIO] [--repeats R]\n");
-      return 2;
-    }
-  }
-  if (repeats < 1) {
-    std::fprintf(stderr, "--repeats must be >= 1\n");
-    return 2;
-  }
+  CLI::App app{"trajlut-bench-dynamics: microseconds per call of the free-floating base dynamics"};
+  app.add_option("scenario", path, "scenario whose robot is measured")->capture_default_str()->check(CLI::ExistingFile);
+  app.add_option("--repeats", repeats, "repeats per row (the median is printed)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  CLI11_PARSE(app, argc, argv);
   const trajlut::Scenario sc = trajlut::load_scenario(path);
   const RobotModel& robot = sc.robot;
   if (robot.base_type() != trajlut::BaseType::kFreeFloating) {
