@@ -1,4 +1,4 @@
-# bench/node: table throughput on one node (SPEC §5): the serial baseline written as a table
+# bench/node: table throughput on one node: the serial baseline written as a table
 # (trajlut-node-serial), the table-agreement tool (trajlut-compare-tables) and the one-command
 # benchmark script run-node-bench.sh that drives them with the farm's daemons.
 find_package(SQLite3 REQUIRED)

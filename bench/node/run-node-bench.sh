@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
-# bench/node/run-node-bench.sh — table throughput on one node (SPEC §5), one command.
+# bench/node/run-node-bench.sh — table throughput on one node, one command.
 #
-#   bench/node/run-node-bench.sh [--smoke] [--probe-only] [--bin DIR] [--out DIR] [--no-mps] [--pack]
-#                                [--no-tables] [--points K]
+#   bench/node/run-node-bench.sh [--bin DIR] [--out DIR] [--scenario FILE] [--points K]
+#                                [--probe-only] [--no-mps] [--no-tables] [--smoke]
 #
-# Run from the repository root.  Programs come from --bin (default .devrun/bin, run through
-# .devrun/env when that exists: see /work/shared/GPU.md, `gpu-pack`); results go to --out
-# (default $OUT, else /tmp/node-bench).  What it does, in this order:
+# Run from the repository root.  Programs come from --bin (default build/bin: trajlut,
+# trajlut-coordinator, trajlut-worker, trajlut-node-serial, trajlut-compare-tables, and
+# trajlut-bench-planner when present); results go to --out (default /tmp/node-bench).
+# What it does, in this order:
 #  (a) machine: nvidia-smi -L, CPU model, core count, lscpu's threads per core / cores per
 #      socket (are the cores hyperthreads?), the cgroup CPU quota (cpu.max).
 #  (p) parallel capacity probe, before anything else: trajlut-node-serial (one thread, CPU, cold
@@ -14,10 +15,9 @@
 #      $NCORES processes at once (the same cells each): the ms per SLSQP iteration of a process
 #      with every core busy against alone is what the machine itself (hyperthreads, a CPU quota,
 #      all-core clocks) does to a solver thread, with nothing shared between processes.
-#  The scenario is examples/capture.yaml as shipped (729 cells; about 0.4 s per cell on one core
-#  of the GPU machine, so 16 cores finish the whole table in about 10 s, start-up and tail
-#  included), or with --points K its grid refined to K points per axis (K^6 cells; K=5: 15,625),
-#  sized so that the full system runs in steady state for most of FULL_CAP_S.
+#  The scenario is --scenario (default examples/capture.yaml, 729 cells) as shipped, or with
+#  --points K its grid refined to K points per axis (capture: K^6 cells; K=5: 15,625), sized so
+#  that the full system runs in steady state for most of FULL_CAP_S.
 #  Phase 1 (three single-thread processes side by side on separate cores; each measures itself):
 #  (b) serial baseline: trajlut-node-serial, one thread, CPU collision, cold starts, on
 #      $BASE_CELLS cells spread over the grid (solved in an order whose every prefix is spread too, so the
@@ -30,37 +30,36 @@
 #  (c) full system, for each WORKERSxTHREADS[-noex][-cpu|-nomps][-sN] of $FULL_CONFIGS (-noex: the
 #      coordinator with --no-extrapolated-seeds, neighbours only; -cpu: workers with CPU collision on a
 #      GPU machine; -nomps: GPU workers outside the MPS server (time-sliced contexts); -sN: workers
-#      with --seeded-starts N, at most N starts
-#      for a cell that has seeds; default "4x4 16x1": one process
-#      of 4 solver threads per 4 cores, and one single-thread process per core, which tells what
-#      threads sharing one process cost): trajlut-coordinator + WORKERS trajlut-worker processes
-#      x THREADS solver threads (GPU collision when there is one, sharing it through CUDA MPS
-#      unless --no-mps; neighbour seeds from the coordinator), the whole table submitted with
-#      `trajlut submit`, stopped when the job is done or after $FULL_CAP_S s ->
-#      full-WxT.sqlite (the first config is the headline B).  cells/hour from the
+#      with --seeded-starts N, at most N starts for a cell that has seeds; default
+#      "4x(NCORES/4) NCORESx1": processes of NCORES/4 solver threads, and one single-thread
+#      process per core, which tells what threads sharing one process cost): trajlut-coordinator
+#      + WORKERS trajlut-worker processes x THREADS solver threads (GPU collision when there is
+#      one, sharing it through CUDA MPS unless --no-mps; neighbour seeds from the coordinator),
+#      the whole table submitted with `trajlut submit`, stopped when the job is done or after
+#      $FULL_CAP_S s -> full-WxT.sqlite (the first config is the headline).  cells/hour from the
 #      table's timestamps (results / (last stored_at - job created_at)): worker start-up and the
 #      tail of the job (cores idle while the last cells finish) are inside the figure; the
 #      "steady" figure counts only the middle 80 % of the results (see trajlut-compare-tables).
 #  (d) agreement of (b) vs (c) on their common cells: trajlut-compare-tables.
 #  (f) summary.txt: cells/hour of both, ratio, agreement, time split, work per cell (starts,
 #      iterations, ms per iteration; seeded and cold cells apart).
-# --pack: leave only summary.txt, run.log and node-bench.tar.gz (every table, text and log) in
-# the output folder, for the GPU machine, which returns at most 8 files.
+# Sizes can be changed through the environment: BASE_CELLS, BASE_CAP_S, AGREE_CELLS, PROBE_S,
+# FULL_CONFIGS, FULL_CAP_S.
 # --no-tables: delete the SQLite tables at the end (the comparison texts made from them stay):
-#  a 6^6 table is a few hundred MB, too large to come back from the GPU machine.
+#  a 6^6 table is a few hundred MB.
 # --probe-only: (a) and (p) alone (about 2 x PROBE_S s + start-up), into summary.txt: whether
-#  the machine runs $NCORES busy single-thread solvers as fast as one (the node question of issue 5)
-#  when there is no time for the rest.
-# --smoke: the same on a CPU-only build machine in about a minute: examples/catch.yaml
-#  (27 cells), 7 baseline cells, probe 3 s, full configs "2x1 1x2" (CPU), (e) skipped.
+#  the machine runs $NCORES busy single-thread solvers as fast as one.
+# --smoke: a check that the script and its programs work, in seconds, on any machine (CPU
+#  collision): examples/catch.yaml refined to 2 points per axis (8 cells), 2 baseline cells,
+#  probe 1 s on at most 2 cores, one full config "1x2", (e) skipped.
 set -euo pipefail
 
 SMOKE=0
 PROBE_ONLY=0
-BIN=.devrun/bin
-OUTDIR=${OUT:-/tmp/node-bench}
+BIN=build/bin
+OUTDIR=/tmp/node-bench
+SCENARIO=
 USE_MPS=1
-PACK=0
 NO_TABLES=0
 POINTS=
 while [[ $# -gt 0 ]]; do
@@ -69,51 +68,46 @@ while [[ $# -gt 0 ]]; do
     --probe-only) PROBE_ONLY=1 ;;
     --bin) BIN=$2; shift ;;
     --out) OUTDIR=$2; shift ;;
+    --scenario) SCENARIO=$2; shift ;;
     --no-mps) USE_MPS=0 ;;
-    --pack) PACK=1 ;;
     --no-tables) NO_TABLES=1 ;;
     --points) POINTS=$2; shift ;;
-    -h|--help) sed -n '2,51p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d'; exit 0 ;;
     *) echo "run-node-bench.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
   shift
 done
 
-[[ -f examples/capture.yaml ]] || { echo "run-node-bench.sh: run from the repository root" >&2; exit 2; }
-# The packed programs need their carried libraries first on LD_LIBRARY_PATH (.devrun/env).
-RUNENV=()
-if [[ -x "$(dirname "$BIN")/env" && "$(basename "$BIN")" == bin ]]; then RUNENV=("$(dirname "$BIN")/env"); fi
 for prog in trajlut trajlut-coordinator trajlut-worker trajlut-node-serial trajlut-compare-tables; do
-  [[ -x "$BIN/$prog" ]] || { echo "run-node-bench.sh: $BIN/$prog missing (build it, or pack it with gpu-pack)" >&2; exit 2; }
+  [[ -x "$BIN/$prog" ]] || { echo "run-node-bench.sh: $BIN/$prog missing (build it, or pass --bin DIR)" >&2; exit 2; }
 done
-# Optional (about 10 MB packed, of the 64 MiB that travel): the planner's own agreement check in (e).
+# Optional: the planner's own agreement check in (e).
 HAVE_AGREE=0
 [[ -x "$BIN/trajlut-bench-planner" ]] && HAVE_AGREE=1
-# Foreground commands only: a backgrounded shell function is a subshell, whose $! is not the
-# program's pid (kill would miss the program).  Background programs are started directly; the
-# .devrun/env wrapper execs, so $! is the program itself.
-run() { "${RUNENV[@]}" "$@"; }
 
 NCORES=$(nproc)
 if [[ $SMOKE == 1 ]]; then
-  SCENARIO=examples/catch.yaml
-  BASE_CELLS=7; BASE_CAP_S=60; AGREE_CELLS=3; PROBE_S=3
-  FULL_CONFIGS=${FULL_CONFIGS:-"2x1 1x2"}; FULL_CAP_S=120
+  SCENARIO=${SCENARIO:-examples/catch.yaml}; POINTS=${POINTS:-2}
+  (( NCORES > 2 )) && NCORES=2
+  BASE_CELLS=2; BASE_CAP_S=30; AGREE_CELLS=1; PROBE_S=1
+  FULL_CONFIGS=${FULL_CONFIGS:-"1x2"}; FULL_CAP_S=60
 else
-  SCENARIO=examples/capture.yaml
-  if [[ -n $POINTS ]]; then
-    [[ $POINTS =~ ^[1-9][0-9]*$ ]] || { echo "run-node-bench.sh: --points must be a positive integer" >&2; exit 2; }
-    # Beside the original: its robot files are relative to it (as bench/node/run-agreement.sh).
-    REFINED=examples/.node-bench-capture.yaml
-    sed -E "s/(\{param: [a-z_0-9]+, lo: [-0-9.e]+, hi: [-0-9.e]+, n: )[0-9]+\}/\1$POINTS}/" "$SCENARIO" > "$REFINED"
-    n_axes=$(grep -cE "\{param: [a-z_0-9]+, lo: [-0-9.e]+, hi: [-0-9.e]+, n: $POINTS\}" "$REFINED" || true)
-    [[ $n_axes == 6 ]] || { echo "run-node-bench.sh: --points rewrote $n_axes of the 6 axes of $SCENARIO" >&2; rm -f "$REFINED"; exit 2; }
-    SCENARIO=$REFINED
-  fi
+  SCENARIO=${SCENARIO:-examples/capture.yaml}
   BASE_CELLS=${BASE_CELLS:-49}; BASE_CAP_S=${BASE_CAP_S:-150}; AGREE_CELLS=${AGREE_CELLS:-7}
   PROBE_S=${PROBE_S:-8}
   FULL_CONFIGS=${FULL_CONFIGS:-"$(( NCORES / 4 > 0 ? 4 : 1 ))x$(( NCORES / 4 > 0 ? NCORES / 4 : NCORES )) ${NCORES}x1"}
   FULL_CAP_S=${FULL_CAP_S:-120}
+fi
+[[ -f $SCENARIO ]] || { echo "run-node-bench.sh: scenario $SCENARIO not found (run from the repository root)" >&2; exit 2; }
+if [[ -n $POINTS ]]; then
+  [[ $POINTS =~ ^[1-9][0-9]*$ ]] || { echo "run-node-bench.sh: --points must be a positive integer" >&2; exit 2; }
+  # Beside the original: its robot files are relative to it (as bench/node/run-agreement.sh).
+  REFINED="$(dirname "$SCENARIO")/.node-bench-$(basename "$SCENARIO")"
+  sed -E "s/(\{param: [a-z_0-9]+, lo: [-0-9.e]+, hi: [-0-9.e]+, n: )[0-9]+\}/\1$POINTS}/" "$SCENARIO" > "$REFINED"
+  n_axes=$(grep -cE "\{param: [a-z_0-9]+, lo: [-0-9.e]+, hi: [-0-9.e]+, n: [0-9]+\}" "$SCENARIO" || true)
+  n_refined=$(grep -cE "\{param: [a-z_0-9]+, lo: [-0-9.e]+, hi: [-0-9.e]+, n: $POINTS\}" "$REFINED" || true)
+  [[ $n_axes -gt 0 && $n_refined == "$n_axes" ]] || { echo "run-node-bench.sh: --points rewrote $n_refined of the $n_axes axes of $SCENARIO" >&2; rm -f "$REFINED"; exit 2; }
+  SCENARIO=$REFINED
 fi
 for cfg in $FULL_CONFIGS; do
   [[ $cfg =~ ^[1-9][0-9]*x[1-9][0-9]*(-noex)?(-cpu|-nomps)?(-s[1-9][0-9]*)?$ ]] || { echo "run-node-bench.sh: FULL_CONFIGS entry '$cfg' is not WORKERSxTHREADS[-noex][-cpu|-nomps][-sN]" >&2; exit 2; }
@@ -132,18 +126,6 @@ cleanup() {
 trap cleanup EXIT
 log() { echo "[$(date -u +%H:%M:%S)] $*" | tee -a "$OUTDIR/run.log"; }
 T_START=$(date +%s)
-
-# --pack: everything but summary.txt and run.log into one archive (the device returns at most 8
-# files).  Written beside the folder first: tar refuses a folder that changes while it reads it.
-pack_outputs() {
-  local packed
-  packed=$(mktemp /tmp/node-bench-pack.XXXXXX)
-  (cd "$OUTDIR" && tar -czf "$packed" --exclude summary.txt --exclude run.log . \
-     && find . -mindepth 1 ! -name summary.txt ! -name run.log -delete)
-  mv "$packed" "$OUTDIR/node-bench.tar.gz"
-  chmod 644 "$OUTDIR/node-bench.tar.gz"
-  echo "packed: $OUTDIR/node-bench.tar.gz ($(du -h "$OUTDIR/node-bench.tar.gz" | cut -f1)), summary.txt, run.log"
-}
 
 # ---- (a) machine -------------------------------------------------------------------------
 {
@@ -166,17 +148,17 @@ grep -A8 '^task_space:' "$SCENARIO" | grep 'param:' | tee -a "$OUTDIR/run.log"
 # ---- (p) parallel capacity probe ------------------------------------------------------------
 log "probe: trajlut-node-serial for ${PROBE_S}s alone, then $NCORES at once (same cells, cold, CPU)"
 mkdir -p "$OUTDIR/probe"
-"${RUNENV[@]}" "$BIN/trajlut-node-serial" "$SCENARIO" --db "$OUTDIR/probe/alone.sqlite" --cells "$BASE_CELLS" \
+"$BIN/trajlut-node-serial" "$SCENARIO" --db "$OUTDIR/probe/alone.sqlite" --cells "$BASE_CELLS" \
   --time-cap "$PROBE_S" > "$OUTDIR/probe/alone.txt" 2> "$OUTDIR/logs/probe-alone.err"
 PROBE_PIDS=()
 for i in $(seq "$NCORES"); do
-  "${RUNENV[@]}" "$BIN/trajlut-node-serial" "$SCENARIO" --db "$OUTDIR/probe/busy-$i.sqlite" --cells "$BASE_CELLS" \
+  "$BIN/trajlut-node-serial" "$SCENARIO" --db "$OUTDIR/probe/busy-$i.sqlite" --cells "$BASE_CELLS" \
     --time-cap "$PROBE_S" > "$OUTDIR/probe/busy-$i.txt" 2> "$OUTDIR/logs/probe-busy-$i.err" &
   PROBE_PIDS+=($!); PIDS+=($!)
 done
 for pid in "${PROBE_PIDS[@]}"; do wait "$pid" || log "probe process $pid failed (see logs/probe-busy-*.err)"; done
 PIDS=()
-run "$BIN/trajlut-compare-tables" "$OUTDIR/probe/alone.sqlite" "$OUTDIR/probe/busy-1.sqlite" --summary \
+"$BIN/trajlut-compare-tables" "$OUTDIR/probe/alone.sqlite" "$OUTDIR/probe/busy-1.sqlite" --summary \
   --label-a "1 process alone" --label-b "1 of $NCORES processes at once" > "$OUTDIR/probe/probe.txt"
 grep -A3 '^work per cell' "$OUTDIR/probe/probe.txt" | tee -a "$OUTDIR/run.log"
 if [[ $PROBE_ONLY == 1 ]]; then
@@ -193,23 +175,22 @@ if [[ $PROBE_ONLY == 1 ]]; then
   } > "$OUTDIR/summary.txt"
   cat "$OUTDIR/summary.txt"
   rm -rf "$WORK"
-  if [[ $PACK == 1 ]]; then pack_outputs; fi
   exit 0
 fi
 
 # ---- phase 1: (b) serial baseline, (e) GPU vs CPU --------------------------------------------
 log "phase 1: serial baseline ($BASE_CELLS cells, cap ${BASE_CAP_S}s)$([[ $HAVE_GPU == 1 ]] && echo ", serial GPU (same cells) and planner agree ($AGREE_CELLS cells) beside it")"
-"${RUNENV[@]}" "$BIN/trajlut-node-serial" "$SCENARIO" --db "$OUTDIR/base.sqlite" --cells "$BASE_CELLS" --time-cap "$BASE_CAP_S" \
+"$BIN/trajlut-node-serial" "$SCENARIO" --db "$OUTDIR/base.sqlite" --cells "$BASE_CELLS" --time-cap "$BASE_CAP_S" \
   > "$OUTDIR/base.txt" 2> "$OUTDIR/logs/base.err" &
 BASE_PID=$!; PIDS+=("$BASE_PID")
 GPU_SERIAL_PID=""; AGREE_PID=""
 if [[ $HAVE_GPU == 1 ]]; then
-  "${RUNENV[@]}" "$BIN/trajlut-node-serial" "$SCENARIO" --db "$OUTDIR/serial-gpu.sqlite" --cells "$BASE_CELLS" --time-cap "$BASE_CAP_S" --gpu \
+  "$BIN/trajlut-node-serial" "$SCENARIO" --db "$OUTDIR/serial-gpu.sqlite" --cells "$BASE_CELLS" --time-cap "$BASE_CAP_S" --gpu \
     > "$OUTDIR/serial-gpu.txt" 2> "$OUTDIR/logs/serial-gpu.err" &
   GPU_SERIAL_PID=$!; PIDS+=("$GPU_SERIAL_PID")
   if [[ $HAVE_AGREE == 1 ]]; then
     # The planner's agreement mode has no time cap of its own: bounded here.
-    timeout $(( BASE_CAP_S + 30 )) "${RUNENV[@]}" "$BIN/trajlut-bench-planner" agree "$SCENARIO" --cells "$AGREE_CELLS" \
+    timeout $(( BASE_CAP_S + 30 )) "$BIN/trajlut-bench-planner" agree "$SCENARIO" --cells "$AGREE_CELLS" \
       > "$OUTDIR/planner-agree.txt" 2> "$OUTDIR/logs/planner-agree.err" &
     AGREE_PID=$!; PIDS+=("$AGREE_PID")
   else
@@ -262,13 +243,13 @@ run_full() {
   # WxT-nomps: the GPU without the MPS server.
   if [[ $2 == *-cpu* ]]; then flags=(--cpu); env_prefix=(); fi
   if [[ $2 == *-nomps* ]]; then env_prefix=(); fi
-  # WxT-noex: the coordinator sends neighbours only, no extrapolated seeds (the A/B of fd7e401).
+  # WxT-noex: the coordinator sends neighbours only, no extrapolated seeds.
   [[ $2 == *-noex* ]] && coord_args=(--no-extrapolated-seeds)
   # WxT-sN: at most N starts for a cell with seeds (the worker's --seeded-starts).
   [[ $2 =~ -s([0-9]+)$ ]] && worker_args=(--seeded-starts "${BASH_REMATCH[1]}")
   log "phase 2 ($tag): full system, $workers workers x $threads threads, $collision, cap ${FULL_CAP_S}s"
   rm -f "$WORK/coordinator.out"
-  "${RUNENV[@]}" "$BIN/trajlut-coordinator" --endpoint 'tcp://127.0.0.1:*' --db "$OUTDIR/full-$tag.sqlite" --log-level warn \
+  "$BIN/trajlut-coordinator" --endpoint 'tcp://127.0.0.1:*' --db "$OUTDIR/full-$tag.sqlite" --log-level warn \
     "${coord_args[@]}" > "$WORK/coordinator.out" 2> "$OUTDIR/logs/coordinator-$tag.err" &
   local coord_pid=$!; PIDS+=("$coord_pid")
   local ep=""
@@ -280,10 +261,10 @@ run_full() {
   done
   [[ -n $ep ]] || { log "coordinator did not start:"; cat "$OUTDIR/logs/coordinator-$tag.err"; exit 1; }
   log "coordinator at $ep"
-  run "$BIN/trajlut" submit "$SCENARIO" --endpoint "$ep" --name "node-bench-full-$tag" | tee -a "$OUTDIR/run.log"
+  "$BIN/trajlut" submit "$SCENARIO" --endpoint "$ep" --name "node-bench-full-$tag" | tee -a "$OUTDIR/run.log"
   local worker_pids=()
   for i in $(seq "$workers"); do
-    "${env_prefix[@]}" "${RUNENV[@]}" "$BIN/trajlut-worker" --endpoint "$ep" --threads "$threads" --name "w$i" \
+    "${env_prefix[@]}" "$BIN/trajlut-worker" --endpoint "$ep" --threads "$threads" --name "w$i" \
       "${flags[@]}" "${worker_args[@]}" --log-level warn 2> "$OUTDIR/logs/worker-$tag-$i.err" &
     worker_pids+=($!); PIDS+=($!)
   done
@@ -291,14 +272,14 @@ run_full() {
   t_full=$(date +%s)
   while true; do
     sleep 2
-    status=$(run "$BIN/trajlut" status --job 1 --json --endpoint "$ep" 2>/dev/null | tr -d ' \n' || true)
+    status=$("$BIN/trajlut" status --job 1 --json --endpoint "$ep" 2>/dev/null | tr -d ' \n' || true)
     if [[ $status == *'"state":"done"'* ]]; then state=done; break; fi
     if (( $(date +%s) - t_full >= FULL_CAP_S )); then state=capped; break; fi
     for pid in "${worker_pids[@]}"; do
       kill -0 "$pid" 2>/dev/null || { log "worker $pid exited early (see logs/worker-$tag-*.err)"; state=worker-died; break 2; }
     done
   done
-  run "$BIN/trajlut" status --job 1 --endpoint "$ep" > "$OUTDIR/full-$tag-status.txt" 2>&1 || true
+  "$BIN/trajlut" status --job 1 --endpoint "$ep" > "$OUTDIR/full-$tag-status.txt" 2>&1 || true
   log "full system ($tag): $state after $(( $(date +%s) - t_full )) s; $(sed -n 3p "$OUTDIR/full-$tag-status.txt")"
   FULL_STATE[$tag]=$state
   # SIGTERM: workers hand their cells back, the coordinator commits and closes the table.
@@ -321,11 +302,11 @@ for cfg in $FULL_CONFIGS; do run_full "${cfg%%x*}" "${cfg#*x}"; done
 HEAD_CFG=${FULL_CONFIGS%% *}
 
 # ---- (d), (e) agreement; (f) summary ----------------------------------------------------------
-run "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/full-$HEAD_CFG.sqlite" --cells > "$OUTDIR/compare-base-vs-full.txt"
-run "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/full-$HEAD_CFG.sqlite" --json > "$OUTDIR/compare-base-vs-full.json"
+"$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/full-$HEAD_CFG.sqlite" --cells > "$OUTDIR/compare-base-vs-full.txt"
+"$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/full-$HEAD_CFG.sqlite" --json > "$OUTDIR/compare-base-vs-full.json"
 if [[ -f $OUTDIR/serial-gpu.sqlite ]]; then
-  run "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/serial-gpu.sqlite" --cells > "$OUTDIR/compare-cpu-vs-gpu.txt"
-  run "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/serial-gpu.sqlite" --json > "$OUTDIR/compare-cpu-vs-gpu.json"
+  "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/serial-gpu.sqlite" --cells > "$OUTDIR/compare-cpu-vs-gpu.txt"
+  "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/serial-gpu.sqlite" --json > "$OUTDIR/compare-cpu-vs-gpu.json"
 fi
 {
   echo "== trajlut node benchmark: table throughput on one node =="
@@ -343,13 +324,13 @@ fi
   for cfg in $FULL_CONFIGS; do
     echo
     echo "-- (b) serial baseline (A) vs (c) full system $cfg (B)$([[ $cfg == "$HEAD_CFG" ]] && echo ' [headline]')"
-    run "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/full-$cfg.sqlite" --summary \
+    "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/full-$cfg.sqlite" --summary \
       --label-a "serial baseline (1 thread, CPU, cold)" --label-b "full system ($cfg, seeds)"
   done
   if [[ -f $OUTDIR/compare-cpu-vs-gpu.txt ]]; then
     echo
     echo "-- (e) GPU vs CPU collision, same cold starts, same cells: CPU (A) vs GPU double (B)"
-    run "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/serial-gpu.sqlite" --summary \
+    "$BIN/trajlut-compare-tables" "$OUTDIR/base.sqlite" "$OUTDIR/serial-gpu.sqlite" --summary \
       --label-a "serial CPU collision" --label-b "serial GPU collision (double)"
     echo "planner bench (trajlut-bench-planner agree, $AGREE_CELLS of the cells): $(grep '^# agreement' "$OUTDIR/planner-agree.txt" || echo 'no result (see planner-agree.txt)')"
   else
@@ -365,4 +346,3 @@ for db in "$OUTDIR"/*.sqlite "$OUTDIR"/probe/*.sqlite; do
 done
 rm -rf "$WORK"
 if [[ $NO_TABLES == 1 ]]; then find "$OUTDIR" -name '*.sqlite*' -delete; fi
-if [[ $PACK == 1 ]]; then pack_outputs; fi

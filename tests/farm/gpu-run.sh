@@ -1,20 +1,35 @@
 #!/usr/bin/env bash
-# Farm on a GPU machine: trajlut-coordinator + two trajlut-worker daemons on
-# the GPU (CUDA backend, sharing the card), a 2x2x2 catch.yaml job submitted
-# with `trajlut submit`, then the table's backend / GPU name / statuses.
-# Prints a summary and exits non-zero if the job did not finish on CUDA.
-#   bash tests/farm/gpu-run.sh [BIN_DIR=.devrun/bin] [OUT_DIR=${OUT:-/tmp/trajlut-farm-gpu}]
-# BIN_DIR holds trajlut-coordinator, trajlut-worker, trajlut (e.g. packed with
-# shared/tools/gpu-pack; its env file is sourced when present).
+# tests/farm/gpu-run.sh — the farm on a GPU machine: trajlut-coordinator + two trajlut-worker
+# daemons on the GPU (CUDA backend, sharing the card), a 2x2x2 examples/catch.yaml job
+# submitted with `trajlut submit`, then the table's backend / GPU name / statuses.
+#
+#   tests/farm/gpu-run.sh [--bin DIR] [--out DIR]
+#
+# --bin: trajlut-coordinator, trajlut-worker and trajlut (default build/bin); --out: the logs,
+# the table and summary.txt (default /tmp/trajlut-farm-gpu).  Prints a summary; exit 0 only
+# when every cell is done on the CUDA backend, 77 when there is no GPU (nothing run).
 set -euo pipefail
-cd "$(dirname "$0")/../.."
-bin=${1:-.devrun/bin}
-out=${2:-${OUT:-/tmp/trajlut-farm-gpu}}
+bin=build/bin
+out=/tmp/trajlut-farm-gpu
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --bin) bin=$2; shift ;;
+    --out) out=$2; shift ;;
+    -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d'; exit 0 ;;
+    *) echo "gpu-run.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
+  esac
+  shift
+done
+bin=$(cd "$bin" && pwd)
 mkdir -p "$out"
-[[ -f "$bin/../env" ]] && source <(grep -E '^(export )?LD_LIBRARY_PATH' "$bin/../env" || true)
+out=$(cd "$out" && pwd)
+cd "$(dirname "$0")/../.."
+for prog in trajlut-coordinator trajlut-worker trajlut; do
+  [[ -x "$bin/$prog" ]] || { echo "gpu-run.sh: $bin/$prog missing (build it, or pass --bin DIR)" >&2; exit 2; }
+done
+nvidia-smi -L > "$out/card.txt" 2>&1 || { echo "gpu-run.sh: no GPU (nvidia-smi -L), nothing run"; exit 77; }
 db="$out/farm-gpu.sqlite"
 rm -f "$db" "$db-wal" "$db-shm"
-nvidia-smi -L > "$out/card.txt" 2>&1 || true
 
 "$bin/trajlut-coordinator" --endpoint 'tcp://127.0.0.1:*' --db "$db" > "$out/coordinator.log" 2>&1 &
 coord=$!
