@@ -1,5 +1,6 @@
 # Benchmark programs (not tests): each prints a table; results go to bench/results/.
-foreach(dir collision planner farm node dynamics)
+# smoke/: each of them and each benchmark script run at tiny sizes in ctest (label bench-smoke).
+foreach(dir collision planner farm node dynamics smoke)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
