@@ -175,9 +175,13 @@ int run_cells(const std::string& path, int n_cells, bool fast, bool gpu, const s
               "collision share %.1f%%; per cell %.1f iterations, %.1f evaluations\n",
               tot.wall / n, tot.collision / n, tot.gpu_wait / n, tot.dynamics / n, tot.solver / n,
               100.0 * tot.collision / std::max(1e-300, tot.wall), double(tot.iterations) / n, double(tot.evaluations) / n);
-  std::printf("# converged cells, re-checked 10x finer: worst d at via %.5f m, worst d between via %.5f m "
-              "(margin %.3f), worst terminal error / tolerance %.3g, worst limit excess %.3g\n",
-              tot.worst_via, tot.worst_between, sc->safety_margin, tot.worst_terminal_rel, tot.worst_limits);
+  if (tot.converged == 0) {
+    std::printf("# converged cells, re-checked 10x finer: none converged\n");
+  } else {
+    std::printf("# converged cells, re-checked 10x finer: worst d at via %.5f m, worst d between via %.5f m "
+                "(margin %.3f), worst terminal error / tolerance %.3g, worst limit excess %.3g\n",
+                tot.worst_via, tot.worst_between, sc->safety_margin, tot.worst_terminal_rel, tot.worst_limits);
+  }
   return 0;
 }
 

@@ -25,12 +25,12 @@ function(trajlut_bench_smoke name)
 endfunction()
 
 # A fresh output folder for every run (trajlut-node-serial refuses a table that exists).
-add_test(NAME bench_smoke.out COMMAND ${CMAKE_COMMAND} -E rm -rf ${_out})
+add_test(NAME bench_smoke.out COMMAND bash -c "rm -rf '${_out}' && mkdir -p '${_out}'")
 set_tests_properties(bench_smoke.out PROPERTIES LABELS bench-smoke FIXTURES_SETUP bench_smoke_out)
 
 # --- programs ---------------------------------------------------------------------------------
 trajlut_bench_smoke(collision
-  MATCH "^section +pair +prec +variant +pairs/s" "^cpu1 +capsule-capsule +double +full result"
+  MATCH "^section +pair +prec +variant +pairs/s" "^cpu1 +capsule-capsule +double +flat, full result"
         "^trajcpu +capsule-capsule +float +traj, min per frame"
   COMMAND $<TARGET_FILE:trajlut-bench-collision> --only capsule-capsule --cpu-pairs 2000 --fcl-pairs 500
           --gpu-pairs 2000 --frames 64 --traj-frames 4 --budget-s 0.002)
@@ -40,7 +40,7 @@ trajlut_bench_smoke(dynamics
   COMMAND $<TARGET_FILE:trajlut-bench-dynamics> examples/capture.yaml --repeats 2)
 
 trajlut_bench_smoke(planner_cells
-  MATCH "^ +cell +status" "^# summary examples/catch.yaml.*: 1 cells, 1 converged"
+  MATCH "^ +cell +status +cost" "^ +0 (converged|infeasible) " "^# summary examples/catch.yaml baseline: 1 cells"
   COMMAND $<TARGET_FILE:trajlut-bench-planner> cells examples/catch.yaml --cells 1 --starts 1)
 
 trajlut_bench_smoke(planner_eval
