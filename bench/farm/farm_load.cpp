@@ -11,6 +11,7 @@
 //
 //   trajlut-bench-farm [--run WORKERSxSLOTS]... [--cells 20000] [--client-threads 2]
 //                      [--scenario examples/catch.yaml] [--db-dir /tmp] [--heartbeat-ms 1000]
+//                      [--planner-version V] [--help]
 // A benchmark, not a test: it prints a table and asserts nothing about speed.  It fails
 // (exit 1) only if the run is wrong: not every cell stored exactly once, errors, or a
 // simulated worker refused by the coordinator (ERROR_VERSION_MISMATCH).
@@ -52,6 +53,7 @@ struct Config {
   long cells = 20000;
   int client_threads = 2;
   int heartbeat_ms = 1000;
+  int planner_version = trajlut::kPlannerVersion;  // what the simulated workers announce in READY
   std::string scenario = "examples/catch.yaml";  // relative to the working directory
   std::string db_dir = fs::temp_directory_path().string();
   std::vector<std::string> runs;  // "WORKERSxSLOTS" per table row
@@ -128,7 +130,7 @@ void send(zmq::socket_t& s, proto::Envelope& env) {
 }
 
 // READY, then REQUEST{credits = slots}: a fresh session (cells held before are gone).
-void register_worker(SimWorker& w, int slots) {
+void register_worker(SimWorker& w, int slots, int planner_version) {
   w.in_flight.clear();
   proto::Envelope ready;
   ready.mutable_ready()->set_worker_name(w.name);
@@ -137,7 +139,7 @@ void register_worker(SimWorker& w, int slots) {
   ready.mutable_ready()->set_backend("cpu");
   ready.mutable_ready()->set_solver_slots(slots);
   // The coordinator registers only workers of its own planner version (PROTOCOL.md).
-  ready.mutable_ready()->set_planner_version(trajlut::kPlannerVersion);
+  ready.mutable_ready()->set_planner_version(planner_version);
   send(w.socket, ready);
   proto::Envelope request;
   request.mutable_request()->set_credits(slots);
@@ -156,7 +158,7 @@ void client_thread(zmq::context_t& ctx, const std::string& endpoint, int first, 
     w.socket.set(zmq::sockopt::linger, 0);
     w.socket.connect(endpoint);
     w.name = "sim-" + std::to_string(first + i);
-    register_worker(w, config.slots);
+    register_worker(w, config.slots, config.planner_version);
     w.next_heartbeat = Clock::now() + std::chrono::milliseconds(config.heartbeat_ms);
     items.push_back({w.socket.handle(), 0, ZMQ_POLLIN, 0});
   }
@@ -209,7 +211,7 @@ void client_thread(zmq::context_t& ctx, const std::string& endpoint, int first, 
             // The coordinator lost us (e.g. the host stalled past the liveness window):
             // register again, as PROTOCOL.md asks.  Counted, and the row is flagged.
             ++tally.re_registered;
-            register_worker(w, config.slots);
+            register_worker(w, config.slots, config.planner_version);
           } else if (env.has_error()) {
             ++tally.errors;
             std::fprintf(stderr, "%s: error from coordinator: %s\n", w.name.c_str(),
@@ -347,6 +349,9 @@ int main(int argc, char** argv) {
   app.add_option("--db-dir", config.db_dir, "directory of the benchmark's SQLite files")
       ->capture_default_str();
   app.add_option("--heartbeat-ms", config.heartbeat_ms, "heartbeat interval")->capture_default_str();
+  app.add_option("--planner-version", config.planner_version,
+                 "planner version the simulated workers announce (another than this build's is refused)")
+      ->capture_default_str();
   app.add_option("--run", config.runs, "WORKERSxSLOTS per table row (default 200x1 200x2 400x2)");
   CLI11_PARSE(app, argc, argv);
   // The coordinator logs every worker's READY/DISCONNECT at info: noise at 200+ workers.

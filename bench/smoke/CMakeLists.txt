@@ -11,11 +11,16 @@ set(_match ${CMAKE_CURRENT_SOURCE_DIR}/run-and-match.sh)
 set(_out ${CMAKE_CURRENT_BINARY_DIR}/out)
 set(_bin ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
 
-# trajlut_bench_smoke(NAME MATCH PATTERN... COMMAND ARG... [FIXTURES_SETUP F] [FIXTURES_REQUIRED F]):
-# a bench-smoke test run from the source root (the examples/ paths), its outputs under _out.
+# trajlut_bench_smoke(NAME [EXIT N] MATCH PATTERN... COMMAND ARG... [FIXTURES_SETUP F]
+#                     [FIXTURES_REQUIRED F]): a bench-smoke test run from the source root (the
+# examples/ paths), its outputs under _out; it passes when COMMAND exits N (default 0) and
+# prints a line matching each PATTERN.
 function(trajlut_bench_smoke name)
-  cmake_parse_arguments(S "" "FIXTURES_SETUP;FIXTURES_REQUIRED" "MATCH;COMMAND" ${ARGN})
-  add_test(NAME bench_smoke.${name} COMMAND bash ${_match} ${S_MATCH} -- ${S_COMMAND}
+  cmake_parse_arguments(S "" "EXIT;FIXTURES_SETUP;FIXTURES_REQUIRED" "MATCH;COMMAND" ${ARGN})
+  if(NOT DEFINED S_EXIT)
+    set(S_EXIT 0)
+  endif()
+  add_test(NAME bench_smoke.${name} COMMAND bash ${_match} --exit ${S_EXIT} ${S_MATCH} -- ${S_COMMAND}
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(bench_smoke.${name} PROPERTIES LABELS bench-smoke TIMEOUT 120 SKIP_RETURN_CODE 77
                        FIXTURES_REQUIRED "bench_smoke_out;${S_FIXTURES_REQUIRED}")
@@ -51,6 +56,13 @@ trajlut_bench_smoke(farm
   MATCH "^ +workers +slots +cells +wall_s +cells/s" "^ +2 +1 +8 .* yes$"
   COMMAND $<TARGET_FILE:trajlut-bench-farm> --scenario examples/catch.yaml --cells 8 --run 2x1
           --client-threads 1 --heartbeat-ms 200 --db-dir ${CMAKE_CURRENT_BINARY_DIR})
+
+# Simulated workers of another planner version: the coordinator refuses them and the run ends
+# at once with the reason (exit 1), instead of registering again forever.
+trajlut_bench_smoke(farm_refused
+  EXIT 1 MATCH "sim-[0-9]+ refused by the coordinator: .*planner version 1"
+  COMMAND $<TARGET_FILE:trajlut-bench-farm> --scenario examples/catch.yaml --cells 8 --run 2x1
+          --planner-version 1 --db-dir ${CMAKE_CURRENT_BINARY_DIR})
 
 trajlut_bench_smoke(node_serial
   MATCH "^ +cell +status +cost" "^# 2 cells solved in"
