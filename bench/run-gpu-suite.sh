@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # bench/run-gpu-suite.sh — the figures measured on a GPU machine, in one go.
 #
-#   bench/run-gpu-suite.sh [--bin DIR] [--out DIR] [STEP...]
+#   bench/run-gpu-suite.sh [--bin DIR] [--out DIR] [--smoke] [STEP...]
 #
 # Run from the repository root of a CUDA build (cmake -DCMAKE_CUDA_ARCHITECTURES=90 for
 # Hopper).  --bin: the programs (default build/bin); --out: the results (default
@@ -21,16 +21,20 @@
 #   farm-gpu    tests/farm/gpu-run.sh: a job through the daemons on the CUDA backend
 #   node        bench/node/run-node-bench.sh --points 5 --no-tables (table cells/hour, node
 #               against the serial baseline)
+# --smoke: every step at tiny sizes (catch.yaml, a few cells or pairs; about a minute), to check
+# that the suite and its programs work, not to measure.
 # Each step runs to its end whatever the others did; exit code 0 when every step exited 0,
 # 77 when there is no GPU (nothing run), else 1.
 set -uo pipefail
 BIN=build/bin
 OUTDIR=/tmp/gpu-suite
+SMOKE=0
 STEPS=()
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --bin) BIN=$2; shift ;;
     --out) OUTDIR=$2; shift ;;
+    --smoke) SMOKE=1 ;;
     -h|--help) sed -n '2,/^set -uo/p' "$0" | sed '$d'; exit 0 ;;
     -*) echo "run-gpu-suite.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
     *) STEPS+=("$1") ;;
@@ -49,7 +53,7 @@ mkdir -p "$OUTDIR"
 OUTDIR=$(cd "$OUTDIR" && pwd)
 BIN=$(cd "$BIN" && pwd)
 {
-  echo "== bench/run-gpu-suite.sh ${STEPS[*]}"
+  echo "== bench/run-gpu-suite.sh$([[ $SMOKE == 1 ]] && echo ' --smoke') ${STEPS[*]}"
   echo "date: $(date -u '+%Y-%m-%d %H:%M:%S UTC')"
   echo "git: $(git rev-parse --short HEAD 2>/dev/null || echo unknown)"
   nvidia-smi -L
@@ -70,35 +74,54 @@ run_into() {
   [[ $rc == 0 ]] || FAILED=1
 }
 
+# The sizes of each step: the figures' (default) or tiny ones (--smoke).
+if [[ $SMOKE == 0 ]]; then
+  CHECK=(); COLLISION=(); GPU_CALL=()
+  AGREE_CAPTURE=(--cells 1200); AGREE_CATCH=(--points 10 --cells 1000)
+  PLANNER_AGREE=("examples/catch.yaml --cells 27" "examples/capture.yaml --cells 12")
+  PLANNER_EVAL=(examples/capture.yaml examples/catch.yaml); EVAL=()
+  PLANNER_CELLS=("examples/capture.yaml --cells 24" "examples/catch.yaml --cells 27")
+  FARM=(--cells 20000 --client-threads 4 --run 200x1 --run 200x4 --run 400x2 --run 800x2)
+  NODE=(--points 5 --no-tables)
+else
+  CHECK=(--pairs 1000 --frames 40 --scenario examples/catch.yaml)
+  COLLISION=(--only capsule-capsule --cpu-pairs 2000 --fcl-pairs 500 --gpu-pairs 2000 --frames 64 --traj-frames 4
+             --budget-s 0.002)
+  GPU_CALL=(--scenario examples/catch.yaml --calls 10)
+  AGREE_CAPTURE=(--points 2 --cells 2 --threads 1 --cap 20); AGREE_CATCH=(--points 2 --cells 2 --threads 1 --cap 20)
+  PLANNER_AGREE=("examples/catch.yaml --cells 1")
+  PLANNER_EVAL=(examples/catch.yaml); EVAL=(--cells 1 --repeats 2)
+  PLANNER_CELLS=("examples/catch.yaml --cells 1")
+  FARM=(--cells 8 --client-threads 1 --run 2x1)
+  NODE=(--smoke)
+fi
+# shellcheck disable=SC2086  # the PLANNER_* entries: a scenario and its --cells, split on purpose
 for step in "${STEPS[@]}"; do
   f=$OUTDIR/$step.txt
   : > "$f"
   case $step in
-    check) run_into "$f" "$BIN/trajlut-gpu-check" ;;
-    collision) run_into "$f" "$BIN/trajlut-bench-collision" --json "$OUTDIR/collision.json" ;;
-    gpu-call) run_into "$f" "$BIN/trajlut-bench-gpu-call" ;;
+    check) run_into "$f" "$BIN/trajlut-gpu-check" "${CHECK[@]}" ;;
+    collision) run_into "$f" "$BIN/trajlut-bench-collision" --json "$OUTDIR/collision.json" "${COLLISION[@]}" ;;
+    gpu-call) run_into "$f" "$BIN/trajlut-bench-gpu-call" "${GPU_CALL[@]}" ;;
     agree)
-      run_into "$f" bash bench/node/run-agreement.sh --bin "$BIN" --out "$OUTDIR/agree-capture" --cells 1200
+      run_into "$f" bash bench/node/run-agreement.sh --bin "$BIN" --out "$OUTDIR/agree-capture" "${AGREE_CAPTURE[@]}"
       run_into "$f" bash bench/node/run-agreement.sh --bin "$BIN" --out "$OUTDIR/agree-catch" \
-        --scenario examples/catch.yaml --points 10 --cells 1000 ;;
+        --scenario examples/catch.yaml "${AGREE_CATCH[@]}" ;;
     planner)
-      run_into "$f" "$BIN/trajlut-bench-planner" agree examples/catch.yaml --cells 27
-      run_into "$f" "$BIN/trajlut-bench-planner" agree examples/capture.yaml --cells 12
-      for ex in capture catch; do
-        run_into "$f" "$BIN/trajlut-bench-planner" eval "examples/$ex.yaml" --gpu
-        run_into "$f" "$BIN/trajlut-bench-planner" eval "examples/$ex.yaml"
+      for args in "${PLANNER_AGREE[@]}"; do run_into "$f" "$BIN/trajlut-bench-planner" agree $args; done
+      for ex in "${PLANNER_EVAL[@]}"; do
+        run_into "$f" "$BIN/trajlut-bench-planner" eval "$ex" "${EVAL[@]}" --gpu
+        run_into "$f" "$BIN/trajlut-bench-planner" eval "$ex" "${EVAL[@]}"
       done
-      for ex in "capture.yaml --cells 24" "catch.yaml --cells 27"; do
-        # shellcheck disable=SC2086  # $ex: the scenario and its --cells
+      for args in "${PLANNER_CELLS[@]}"; do
         for flags in "" "--gpu" "--fast --gpu"; do
-          run_into "$f" "$BIN/trajlut-bench-planner" cells examples/$ex $flags
+          run_into "$f" "$BIN/trajlut-bench-planner" cells $args $flags
         done
       done ;;
     farm)
-      run_into "$f" "$BIN/trajlut-bench-farm" --scenario examples/catch.yaml --cells 20000 --client-threads 4 \
-        --db-dir "$OUTDIR" --run 200x1 --run 200x4 --run 400x2 --run 800x2 ;;
+      run_into "$f" "$BIN/trajlut-bench-farm" --scenario examples/catch.yaml --db-dir "$OUTDIR" "${FARM[@]}" ;;
     farm-gpu) run_into "$f" bash tests/farm/gpu-run.sh --bin "$BIN" --out "$OUTDIR/farm-gpu" ;;
-    node) run_into "$f" bash bench/node/run-node-bench.sh --bin "$BIN" --out "$OUTDIR/node" --points 5 --no-tables ;;
+    node) run_into "$f" bash bench/node/run-node-bench.sh --bin "$BIN" --out "$OUTDIR/node" "${NODE[@]}" ;;
   esac
 done
 echo "done: $([[ $FAILED == 0 ]] && echo 'every step exited 0' || echo 'some step failed (see above)')" |

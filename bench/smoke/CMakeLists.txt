@@ -11,21 +11,27 @@ set(_match ${CMAKE_CURRENT_SOURCE_DIR}/run-and-match.sh)
 set(_out ${CMAKE_CURRENT_BINARY_DIR}/out)
 set(_bin ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
 
-# trajlut_bench_smoke(NAME [EXIT N] MATCH PATTERN... COMMAND ARG... [FIXTURES_SETUP F]
-#                     [FIXTURES_REQUIRED F]): a bench-smoke test run from the source root (the
-# examples/ paths), its outputs under _out; it passes when COMMAND exits N (default 0) and
-# prints a line matching each PATTERN.
+# trajlut_bench_smoke(NAME [EXIT N] [TIMEOUT S] MATCH PATTERN... COMMAND ARG...
+#                     [FIXTURES_SETUP F] [FIXTURES_REQUIRED F] [RESOURCE_LOCK R]): a bench-smoke
+# test run from the source root (the examples/ paths), its outputs under _out; it passes when
+# COMMAND exits N (default 0) and prints a line matching each PATTERN.
 function(trajlut_bench_smoke name)
-  cmake_parse_arguments(S "" "EXIT;FIXTURES_SETUP;FIXTURES_REQUIRED" "MATCH;COMMAND" ${ARGN})
+  cmake_parse_arguments(S "" "EXIT;TIMEOUT;FIXTURES_SETUP;FIXTURES_REQUIRED;RESOURCE_LOCK" "MATCH;COMMAND" ${ARGN})
   if(NOT DEFINED S_EXIT)
     set(S_EXIT 0)
   endif()
+  if(NOT DEFINED S_TIMEOUT)
+    set(S_TIMEOUT 120)
+  endif()
   add_test(NAME bench_smoke.${name} COMMAND bash ${_match} --exit ${S_EXIT} ${S_MATCH} -- ${S_COMMAND}
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  set_tests_properties(bench_smoke.${name} PROPERTIES LABELS bench-smoke TIMEOUT 120 SKIP_RETURN_CODE 77
+  set_tests_properties(bench_smoke.${name} PROPERTIES LABELS bench-smoke TIMEOUT ${S_TIMEOUT} SKIP_RETURN_CODE 77
                        FIXTURES_REQUIRED "bench_smoke_out;${S_FIXTURES_REQUIRED}")
   if(S_FIXTURES_SETUP)
     set_tests_properties(bench_smoke.${name} PROPERTIES FIXTURES_SETUP ${S_FIXTURES_SETUP})
+  endif()
+  if(S_RESOURCE_LOCK)
+    set_tests_properties(bench_smoke.${name} PROPERTIES RESOURCE_LOCK ${S_RESOURCE_LOCK})
   endif()
 endfunction()
 
@@ -84,18 +90,25 @@ if(TRAJLUT_HAVE_CUDA)
 endif()
 
 # --- scripts (the programs from the build's bin folder) ----------------------------------------
+# The scripts write their refined grids beside the scenario (examples/.*.yaml): one at a time.
 trajlut_bench_smoke(run_node_bench
   MATCH "^== trajlut node benchmark: table throughput on one node ==" "^full system 1x2: .*ended: done"
         "^throughput ratio B/A: "
-  COMMAND bash bench/node/run-node-bench.sh --smoke --bin ${_bin} --out ${_out}/node)
+  COMMAND bash bench/node/run-node-bench.sh --smoke --bin ${_bin} --out ${_out}/node
+  RESOURCE_LOCK examples_refined)
 trajlut_bench_smoke(run_agreement
   MATCH "^== GPU vs CPU collision, same cold starts, same cells ==" "^bit-identical results "
   COMMAND bash bench/node/run-agreement.sh --bin ${_bin} --out ${_out}/agreement --scenario examples/catch.yaml
-          --points 2 --cells 2 --threads 1 --cap 20)
+          --points 2 --cells 2 --threads 1 --cap 20
+  RESOURCE_LOCK examples_refined)
 trajlut_bench_smoke(farm_gpu
   MATCH "^states: " "^integrity: ok"
   COMMAND bash tests/farm/gpu-run.sh --bin ${_bin} --out ${_out}/farm-gpu)
-# The suite's full runs take most of an hour: here its usage and its step checking only.
+# The suite at tiny sizes (--smoke; needs a GPU), and its usage everywhere.
+trajlut_bench_smoke(run_gpu_suite TIMEOUT 300
+  MATCH "^== bench/run-gpu-suite.sh --smoke " "^done: every step exited 0"
+  COMMAND bash bench/run-gpu-suite.sh --smoke --bin ${_bin} --out ${_out}/gpu-suite
+  RESOURCE_LOCK examples_refined)
 trajlut_bench_smoke(run_gpu_suite_help
-  MATCH "^#   bench/run-gpu-suite.sh \\[--bin DIR\\] \\[--out DIR\\] \\[STEP\\.\\.\\.\\]" "^#   node "
+  MATCH "^#   bench/run-gpu-suite.sh \\[--bin DIR\\] \\[--out DIR\\] \\[--smoke\\] \\[STEP\\.\\.\\.\\]" "^#   node "
   COMMAND bash bench/run-gpu-suite.sh --help)
