@@ -1,4 +1,5 @@
-# Each folder under tests/ mirrors a component and has its own CMakeLists.txt.
+# Each folder under tests/ mirrors a component and has its own CMakeLists.txt (tests/support,
+# the helpers shared with bench/, is added by the top-level CMakeLists.txt).
 find_package(GTest REQUIRED)
 include(GoogleTest)
 foreach(dir gpu_collision collision_batch common planner farm cli)
@@ -6,7 +7,7 @@ foreach(dir gpu_collision collision_batch common planner farm cli)
 endforeach()
 
 # downstream/: a project outside the tree, built against `cmake --install` of
-# this build (find_package(trajlut), trajlut::lookup) and run on a table the
+# this build (find_package(trajlut), trajlut::store) and run on a table the
 # installed `trajlut run` writes.  Needs the whole tree built (it installs it).
 add_test(NAME downstream.find_package
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}

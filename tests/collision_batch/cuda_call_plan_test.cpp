@@ -1,6 +1,6 @@
 // The CUDA call plans' names (batch_cuda.h): host code, runnable without a
 // GPU; TRAJLUT_CUDA_CALL and the GPU programs (trajlut-bench-gpu-call,
-// trajlut-gpu-check, bench/collision/gpu-call-ab.sh) name plans this way.
+// trajlut-gpu-check) name plans this way.
 #include <gtest/gtest.h>
 
 #include <cstdlib>

@@ -26,8 +26,8 @@
 #include <Eigen/Geometry>
 
 #include "cpu_isas.h"
-#include "random_scene.h"
 #include "trajlut/gpu_collision/trajectory_cpu.h"
+#include "trajlut/test_support/random_scene.h"
 #include "trajlut/common/robot.h"
 #include "trajlut/common/scenario.h"
 #include "trajlut/gpu_collision/batch.h"
