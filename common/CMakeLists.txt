@@ -19,3 +19,4 @@ target_link_libraries(trajlut_common
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/planner/CMakeLists.txt)
   add_subdirectory(planner)
 endif()
+add_subdirectory(daemon)

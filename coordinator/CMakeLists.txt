@@ -8,6 +8,12 @@ pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 
 add_library(trajlut_coordinator STATIC
   src/coordinator.cpp
+  src/control.cpp
+  src/group_commit.cpp
+  src/scheduler.cpp
+  src/seed_policy.cpp
+  src/worker_registry.cpp
+  src/zap_handler.cpp
   src/client.cpp
   src/store.cpp
   src/job_grid.cpp
@@ -18,10 +24,10 @@ target_include_directories(trajlut_coordinator
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(trajlut_coordinator
   PUBLIC trajlut::proto trajlut::common
-  PRIVATE PkgConfig::ZMQ PkgConfig::SYSTEMD SQLite::SQLite3 spdlog::spdlog Threads::Threads)
+  PRIVATE trajlut::daemon PkgConfig::ZMQ PkgConfig::SYSTEMD SQLite::SQLite3 spdlog::spdlog Threads::Threads)
 
 add_executable(trajlut-coordinator src/main.cpp)
-target_link_libraries(trajlut-coordinator PRIVATE trajlut::coordinator trajlut::proto CLI11::CLI11 spdlog::spdlog)
+target_link_libraries(trajlut-coordinator PRIVATE trajlut::coordinator trajlut::proto trajlut::daemon CLI11::CLI11 spdlog::spdlog)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/CMakeLists.txt)
   add_subdirectory(cli)

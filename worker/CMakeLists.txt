@@ -9,8 +9,8 @@ add_library(trajlut::worker ALIAS trajlut_worker)
 target_include_directories(trajlut_worker PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(trajlut_worker
   PUBLIC trajlut::common
-  PRIVATE trajlut::proto trajlut::planner trajlut::gpu_collision PkgConfig::ZMQ PkgConfig::SYSTEMD
+  PRIVATE trajlut::proto trajlut::daemon trajlut::planner trajlut::gpu_collision PkgConfig::ZMQ PkgConfig::SYSTEMD
           spdlog::spdlog Threads::Threads)
 
 add_executable(trajlut-worker src/main.cpp)
-target_link_libraries(trajlut-worker PRIVATE trajlut::worker trajlut::proto CLI11::CLI11 spdlog::spdlog)
+target_link_libraries(trajlut-worker PRIVATE trajlut::worker trajlut::proto trajlut::daemon CLI11::CLI11 spdlog::spdlog)

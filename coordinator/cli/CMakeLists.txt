@@ -21,12 +21,11 @@ set(_trajlut_cli_sources
   progress.cpp
   query_command.cpp
   run_command.cpp
-  signals.cpp
   text_format.cpp
   solve_command.cpp)
 add_executable(trajlut ${_trajlut_cli_sources})
 target_compile_definitions(trajlut PRIVATE TRAJLUT_VERSION="${PROJECT_VERSION}")
 target_include_directories(trajlut PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(trajlut PRIVATE
-  trajlut::lookup trajlut::coordinator trajlut::worker trajlut::planner trajlut::proto
+  trajlut::lookup trajlut::coordinator trajlut::worker trajlut::planner trajlut::proto trajlut::daemon
   trajlut::common CLI11::CLI11 protobuf::libprotobuf Threads::Threads)

@@ -13,7 +13,7 @@
 
 #include "job_spec.h"
 #include "progress.h"
-#include "signals.h"
+#include "trajlut/daemon/stop_signals.h"
 
 namespace trajlut::cli {
 namespace {
@@ -103,7 +103,7 @@ struct StatusOptions {
 void run_status(const StatusOptions& o) {
   auto client = connect(o.connection);
   const bool tty = ::isatty(STDOUT_FILENO) == 1;
-  if (o.watch) install_stop_signals();
+  if (o.watch) daemon::install_stop_signals();
   while (true) {
     const proto::StatusReply reply =
         call_coordinator(o.connection.endpoint, [&] { return client->status(o.job_id); });
@@ -119,10 +119,10 @@ void run_status(const StatusOptions& o) {
     const auto until = std::chrono::steady_clock::now() +
                        std::chrono::milliseconds(static_cast<long>(o.interval_s * 1000));
     while (std::chrono::steady_clock::now() < until) {
-      if (stop_requested()) return;
+      if (daemon::stop_requested()) return;
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
-    if (stop_requested()) return;
+    if (daemon::stop_requested()) return;
   }
 }
 

@@ -15,9 +15,9 @@
 #include "exit_codes.h"
 #include "job_spec.h"
 #include "progress.h"
-#include "signals.h"
 #include "trajlut/coordinator/client.h"
 #include "trajlut/coordinator/coordinator.h"
+#include "trajlut/daemon/stop_signals.h"
 #include "trajlut/gpu_collision/batch.h"
 #include "trajlut/lookup/lookup_table.h"
 #include "trajlut/worker/worker.h"
@@ -75,7 +75,7 @@ void run_embedded(const RunOptions& o) {
   // The daemons' info lines would break the progress line on a terminal: warnings only,
   // unless asked.
   spdlog::set_level(spdlog::level::from_str(o.log_level));
-  install_stop_signals();
+  daemon::install_stop_signals();
   const Clock::time_point t0 = Clock::now();
 
   // 2. The coordinator, in this process, on a loopback port of its own.
@@ -142,7 +142,7 @@ void run_embedded(const RunOptions& o) {
   const bool tty = ::isatty(STDERR_FILENO) == 1;
   ProgressReporter reporter(stderr, tty, o.log_interval_s, done_at_start);
   const auto poll = std::chrono::milliseconds(tty ? 250 : 500);
-  while (!finished(status) && !stop_requested()) {
+  while (!finished(status) && !daemon::stop_requested()) {
     reporter.update(snapshot(status, seconds_since(t0)));
     std::this_thread::sleep_for(poll);
     status = job_status();
@@ -157,7 +157,7 @@ void run_embedded(const RunOptions& o) {
   coord.wait();
 
   const std::uint64_t stored = status.done() + status.failed();
-  if (stop_requested() && !finished(status)) {
+  if (daemon::stop_requested() && !finished(status)) {
     throw CliError(Exit::kInterrupted,
                    "interrupted: " + std::to_string(stored) + "/" + std::to_string(status.n_cells()) +
                        " cells stored in " + o.db + "; run the same command again to resume");

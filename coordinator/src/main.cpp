@@ -8,7 +8,7 @@
 #include <cstdlib>
 
 #include "trajlut/coordinator/coordinator.h"
-#include "trajlut/proto/stop_signals.h"
+#include "trajlut/daemon/stop_signals.h"
 #include "trajlut/proto/curve_keys.h"
 
 namespace {
@@ -72,12 +72,12 @@ int main(int argc, char** argv) {
     config.heartbeat_interval = std::chrono::milliseconds(heartbeat_ms);
     config.extrapolated_seeds = !no_extrapolated_seeds;
     config.systemd_notify = true;  // no-op without NOTIFY_SOCKET
-    trajlut::proto::mask_stop_signals(true);
+    trajlut::daemon::mask_stop_signals(true);
     trajlut::coordinator::Coordinator coordinator(config);
     g_coordinator = &coordinator;
     std::signal(SIGTERM, on_signal);
     std::signal(SIGINT, on_signal);
-    trajlut::proto::mask_stop_signals(false);
+    trajlut::daemon::mask_stop_signals(false);
     // Tests and scripts read the resolved endpoint from this line on stdout.
     std::printf("endpoint %s\n", coordinator.endpoint().c_str());
     std::fflush(stdout);

@@ -9,8 +9,8 @@
 #include <cstdlib>
 #include <thread>
 
+#include "trajlut/daemon/stop_signals.h"
 #include "trajlut/worker/worker.h"
-#include "trajlut/proto/stop_signals.h"
 
 namespace {
 
@@ -77,12 +77,12 @@ int main(int argc, char** argv) {
     // Created before the handlers are installed and never destroyed: on
     // SIGTERM the daemon exits once its cells are handed back, without waiting
     // for solves in progress (their results would be discarded anyway).
-    trajlut::proto::mask_stop_signals(true);
+    trajlut::daemon::mask_stop_signals(true);
     auto* worker = new trajlut::worker::Worker(config);
     g_worker = worker;
     std::signal(SIGTERM, on_signal);
     std::signal(SIGINT, on_signal);
-    trajlut::proto::mask_stop_signals(false);
+    trajlut::daemon::mask_stop_signals(false);
     while (!worker->handed_back()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
     code = worker->failed() ? EXIT_FAILURE : EXIT_SUCCESS;
   } catch (const std::exception& e) {

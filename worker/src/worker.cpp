@@ -20,11 +20,11 @@
 #include <zmq.hpp>
 
 #include "trajlut/common/scenario.h"
+#include "trajlut/daemon/poll.h"
 #include "trajlut/gpu_collision/batch.h"
 #include "trajlut/planner/cell_solver.h"
 #include "trajlut/proto/convert.h"
 #include "trajlut/proto/curve_keys.h"
-#include "trajlut/proto/poll.h"
 #include "trajlut/proto/wire.h"
 
 namespace trajlut::worker {
@@ -303,7 +303,7 @@ struct Worker::Impl {
                                            zmq::pollitem_t{nullptr, wake_pipe[0], ZMQ_POLLIN, 0}};
       const auto until = std::max(s.next_heartbeat - Clock::now(), Clock::duration::zero());
       // Never infinite: at most one heartbeat interval.
-      proto::poll_eintr_safe(items.data(), items.size(),
+      daemon::poll_eintr_safe(items.data(), items.size(),
                 std::chrono::duration_cast<std::chrono::milliseconds>(until) +
                     std::chrono::milliseconds(1));
       if (items[1].revents & ZMQ_POLLIN) drain_pipe();
@@ -362,7 +362,7 @@ struct Worker::Impl {
     const Clock::time_point end = Clock::now() + d;
     while (!stop.load() && Clock::now() < end) {
       zmq::pollitem_t item{nullptr, wake_pipe[0], ZMQ_POLLIN, 0};
-      proto::poll_eintr_safe(&item, 1, std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now()) +
+      daemon::poll_eintr_safe(&item, 1, std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now()) +
                               std::chrono::milliseconds(1));
       drain_pipe();  // results finished meanwhile wait in `done` for the next session
     }

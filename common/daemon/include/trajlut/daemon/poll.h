@@ -5,7 +5,7 @@
 #include <chrono>
 #include <zmq.hpp>
 
-namespace trajlut::proto {
+namespace trajlut::daemon {
 
 inline int poll_eintr_safe(zmq::pollitem_t* items, std::size_t n, std::chrono::milliseconds timeout) {
   try {
@@ -16,4 +16,4 @@ inline int poll_eintr_safe(zmq::pollitem_t* items, std::size_t n, std::chrono::m
   }
 }
 
-}  // namespace trajlut::proto
+}  // namespace trajlut::daemon

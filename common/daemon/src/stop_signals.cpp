@@ -1,8 +1,8 @@
-#include "signals.h"
+#include "trajlut/daemon/stop_signals.h"
 
 #include <csignal>
 
-namespace trajlut::cli {
+namespace trajlut::daemon {
 namespace {
 
 volatile std::sig_atomic_t g_stop_signal = 0;
@@ -26,4 +26,4 @@ void install_stop_signals() {
 bool stop_requested() { return g_stop_signal != 0; }
 int stop_signal() { return g_stop_signal; }
 
-}  // namespace trajlut::cli
+}  // namespace trajlut::daemon
