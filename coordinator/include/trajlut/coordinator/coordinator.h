@@ -22,7 +22,7 @@ struct CoordinatorConfig {
   int liveness = 3;           // a worker silent for liveness x interval is dead
   int max_worker_losses = 3;  // a cell whose worker died this often is marked failed
   // Seeds sent with a cell: converged axis neighbours and extrapolations along
-  // an axis from two of them (SeedPolicy, coordinator/src/seed_policy.h).  12 holds all of
+  // an axis from two of them (coordinator/src/seed_policy.h).  12 holds all of
   // them for a 6-axis grid swept from the corner (6 neighbours before a cell,
   // 6 extrapolations); the worker ranks them by one evaluation each.
   int max_seeds = 12;
