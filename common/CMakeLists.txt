@@ -18,5 +18,6 @@ target_include_directories(trajlut_common PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRE
 target_link_libraries(trajlut_common
   PUBLIC trajlut::gpu_collision Eigen3::Eigen spdlog::spdlog nlohmann_json::nlohmann_json
   PRIVATE yaml-cpp PkgConfig::URDFDOM)
+add_subdirectory(daemon)
 add_subdirectory(planner)
 add_subdirectory(store)

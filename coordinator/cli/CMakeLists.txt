@@ -13,13 +13,12 @@ add_library(trajlut_cli STATIC
   progress.cpp
   query_command.cpp
   run_command.cpp
-  signals.cpp
   text_format.cpp
   solve_command.cpp)
 add_library(trajlut::cli ALIAS trajlut_cli)
 target_include_directories(trajlut_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(trajlut_cli
-  PUBLIC CLI11::CLI11 trajlut::store trajlut::coordinator trajlut::proto trajlut::common
+  PUBLIC CLI11::CLI11 trajlut::store trajlut::coordinator trajlut::proto trajlut::daemon trajlut::common
   PRIVATE trajlut::worker trajlut::planner Threads::Threads)
 
 add_executable(trajlut main.cpp)
