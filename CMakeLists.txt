@@ -4,7 +4,9 @@ project(trajlut VERSION 0.1.0 LANGUAGES CXX)
 # trajlut: lookup tables of optimal reference trajectories, with collision
 # constraints batched on NVIDIA GPUs and table cells farmed out over ZeroMQ.
 # Folder = target: gpu_collision/ -> trajlut::gpu_collision, common/ -> trajlut::common,
-# proto/ -> trajlut::proto, coordinator/ and worker/ -> daemons, tests/ -> ctest;
+# common/planner/ -> trajlut::planner, common/store/ -> trajlut::store (+ store_writer),
+# common/daemon/ -> trajlut::daemon, proto/ -> trajlut::proto, coordinator/ and worker/ ->
+# daemons (coordinator/cli/ -> trajlut::cli and `trajlut`), bench/ -> benchmarks, tests/ -> ctest;
 # cmake/trajlutInstall.cmake: install() and the exported package (find_package(trajlut)).
 
 set(CMAKE_CXX_STANDARD 17)
