@@ -1,0 +1,188 @@
+#!/usr/bin/env bash
+# The Slurm workflow of docs/deploy.md on a real Slurm (munged + slurmctld + slurmd of this
+# host, configured in a temporary directory): the coordinator on the login node (this host),
+# workers as jobs of deploy/slurm/trajlut-workers.sbatch, CPU workers (TRAJLUT_CPU_WORKERS)
+# since CI has no GPU; the node offers 4 GPUs of gpu GRES so that the sbatch file's own GPU
+# request is granted and its pinning checked (with a stand-in worker).
+#   slurm_test.sh SOURCE_DIR BUILD_DIR
+# Asserts:
+#   - the GPU job: one worker per Slurm-given GPU and slot, pinned (CUDA_VISIBLE_DEVICES=GPU,
+#     --gpu 0), names distinct;
+#   - a worker job signalled as at its time limit (scancel -b -s TERM: the --signal=B:TERM
+#     warning, at an exact moment) and a scancel'ed worker job, each stopped while holding
+#     cells, hand those cells back: no worker loss, the cells re-issued, the jobs end cleanly;
+#   - a job requeued (scontrol requeue) while holding cells hands them back, runs again
+#     (SLURM_RESTART_COUNT 1) and completes the table;
+#   - the table: one row per cell, every cell done, integrity_check ok, and every cell's
+#     status, cost, T, max_violation and coefficients exactly (17 digits) those of
+#     `trajlut run` of the same job (seeds off in both, --max-seeds 0, so that a cell's result
+#     does not depend on which cells were solved before it).
+# Exit 77 (ctest SKIP) when not root or Slurm/munge are not installed.
+set -euo pipefail
+src=${1:?source dir}
+build=${2:?build dir}
+here=$(cd "$(dirname "$0")" && pwd)
+# shellcheck source=tests/cluster/farm_lib.sh
+source "$here/farm_lib.sh"
+# shellcheck source=tests/cluster/slurm_cluster.sh
+source "$here/slurm_cluster.sh"
+
+skip() {
+  echo "SKIP: $*"
+  exit 77
+}
+[[ $(id -u) == 0 ]] || skip "not root: slurmd and munged of a test cluster must run as root"
+missing=$(slurm_cluster_missing)
+[[ -z "$missing" ]] || skip "$missing is not installed (apt-get install slurm-wlm munge)"
+for c in jq sqlite3; do command -v "$c" > /dev/null || fail "$c is not installed"; done
+
+TRAJLUT=$build/bin/trajlut
+coordinator_bin=$build/bin/trajlut-coordinator
+worker_bin=$build/bin/trajlut-worker
+catch=$src/examples/catch.yaml
+grid=3,3,2   # 18 cells of catch.yaml
+n_cells=18
+host=$(hostname -s)
+
+tmp=$(mktemp -d /tmp/trajlut-slurm.XXXXXX)
+chmod 0755 "$tmp"  # munged serves its socket only in a directory that every user can enter
+coord=
+cleanup() {
+  if [[ -n "${SLURM_CONF:-}" ]]; then scancel --user=root 2> /dev/null || true; fi
+  if [[ -n "$coord" ]]; then kill -TERM "$coord" 2> /dev/null || true; wait "$coord" 2> /dev/null || true; fi
+  slurm_cluster_stop
+  if [[ -n "${KEEP_TMP:-}" ]]; then echo "kept $tmp"; else rm -rf "$tmp"; fi
+}
+trap cleanup EXIT
+
+# ---- the reference: `trajlut run` of the same job, while the cluster starts --------------
+"$TRAJLUT" run "$catch" --db "$tmp/run.sqlite" --grid-points "$grid" --cpu --threads 2 \
+  --max-seeds 0 --log-interval 0 > "$tmp/run.out" 2> "$tmp/run.err" &
+run_pid=$!
+
+slurm_cluster_start "$tmp/slurm" 4 || fail "the Slurm cluster did not start"
+echo "slurm: node $host idle ($(sinfo -h -N -o '%G'))"
+
+# sbatch as a site's user would run it, with this test's output directory.
+workers_sbatch() {
+  sbatch --parsable --chdir="$tmp" --output="$tmp/%x-%A_%a.out" "$@" "$src/deploy/slurm/trajlut-workers.sbatch"
+}
+job_state() {
+  scontrol show job -o "$1" | grep -o 'JobState=[A-Z_]*' | head -n 1 | cut -d= -f2
+}
+state_is() {
+  [[ $(job_state "$1") == "$2" ]]
+}
+
+# ---- GPUs: the sbatch file's own request (--gres=gpu:4), 2 slots a GPU --------------------
+fake=$tmp/fake-worker
+cat > "$fake" << 'FAKE'
+#!/bin/sh
+echo "worker CUDA_VISIBLE_DEVICES=[$CUDA_VISIBLE_DEVICES] $*"
+FAKE
+chmod +x "$fake"
+gpu_job=$(workers_sbatch --job-name=gpu-pinning --cpus-per-task=2 \
+  --export=ALL,TRAJLUT_ENDPOINT=tcp://127.0.0.1:9,TRAJLUT_SLOTS_PER_GPU=2,TRAJLUT_WORKER_BIN="$fake",TRAJLUT_DEPLOY_DIR="$src/deploy/slurm")
+gpu_job=${gpu_job%%;*}
+wait_until 120 "the GPU job $gpu_job completes" state_is "$gpu_job" COMPLETED
+gpu_out=$(cat "$tmp"/gpu-pinning-"$gpu_job"_*.out)
+[[ $(grep -c '^worker ' <<< "$gpu_out") == 8 ]] || fail "GPU job: not 4 GPUs x 2 workers: $gpu_out"
+for gpu in 0 1 2 3; do
+  for slot in 0 1; do
+    grep -qx "worker CUDA_VISIBLE_DEVICES=\[$gpu\] --name $host-$gpu-$slot --gpu 0 --endpoint tcp://127.0.0.1:9 --threads 1" \
+      <<< "$gpu_out" || fail "GPU job: no worker pinned to GPU $gpu, slot $slot: $gpu_out"
+  done
+done
+echo "slurm: GPU job $gpu_job: 8 workers, 2 on each of the 4 GPUs Slurm gave it"
+
+# ---- the reference run is done ------------------------------------------------------------
+wait "$run_pid" || fail "trajlut run failed: $(cat "$tmp/run.err")"
+check_table "$tmp/run.sqlite" 1 "$n_cells"
+
+# ---- the coordinator on the login node; the job submitted ---------------------------------
+# Liveness 60 s: a worker stopped by this test for a few seconds is not declared lost, so any
+# loss counted below would be a cell that a worker failed to hand back.
+"$coordinator_bin" --endpoint "tcp://127.0.0.1:*" --db "$tmp/farm.sqlite" --max-seeds 0 \
+  --heartbeat-ms 1000 --liveness 60 --log-level info > "$tmp/coordinator.log" 2>&1 &
+coord=$!
+endpoint_known() { grep -q '^endpoint ' "$tmp/coordinator.log"; }
+wait_until 30 "the coordinator reports its endpoint" endpoint_known
+endpoint=$(sed -n 's/^endpoint //p' "$tmp/coordinator.log")
+STATUS_ARGS=(--endpoint "$endpoint")
+"$TRAJLUT" submit "$catch" --grid-points "$grid" --endpoint "$endpoint" > "$tmp/submit.out"
+grep -q "^job 1 submitted: $n_cells cells" "$tmp/submit.out" || fail "submit: $(cat "$tmp/submit.out")"
+
+cpu_env=ALL,TRAJLUT_ENDPOINT=$endpoint,TRAJLUT_CPU_WORKERS=1,TRAJLUT_WORKER_BIN=$worker_bin,TRAJLUT_DEPLOY_DIR=$src/deploy/slurm
+cpu_env+=",TRAJLUT_WORKER_ARGS=--log-level info"
+
+# hands_back JOBID WORKER CELLS LOSSES REISSUED: after the Slurm job ended, the worker is gone,
+# having handed its CELLS back (DISCONNECT): no new loss, re-issued count up by their number.
+hands_back() {
+  local name=$2 held=$3 losses=$4 reissued=$5
+  [[ -z $(worker_pid "$name") ]] || fail "worker $name still connected after its job ended"
+  [[ $(counter worker_losses) == "$losses" ]] || fail "worker $name: a worker loss was counted"
+  (($(counter cells_reissued) >= reissued + $(wc -l <<< "$held"))) ||
+    fail "worker $name: its cells $held were not re-issued"
+  grep -q "worker $name disconnecting (worker stopping), handing back $(wc -l <<< "$held") cells" \
+    "$tmp/coordinator.log" || fail "worker $name did not hand back its cells: $(grep "$name" "$tmp/coordinator.log")"
+}
+
+# ---- a job array of two CPU worker jobs; both stopped while holding cells ------------------
+array=$(workers_sbatch --array=0-1 --gres=none --cpus-per-task=1 --export="$cpu_env")
+array=${array%%;*}
+w0=$host-${array}_0-cpu-0
+w1=$host-${array}_1-cpu-0
+held0=$(freeze_holding "$w0")
+held1=$(freeze_holding "$w1")
+pending=$(job_field 1 pending)
+((pending > 0)) || fail "the job ran out of pending cells before the workers were stopped"
+echo "slurm: array $array: $w0 holds $(echo $held0), $w1 holds $(echo $held1); $pending cells pending"
+
+# Task 0: the warning before its time limit (what --signal=B:TERM@120 sends), now.
+losses=$(counter worker_losses)
+reissued=$(counter cells_reissued)
+scancel --batch --signal=TERM "${array}_0"
+kill -CONT "$(worker_pid "$w0")"
+wait_until 60 "task ${array}_0 completes after SIGTERM" state_is "${array}_0" COMPLETED
+hands_back "${array}_0" "$w0" "$held0" "$losses" "$reissued"
+echo "slurm: ${array}_0 (time-limit warning): handed back $(echo $held0)"
+
+# Task 1: scancel (Slurm resumes the stopped processes and sends SIGTERM).
+reissued=$(counter cells_reissued)
+scancel "${array}_1"
+wait_until 60 "task ${array}_1 is cancelled" state_is "${array}_1" CANCELLED
+hands_back "${array}_1" "$w1" "$held1" "$losses" "$reissued"
+echo "slurm: ${array}_1 (scancel): handed back $(echo $held1)"
+
+# ---- a worker job requeued while holding cells, then completing the table -----------------
+single=$(workers_sbatch --gres=none --cpus-per-task=2 --export="$cpu_env")
+single=${single%%;*}
+ws=$host-cpu-0
+helds=$(freeze_holding "$ws")
+reissued=$(counter cells_reissued)
+scontrol requeue "$single"
+restarted() { grep -q "restart 1," "$tmp/trajlut-workers-${single}_4294967294.out"; }
+wait_until 120 "job $single runs again after the requeue" restarted
+(($(counter cells_reissued) >= reissued + $(wc -l <<< "$helds"))) ||
+  fail "requeued job: its cells $helds were not re-issued"
+[[ $(counter worker_losses) == "$losses" ]] || fail "requeued job: a worker loss was counted"
+wait_until 240 "the table completes" job_done 1
+grep -q "worker $ws disconnecting (worker stopping), handing back $(wc -l <<< "$helds") cells" \
+  "$tmp/coordinator.log" || fail "requeued job: no hand-back: $(grep "$ws" "$tmp/coordinator.log")"
+echo "slurm: job $single: requeued holding $(echo $helds), ran again and completed the table"
+scancel "$single"
+
+# ---- the table ----------------------------------------------------------------------------
+check_table "$tmp/farm.sqlite" 1 "$n_cells"
+[[ $(counter worker_losses) == 0 ]] || fail "worker losses: $(counter worker_losses)"
+[[ $(sqlite3 "$tmp/farm.sqlite" "SELECT count(*) FROM cells WHERE n_seeds != 0 OR losses != 0") == 0 ]] ||
+  fail "cells with seeds or losses in the Slurm table"
+results "$tmp/run.sqlite" 1 > "$tmp/run.results"
+results "$tmp/farm.sqlite" 1 > "$tmp/farm.results"
+[[ $(wc -l < "$tmp/farm.results") == "$n_cells" ]] || fail "not $n_cells results"
+diff "$tmp/run.results" "$tmp/farm.results" > "$tmp/results.diff" ||
+  fail "the Slurm table differs from trajlut run's: $(head -c 2000 "$tmp/results.diff")"
+"$TRAJLUT" export --db "$tmp/farm.sqlite" --format csv --out "$tmp/farm.csv"
+[[ $(($(wc -l < "$tmp/farm.csv") - 1)) == "$n_cells" ]] || fail "export: not $n_cells rows"
+reissued=$(counter cells_reissued)
+echo "slurm: table of $n_cells cells identical to trajlut run's; $reissued cells re-issued, 0 lost"
