@@ -33,6 +33,7 @@ struct RunOptions {
   int threads = 0;  // 0: all cores, split over the workers
   bool cpu = false;
   int seeded_starts = -1;  // -1: the scenario's starts (worker::WorkerConfig::max_seeded_starts)
+  int max_seeds = coordinator::CoordinatorConfig{}.max_seeds;
   double log_interval_s = 10;
   double heartbeat_s = 1;
   std::string log_level = "warn";
@@ -82,6 +83,7 @@ void run_embedded(const RunOptions& o) {
   coordinator::CoordinatorConfig cc;
   cc.endpoint = o.endpoint;
   cc.db_path = o.db;
+  cc.max_seeds = o.max_seeds;
   cc.heartbeat_interval = std::chrono::milliseconds(static_cast<long>(o.heartbeat_s * 1000));
   coordinator::Coordinator coord(cc);
   const std::string endpoint = coord.endpoint();
@@ -199,6 +201,11 @@ void add_run_command(CLI::App& app) {
                   "Starts of a cell that has seeds (at most max(1, N - 1) seeds, then heuristic guesses; "
                   "default: the scenario's starts, as for a cell without seeds)")
       ->check(CLI::Range(1, 1000));
+  sub->add_option("--max-seeds", o->max_seeds,
+                  "Seeds sent with a cell, as trajlut-coordinator --max-seeds (0: every cell from "
+                  "cold starts, so the table does not depend on the order cells are solved in)")
+      ->check(CLI::Range(0, 64))
+      ->capture_default_str();
   sub->add_option("--endpoint", o->endpoint,
                   "Loopback endpoint of the in-process coordinator")
       ->capture_default_str();
