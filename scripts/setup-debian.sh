@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages trajlut builds against (run as root).
-# nvcc is optional: CUDA is built when /usr/local/cuda/bin/nvcc exists.
+# nvcc is optional: CUDA is built when /usr/local/cuda/bin/nvcc exists.  slurm-wlm, munge,
+# jq and iproute2 serve tests/cluster (a local Slurm, network namespaces); the packages start
+# no daemons.
 set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config git
@@ -8,6 +10,7 @@ packages=(
   libprotobuf-dev protobuf-compiler libsqlite3-dev sqlite3 libspdlog-dev
   liburdfdom-dev libyaml-cpp-dev libcli11-dev libnanoflann-dev libsystemd-dev
   libgtest-dev libgmock-dev libbenchmark-dev libfcl-dev libode-dev systemd
+  slurm-wlm munge jq iproute2
 )
 missing=()
 for p in "${packages[@]}"; do

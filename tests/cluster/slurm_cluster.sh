@@ -13,8 +13,16 @@ slurm_cluster_missing() {
   done
 }
 
+# slurm_free_port: a TCP port of 127.0.0.1 that nothing listens on (a connection is refused).
 slurm_free_port() {
-  python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])'
+  local port
+  while true; do
+    port=$((20000 + RANDOM % 20000))
+    if ! (exec 3<> "/dev/tcp/127.0.0.1/$port") 2> /dev/null; then
+      echo "$port"
+      return
+    fi
+  done
 }
 
 slurm_cluster_start() {
@@ -39,11 +47,15 @@ slurm_cluster_start() {
   done
   [[ -S "$dir/munge/munge.socket" ]] || { echo "munged did not start: $(cat "$dir/log/munged.out")" >&2; return 1; }
 
+  local ctld_port slurmd_port
+  ctld_port=$(slurm_free_port)
+  slurmd_port=$(slurm_free_port)
+  while [[ "$slurmd_port" == "$ctld_port" ]]; do slurmd_port=$(slurm_free_port); done
   cat > "$dir/slurm.conf" <<CONF
 ClusterName=trajlut-test
 SlurmctldHost=$host
-SlurmctldPort=$(slurm_free_port)
-SlurmdPort=$(slurm_free_port)
+SlurmctldPort=$ctld_port
+SlurmdPort=$slurmd_port
 SlurmUser=root
 SlurmdUser=root
 # cred_expire: a requeued job is eligible again after seconds instead of two minutes.
