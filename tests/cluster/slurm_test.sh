@@ -115,16 +115,27 @@ grep -q "^job 1 submitted: $n_cells cells" "$tmp/submit.out" || fail "submit: $(
 cpu_env=ALL,TRAJLUT_ENDPOINT=$endpoint,TRAJLUT_CPU_WORKERS=1,TRAJLUT_WORKER_BIN=$worker_bin,TRAJLUT_DEPLOY_DIR=$src/deploy/slurm
 cpu_env+=",TRAJLUT_WORKER_ARGS=--log-level info"
 
-# hands_back JOBID WORKER CELLS LOSSES REISSUED: after the Slurm job ended, the worker is gone,
-# having handed its CELLS back (DISCONNECT): no new loss, re-issued count up by their number.
-hands_back() {
-  local name=$2 held=$3 losses=$4 reissued=$5
-  [[ -z $(worker_pid "$name") ]] || fail "worker $name still connected after its job ended"
-  [[ $(counter worker_losses) == "$losses" ]] || fail "worker $name: a worker loss was counted"
-  (($(counter cells_reissued) >= reissued + $(wc -l <<< "$held"))) ||
-    fail "worker $name: its cells $held were not re-issued"
-  grep -q "worker $name disconnecting (worker stopping), handing back $(wc -l <<< "$held") cells" \
-    "$tmp/coordinator.log" || fail "worker $name did not hand back its cells: $(grep "$name" "$tmp/coordinator.log")"
+# left_cleanly WORKER: the worker said goodbye (DISCONNECT: its cells back to pending at once)
+# and is gone, and no worker loss was counted (no cell was left to the liveness window).
+left_cleanly() {
+  said_goodbye() { grep -q "worker $1 disconnecting (worker stopping)" "$tmp/coordinator.log"; }
+  wait_until 60 "worker $1 hands its cells back" said_goodbye "$1"
+  [[ -z $(worker_pid "$1") ]] || fail "worker $1 still connected after its goodbye"
+  [[ $(counter worker_losses) == 0 ]] || fail "worker $1: a worker loss was counted"
+}
+# finished_or_reissued WORKER CELLS: each of CELLS (job/cell/attempt) was finished by WORKER in
+# that attempt (Slurm resumes a stopped job before its SIGTERM: a cell near its end completes),
+# or handed back and re-issued (a later attempt); never lost.
+finished_or_reissued() {
+  local c cell attempt row
+  for c in $2; do
+    cell=${c#*/}
+    cell=${cell%/*}
+    attempt=${c##*/}
+    row=$(sqlite3 "$tmp/farm.sqlite" "SELECT worker, attempts, losses FROM cells WHERE job_id=1 AND cell_id=$cell")
+    [[ "$row" == "$1|$attempt|0" ]] || [[ "$row" =~ \|([0-9]+)\|0$ && ${BASH_REMATCH[1]} -gt $attempt ]] ||
+      fail "cell $cell held by $1 in attempt $attempt: stored as worker|attempts|losses $row"
+  done
 }
 
 # ---- a job array of two CPU worker jobs; both stopped while holding cells ------------------
@@ -138,43 +149,42 @@ pending=$(job_field 1 pending)
 ((pending > 0)) || fail "the job ran out of pending cells before the workers were stopped"
 echo "slurm: array $array: $w0 holds $(echo $held0), $w1 holds $(echo $held1); $pending cells pending"
 
-# Task 0: the warning before its time limit (what --signal=B:TERM@120 sends), now.
-losses=$(counter worker_losses)
+# Task 0: the warning before its time limit (what --signal=B:TERM@120 sends), now; the
+# worker resumed after the signal is pending, so it hands back the cells it was solving.
 reissued=$(counter cells_reissued)
 scancel --batch --signal=TERM "${array}_0"
 kill -CONT "$(worker_pid "$w0")"
 wait_until 60 "task ${array}_0 completes after SIGTERM" state_is "${array}_0" COMPLETED
-hands_back "${array}_0" "$w0" "$held0" "$losses" "$reissued"
+left_cleanly "$w0"
+grep -q "worker $w0 disconnecting (worker stopping), handing back $(wc -l <<< "$held0") cells" \
+  "$tmp/coordinator.log" || fail "worker $w0 did not hand back $(echo $held0)"
+(($(counter cells_reissued) >= reissued + $(wc -l <<< "$held0"))) || fail "cells $(echo $held0) not re-issued"
 echo "slurm: ${array}_0 (time-limit warning): handed back $(echo $held0)"
 
-# Task 1: scancel (Slurm resumes the stopped processes and sends SIGTERM).
-reissued=$(counter cells_reissued)
+# Task 1: scancel (Slurm resumes the stopped processes, then sends SIGTERM).
 scancel "${array}_1"
 wait_until 60 "task ${array}_1 is cancelled" state_is "${array}_1" CANCELLED
-hands_back "${array}_1" "$w1" "$held1" "$losses" "$reissued"
-echo "slurm: ${array}_1 (scancel): handed back $(echo $held1)"
+left_cleanly "$w1"
+echo "slurm: ${array}_1 (scancel): left, handing its cells back"
 
 # ---- a worker job requeued while holding cells, then completing the table -----------------
 single=$(workers_sbatch --gres=none --cpus-per-task=2 --export="$cpu_env")
 single=${single%%;*}
 ws=$host-cpu-0
 helds=$(freeze_holding "$ws")
-reissued=$(counter cells_reissued)
 scontrol requeue "$single"
+left_cleanly "$ws"
 restarted() { grep -q "restart 1," "$tmp/trajlut-workers-${single}_4294967294.out"; }
 wait_until 120 "job $single runs again after the requeue" restarted
-(($(counter cells_reissued) >= reissued + $(wc -l <<< "$helds"))) ||
-  fail "requeued job: its cells $helds were not re-issued"
-[[ $(counter worker_losses) == "$losses" ]] || fail "requeued job: a worker loss was counted"
 wait_until 240 "the table completes" job_done 1
-grep -q "worker $ws disconnecting (worker stopping), handing back $(wc -l <<< "$helds") cells" \
-  "$tmp/coordinator.log" || fail "requeued job: no hand-back: $(grep "$ws" "$tmp/coordinator.log")"
 echo "slurm: job $single: requeued holding $(echo $helds), ran again and completed the table"
 scancel "$single"
+finished_or_reissued "$w0" "$held0"
+finished_or_reissued "$w1" "$held1"
+finished_or_reissued "$ws" "$helds"
 
 # ---- the table ----------------------------------------------------------------------------
 check_table "$tmp/farm.sqlite" 1 "$n_cells"
-[[ $(counter worker_losses) == 0 ]] || fail "worker losses: $(counter worker_losses)"
 [[ $(sqlite3 "$tmp/farm.sqlite" "SELECT count(*) FROM cells WHERE n_seeds != 0 OR losses != 0") == 0 ]] ||
   fail "cells with seeds or losses in the Slurm table"
 results "$tmp/run.sqlite" 1 > "$tmp/run.results"

@@ -5,6 +5,7 @@
 #include <systemd/sd-daemon.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <condition_variable>
@@ -298,6 +299,7 @@ struct Worker::Impl {
     std::uint64_t watchdog_usec = 0;
     const bool watchdog = config.systemd_notify && sd_watchdog_enabled(0, &watchdog_usec) > 0;
     Clock::time_point next_watchdog = Clock::now();
+    Clock::time_point previous_pass = Clock::now();
     while (!fatal.load()) {
       std::array<zmq::pollitem_t, 2> items{zmq::pollitem_t{s.socket.handle(), 0, ZMQ_POLLIN, 0},
                                            zmq::pollitem_t{nullptr, wake_pipe[0], ZMQ_POLLIN, 0}};
@@ -327,6 +329,14 @@ struct Worker::Impl {
         sd_notify(0, "WATCHDOG=1");
         next_watchdog = now + std::chrono::microseconds(watchdog_usec / 2);
       }
+      // Silence counts only while this loop runs: a pass far longer than the poll's
+      // bound (one interval) means the process was stopped (SIGSTOP, a suspended
+      // Slurm job, which Slurm resumes right before its SIGTERM), and what the
+      // coordinator sent meanwhile may not have passed ZeroMQ's I/O thread yet.
+      if (now - previous_pass > 2 * config.heartbeat_interval) {
+        s.last_received = std::min(now, s.last_received + (now - previous_pass));
+      }
+      previous_pass = now;
       // Messages may be waiting that this pass did not read (e.g. the process
       // was stopped between the poll and here): silence only if there are none.
       if (now - s.last_received > lifetime && !receive_all(s)) {
