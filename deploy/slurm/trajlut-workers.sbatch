@@ -1,7 +1,7 @@
 #!/bin/bash
 # Slurm: trajlut workers on GPU nodes (instead of systemd), pointed at a running
-# trajlut-coordinator (on a login node, or in a job of trajlut-coordinator.sbatch).  Each job,
-# or each task of a job array, takes the GPUs of one node (--nodes=N: of N nodes, one srun
+# trajlut-coordinator (on a login or service node; docs/deploy.md).  Each job, or each task of
+# a job array, takes the GPUs of one node (--nodes=N: of N nodes, one srun
 # task each) and runs trajlut-node.sh there: one worker per GPU, pinned to it;
 # TRAJLUT_SLOTS_PER_GPU > 1 puts several workers on each GPU behind a CUDA MPS daemon.
 #

@@ -174,7 +174,7 @@ ws=$host-cpu-0
 helds=$(freeze_holding "$ws")
 scontrol requeue "$single"
 left_cleanly "$ws"
-restarted() { grep -q "restart 1," "$tmp/trajlut-workers-${single}_4294967294.out"; }
+restarted() { grep -q "restart 1," "$tmp"/trajlut-workers-"$single"_*.out; }
 wait_until 120 "job $single runs again after the requeue" restarted
 wait_until 240 "the table completes" job_done 1
 echo "slurm: job $single: requeued holding $(echo $helds), ran again and completed the table"
