@@ -28,6 +28,11 @@ worker_pid() {
   status_json | jq -r --arg n "$1" '[.workers[] | select(.worker_name == $n) | .pid][0] // empty'
 }
 
+# registered NAME: a worker NAME is connected.
+registered() {
+  [[ -n $(worker_pid "$1") ]]
+}
+
 # in_flight NAME: "job/cell/attempt" of each cell the worker NAME holds, one a line.
 in_flight() {
   status_json | jq -r --arg n "$1" \

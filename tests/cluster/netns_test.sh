@@ -91,7 +91,6 @@ start_worker "$node2" stranger "$tmp/stranger/stranger.key"
 node2_pid=${pids[-2]}
 
 # ---- who may connect ----------------------------------------------------------------------
-registered() { [[ -n $(worker_pid "$1") ]]; }
 refused() { (($(counter curve_refused) >= 1)); }
 wait_until 60 "node1 registers" registered node1
 wait_until 60 "node2 registers" registered node2

@@ -178,6 +178,20 @@ restarted() { grep -q "restart 1," "$tmp"/trajlut-workers-"$single"_*.out; }
 wait_until 120 "job $single runs again after the requeue" restarted
 wait_until 240 "the table completes" job_done 1
 echo "slurm: job $single: requeued holding $(echo $helds), ran again and completed the table"
+# The job, its worker idle now, suspended (SIGSTOP) longer than the worker's own liveness
+# window (3 x 1 s) and resumed: the worker does not take the silence it slept through for a
+# dead coordinator; it keeps its session (a reconnect would leave a second entry in the status,
+# the old one waiting for the coordinator's liveness window, holding any cells it had).
+registered "$ws" || fail "job $single's worker is not connected after the table completed"
+scontrol suspend "$single"
+sleep 4
+scontrol resume "$single"
+sleep 2  # a reconnect comes in the worker's first pass after the resume
+grep -q "reconnecting" "$tmp"/trajlut-workers-"$single"_*.out &&
+  fail "the resumed worker reconnected: $(grep reconnecting "$tmp"/trajlut-workers-"$single"_*.out)"
+[[ $(status_json | jq --arg n "$ws" '[.workers[] | select(.worker_name == $n)] | length') == 1 ]] ||
+  fail "the resumed worker has not exactly one session"
+echo "slurm: job $single: suspended 4 s and resumed, its worker kept its session"
 scancel "$single"
 finished_or_reissued "$w0" "$held0"
 finished_or_reissued "$w1" "$held1"
