@@ -53,7 +53,8 @@ slurm_cluster_start() {
   while [[ "$slurmd_port" == "$ctld_port" ]]; do slurmd_port=$(slurm_free_port); done
   cat > "$dir/slurm.conf" <<CONF
 ClusterName=trajlut-test
-SlurmctldHost=$host
+# Addresses given: no name lookup of this host is needed; traffic stays on loopback.
+SlurmctldHost=$host(127.0.0.1)
 SlurmctldPort=$ctld_port
 SlurmdPort=$slurmd_port
 SlurmUser=root
@@ -83,7 +84,7 @@ JobCompType=jobcomp/none
 JobAcctGatherType=jobacct_gather/none
 KillWait=10
 GresTypes=gpu
-NodeName=$host CPUs=$cpus Gres=gpu:$gpus State=UNKNOWN
+NodeName=$host NodeAddr=127.0.0.1 CPUs=$cpus Gres=gpu:$gpus State=UNKNOWN
 PartitionName=test Nodes=$host Default=YES MaxTime=INFINITE State=UP
 CONF
   # Stand-ins for /dev/nvidia*: character devices (numbers of /dev/null) whose names give

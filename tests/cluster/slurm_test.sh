@@ -12,7 +12,8 @@
 #     warning, at an exact moment) and a scancel'ed worker job, each stopped while holding
 #     cells, hand those cells back: no worker loss, the cells re-issued, the jobs end cleanly;
 #   - a job requeued (scontrol requeue) while holding cells hands them back, runs again
-#     (SLURM_RESTART_COUNT 1) and completes the table;
+#     (SLURM_RESTART_COUNT 1) and completes the table; suspended past the worker's liveness
+#     window and resumed (scontrol suspend/resume), its worker keeps its session;
 #   - the table: one row per cell, every cell done, integrity_check ok, and every cell's
 #     status, cost, T, max_violation and coefficients exactly (17 digits) those of
 #     `trajlut run` of the same job (seeds off in both, --max-seeds 0, so that a cell's result
