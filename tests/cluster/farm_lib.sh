@@ -1,3 +1,4 @@
+# shellcheck shell=bash
 # Helpers of the cluster tests (sourced, bash): a coordinator's status through
 # `trajlut status --json`, waits on conditions, table checks through sqlite3.
 # Callers set TRAJLUT (the CLI) and STATUS_ARGS (endpoint and CURVE options of `trajlut status`);
@@ -77,7 +78,7 @@ freeze_holding() {
 
 # job_done JOB: the job's state is done.
 job_done() {
-  [[ $(job_field "$1" state) == done ]]
+  [[ $(job_field "$1" state) == "done" ]]
 }
 
 # check_table DB JOB N: one row per cell, every cell in a final state with a status, no cell

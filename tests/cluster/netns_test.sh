@@ -119,7 +119,7 @@ while [[ -z "$held" ]]; do
 done
 lost() { (($(counter worker_losses) >= 1)) && [[ -z $(worker_pid node1) ]]; }
 wait_until 60 "node1 is declared lost" lost
-echo "netns: node1 cut off holding $(echo $held): declared lost"
+echo "netns: node1 cut off holding ${held//$'\n'/ }: declared lost"
 stored_by_node2() {
   local c
   for c in $held; do

@@ -1,3 +1,4 @@
+# shellcheck shell=bash
 # A one-node Slurm cluster in a directory of its own, for tests (sourced, bash):
 #   slurm_cluster_start DIR GPUS   munged + slurmctld + slurmd, every file under DIR; the node
 #                                  offers GPUS gpu GRES (no device files: nothing here

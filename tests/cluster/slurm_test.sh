@@ -83,7 +83,7 @@ echo "worker CUDA_VISIBLE_DEVICES=[$CUDA_VISIBLE_DEVICES] $*"
 FAKE
 chmod +x "$fake"
 gpu_job=$(workers_sbatch --job-name=gpu-pinning --cpus-per-task=2 \
-  --export=ALL,TRAJLUT_ENDPOINT=tcp://127.0.0.1:9,TRAJLUT_SLOTS_PER_GPU=2,TRAJLUT_WORKER_BIN="$fake",TRAJLUT_DEPLOY_DIR="$src/deploy/slurm")
+  --export=ALL,TRAJLUT_ENDPOINT=tcp://127.0.0.1:9,TRAJLUT_SLOTS_PER_GPU=2,"TRAJLUT_WORKER_BIN=$fake,TRAJLUT_DEPLOY_DIR=$src/deploy/slurm")
 gpu_job=${gpu_job%%;*}
 wait_until 120 "the GPU job $gpu_job completes" state_is "$gpu_job" COMPLETED
 gpu_out=$(cat "$tmp"/gpu-pinning-"$gpu_job"_*.out)
@@ -148,7 +148,7 @@ held0=$(freeze_holding "$w0")
 held1=$(freeze_holding "$w1")
 pending=$(job_field 1 pending)
 ((pending > 0)) || fail "the job ran out of pending cells before the workers were stopped"
-echo "slurm: array $array: $w0 holds $(echo $held0), $w1 holds $(echo $held1); $pending cells pending"
+echo "slurm: array $array: $w0 holds ${held0//$'\n'/ }, $w1 holds ${held1//$'\n'/ }; $pending cells pending"
 
 # Task 0: the warning before its time limit (what --signal=B:TERM@120 sends), now; the
 # worker resumed after the signal is pending, so it hands back the cells it was solving.
@@ -158,9 +158,9 @@ kill -CONT "$(worker_pid "$w0")"
 wait_until 60 "task ${array}_0 completes after SIGTERM" state_is "${array}_0" COMPLETED
 left_cleanly "$w0"
 grep -q "worker $w0 disconnecting (worker stopping), handing back $(wc -l <<< "$held0") cells" \
-  "$tmp/coordinator.log" || fail "worker $w0 did not hand back $(echo $held0)"
-(($(counter cells_reissued) >= reissued + $(wc -l <<< "$held0"))) || fail "cells $(echo $held0) not re-issued"
-echo "slurm: ${array}_0 (time-limit warning): handed back $(echo $held0)"
+  "$tmp/coordinator.log" || fail "worker $w0 did not hand back ${held0//$'\n'/ }"
+(($(counter cells_reissued) >= reissued + $(wc -l <<< "$held0"))) || fail "cells ${held0//$'\n'/ } not re-issued"
+echo "slurm: ${array}_0 (time-limit warning): handed back ${held0//$'\n'/ }"
 
 # Task 1: scancel (Slurm resumes the stopped processes, then sends SIGTERM).
 scancel "${array}_1"
@@ -178,7 +178,7 @@ left_cleanly "$ws"
 restarted() { grep -q "restart 1," "$tmp"/trajlut-workers-"$single"_*.out; }
 wait_until 120 "job $single runs again after the requeue" restarted
 wait_until 240 "the table completes" job_done 1
-echo "slurm: job $single: requeued holding $(echo $helds), ran again and completed the table"
+echo "slurm: job $single: requeued holding ${helds//$'\n'/ }, ran again and completed the table"
 # The job, its worker idle now, suspended (SIGSTOP) longer than the worker's own liveness
 # window (3 x 1 s) and resumed: the worker does not take the silence it slept through for a
 # dead coordinator; it keeps its session (a reconnect would leave a second entry in the status,
