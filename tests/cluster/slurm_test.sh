@@ -110,8 +110,6 @@ endpoint_known() { grep -q '^endpoint ' "$tmp/coordinator.log"; }
 wait_until 30 "the coordinator reports its endpoint" endpoint_known
 endpoint=$(sed -n 's/^endpoint //p' "$tmp/coordinator.log")
 STATUS_ARGS=(--endpoint "$endpoint")
-"$TRAJLUT" submit "$catch" --grid-points "$grid" --endpoint "$endpoint" > "$tmp/submit.out"
-grep -q "^job 1 submitted: $n_cells cells" "$tmp/submit.out" || fail "submit: $(cat "$tmp/submit.out")"
 
 cpu_env=ALL,TRAJLUT_ENDPOINT=$endpoint,TRAJLUT_CPU_WORKERS=1,TRAJLUT_WORKER_BIN=$worker_bin,TRAJLUT_DEPLOY_DIR=$src/deploy/slurm
 cpu_env+=",TRAJLUT_WORKER_ARGS=--log-level info"
@@ -144,6 +142,12 @@ array=$(workers_sbatch --array=0-1 --gres=none --cpus-per-task=1 --export="$cpu_
 array=${array%%;*}
 w0=$host-${array}_0-cpu-0
 w1=$host-${array}_1-cpu-0
+# The job is submitted once both workers are registered: a task that Slurm launches late would
+# otherwise find every cell taken by the other one.
+both_registered() { registered "$w0" && registered "$w1"; }
+wait_until 120 "both array tasks' workers register" both_registered
+"$TRAJLUT" submit "$catch" --grid-points "$grid" --endpoint "$endpoint" > "$tmp/submit.out"
+grep -q "^job 1 submitted: $n_cells cells" "$tmp/submit.out" || fail "submit: $(cat "$tmp/submit.out")"
 held0=$(freeze_holding "$w0")
 held1=$(freeze_holding "$w1")
 pending=$(job_field 1 pending)
