@@ -84,7 +84,7 @@ if [[ $SMOKE == 0 ]]; then
   FARM=(--cells 20000 --client-threads 4 --run 200x1 --run 200x4 --run 400x2 --run 800x2)
   NODE=(--points 5 --no-tables)
 else
-  CHECK=(--pairs 1000 --frames 40 --scenario examples/catch.yaml)
+  CHECK=(--pairs 1000 --frames 2000 --scenario examples/catch.yaml)
   COLLISION=(--only capsule-capsule --cpu-pairs 2000 --fcl-pairs 500 --gpu-pairs 2000 --frames 64 --traj-frames 4
              --budget-s 0.002)
   GPU_CALL=(--scenario examples/catch.yaml --calls 10)

@@ -469,9 +469,10 @@ int main(int argc, char** argv) {
   app.add_option("--pairs", n, "random pairs per pair type and precision (flat lists)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  app.add_option("--frames", frames, "frames of the trajectory-layout checks")
+  // 2000: the longest call of check_call_sequence's sequence.
+  app.add_option("--frames", frames, "frames of the trajectory-layout checks (at least 2000)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(2000, 100000000));
   app.add_option("--scenario", scenario, "scenario whose collision model is checked")
       ->capture_default_str()
       ->check(CLI::ExistingFile);

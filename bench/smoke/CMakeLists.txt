@@ -83,7 +83,7 @@ trajlut_bench_smoke(compare_tables
 if(TRAJLUT_HAVE_CUDA)
   trajlut_bench_smoke(gpu_check
     MATCH "^device: " "^RESULT: PASS"
-    COMMAND $<TARGET_FILE:trajlut-gpu-check> --pairs 1000 --frames 40 --scenario examples/catch.yaml)
+    COMMAND $<TARGET_FILE:trajlut-gpu-check> --pairs 1000 --frames 2000 --scenario examples/catch.yaml)
   trajlut_bench_smoke(gpu_call
     MATCH "^# trajlut-bench-gpu-call on " "^RESULT: every plan bit-identical"
     COMMAND $<TARGET_FILE:trajlut-bench-gpu-call> --scenario examples/catch.yaml --calls 10)
