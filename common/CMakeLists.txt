@@ -21,3 +21,4 @@ target_link_libraries(trajlut_common
 add_subdirectory(daemon)
 add_subdirectory(planner)
 add_subdirectory(store)
+add_subdirectory(online)

@@ -70,10 +70,11 @@ struct CellSolver::Impl {
   Evaluation eval;
 
   // The steps of solve(), in its order.
-  int max_starts(bool seeded) const;
+  int max_starts(bool seeded, const SolveLimits& limits) const;
   void add_seed_starts(const std::vector<Seed>& seeds, int max_starts, std::vector<std::vector<double>>& starts,
                        CellResult& result);
-  BestRun run_starts(const std::vector<std::vector<double>>& starts, size_t n_seeds, CellResult& result);
+  BestRun run_starts(const std::vector<std::vector<double>>& starts, size_t n_seeds, const SolveLimits& limits,
+                     CellResult& result);
   void write_solution(const BestRun& best, CellResult& result);
 };
 
@@ -99,8 +100,9 @@ CellSolver::~CellSolver() = default;
 TrajectoryProblem& CellSolver::problem() { return *impl_->problem; }
 const ScenarioCollision& CellSolver::collision_model() const { return impl_->collision; }
 
-int CellSolver::Impl::max_starts(bool seeded) const {
-  const int scenario_starts = config.max_starts > 0 ? config.max_starts : scenario->solver.starts;
+int CellSolver::Impl::max_starts(bool seeded, const SolveLimits& limits) const {
+  const int configured = limits.max_starts > 0 ? limits.max_starts : config.max_starts;
+  const int scenario_starts = configured > 0 ? configured : scenario->solver.starts;
   return seeded && config.max_seeded_starts > 0 ? std::min(scenario_starts, config.max_seeded_starts)
                                                 : scenario_starts;
 }
@@ -150,16 +152,23 @@ void CellSolver::Impl::add_seed_starts(const std::vector<Seed>& seeds, int max_s
 }
 
 BestRun CellSolver::Impl::run_starts(const std::vector<std::vector<double>>& starts, size_t n_seeds,
-                                     CellResult& result) {
+                                     const SolveLimits& limits, CellResult& result) {
   const Scenario& sc = *scenario;
   SlsqpSettings settings = slsqp_settings(sc);
   settings.gradient_every_evaluation = config.gradient_every_evaluation;
+  if (limits.max_evaluations > 0) settings.max_evaluations = limits.max_evaluations;
+  const bool has_deadline = limits.deadline != Clock::time_point::max();
   // Ties keep the earlier start.
   BestRun best;
   size_t n_run = 0;
   bool seed_converged = false;
   for (size_t s = 0; s < starts.size(); ++s) {
     if (seed_converged && config.stop_at_converged_seed) break;
+    if (has_deadline) {
+      const double left = std::chrono::duration<double>(limits.deadline - Clock::now()).count();
+      if (left <= 0) break;
+      settings.max_time_s = left;
+    }
     ++n_run;
     SlsqpRun run;
     if (preconditioned) {
@@ -233,6 +242,11 @@ void CellSolver::Impl::write_solution(const BestRun& best, CellResult& result) {
 }
 
 CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::vector<Seed>& seeds) {
+  return solve(cell_params, seeds, SolveLimits{});
+}
+
+CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::vector<Seed>& seeds,
+                             const SolveLimits& limits) {
   const Scenario& sc = *impl_->scenario;
   if (cell_params.size() != sc.axes.size()) {
     throw std::invalid_argument("CellSolver::solve: " + std::to_string(cell_params.size()) +
@@ -253,17 +267,19 @@ CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::
 
     // Initial guesses: seeds first (when allowed), then heuristics.
     const bool seeded = impl_->config.use_seeds && !seeds.empty();
-    const int max_starts = impl_->max_starts(seeded);
+    const int max_starts = impl_->max_starts(seeded, limits);
     std::vector<std::vector<double>> starts;
     if (seeded) impl_->add_seed_starts(seeds, max_starts, starts, result);
     const size_t n_seeds = starts.size();
     const int n_heuristic = max_starts - static_cast<int>(n_seeds);
     for (auto& x : heuristic_guesses(sc, target, problem, n_heuristic)) starts.push_back(std::move(x));
 
-    const BestRun best = impl_->run_starts(starts, n_seeds, result);
+    const BestRun best = impl_->run_starts(starts, n_seeds, limits, result);
     if (best.x.empty()) {
       result.status = CellStatus::kFailed;
-      result.reason = starts.empty() ? "no initial guess" : "every start failed in NLopt: " + best.last_error;
+      result.reason = starts.empty()        ? "no initial guess"
+                      : result.starts == 0  ? "deadline"
+                                            : "every start failed in NLopt: " + best.last_error;
     } else {
       impl_->write_solution(best, result);
     }

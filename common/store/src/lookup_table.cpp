@@ -1,7 +1,5 @@
 #include "trajlut/store/lookup_table.h"
 
-#include <nanoflann.hpp>
-
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -12,7 +10,10 @@
 #include <set>
 #include <sstream>
 
+#include <unistd.h>
+
 #include "trajlut/common/json.h"
+#include "trajlut/store/grid.h"
 #include "trajlut/store/schema.h"
 #include "trajlut/store/sqlite.h"
 
@@ -42,6 +43,31 @@ auto reading(const std::string& path, Body&& body) -> decltype(body()) {
   }
 }
 
+// A table that this process cannot write and that no WAL writer has open: a WAL reader
+// needs the -shm file, which SQLite cannot create in a read-only directory.  Without a
+// -wal file no coordinator is connected (it keeps one open while it is), and the table's
+// whole content is in the main file, so SQLite may read it as immutable (no locks, no
+// sidecar files).  With a -wal file the ordinary open stays: the table may still change.
+bool deployed_read_only(const std::string& path) {
+  const std::filesystem::path file(path);
+  const std::filesystem::path dir = file.has_parent_path() ? file.parent_path() : ".";
+  const bool writable = ::access(path.c_str(), W_OK) == 0 && ::access(dir.c_str(), W_OK) == 0;
+  std::error_code ec;
+  return !writable && !std::filesystem::exists(path + "-wal", ec);
+}
+
+// file: URI of path with immutable=1; '%', '?' and '#' percent-encoded (RFC 3986).
+std::string immutable_uri(const std::string& path) {
+  std::string uri = "file:";
+  for (const char c : path) {
+    if (c == '%') uri += "%25";
+    else if (c == '?') uri += "%3f";
+    else if (c == '#') uri += "%23";
+    else uri += c;
+  }
+  return uri + "?immutable=1";
+}
+
 Database open_read_only(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) {
@@ -51,6 +77,9 @@ Database open_read_only(const std::string& path) {
     throw LookupError(ErrorKind::kBadDatabase, path + ": is a directory, not a database file");
   }
   try {
+    if (deployed_read_only(path)) {
+      return Database(immutable_uri(path), SQLITE_OPEN_READONLY | SQLITE_OPEN_URI);
+    }
     // READONLY: a query or export never changes a table, whatever it is asked.  The
     // coordinator may be committing right now: the busy timeout waits for its lock.
     return Database(path, SQLITE_OPEN_READONLY);
@@ -224,30 +253,6 @@ std::vector<JobInfo> read_jobs(const Database& db, const std::string& path) {
   });
 }
 
-// ---- nearest-neighbour index ----------------------------------------------------------
-
-// Points in grid-step units, row-major (point i at coords[i * dim]).
-struct PointCloud {
-  std::size_t dim = 0;
-  std::vector<double> coords;
-  std::vector<std::uint64_t> cell_ids;
-
-  std::size_t kdtree_get_point_count() const { return cell_ids.size(); }
-  double kdtree_get_pt(std::size_t i, std::size_t d) const { return coords[i * dim + d]; }
-  template <class BBox>
-  bool kdtree_get_bbox(BBox&) const {
-    return false;  // let nanoflann compute it
-  }
-};
-
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, PointCloud>,
-                                                   PointCloud, -1, std::uint32_t>;
-
-struct Index {
-  PointCloud cloud;
-  std::unique_ptr<KdTree> tree;  // null when the cloud is empty
-};
-
 }  // namespace
 
 const char* status_name(CellStatus status) {
@@ -297,17 +302,11 @@ struct LookupTable::Impl {
   std::string path;
   Database db;
   JobInfo job;
-  std::vector<double> step;  // grid spacing per axis; 0 for single-point axes
-  Index converged;
-  Index stored;
-  std::size_t n_stored = 0;
-
-  // Grid-step coordinates of params (axis with one point: 0).
-  void to_grid_units(const std::vector<double>& params, double* out) const {
-    for (std::size_t k = 0; k < params.size(); ++k) {
-      out[k] = step[k] > 0 ? (params[k] - job.axes[k].min) / step[k] : 0.0;
-    }
-  }
+  Grid grid;
+  // Per cell id: 0 no result, kStored a result, kStored | kConverged a converged one.
+  static constexpr std::uint8_t kStored = 1, kConverged = 2;
+  std::vector<std::uint8_t> flags;
+  std::size_t n_stored = 0, n_converged = 0;
 };
 
 LookupTable::LookupTable(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -338,48 +337,31 @@ LookupTable LookupTable::open(const std::string& db_path, std::uint64_t job_id) 
     impl->job = std::move(*it);
   }
 
-  const std::size_t dim = impl->job.axes.size();
-  for (const Axis& axis : impl->job.axes) {
-    // Single-point axes have no spacing; they add nothing to any distance.
-    impl->step.push_back(axis.points > 1 ? (axis.max - axis.min) / (axis.points - 1) : 0.0);
-  }
-  impl->converged.cloud.dim = dim;
-  impl->stored.cloud.dim = dim;
-  std::vector<double> u(dim);
+  impl->grid = Grid(impl->job.axes);
+  impl->flags.assign(impl->grid.n_cells(), 0);
   reading(db_path, [&] {
-  Statement s(impl->db, "SELECT cell_id, params, status FROM cells WHERE job_id = ?1 AND "
-                        "status IS NOT NULL ORDER BY cell_id");
-  s.bind(1, static_cast<std::int64_t>(impl->job.job_id));
-  while (s.step()) {
-    const auto cell_id = static_cast<std::uint64_t>(s.int64(0));
-    const std::vector<double> params = json_column(s, 1, db_path, "params", cell_id);
-    if (params.size() != dim) {
-      throw_db(db_path, "cells.params of cell " + std::to_string(cell_id) + " has " +
-                            std::to_string(params.size()) + " values for " +
-                            std::to_string(dim) + " axes");
+    Statement s(impl->db, "SELECT cell_id, status FROM cells WHERE job_id = ?1 AND "
+                          "status IS NOT NULL");
+    s.bind(1, static_cast<std::int64_t>(impl->job.job_id));
+    while (s.step()) {
+      const std::int64_t cell_id = s.int64(0);
+      if (cell_id < 0 || static_cast<std::uint64_t>(cell_id) >= impl->grid.n_cells()) {
+        throw_db(db_path, "cell " + std::to_string(cell_id) + " outside the job's grid of " +
+                              std::to_string(impl->grid.n_cells()) + " cells");
+      }
+      const bool converged = s.text(1) == "converged";
+      impl->flags[static_cast<std::size_t>(cell_id)] =
+          converged ? Impl::kStored | Impl::kConverged : Impl::kStored;
+      ++impl->n_stored;
+      if (converged) ++impl->n_converged;
     }
-    impl->to_grid_units(params, u.data());
-    const bool converged = s.text(2) == "converged";
-    for (Index* index : {&impl->stored, converged ? &impl->converged : nullptr}) {
-      if (index == nullptr) continue;
-      index->cloud.coords.insert(index->cloud.coords.end(), u.begin(), u.end());
-      index->cloud.cell_ids.push_back(cell_id);
-    }
-    ++impl->n_stored;
-  }
   });
-  for (Index* index : {&impl->stored, &impl->converged}) {
-    if (dim > 0 && !index->cloud.cell_ids.empty()) {
-      index->tree = std::make_unique<KdTree>(dim, index->cloud,
-                                             nanoflann::KDTreeSingleIndexAdaptorParams(16));
-    }
-  }
   return LookupTable(std::move(impl));
 }
 
 const JobInfo& LookupTable::job() const { return impl_->job; }
 std::size_t LookupTable::n_stored() const { return impl_->n_stored; }
-std::size_t LookupTable::n_converged() const { return impl_->converged.cloud.cell_ids.size(); }
+std::size_t LookupTable::n_converged() const { return impl_->n_converged; }
 
 std::vector<double> LookupTable::params_from_assignments(
     const std::vector<std::string>& assignments) const {
@@ -449,37 +431,21 @@ Match LookupTable::nearest(const std::vector<double>& params,
   for (double v : params) {
     if (!std::isfinite(v)) throw LookupError(ErrorKind::kBadInput, "nearest(): non-finite parameter");
   }
-  const Index& index = options.converged_only ? impl_->converged : impl_->stored;
-  if (index.cloud.cell_ids.empty()) {
+  const std::uint8_t wanted = options.converged_only ? Impl::kConverged : Impl::kStored;
+  if ((options.converged_only ? impl_->n_converged : impl_->n_stored) == 0) {
     throw LookupError(ErrorKind::kNotFound,
                       impl_->path + ": job " + std::to_string(impl_->job.job_id) + " has no " +
                           (options.converged_only ? "converged cell" : "stored result") +
                           " yet (" + std::to_string(impl_->n_stored) + " of " +
                           std::to_string(impl_->job.n_cells) + " cells stored)");
   }
-  std::uint64_t best_cell = index.cloud.cell_ids.front();
-  double best_d2 = 0;
-  if (index.tree) {
-    std::vector<double> u(dim);
-    impl_->to_grid_units(params, u.data());
-    std::uint32_t nearest_i = 0;
-    double nearest_d2 = 0;
-    index.tree->knnSearch(u.data(), 1, &nearest_i, &nearest_d2);
-    // Ties (a query midway between grid points) are resolved to the lowest cell_id, which
-    // the k-d tree does not guarantee: collect every point within 1e-9 grid steps of the
-    // best distance.  radiusSearch takes the squared radius for L2.
-    const double r = std::sqrt(nearest_d2) + 1e-9;
-    std::vector<std::pair<std::uint32_t, double>> ties;
-    index.tree->radiusSearch(u.data(), r * r, ties, nanoflann::SearchParams(32, 0, false));
-    best_cell = index.cloud.cell_ids[nearest_i];
-    best_d2 = nearest_d2;
-    for (const auto& [i, d2] : ties) {
-      if (index.cloud.cell_ids[i] < best_cell) {
-        best_cell = index.cloud.cell_ids[i];
-        best_d2 = d2;
-      }
-    }
-  }
+  std::vector<Neighbor> found;
+  found.reserve(1);
+  const std::vector<std::uint8_t>& flags = impl_->flags;
+  impl_->grid.nearest_k(params.data(), 1,
+                        [&](std::uint64_t id) { return (flags[id] & wanted) != 0; }, found);
+  const std::uint64_t best_cell = found.front().cell_id;
+  const double best_d2 = found.front().distance * found.front().distance;
   Match match;
   match.cell = cell(best_cell);
   match.distance = std::sqrt(best_d2);
@@ -518,6 +484,34 @@ void LookupTable::for_each_cell(const std::function<void(const StoredCell&)>& vi
     Statement s(impl_->db, sql);
     s.bind(1, static_cast<std::int64_t>(impl_->job.job_id));
     while (s.step()) visit(read_cell(s, impl_->job.job_id, impl_->job.axes.size(), impl_->path));
+  });
+}
+
+void LookupTable::for_each_solution(const std::function<void(const Solution&)>& visit) const {
+  reading(impl_->path, [&] {
+    Statement s(impl_->db,
+                "SELECT cell_id, status, cost, T, n_joints, n_ctrl, coefficients FROM cells "
+                "WHERE job_id = ?1 AND status IS NOT NULL ORDER BY cell_id");
+    s.bind(1, static_cast<std::int64_t>(impl_->job.job_id));
+    std::vector<double> coefficients;
+    while (s.step()) {
+      Solution sol;
+      sol.cell_id = static_cast<std::uint64_t>(s.int64(0));
+      sol.status = status_from_text(s.text(1), impl_->path, sol.cell_id);
+      sol.cost = s.real_or(2, 0);
+      sol.T = s.real_or(3, 0);
+      sol.n_joints = s.int32(4);
+      sol.n_ctrl = s.int32(5);
+      coefficients = json_column(s, 6, impl_->path, "coefficients", sol.cell_id);
+      if (coefficients.size() != static_cast<std::size_t>(sol.n_joints) * sol.n_ctrl) {
+        throw_db(impl_->path, "cell " + std::to_string(sol.cell_id) + " has " +
+                                  std::to_string(coefficients.size()) +
+                                  " coefficients for n_joints " + std::to_string(sol.n_joints) +
+                                  " x n_ctrl " + std::to_string(sol.n_ctrl));
+      }
+      sol.coefficients = &coefficients;
+      visit(sol);
+    }
   });
 }
 

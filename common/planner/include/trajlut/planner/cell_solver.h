@@ -4,6 +4,7 @@
 // CONTRACT between the planner (owner: common/planner) and the worker/CLI.
 // The worker creates one CellSolver per solver thread and calls solve() for
 // each cell it is handed; the CLI's `trajlut solve` does the same once.
+#include <chrono>
 #include <memory>
 #include <vector>
 
@@ -37,6 +38,15 @@ struct SolverConfig {
   bool precondition = true;
 };
 
+// Limits of one solve() call, for the online phase's re-plan within a deadline.
+struct SolveLimits {
+  // No start begins after it, and a running start stops at it (NLopt's maxtime) and keeps
+  // its last iterate, which is judged like any other.
+  std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
+  int max_evaluations = 0;  // per start; 0: the scenario's solver.max_evaluations
+  int max_starts = -1;      // -1: SolverConfig::max_starts
+};
+
 // SLSQP's settings from the scenario's solver block: what CellSolver runs every start with
 // (before SolverConfig::gradient_every_evaluation).
 SlsqpSettings slsqp_settings(const Scenario& scenario);
@@ -67,6 +77,10 @@ class CellSolver {
   // skipped.  CellResult.starts counts the starts run; iterations /
   // evaluations are summed over them (evaluations include the ranking's).
   CellResult solve(const std::vector<double>& cell_params, const std::vector<Seed>& seeds);
+  // The same within limits.  A deadline that passes before any start has run gives
+  // kFailed with reason "deadline".
+  CellResult solve(const std::vector<double>& cell_params, const std::vector<Seed>& seeds,
+                   const SolveLimits& limits);
 
   // The problem and collision model behind solve() (for tests and benches).
   TrajectoryProblem& problem();

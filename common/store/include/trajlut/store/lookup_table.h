@@ -110,7 +110,8 @@ void check_table_file(const std::string& db_path);
 class LookupTable {
  public:
   // job_id 0: the table's only job (LookupError kBadInput naming the job ids if it has
-  // several).  Loads the job's axes and an index of its stored cells.
+  // several).  Loads the job's axes and each cell's status (one byte per grid cell); the
+  // nearest cell is then found by grid arithmetic (trajlut/store/grid.h).
   static LookupTable open(const std::string& db_path, std::uint64_t job_id = 0);
   ~LookupTable();
   LookupTable(LookupTable&&) noexcept;
@@ -141,6 +142,17 @@ class LookupTable {
 
   // Every row of the job in cell_id order (what `trajlut export` writes).
   void for_each_cell(const std::function<void(const StoredCell&)>& visit) const;
+
+  // The solution of every stored cell of the job, without the derived arrays (what
+  // OnlineTable::open loads).  The pointer is valid during the call only.
+  struct Solution {
+    std::uint64_t cell_id = 0;
+    CellStatus status = CellStatus::kFailed;
+    double cost = 0, T = 0;
+    int n_joints = 0, n_ctrl = 0;
+    const std::vector<double>* coefficients = nullptr;
+  };
+  void for_each_solution(const std::function<void(const Solution&)>& visit) const;
 
  private:
   struct Impl;
