@@ -19,7 +19,7 @@ add_library(trajlut::cli ALIAS trajlut_cli)
 target_include_directories(trajlut_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(trajlut_cli
   PUBLIC CLI11::CLI11 trajlut::store trajlut::coordinator trajlut::proto trajlut::daemon trajlut::common
-  PRIVATE trajlut::worker trajlut::planner Threads::Threads)
+  PRIVATE trajlut::worker trajlut::planner trajlut::online Threads::Threads)
 
 add_executable(trajlut main.cpp)
 target_compile_definitions(trajlut PRIVATE TRAJLUT_VERSION="${PROJECT_VERSION}")

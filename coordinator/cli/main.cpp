@@ -50,8 +50,8 @@ int main(int argc, char** argv) {
                          "  trajlut submit job.yaml --endpoint tcp://head:5555\n"
                          "  trajlut status --watch\n"
                          "  trajlut export --db capture.sqlite --format csv --out capture.csv\n"
-                         "  trajlut query --db capture.sqlite --param wx=0.02 --param wy=-0.01\n"
-                         "  trajlut solve examples/capture.yaml --param wx=0.02\n"
+                         "  trajlut query --db catch.sqlite -p y=0.05 -p vx=-0.6 -p vz=4.7 --reoptimize\n"
+                         "  trajlut solve examples/catch.yaml --param y=0.05 --param vx=-0.6 --param vz=4.7\n"
                          "Run `trajlut SUBCOMMAND --help` for each subcommand's options.\n\n") +
              trajlut::cli::exit_codes_help());
 
