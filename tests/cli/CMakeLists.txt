@@ -6,6 +6,11 @@ add_executable(trajlut_lookup_tests lookup_table_test.cpp)
 target_link_libraries(trajlut_lookup_tests PRIVATE trajlut::store GTest::gtest_main)
 gtest_discover_tests(trajlut_lookup_tests DISCOVERY_TIMEOUT 60)
 
+# The online table in memory (trajlut/store/online_table.h) on the same fixture table.
+add_executable(trajlut_online_table_tests online_table_test.cpp)
+target_link_libraries(trajlut_online_table_tests PRIVATE trajlut::store GTest::gtest_main Threads::Threads)
+gtest_discover_tests(trajlut_online_table_tests DISCOVERY_TIMEOUT 60)
+
 # The real binary as a child process: bad input (exit codes, messages, database bytes).
 add_executable(trajlut_cli_errors_tests cli_errors_test.cpp)
 target_compile_definitions(trajlut_cli_errors_tests PRIVATE

@@ -69,7 +69,7 @@ Answer Replanner::replan(const std::vector<double>& params, const Budget& budget
     return converged;
   };
 
-  const bool have_interpolated = table_->interpolated_start(params, interpolated_.front());
+  const bool have_interpolated = table_->interpolated_start(params, interpolated_.front(), budget.interpolation);
   const bool have_nearest = table_->nearest_start(params, nearest_.front());
   planner::SolveLimits warm = limits;
   warm.max_starts = 1;

@@ -30,6 +30,7 @@ struct Budget {
   double deadline_s = 0;    // wall time from the call [s]; 0: none
   int max_evaluations = 0;  // per start; 0: the scenario's solver.max_evaluations
   int cold_starts = -1;     // heuristic guesses after the warm starts; -1: solver.starts
+  lookup::InterpolationLimits interpolation;  // when the interpolated start is skipped
 };
 
 struct Answer {

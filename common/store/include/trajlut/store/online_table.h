@@ -27,7 +27,7 @@ namespace trajlut::lookup {
 // from different local optima (a different arm configuration, a much longer motion).
 struct InterpolationLimits {
   double max_T_ratio = 1.5;            // largest corner T / smallest corner T
-  double max_coefficient_spread = 0.5; // largest |c_i(corner) - c_i(other corner)| [rad | m]
+  double max_coefficient_spread = 1.5; // largest |c_i(corner) - c_i(heaviest corner)| [rad | m]
 };
 
 // How a warm start came about.
