@@ -19,6 +19,11 @@ target_link_libraries(trajlut_cli_errors_tests PRIVATE trajlut::store GTest::gte
 add_dependencies(trajlut_cli_errors_tests trajlut)
 gtest_discover_tests(trajlut_cli_errors_tests DISCOVERY_TIMEOUT 60)
 
+# A finished table in a read-only directory queried by an unprivileged user (nobody).
+add_test(NAME cli.readonly_table
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readonly_table_test.sh $<TARGET_FILE:trajlut> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.readonly_table PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+
 # deploy/: install.sh, units (systemd-analyze verify), worker instances, Slurm, CURVE keys.
 add_test(NAME cli.deploy
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy_test.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})

@@ -45,15 +45,16 @@ auto reading(const std::string& path, Body&& body) -> decltype(body()) {
 
 // A table that this process cannot write and that no WAL writer has open: a WAL reader
 // needs the -shm file, which SQLite cannot create in a read-only directory.  Without a
-// -wal file no coordinator is connected (it keeps one open while it is), and the table's
-// whole content is in the main file, so SQLite may read it as immutable (no locks, no
-// sidecar files).  With a -wal file the ordinary open stays: the table may still change.
+// non-empty -wal file no coordinator is connected (it keeps one while it is) and the
+// table's whole content is in the main file, so SQLite may read it as immutable (no locks,
+// no sidecar files).  With one, the ordinary open stays: the table may still change.
 bool deployed_read_only(const std::string& path) {
   const std::filesystem::path file(path);
   const std::filesystem::path dir = file.has_parent_path() ? file.parent_path() : ".";
   const bool writable = ::access(path.c_str(), W_OK) == 0 && ::access(dir.c_str(), W_OK) == 0;
   std::error_code ec;
-  return !writable && !std::filesystem::exists(path + "-wal", ec);
+  const std::uintmax_t wal_bytes = std::filesystem::file_size(path + "-wal", ec);
+  return !writable && (ec || wal_bytes == 0);
 }
 
 // file: URI of path with immutable=1; '%', '?' and '#' percent-encoded (RFC 3986).
