@@ -12,7 +12,8 @@ set(TRAJLUT_EXPORTED_LIBRARIES
   trajlut_common
   trajlut_planner
   trajlut_proto
-  trajlut_store)
+  trajlut_store
+  trajlut_online)
 set(TRAJLUT_INSTALLED_PROGRAMS trajlut trajlut-coordinator trajlut-worker)
 
 set(TRAJLUT_CMAKE_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/trajlut)

@@ -112,3 +112,13 @@ trajlut_bench_smoke(run_gpu_suite TIMEOUT 300
 trajlut_bench_smoke(run_gpu_suite_help
   MATCH "^#   bench/run-gpu-suite.sh \\[--bin DIR\\] \\[--out DIR\\] \\[--smoke\\] \\[STEP\\.\\.\\.\\]" "^#   node "
   COMMAND bash bench/run-gpu-suite.sh --help)
+
+# The online benchmark on a 2-point catch table built here (8 cells).
+trajlut_bench_smoke(online_table
+  MATCH "job 1 'catch'"
+  COMMAND $<TARGET_FILE:trajlut> run examples/catch.yaml --db ${_out}/online-catch.sqlite --grid-points 2 --threads 2
+  FIXTURES_SETUP bench_smoke_online_table)
+trajlut_bench_smoke(online
+  MATCH "^  online " "^  cold-4 " "^  cold-1 " "nearest converged cell lookup: median"
+  COMMAND $<TARGET_FILE:trajlut-bench-online> --db ${_out}/online-catch.sqlite --points 3 --lookup-reps 10
+  FIXTURES_REQUIRED bench_smoke_online_table)

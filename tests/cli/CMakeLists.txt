@@ -24,6 +24,11 @@ add_test(NAME cli.readonly_table
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readonly_table_test.sh $<TARGET_FILE:trajlut> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.readonly_table PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 
+# The help texts' and README's query/solve examples, run as written on the shipped examples.
+add_test(NAME cli.examples
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/examples_test.sh $<TARGET_FILE_DIR:trajlut> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.examples PROPERTIES TIMEOUT 600)
+
 # deploy/: install.sh, units (systemd-analyze verify), worker instances, Slurm, CURVE keys.
 add_test(NAME cli.deploy
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy_test.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
