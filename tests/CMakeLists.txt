@@ -2,7 +2,7 @@
 # the helpers shared with bench/, is added by the top-level CMakeLists.txt).
 find_package(GTest REQUIRED)
 include(GoogleTest)
-foreach(dir gpu_collision collision_batch common planner farm cli cluster)
+foreach(dir gpu_collision collision_batch common planner farm cli online cluster)
   add_subdirectory(${dir})
 endforeach()
 
