@@ -9,6 +9,7 @@ gtest_discover_tests(trajlut_lookup_tests DISCOVERY_TIMEOUT 60)
 # The online table in memory (trajlut/store/online_table.h) on the same fixture table.
 add_executable(trajlut_online_table_tests online_table_test.cpp)
 target_link_libraries(trajlut_online_table_tests PRIVATE trajlut::store GTest::gtest_main Threads::Threads)
+target_link_options(trajlut_online_table_tests PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc)
 gtest_discover_tests(trajlut_online_table_tests DISCOVERY_TIMEOUT 60)
 
 # The real binary as a child process: bad input (exit codes, messages, database bytes).

@@ -18,6 +18,8 @@
 #include "trajlut/store/lookup_table.h"
 #include "trajlut/store/schema.h"
 
+#include "../alloc_counter.h"  // defines operator new: this file only
+
 namespace trajlut::lookup {
 namespace {
 
@@ -196,6 +198,29 @@ TEST_F(OnlineTableTest, QueriesNeedNoFileAfterOpen) {
   Seed s;
   EXPECT_TRUE(t->nearest_start({0.95, 8.0, 2.0}, s));
   EXPECT_EQ(s.coefficients, fixture_coefficients(13));
+}
+
+TEST_F(OnlineTableTest, QueriesDoNotAllocate) {
+  const auto t = OnlineTable::open(db_path_);
+  const std::vector<std::vector<double>> queries = random_queries(200);
+  std::vector<Neighbor> near;
+  near.reserve(4);
+  Seed s;
+  s.coefficients.resize(6);
+  Neighbor n;
+  t->nearest(queries[0], n);  // the calling thread's search buffer, reserved once
+  int found = 0;
+  g_allocs = 0;
+  g_count_allocs = true;
+  for (const auto& q : queries) {
+    found += t->nearest(q, n);
+    t->k_nearest(q, 4, near, false);
+    found += t->interpolated_start(q, s);
+    found += t->nearest_start(q, s);
+  }
+  g_count_allocs = false;
+  EXPECT_EQ(g_allocs, 0);
+  EXPECT_GT(found, 0);
 }
 
 TEST_F(OnlineTableTest, RejectsBadQueries) {
