@@ -1,6 +1,7 @@
 #pragma once
-// The online phase as a library call: open a finished (or growing) trajlut table read-only
-// and find the stored trajectory nearest to a task-space point.
+// A trajlut table read through SQLite: its jobs, rows, and the stored trajectory nearest to a
+// task-space point (what `trajlut query`, `export` and `run` use).  The online phase proper,
+// a table held in memory and queried without SQLite, is online_table.h.
 //
 //   auto table = trajlut::lookup::LookupTable::open("capture.sqlite");
 //   auto params = table.params_from_assignments({"wx=0.02", "wy=-0.01", ...});
@@ -9,7 +10,9 @@
 //
 // Reads the SQLite schema of trajlut/store/schema.h (docs/schema.md); never
 // writes: the file is opened with SQLITE_OPEN_READONLY, so a lookup cannot change a table,
-// even while the coordinator is still filling it (WAL readers see the last commit).
+// even while the coordinator is still filling it (WAL readers see the last commit).  Where
+// the file or its directory is not writable and no -wal file is pending, it is opened
+// immutable (a table deployed read-only; docs/cli.md#online-phase).
 #include <cstdint>
 #include <functional>
 #include <map>
