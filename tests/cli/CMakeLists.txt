@@ -6,6 +6,12 @@ add_executable(trajlut_lookup_tests lookup_table_test.cpp)
 target_link_libraries(trajlut_lookup_tests PRIVATE trajlut::store GTest::gtest_main)
 gtest_discover_tests(trajlut_lookup_tests DISCOVERY_TIMEOUT 60)
 
+# The online table in memory (trajlut/store/online_table.h) on the same fixture table.
+add_executable(trajlut_online_table_tests online_table_test.cpp)
+target_link_libraries(trajlut_online_table_tests PRIVATE trajlut::store GTest::gtest_main Threads::Threads)
+target_link_options(trajlut_online_table_tests PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc)
+gtest_discover_tests(trajlut_online_table_tests DISCOVERY_TIMEOUT 60)
+
 # The real binary as a child process: bad input (exit codes, messages, database bytes).
 add_executable(trajlut_cli_errors_tests cli_errors_test.cpp)
 target_compile_definitions(trajlut_cli_errors_tests PRIVATE
@@ -13,6 +19,16 @@ target_compile_definitions(trajlut_cli_errors_tests PRIVATE
 target_link_libraries(trajlut_cli_errors_tests PRIVATE trajlut::store GTest::gtest_main)
 add_dependencies(trajlut_cli_errors_tests trajlut)
 gtest_discover_tests(trajlut_cli_errors_tests DISCOVERY_TIMEOUT 60)
+
+# A finished table in a read-only directory queried by an unprivileged user (nobody).
+add_test(NAME cli.readonly_table
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readonly_table_test.sh $<TARGET_FILE:trajlut> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.readonly_table PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+
+# The help texts' and README's query/solve examples, run as written on the shipped examples.
+add_test(NAME cli.examples
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/examples_test.sh $<TARGET_FILE_DIR:trajlut> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.examples PROPERTIES TIMEOUT 600)
 
 # deploy/: install.sh, units (systemd-analyze verify), worker instances, Slurm, CURVE keys.
 add_test(NAME cli.deploy

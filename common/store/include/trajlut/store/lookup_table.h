@@ -1,6 +1,7 @@
 #pragma once
-// The online phase as a library call: open a finished (or growing) trajlut table read-only
-// and find the stored trajectory nearest to a task-space point.
+// A trajlut table read through SQLite: its jobs, rows, and the stored trajectory nearest to a
+// task-space point (what `trajlut query`, `export` and `run` use).  The online phase proper,
+// a table held in memory and queried without SQLite, is online_table.h.
 //
 //   auto table = trajlut::lookup::LookupTable::open("capture.sqlite");
 //   auto params = table.params_from_assignments({"wx=0.02", "wy=-0.01", ...});
@@ -9,7 +10,9 @@
 //
 // Reads the SQLite schema of trajlut/store/schema.h (docs/schema.md); never
 // writes: the file is opened with SQLITE_OPEN_READONLY, so a lookup cannot change a table,
-// even while the coordinator is still filling it (WAL readers see the last commit).
+// even while the coordinator is still filling it (WAL readers see the last commit).  Where
+// the file or its directory is not writable and no -wal file is pending, it is opened
+// immutable (a table deployed read-only; docs/cli.md#online-phase).
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -110,7 +113,8 @@ void check_table_file(const std::string& db_path);
 class LookupTable {
  public:
   // job_id 0: the table's only job (LookupError kBadInput naming the job ids if it has
-  // several).  Loads the job's axes and an index of its stored cells.
+  // several).  Loads the job's axes and each cell's status (one byte per grid cell); the
+  // nearest cell is then found by grid arithmetic (trajlut/store/grid.h).
   static LookupTable open(const std::string& db_path, std::uint64_t job_id = 0);
   ~LookupTable();
   LookupTable(LookupTable&&) noexcept;
@@ -141,6 +145,17 @@ class LookupTable {
 
   // Every row of the job in cell_id order (what `trajlut export` writes).
   void for_each_cell(const std::function<void(const StoredCell&)>& visit) const;
+
+  // The solution of every stored cell of the job, without the derived arrays (what
+  // OnlineTable::open loads).  The pointer is valid during the call only.
+  struct Solution {
+    std::uint64_t cell_id = 0;
+    CellStatus status = CellStatus::kFailed;
+    double cost = 0, T = 0;
+    int n_joints = 0, n_ctrl = 0;
+    const std::vector<double>* coefficients = nullptr;
+  };
+  void for_each_solution(const std::function<void(const Solution&)>& visit) const;
 
  private:
   struct Impl;
