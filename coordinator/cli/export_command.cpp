@@ -23,7 +23,53 @@ struct ExportOptions {
   std::string format;
   std::string out;
   std::uint64_t job_id = 0;
+  bool force = false;
 };
+
+constexpr char kSqliteMagic[] = "SQLite format 3";  // the first 16 bytes, NUL included
+
+bool is_sqlite_file(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  char head[sizeof kSqliteMagic] = {};
+  return in.read(head, sizeof head) && std::memcmp(head, kSqliteMagic, sizeof head) == 0;
+}
+
+bool ends_with(const std::string& s, const std::string& tail) {
+  return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
+}
+
+// An export creates its output; it never replaces a database.  Refused: the database being
+// exported (under any name), any SQLite file, the journal/WAL/shm file of one, and, without
+// --force, any other existing file.
+void check_output(const ExportOptions& options) {
+  namespace fs = std::filesystem;
+  const fs::path target(options.out);
+  std::error_code ec;
+  if (target == fs::path(options.db) || fs::equivalent(target, options.db, ec)) {
+    throw CliError(Exit::kUsage, "--out " + options.out + " is the database being exported");
+  }
+  for (const char* sidecar : {"-journal", "-wal", "-shm"}) {
+    if (!ends_with(options.out, sidecar)) continue;
+    const fs::path base = options.out.substr(0, options.out.size() - std::strlen(sidecar));
+    if (is_sqlite_file(base)) {
+      throw CliError(Exit::kUsage, "--out " + options.out + " belongs to the SQLite database " +
+                                       base.string() + "; export never replaces a database's files");
+    }
+  }
+  const fs::file_status st = fs::status(target, ec);
+  if (ec || !fs::exists(st)) return;
+  if (fs::is_directory(st)) {
+    throw CliError(Exit::kUsage, "--out " + options.out + " is a directory");
+  }
+  if (is_sqlite_file(target)) {
+    throw CliError(Exit::kUsage, "--out " + options.out +
+                                     " is an SQLite database; export never replaces one");
+  }
+  if (!options.force) {
+    throw CliError(Exit::kUsage,
+                   "--out " + options.out + " exists; pass --force to replace it");
+  }
+}
 
 ExportField field(const std::string& name, Json value) { return {name, std::move(value)}; }
 void write_csv(const lookup::LookupTable& table, std::ostream& out) {
@@ -85,6 +131,8 @@ void write_json(const lookup::LookupTable& table, std::ostream& out) {
 }
 
 void run_export(const ExportOptions& options) {
+  const bool to_file = !options.out.empty() && options.out != "-";
+  if (to_file) check_output(options);
   const lookup::LookupTable table = lookup::LookupTable::open(options.db, options.job_id);
   const auto write = [&](std::ostream& out) {
     if (options.format == "csv") {
@@ -93,7 +141,7 @@ void run_export(const ExportOptions& options) {
       write_json(table, out);
     }
   };
-  if (options.out.empty() || options.out == "-") {
+  if (!to_file) {
     write(std::cout);
     std::cout.flush();
     if (!std::cout) throw CliError(Exit::kRuntime, "writing to stdout failed");
@@ -201,7 +249,10 @@ void add_export_command(CLI::App& app) {
   sub->add_option("--format", options->format, "csv or json")
       ->required()
       ->check(CLI::IsMember({"csv", "json"}));
-  sub->add_option("--out,-o", options->out, "Output file (default: stdout); written atomically");
+  sub->add_option("--out,-o", options->out, "Output file (default: stdout); written atomically, never over an existing file\n"
+                  "without --force");
+  sub->add_flag("--force", options->force,
+                 "Replace an existing --out file (never a database or any SQLite file)");
   sub->add_option("--job", options->job_id, "Job id (needed when the file holds several jobs)");
   sub->footer(
       "Columns: job_id, cell_id, one column per axis (named by the axis), state, attempts,\n"

@@ -188,6 +188,56 @@ TEST_F(CliErrorsTest, ExportMissingDb) {
                  missing);
 }
 
+// ---- export outputs: never a database, never an existing file without --force ----------
+
+TEST_F(CliErrorsTest, ExportOutIsTheDatabase) {
+  expect_failure({"export", "--db", table_, "--format", "csv", "--out", table_}, 2,
+                 "is the database being exported", table_);
+  expect_failure({"export", "--db", table_, "--format", "json", "--out", table_, "--force"}, 2,
+                 "is the database being exported", table_);
+}
+
+TEST_F(CliErrorsTest, ExportOutIsTheDatabaseUnderAnotherName) {
+  fs::create_directories(dir_ / "sub");
+  expect_failure({"export", "--db", table_, "--format", "csv", "--out", path("sub/../table.sqlite")},
+                 2, "is the database being exported", table_);
+  const std::string link = path("link.sqlite");
+  fs::create_hard_link(table_, link);
+  expect_failure({"export", "--db", link, "--format", "csv", "--out", table_}, 2,
+                 "is the database being exported", table_);
+}
+
+TEST_F(CliErrorsTest, ExportOutIsAnotherSqliteFileEvenWithForce) {
+  const std::string other = path("other.sqlite");
+  write_fixture_table(other, store::kSchemaSql, store::kSchemaVersion);
+  expect_failure({"export", "--db", table_, "--format", "csv", "--out", other, "--force"}, 2,
+                 "is an SQLite database; export never replaces one", other);
+  EXPECT_EQ(read_file(other).substr(0, 15), "SQLite format 3");
+}
+
+TEST_F(CliErrorsTest, ExportOutIsADatabasesWalFile) {
+  const std::string other = path("other.sqlite");
+  write_fixture_table(other, store::kSchemaSql, store::kSchemaVersion);
+  const std::string wal = other + "-wal";
+  std::ofstream(wal) << "wal bytes";
+  expect_failure({"export", "--db", table_, "--format", "csv", "--out", wal, "--force"}, 2,
+                 "belongs to the SQLite database", table_);
+  EXPECT_EQ(read_file(wal), "wal bytes");
+}
+
+TEST_F(CliErrorsTest, ExportOutExistingFileNeedsForce) {
+  const std::string notes = path("notes.csv");
+  std::ofstream(notes) << "keep me\n";
+  expect_failure({"export", "--db", table_, "--format", "csv", "--out", notes}, 2,
+                 "exists; pass --force to replace it", table_);
+  EXPECT_EQ(read_file(notes), "keep me\n");
+  const ChildResult r = run_child(
+      {kTrajlut, "export", "--db", table_, "--format", "csv", "--out", notes, "--force"},
+      dir_.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(read_file(notes).rfind("job_id,cell_id,a,b,c,state", 0), 0u) << read_file(notes);
+}
+
 // ---- query parameters -------------------------------------------------------------------
 
 TEST_F(CliErrorsTest, QueryUnknownAxis) {
