@@ -4,7 +4,8 @@
 #    namespace trajlut::lookup).  Small on purpose: SQLite + nanoflann, no ZeroMQ, so a
 #    planner can link it online.
 #  trajlut::store_writer — the coordinator's read-write Store (store.h), which stores
-#    results as the wire's messages carry them and so links trajlut::proto.
+#    results as the wire's messages carry them and so links trajlut::proto, and the
+#    one-writer lock it takes first (writer_lock.h).
 find_package(SQLite3 REQUIRED)
 find_package(nanoflann REQUIRED)
 
@@ -14,6 +15,6 @@ set_target_properties(trajlut_store PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(trajlut_store PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(trajlut_store PUBLIC trajlut::common SQLite::SQLite3 PRIVATE nanoflann::nanoflann)
 
-add_library(trajlut_store_writer STATIC src/store.cpp)
+add_library(trajlut_store_writer STATIC src/store.cpp src/writer_lock.cpp)
 add_library(trajlut::store_writer ALIAS trajlut_store_writer)
 target_link_libraries(trajlut_store_writer PUBLIC trajlut::store trajlut::proto)

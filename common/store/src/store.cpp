@@ -110,7 +110,7 @@ const char* to_string(CellState s) {
   return "pending";
 }
 
-Store::Store(const std::string& path) : db_(open_file(path)), path_(path) {
+Store::Store(const std::string& path) : lock_(path), db_(open_file(path)), path_(path) {
   try {
     // Identify the file before changing anything in it (journal mode included).
     const int version = pragma_int(db_.get(), "PRAGMA user_version");

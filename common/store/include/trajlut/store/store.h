@@ -14,6 +14,7 @@
 #include "trajlut/common/cell_result.h"
 #include "trajlut/proto/messages.pb.h"
 #include "trajlut/store/sqlite.h"
+#include "trajlut/store/writer_lock.h"
 
 namespace trajlut::store {
 
@@ -59,7 +60,8 @@ struct ResultMeta {
 
 class Store {
  public:
-  // Opens or creates; throws std::runtime_error naming the file and the problem.
+  // Takes the writer lock, then opens or creates; throws std::runtime_error naming the
+  // file and the problem (another coordinator holding it included).
   explicit Store(const std::string& path);
   ~Store();
   Store(const Store&) = delete;
@@ -111,6 +113,7 @@ class Store {
   struct Cached;
   Cached& hot();
 
+  WriterLock lock_;  // first in, last out: held while SQLite has the file open
   Database db_;
   std::string path_;
   std::unique_ptr<Cached> hot_;
