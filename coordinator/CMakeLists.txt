@@ -10,6 +10,7 @@ add_library(trajlut_coordinator STATIC
   src/control.cpp
   src/group_commit.cpp
   src/scheduler.cpp
+  src/result_check.cpp
   src/seed_policy.cpp
   src/worker_registry.cpp
   src/zap_handler.cpp

@@ -46,6 +46,8 @@ void Scheduler::load_jobs() {
     job.name = row.name;
     job.state = row.state;
     job.scenario = std::move(row.scenario);
+    job.shape = result_shape(job.scenario);
+    if (!job.shape) spdlog::warn("job {}: its scenario does not parse; results get the wire checks only", job.id);
     job.axes = row.axes;
     job.grid = grid_of(row.axes);
     job.created_at = row.created_at;
@@ -68,6 +70,7 @@ JobState& Scheduler::add_job(std::int64_t id, NewJob job, double now) {
   state.name = job.name;
   state.state = "running";
   state.scenario = job.scenario;
+  state.shape = result_shape(job.scenario);
   state.axes = job.axes;
   state.grid = grid_of(job.axes);
   state.cells.resize(job.cell_params.size());
@@ -147,7 +150,8 @@ void Scheduler::on_result(const std::string& identity, const proto::Result& msg)
   }
   WorkerState& w = workers_.at(identity);  // a lease implies a registered worker
   JobState& job = jobs_.at(key.first);
-  const std::string invalid = proto::validate(msg.result());
+  const std::string invalid =
+      job.shape ? check_result(msg.result(), *job.shape) : proto::validate(msg.result());
   if (!invalid.empty()) {
     counters_.set_invalid_results(counters_.invalid_results() + 1);
     spdlog::warn("invalid result job {} cell {} from {}: {}", key.first, key.second, w.ready.worker_name(),

@@ -5,6 +5,7 @@
 // the seeds of SeedPolicy.  Every write goes through the group commit.
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <utility>
@@ -12,8 +13,8 @@
 
 #include "group_commit.h"
 #include "job_grid.h"
+#include "result_check.h"
 #include "seed_policy.h"
-#include "job_grid.h"
 #include "trajlut/coordinator/coordinator.h"
 #include "trajlut/proto/messages.pb.h"
 #include "worker_registry.h"
@@ -27,6 +28,7 @@ struct JobState {
   std::int64_t id = 0;
   std::string name, state;
   proto::ScenarioSource scenario;
+  std::optional<ResultShape> shape;  // what every result must look like (result_check.h)
   std::vector<AxisRow> axes;
   Grid grid{{}};
   std::vector<CellRow> cells;                              // index = cell id

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <limits>
 #include <string>
 #include <vector>
 #include <zmq.hpp>
@@ -11,6 +12,7 @@
 
 #include "farm_harness.h"
 #include "trajlut/common/cell_result.h"
+#include "trajlut/common/scenario.h"
 #include "trajlut/proto/wire.h"
 
 namespace trajlut::farm_test {
@@ -140,6 +142,122 @@ TEST(FaultSingleWriter, TheLockIsReleasedWhenTheCoordinatorStops) {
   // The kernel drops a flock with its holder: a restart needs no stale-lock cleanup.
   farm.start_coordinator();
   EXPECT_EQ(farm.status().jobs_size(), 1);
+  expect_intact(farm.db);
+}
+
+
+// ---- results checked against the job ----------------------------------------------------
+
+const proto::JobStatus& only_job(const proto::StatusReply& s) {
+  EXPECT_EQ(s.jobs_size(), 1);
+  return s.jobs(0);
+}
+
+TEST(FaultResults, ForgedResultsAreRejectedCountedAndTheirCellsSolvedLater) {
+  TempDir dir;
+  Farm farm(dir);
+  farm.start_coordinator();
+  const proto::SubmitReply sub = farm.client().submit(small_catch_job());
+  const trajlut::Scenario scenario = trajlut::load_scenario(source_dir() + "/examples/catch.yaml");
+  const int nj = scenario.robot.n_joints();
+  const int nc = scenario.n_ctrl;
+  const int nv = scenario.n_via;
+  ASSERT_EQ(scenario.robot.base_type(), BaseType::kFixed);
+
+  // A result of the job's shape that a solver could have produced.
+  const auto plausible = [&] {
+    proto::CellResult r;
+    r.set_status(proto::CELL_CONVERGED);
+    r.set_cost(1.5);
+    r.set_t(2.0);
+    r.set_n_joints(nj);
+    r.set_n_ctrl(nc);
+    r.set_n_via(nv);
+    r.mutable_coefficients()->Resize(nj * nc, 0.25);
+    for (int k = 0; k < nv; ++k) r.add_t_via(2.0 * k / (nv - 1));
+    r.mutable_q_via()->Resize(nv * nj, 0.5);
+    return r;
+  };
+  struct Forgery {
+    std::string what, expected_reason;
+    proto::CellResult result;
+  };
+  std::vector<Forgery> forgeries;
+  {
+    proto::CellResult empty;  // "converged" with no trajectory at all
+    empty.set_status(proto::CELL_CONVERGED);
+    forgeries.push_back({"empty arrays", "n_joints: 0, the job's is " + std::to_string(nj), empty});
+  }
+  {
+    proto::CellResult r = plausible();
+    r.clear_q_via();
+    r.clear_t_via();
+    r.clear_coefficients();
+    forgeries.push_back({"right sizes declared, no arrays", "coefficients: 0 values", r});
+  }
+  {
+    proto::CellResult r = plausible();
+    r.set_t(std::numeric_limits<double>::quiet_NaN());
+    r.set_cost(std::numeric_limits<double>::quiet_NaN());
+    forgeries.push_back({"NaN T and cost", "T: nan is not a duration", r});
+  }
+  {
+    proto::CellResult r = plausible();
+    r.set_cost(std::numeric_limits<double>::infinity());
+    forgeries.push_back({"infinite cost", "cost: not finite", r});
+  }
+  {
+    proto::CellResult r = plausible();  // 7 x 200,000 coefficients, self-consistent
+    r.set_n_joints(7);
+    r.set_n_ctrl(200000);
+    r.mutable_coefficients()->Resize(7 * 200000, 0.125);
+    r.mutable_q_via()->Resize(nv * 7, 0.5);
+    forgeries.push_back({"huge spline", "n_ctrl: 200000", r});
+  }
+  {
+    proto::CellResult r = plausible();
+    r.set_max_violation(-1);
+    forgeries.push_back({"negative violation", "max_violation", r});
+  }
+
+  FakeWorker peer(farm.endpoint);
+  peer.ready("forger");
+  for (std::size_t i = 0; i < forgeries.size(); ++i) {
+    SCOPED_TRACE(forgeries[i].what);
+    peer.request(1);
+    const proto::Envelope cell = peer.receive();
+    ASSERT_TRUE(cell.has_cell()) << cell.ShortDebugString();
+    proto::Envelope res;
+    res.mutable_result()->set_job_id(cell.cell().job_id());
+    res.mutable_result()->set_cell_id(cell.cell().cell_id());
+    res.mutable_result()->set_attempt(cell.cell().attempt());
+    *res.mutable_result()->mutable_result() = forgeries[i].result;
+    peer.send(res);
+    const proto::Envelope reply = peer.receive();
+    EXPECT_EQ(reply.error().code(), proto::ERROR_INVALID_RESULT) << reply.ShortDebugString();
+    EXPECT_NE(reply.error().reason().find(forgeries[i].expected_reason), std::string::npos)
+        << reply.error().reason();
+    // Nothing stored, the cell is pending again, the counter says why.
+    const proto::StatusReply st = farm.status(sub.job_id());
+    EXPECT_EQ(st.counters().invalid_results(), i + 1);
+    EXPECT_EQ(only_job(st).done(), 0u);
+    EXPECT_EQ(only_job(st).leased(), 0u);
+    const Db db(farm.db);
+    EXPECT_EQ(db.scalar("SELECT count(*) FROM cells WHERE state!='pending' OR status IS NOT NULL"), 0);
+  }
+  expect_intact(farm.db);
+
+  // Real workers then solve every cell, the forged ones included.
+  farm.start_worker("w1");
+  ASSERT_TRUE(wait_until([&] { return only_job(farm.status(sub.job_id())).state() == "done"; }, 120s))
+      << farm.workers.back()->log();
+  const Db db(farm.db);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM cells WHERE state='done'"), 8);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM cells WHERE worker='forger'"), 0);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM cells WHERE status='converged' AND "
+                      "(T IS NULL OR T<=0 OR json_array_length(coefficients)!=" +
+                      std::to_string(nj * nc) + ")"),
+            0);
   expect_intact(farm.db);
 }
 
