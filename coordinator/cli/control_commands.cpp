@@ -11,6 +11,7 @@
 #include <sstream>
 #include <thread>
 
+#include "job_id.h"
 #include "job_spec.h"
 #include "progress.h"
 #include "trajlut/daemon/stop_signals.h"
@@ -224,7 +225,7 @@ void add_control_commands(CLI::App& app) {
 
   auto status = std::make_shared<StatusOptions>();
   CLI::App* st = app.add_subcommand("status", "Jobs, workers and counters of a coordinator");
-  st->add_option("--job", status->job_id, "Only this job (default: all)");
+  st->add_option("--job", status->job_id, "Only this job (default: all)")->check(job_id_check());
   st->add_flag("--watch,-w", status->watch, "Refresh until Ctrl-C");
   st->add_option("--interval", status->interval_s, "Seconds between refreshes with --watch")
       ->check(CLI::Range(0.1, 3600.0))
@@ -241,7 +242,7 @@ void add_control_commands(CLI::App& app) {
 
   auto cancel = std::make_shared<CancelOptions>();
   CLI::App* c = app.add_subcommand("cancel", "Cancel a job (stored results stay in the table)");
-  c->add_option("job", cancel->job_id, "Job id (see trajlut status)")->required();
+  c->add_option("job", cancel->job_id, "Job id (see trajlut status)")->required()->check(job_id_check());
   add_connection_options(c, &cancel->connection);
   c->footer(
       "Examples:\n"

@@ -12,6 +12,7 @@
 #include <ostream>
 
 #include "exit_codes.h"
+#include "job_id.h"
 #include "text_format.h"
 #include "trajlut/store/schema.h"
 
@@ -253,7 +254,8 @@ void add_export_command(CLI::App& app) {
                   "without --force");
   sub->add_flag("--force", options->force,
                  "Replace an existing --out file (never a database or any SQLite file)");
-  sub->add_option("--job", options->job_id, "Job id (needed when the file holds several jobs)");
+  sub->add_option("--job", options->job_id, "Job id (needed when the file holds several jobs)")
+      ->check(job_id_check());
   sub->footer(
       "Columns: job_id, cell_id, one column per axis (named by the axis), state, attempts,\n"
       "losses, status, reason, cost, max_violation, T, min_signed_distance, iterations,\n"

@@ -9,6 +9,7 @@
 
 #include "exit_codes.h"
 #include "export_command.h"
+#include "job_id.h"
 #include "text_format.h"
 #include "trajlut/common/scenario.h"
 #include "trajlut/gpu_collision/batch.h"
@@ -139,7 +140,8 @@ void add_query_command(CLI::App& app) {
   sub->add_option("--param,-p", options->params,
                   "name=value for an axis (repeat for each axis; single-point axes may be left out)")
       ->take_all();
-  sub->add_option("--job", options->job_id, "Job id (needed when the file holds several jobs)");
+  sub->add_option("--job", options->job_id, "Job id (needed when the file holds several jobs)")
+      ->check(job_id_check());
   sub->add_flag("--json", options->json, "Print one JSON object (the export fields of the cell)");
   sub->add_flag("--any-status", options->any_status,
                 "Consider infeasible and failed cells too (default: converged only)");

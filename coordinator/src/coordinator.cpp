@@ -158,8 +158,14 @@ struct Coordinator::Impl {
       router.set(zmq::sockopt::curve_secretkey, secret);
     }
     if (config.endpoint.find("tcp://[") == 0) router.set(zmq::sockopt::ipv6, true);
+    // ZeroMQ binds to addresses and interface names, not host names: localhost (which
+    // is_loopback_endpoint accepts) is bound as 127.0.0.1.
+    const std::string localhost = "tcp://localhost:";
+    const std::string address = config.endpoint.rfind(localhost, 0) == 0
+                                    ? "tcp://127.0.0.1:" + config.endpoint.substr(localhost.size())
+                                    : config.endpoint;
     try {
-      router.bind(config.endpoint);
+      router.bind(address);
     } catch (const zmq::error_t& e) {
       throw std::runtime_error("coordinator: cannot bind " + config.endpoint + ": " + e.what());
     }

@@ -265,6 +265,24 @@ TEST_F(CliErrorsTest, QueryUnknownJob) {
                  "no job 7", table_);
 }
 
+// ---- job ids: positive integers only (no wrap-around of -1, no 0 for "the default job") --
+
+TEST_F(CliErrorsTest, NegativeJobIdIsRefusedBeforeConnecting) {
+  expect_failure({"cancel", "-1", "--endpoint", "tcp://127.0.0.1:1", "--timeout", "0.3"}, 2,
+                 "job id '-1': expected a positive integer");
+  expect_failure({"status", "--job", "-7", "--endpoint", "tcp://127.0.0.1:1", "--timeout", "0.3"},
+                 2, "job id '-7': expected a positive integer");
+}
+
+TEST_F(CliErrorsTest, JobZeroIsNotTheDefaultJob) {
+  expect_failure({"export", "--db", table_, "--format", "csv", "--job", "0"}, 2,
+                 "job id '0': expected a positive integer", table_);
+  expect_failure({"query", "--db", table_, "--job", "0", "--param", "a=0", "--param", "b=0"}, 2,
+                 "job id '0': expected a positive integer", table_);
+  expect_failure({"cancel", "0", "--endpoint", "tcp://127.0.0.1:1", "--timeout", "0.3"}, 2,
+                 "job id '0'");
+}
+
 // ---- coordinator ------------------------------------------------------------------------
 
 TEST_F(CliErrorsTest, StatusWithoutCoordinatorTimesOut) {

@@ -261,5 +261,27 @@ TEST(FaultResults, ForgedResultsAreRejectedCountedAndTheirCellsSolvedLater) {
   expect_intact(farm.db);
 }
 
+// ---- operator input ----------------------------------------------------------------------
+
+TEST(FaultOperator, LocalhostEndpointBindsLoopback) {
+  TempDir dir;
+  Process coord(coordinator_bin(), {"--endpoint", "tcp://localhost:*", "--db", dir.file("t.sqlite")},
+                dir.file("coordinator.log"));
+  std::string endpoint;
+  ASSERT_TRUE(wait_until(
+      [&] {
+        const std::string log = coord.log();
+        const auto at = log.find("endpoint tcp://127.0.0.1:");
+        if (at != std::string::npos) endpoint = log.substr(at + 9, log.find('\n', at) - at - 9);
+        return !endpoint.empty() || coord.exited();
+      },
+      20s));
+  ASSERT_FALSE(endpoint.empty()) << coord.log();
+  coordinator::ClientConfig c;
+  c.endpoint = endpoint;
+  EXPECT_EQ(coordinator::ControlClient(c).status().jobs_size(), 0);
+  expect_intact(dir.file("t.sqlite"));
+}
+
 }  // namespace
 }  // namespace trajlut::farm_test
