@@ -20,6 +20,7 @@
 #include "trajlut/daemon/stop_signals.h"
 #include "trajlut/gpu_collision/batch.h"
 #include "trajlut/store/lookup_table.h"
+#include "trajlut/store/sqlite.h"
 #include "trajlut/worker/worker.h"
 
 namespace trajlut::cli {
@@ -55,6 +56,22 @@ ProgressSnapshot snapshot(const proto::JobStatus& j, double elapsed_s) {
   return s;
 }
 
+Exit exit_for_sqlite(int code) {
+  const int primary = code & 0xff;
+  return primary == SQLITE_CORRUPT || primary == SQLITE_NOTADB ? Exit::kBadDatabase : Exit::kRuntime;
+}
+
+// The embedded coordinator's failure is this command's error, with the coordinator's
+// message (which names the table for SQLite errors: full disk, corrupt page, read-only).
+[[noreturn]] void fail_with_coordinator_error(coordinator::Coordinator& coord) {
+  try {
+    coord.wait();
+  } catch (const store::SqliteError& e) {
+    throw CliError(exit_for_sqlite(e.code()), e.what());
+  }
+  throw CliError(Exit::kRuntime, "the coordinator stopped before the job finished");
+}
+
 bool finished(const proto::JobStatus& j) {
   return j.state() != "running" || j.done() + j.failed() >= j.n_cells();
 }
@@ -85,18 +102,34 @@ void run_embedded(const RunOptions& o) {
   cc.db_path = o.db;
   cc.max_seeds = o.max_seeds;
   cc.heartbeat_interval = std::chrono::milliseconds(static_cast<long>(o.heartbeat_s * 1000));
-  coordinator::Coordinator coord(cc);
+  const std::unique_ptr<coordinator::Coordinator> started = [&] {
+    try {
+      return std::make_unique<coordinator::Coordinator>(cc);
+    } catch (const store::SqliteError& e) {
+      throw CliError(exit_for_sqlite(e.code()), e.what());
+    }
+  }();
+  coordinator::Coordinator& coord = *started;
   const std::string endpoint = coord.endpoint();
 
   coordinator::ClientConfig client_config;
   client_config.endpoint = endpoint;
   client_config.timeout = std::chrono::milliseconds(30000);
   coordinator::ControlClient client(client_config);
-  const proto::SubmitReply submitted =
-      call_coordinator(endpoint, [&] { return client.submit(spec); });
+  // A call the coordinator cannot answer because its loop died reports why it died.
+  const auto call = [&](const auto& request) {
+    if (coord.stopped()) fail_with_coordinator_error(coord);
+    try {
+      return call_coordinator(endpoint, request);
+    } catch (const CliError& e) {
+      if (e.code() == Exit::kUnavailable && coord.stopped()) fail_with_coordinator_error(coord);
+      throw;
+    }
+  };
+  const proto::SubmitReply submitted = call([&] { return client.submit(spec); });
   const std::uint64_t job_id = submitted.job_id();
   const auto job_status = [&] {
-    const proto::StatusReply reply = call_coordinator(endpoint, [&] { return client.status(job_id); });
+    const proto::StatusReply reply = call([&] { return client.status(job_id); });
     if (reply.jobs_size() != 1) {
       throw CliError(Exit::kRuntime, "coordinator returned no status for job " + std::to_string(job_id));
     }

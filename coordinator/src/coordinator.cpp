@@ -131,6 +131,7 @@ struct Coordinator::Impl {
   std::string endpoint;
   std::string curve_public;
   std::atomic<bool> stop{false};
+  std::atomic<bool> loop_ended{false};
   std::thread loop_thread;
   std::exception_ptr loop_error;
   Clock::time_point started_at = Clock::now();
@@ -141,7 +142,11 @@ struct Coordinator::Impl {
   // Validates the config, opens the store, loads its jobs, starts the ZAP
   // handler (with CURVE) and binds; the loop starts in Coordinator's constructor.
   explicit Impl(const CoordinatorConfig& c) : config(validated(c)), store(config.db_path) {
-    scheduler.load_jobs();
+    try {
+      scheduler.load_jobs();
+    } catch (const store::SqliteError& e) {
+      throw naming_the_file(e);
+    }
     if (!config.curve_secret_key_file.empty()) zap.emplace(ctx, config.curve_allow_list_file);
     bind();
   }
@@ -170,6 +175,13 @@ struct Coordinator::Impl {
       throw std::runtime_error("coordinator: cannot bind " + config.endpoint + ": " + e.what());
     }
     endpoint = router.get(zmq::sockopt::last_endpoint);
+  }
+
+  store::SqliteError naming_the_file(const store::SqliteError& e) const {
+    const std::string what = e.what();
+    const std::string prefix = "sqlite: ";
+    return store::SqliteError(e.code(), "database '" + config.db_path + "'",
+                              what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what, "");
   }
 
   // Thread- and async-signal-safe.
@@ -219,6 +231,9 @@ struct Coordinator::Impl {
       }
       if (config.systemd_notify) sd_notify(0, "STOPPING=1");
       spdlog::info("coordinator stopped");
+    } catch (const store::SqliteError& e) {
+      loop_error = std::make_exception_ptr(naming_the_file(e));
+      spdlog::critical("coordinator loop failed: {}", naming_the_file(e).what());
     } catch (...) {
       loop_error = std::current_exception();
       try {
@@ -337,7 +352,10 @@ struct Coordinator::Impl {
 
 Coordinator::Coordinator(const CoordinatorConfig& config) : impl_(std::make_unique<Impl>(config)) {
   Impl& m = *impl_;
-  m.loop_thread = std::thread([&m] { m.run(); });
+  m.loop_thread = std::thread([&m] {
+    m.run();
+    m.loop_ended.store(true);
+  });
 }
 
 Coordinator::~Coordinator() {
@@ -349,6 +367,8 @@ const std::string& Coordinator::endpoint() const { return impl_->endpoint; }
 const std::string& Coordinator::curve_public_key() const { return impl_->curve_public; }
 
 void Coordinator::request_stop() { impl_->request_stop(); }
+
+bool Coordinator::stopped() const { return impl_->loop_ended.load(); }
 
 void Coordinator::wait() {
   if (impl_->loop_thread.joinable()) impl_->loop_thread.join();

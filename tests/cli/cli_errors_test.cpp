@@ -291,6 +291,35 @@ TEST_F(CliErrorsTest, StatusWithoutCoordinatorTimesOut) {
                  "tcp://127.0.0.1:1");
 }
 
+// ---- the disk fails under `run` -----------------------------------------------------------
+
+TEST_F(CliErrorsTest, RunOnAFullDiskFailsNamingTheTableAndTheTableSurvives) {
+  const std::string db = path("full.sqlite");
+  const std::string run = kTrajlut + " run " + kSource +
+                          "/examples/catch.yaml --db " + db + " --cpu --threads 1 --grid-points 2";
+  // A file-size limit of 70 KiB (SIGXFSZ ignored: writes past it fail with EFBIG) is room
+  // for the job but not for all its results: the coordinator's commit fails mid-run.
+  const ChildResult full =
+      run_child({"/bin/bash", "-c", "trap '' XFSZ; ulimit -f 70; exec " + run}, dir_.string());
+  EXPECT_EQ(full.exit_code, 1) << full.err;
+  EXPECT_NE(full.err.find("trajlut: error: sqlite: database '" + db + "'"), std::string::npos)
+      << full.err;
+  EXPECT_EQ(full.err.find("no reply from the coordinator"), std::string::npos) << full.err;
+  {
+    const store::Database check(db, SQLITE_OPEN_READONLY);
+    store::Statement s(check.get(), "PRAGMA integrity_check");
+    ASSERT_TRUE(s.step());
+    EXPECT_EQ(s.text(0), "ok");
+  }
+  // With room again the same command resumes and completes the table.
+  const ChildResult resumed = run_child({"/bin/bash", "-c", "exec " + run}, dir_.string());
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  const store::Database check(db, SQLITE_OPEN_READONLY);
+  store::Statement s(check.get(), "SELECT count(*) FROM cells WHERE state='done'");
+  ASSERT_TRUE(s.step());
+  EXPECT_EQ(s.int64(0), 8);
+}
+
 // ---- the good path of the same fixture, so the checks above cannot pass vacuously -------
 
 TEST_F(CliErrorsTest, QueryOnTheFixtureSucceeds) {

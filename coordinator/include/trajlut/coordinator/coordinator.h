@@ -46,7 +46,8 @@ class Coordinator {
   // Validates the config, opens (and if needed creates or migrates) the store,
   // returns leased cells of a previous run to pending, binds, and starts the
   // event loop.  Throws std::runtime_error with a clear message: unopenable or
-  // foreign database, newer schema, bind failure, non-loopback without CURVE.
+  // foreign database, newer schema, bind failure, non-loopback without CURVE; an SQLite
+  // error while loading the jobs is a store::SqliteError naming the file.
   explicit Coordinator(const CoordinatorConfig& config);
   // Stops the loop (if still running) and closes everything.
   ~Coordinator();
@@ -60,8 +61,12 @@ class Coordinator {
 
   // Asks the loop to stop (thread- and async-signal-safe) and returns.
   void request_stop();
-  // Blocks until the loop has stopped; rethrows if the loop died of an error.
+  // Blocks until the loop has stopped; rethrows if the loop died of an error.  An SQLite
+  // error (full disk, corrupt page, read-only file) is rethrown as a store::SqliteError
+  // whose message names the database file.
   void wait();
+  // True once the loop has ended (stopped, or died of an error: wait() then rethrows it).
+  bool stopped() const;
 
  private:
   struct Impl;
