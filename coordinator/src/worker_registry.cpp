@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+
 #include "trajlut/common/cell_result.h"
 
 namespace trajlut::coordinator {
@@ -70,6 +72,7 @@ void WorkerRegistry::on_ready(const std::string& identity, const proto::Ready& r
   // A READY resets the credit count (the worker follows with a REQUEST for its
   // free slots); leases it still holds stay, it is still solving them.
   w.credits = 0;
+  w.wanted = 0;
   hungry_.erase(identity);
   refresh(w);
   spdlog::info("worker {} {} ({}, backend {}{}{}, {} slots)", w.ready.worker_name(),
@@ -80,15 +83,26 @@ void WorkerRegistry::on_ready(const std::string& identity, const proto::Ready& r
 void WorkerRegistry::on_request(const std::string& identity, const proto::Request& request) {
   WorkerState* w = registered(identity);
   if (!w) return;
-  const int max_credits = w->ready.solver_slots() * 2;  // one queued per slot at most
-  if (request.credits() < 1 || w->credits + request.credits() > max_credits) {
+  const long long max_credits = w->ready.solver_slots() * 2LL;  // one queued per slot at most
+  const long long outstanding =
+      static_cast<long long>(w->in_flight.size()) + w->credits + w->wanted;
+  if (request.credits() < 1 || outstanding + request.credits() > max_credits) {
     out_.send_error(identity, proto::ERROR_MALFORMED,
                     "request.credits: " + std::to_string(request.credits()) + " would exceed " +
-                        std::to_string(max_credits) + " outstanding credits");
+                        std::to_string(max_credits) + " cells in flight and asked for");
     return;
   }
-  w->credits += request.credits();
-  hungry_.insert(identity);
+  w->wanted += request.credits();
+  const int room = lease_limit(*w) - static_cast<int>(w->in_flight.size()) - w->credits;
+  const int grant = std::max(0, std::min(room, w->wanted));
+  w->wanted -= grant;
+  w->credits += grant;
+  if (w->credits > 0) hungry_.insert(identity);
+}
+
+int WorkerRegistry::lease_limit(const WorkerState& w) {
+  const long long earned = kInitialLeases + 2LL * static_cast<long long>(w.results);
+  return static_cast<int>(std::min<long long>(w.ready.solver_slots() * 2LL, earned));
 }
 
 WorkerState* WorkerRegistry::first_expired(Clock::time_point now) {

@@ -27,7 +27,8 @@ std::string hex(const std::string& bytes);
 struct WorkerState {
   std::string identity;
   proto::Ready ready;
-  int credits = 0;
+  int credits = 0;  // granted: cells the dispatcher may hand it now
+  int wanted = 0;   // asked for beyond its lease limit, granted as the limit grows
   std::set<CellKey> in_flight;
   Clock::time_point expiry;
   std::set<std::int64_t> jobs_sent;  // scenarios already shipped
@@ -56,8 +57,14 @@ class WorkerRegistry {
   // READY: registers the worker (or again, with its credits reset), or
   // refuses it (slot count out of range, another planner version).
   void on_ready(const std::string& identity, const proto::Ready& ready);
-  // REQUEST: adds credits, at most two per solver slot outstanding.
+  // REQUEST: asks for cells; leases in flight plus credits asked for stay within two per
+  // declared solver slot.  Credits are granted up to the worker's lease limit.
   void on_request(const std::string& identity, const proto::Request& request);
+  // Leases a worker may hold at once: what it declared (two per solver slot), but at first
+  // kInitialLeases, growing by two per stored result.  A peer that claims thousands of slots
+  // and delivers nothing holds a handful of cells, not the job.
+  static int lease_limit(const WorkerState& w);
+  static constexpr int kInitialLeases = 4;
 
   // A registered worker whose lifetime ended by `now`; nullptr when none.
   WorkerState* first_expired(Clock::time_point now);

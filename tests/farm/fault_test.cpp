@@ -35,9 +35,11 @@ struct FakeWorker {
     s.send(zmq::buffer(bytes), zmq::send_flags::none);
   }
   // The next message other than a heartbeat, within `timeout`; an empty envelope if none.
+  // Once registered it heartbeats meanwhile: it is silent only when the test stops listening.
   proto::Envelope receive(std::chrono::milliseconds timeout = 5000ms) {
     const auto end = std::chrono::steady_clock::now() + timeout;
     while (std::chrono::steady_clock::now() < end) {
+      if (registered) heartbeat();
       zmq::pollitem_t item{s.handle(), 0, ZMQ_POLLIN, 0};
       zmq::poll(&item, 1, 50ms);
       if (!(item.revents & ZMQ_POLLIN)) continue;
@@ -49,7 +51,9 @@ struct FakeWorker {
     }
     return {};
   }
+  bool registered = false;
   void ready(const std::string& name, int slots = 1) {
+    registered = true;
     proto::Envelope env;
     proto::Ready* r = env.mutable_ready();
     r->set_worker_name(name);
@@ -281,6 +285,44 @@ TEST(FaultOperator, LocalhostEndpointBindsLoopback) {
   c.endpoint = endpoint;
   EXPECT_EQ(coordinator::ControlClient(c).status().jobs_size(), 0);
   expect_intact(dir.file("t.sqlite"));
+}
+
+// ---- admission: lease limits ----------------------------------------------------------
+
+TEST(FaultAdmission, APeerClaimingThousandsOfSlotsHoldsOnlyItsInitialLeases) {
+  TempDir dir;
+  Farm farm(dir);
+  farm.start_coordinator();
+  const proto::SubmitReply sub = farm.client().submit(small_catch_job());
+  FakeWorker greedy(farm.endpoint);
+  greedy.ready("greedy", 4096);
+  greedy.request(8192);
+  ASSERT_TRUE(wait_until([&] { return only_job(farm.status(sub.job_id())).leased() >= 4; }, 20s));
+  // A later status (a later loop iteration, after any dispatch) still shows the limit.
+  EXPECT_EQ(only_job(farm.status(sub.job_id())).leased(), 4u);
+  EXPECT_EQ(only_job(farm.status(sub.job_id())).pending(), 4u);
+  int cells = 0;
+  while (greedy.receive(500ms).has_cell()) ++cells;
+  EXPECT_EQ(cells, 4);
+  // READY again resets its credits, not its leases: asking again gets nothing more.
+  greedy.ready("greedy", 4096);
+  greedy.request(16);
+  EXPECT_FALSE(greedy.receive(500ms).has_cell());
+  EXPECT_EQ(only_job(farm.status(sub.job_id())).leased(), 4u);
+  // Over two per declared slot, counting the cells it holds, is refused.
+  greedy.request(8192 - 4 - 16 + 1);
+  EXPECT_EQ(greedy.receive().error().code(), proto::ERROR_MALFORMED);
+  {
+    const Db db(farm.db);
+    EXPECT_EQ(db.scalar("SELECT count(*) FROM cells WHERE state='leased'"), 4);
+  }
+  // A real worker finishes the job (the silent peer's cells come back when it is lost).
+  farm.start_worker("w1");
+  ASSERT_TRUE(wait_until([&] { return only_job(farm.status(sub.job_id())).state() == "done"; }, 120s));
+  const Db db(farm.db);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM cells WHERE state='done'"), 8);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM cells WHERE worker='greedy'"), 0);
+  expect_intact(farm.db);
 }
 
 }  // namespace
