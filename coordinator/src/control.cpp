@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <exception>
 
 #include "job_grid.h"
@@ -16,7 +17,7 @@ Control::Control(const CoordinatorConfig& config, GroupCommit& out, Scheduler& s
 void Control::on_submit(const std::string& identity, const proto::SubmitJob& submit) {
   NewJob job;
   try {
-    job = build_job(submit.spec());
+    job = build_job(submit.spec(), /*enumerate=*/false);
   } catch (const std::exception& e) {
     spdlog::warn("job rejected: {}", e.what());
     out_.send_error(identity, proto::ERROR_BAD_JOB, e.what());
@@ -26,6 +27,12 @@ void Control::on_submit(const std::string& identity, const proto::SubmitJob& sub
   proto::SubmitReply* reply = env.mutable_submit_reply();
   Store& store = out_.store();
   if (submit.spec().resume_existing()) {
+    for (Creation& c : creations_) {
+      if (c.job.spec_hash == job.spec_hash) {
+        c.waiters.push_back(identity);  // answered as resumed when it is complete
+        return;
+      }
+    }
     if (const auto existing = store.find_running_job(job.spec_hash)) {
       const JobState& j = scheduler_.jobs().at(*existing);
       reply->set_job_id(static_cast<std::uint64_t>(j.id));
@@ -51,14 +58,51 @@ void Control::on_submit(const std::string& identity, const proto::SubmitJob& sub
     }
   }
   const double now = unix_now();
-  // create_job is its own transaction: end the iteration's first (its
+  const std::int64_t n_cells = n_cells_of(job.axes);
+  // create_job and begin_job are their own transactions: end the iteration's first (its
   // messages still wait for the flush, after a commit either way).
   out_.commit();
+  if (n_cells > kCellsPerIteration || !creations_.empty()) {
+    Creation c;
+    c.job_id = store.begin_job(job, now);
+    c.job = std::move(job);
+    c.job.cell_params.reserve(static_cast<std::size_t>(n_cells));
+    c.n_cells = n_cells;
+    c.created_at = now;
+    c.waiters.push_back(identity);
+    spdlog::info("job {} '{}': writing {} cells", c.job_id, c.job.name, n_cells);
+    creations_.push_back(std::move(c));
+    return;
+  }
+  job.cell_params = cell_params_of(job.axes, 0, n_cells);
   const std::int64_t id = store.create_job(job, now);
   const JobState& state = scheduler_.add_job(id, std::move(job), now);
   reply->set_job_id(static_cast<std::uint64_t>(id));
   reply->set_n_cells(state.cells.size());
   out_.send(identity, env);
+}
+
+void Control::advance() {
+  if (creations_.empty()) return;
+  Creation& c = creations_.front();
+  const std::int64_t first = static_cast<std::int64_t>(c.job.cell_params.size());
+  std::vector<std::vector<double>> batch =
+      cell_params_of(c.job.axes, first, std::min(kCellsPerIteration, c.n_cells - first));
+  Store& store = out_.write();
+  store.insert_cells(c.job_id, first, batch);
+  for (auto& p : batch) c.job.cell_params.push_back(std::move(p));
+  if (static_cast<std::int64_t>(c.job.cell_params.size()) < c.n_cells) return;
+  store.finish_job(c.job_id, c.n_cells);
+  const JobState& state = scheduler_.add_job(c.job_id, std::move(c.job), c.created_at);
+  for (std::size_t i = 0; i < c.waiters.size(); ++i) {
+    proto::Envelope env;
+    proto::SubmitReply* reply = env.mutable_submit_reply();
+    reply->set_job_id(static_cast<std::uint64_t>(state.id));
+    reply->set_n_cells(state.cells.size());
+    reply->set_resumed(i > 0);
+    out_.send(c.waiters[i], env);
+  }
+  creations_.pop_front();
 }
 
 void Control::on_status(const std::string& identity, const proto::StatusRequest& req, const ServerStatus& server) {

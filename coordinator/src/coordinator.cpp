@@ -226,6 +226,7 @@ struct Coordinator::Impl {
           sd_notify(0, "WATCHDOG=1");
           next_watchdog = now + watchdog_period;
         }
+        control.advance();
         scheduler.dispatch();
         out.flush(router);
       }
@@ -247,6 +248,7 @@ struct Coordinator::Impl {
   // Never infinite: at most one heartbeat interval, less when a worker expires
   // or a heartbeat is due sooner.
   std::chrono::milliseconds poll_timeout() const {
+    if (control.creating()) return std::chrono::milliseconds(0);
     const Clock::time_point now = Clock::now();
     Clock::time_point next = std::min(next_heartbeat, now + config.heartbeat_interval);
     if (const auto expiry = workers.next_expiry()) next = std::min(next, *expiry);

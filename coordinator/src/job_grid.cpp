@@ -32,7 +32,7 @@ std::string spec_hash(const proto::JobSpec& spec, int planner_version) {
   return h.hex();
 }
 
-NewJob build_job(const proto::JobSpec& spec) {
+NewJob build_job(const proto::JobSpec& spec, bool enumerate) {
   if (spec.scenario().yaml().empty()) throw std::invalid_argument("scenario.yaml: empty");
   trajlut::ScenarioSource source;
   source.path = spec.scenario().name().empty() ? "<submitted scenario>" : spec.scenario().name();
@@ -78,9 +78,34 @@ NewJob build_job(const proto::JobSpec& spec) {
   job.spec_hash = spec_hash(spec);
   job.scenario = spec.scenario();
   for (const GridAxis& a : scenario.axes) job.axes.push_back({a.name, a.lo, a.hi, a.n});
+  if (!enumerate) return job;
   job.cell_params.reserve(static_cast<std::size_t>(n_cells));
   for (std::int64_t c = 0; c < n_cells; ++c) job.cell_params.push_back(scenario.cell_params(c));
   return job;
+}
+
+std::int64_t n_cells_of(const std::vector<AxisRow>& axes) {
+  std::int64_t n = 1;
+  for (const AxisRow& a : axes) n *= a.points;
+  return n;
+}
+
+std::vector<std::vector<double>> cell_params_of(const std::vector<AxisRow>& axes, std::int64_t first,
+                                                std::int64_t count) {
+  std::vector<GridAxis> grid;
+  for (const AxisRow& a : axes) grid.push_back({a.name, a.min, a.max, a.points});
+  std::vector<std::vector<double>> out(static_cast<std::size_t>(count));
+  for (std::int64_t i = 0; i < count; ++i) {
+    // Row-major, last axis fastest (Scenario::cell_indices).
+    std::int64_t rest = first + i;
+    std::vector<double>& p = out[static_cast<std::size_t>(i)];
+    p.resize(grid.size());
+    for (std::size_t k = grid.size(); k-- > 0;) {
+      p[k] = grid[k].value(static_cast<int>(rest % grid[k].n));
+      rest /= grid[k].n;
+    }
+  }
+  return out;
 }
 
 Grid::Grid(std::vector<int> points) : points_(std::move(points)), stride_(points_.size(), 1) {

@@ -19,6 +19,11 @@ using store::Store;
 
 // Throws std::invalid_argument with a message naming the field (scenario
 // errors carry the parser's "<file>: <yaml.path>: ..." message).
-NewJob build_job(const proto::JobSpec& spec);
+// With enumerate false, cell_params stays empty (cell_params_of gives them batch by batch).
+NewJob build_job(const proto::JobSpec& spec, bool enumerate = true);
+// Cells [first, first + count) of a grid with these axes, as build_job enumerates them.
+std::vector<std::vector<double>> cell_params_of(const std::vector<AxisRow>& axes, std::int64_t first,
+                                                std::int64_t count);
+std::int64_t n_cells_of(const std::vector<AxisRow>& axes);
 
 }  // namespace trajlut::coordinator

@@ -12,7 +12,9 @@
 
 #include "farm_harness.h"
 #include "trajlut/common/cell_result.h"
+#include "trajlut/common/json.h"
 #include "trajlut/common/scenario.h"
+#include "trajlut/coordinator/client.h"
 #include "trajlut/proto/wire.h"
 
 namespace trajlut::farm_test {
@@ -323,6 +325,94 @@ TEST(FaultAdmission, APeerClaimingThousandsOfSlotsHoldsOnlyItsInitialLeases) {
   EXPECT_EQ(db.scalar("SELECT count(*) FROM cells WHERE state='done'"), 8);
   EXPECT_EQ(db.scalar("SELECT count(*) FROM cells WHERE worker='greedy'"), 0);
   expect_intact(farm.db);
+}
+
+// ---- large submits do not stall the loop ------------------------------------------------
+
+// examples/catch.yaml on a 100 x 100 x 100 grid: 10^6 cells.
+proto::JobSpec million_cell_job() {
+  const std::string path = source_dir() + "/examples/catch.yaml";
+  std::vector<int> points(trajlut::load_scenario(path).axes.size(), 1);
+  for (std::size_t i = 0; i < 3; ++i) points[i] = 100;
+  return coordinator::make_job_spec(path, points);
+}
+
+// Sends SUBMIT from a raw peer and counts the STATUS replies another client gets before
+// the SUBMIT_REPLY arrives (at most `max_status`); returns that count.
+int status_replies_while_submitting(Farm& farm, FakeWorker& submitter, const proto::JobSpec& spec,
+                                    int max_status, proto::Envelope* reply) {
+  proto::Envelope env;
+  *env.mutable_submit()->mutable_spec() = spec;
+  submitter.send(env);
+  int answered = 0;
+  while (answered < max_status) {
+    zmq::pollitem_t item{submitter.s.handle(), 0, ZMQ_POLLIN, 0};
+    zmq::poll(&item, 1, 0ms);
+    if (item.revents & ZMQ_POLLIN) break;
+    const proto::StatusReply st = farm.status();
+    EXPECT_EQ(st.jobs_size(), 0);  // the job appears once all its cells are stored
+    ++answered;
+  }
+  if (reply) *reply = submitter.receive(120s);
+  return answered;
+}
+
+TEST(FaultSubmit, StatusIsAnsweredWhileAMillionCellJobIsWritten) {
+  TempDir dir;
+  Farm farm(dir);
+  farm.start_coordinator();
+  FakeWorker submitter(farm.endpoint);
+  proto::Envelope reply;
+  const int answered = status_replies_while_submitting(farm, submitter, million_cell_job(), 1000000, &reply);
+  ASSERT_TRUE(reply.has_submit_reply()) << reply.ShortDebugString();
+  EXPECT_GE(answered, 3);
+  EXPECT_EQ(reply.submit_reply().n_cells(), 1000000u);
+  const proto::StatusReply st = farm.status();
+  ASSERT_EQ(st.jobs_size(), 1);
+  EXPECT_EQ(st.jobs(0).n_cells(), 1000000u);
+  EXPECT_EQ(st.jobs(0).pending(), 1000000u);
+  const Db db(farm.db);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM cells"), 1000000);
+  EXPECT_EQ(db.scalar("SELECT n_cells FROM jobs"), 1000000);
+  // The batches enumerate the grid exactly as the scenario numbers its cells.
+  trajlut::Scenario scenario = trajlut::load_scenario(source_dir() + "/examples/catch.yaml");
+  for (std::size_t i = 0; i < scenario.axes.size(); ++i) {
+    scenario.axes[i].n = i < 3 ? 100 : 1;
+    if (i >= 3) scenario.axes[i].hi = scenario.axes[i].lo;
+  }
+  for (const std::int64_t cell : {std::int64_t{0}, std::int64_t{123457}, std::int64_t{999999}}) {
+    EXPECT_EQ(parse_json_numbers(db.text("SELECT params FROM cells WHERE cell_id=" + std::to_string(cell))),
+              scenario.cell_params(cell))
+        << "cell " << cell;
+  }
+  expect_intact(farm.db);
+}
+
+TEST(FaultSubmit, ACoordinatorKilledWhileWritingAJobLeavesNoPartOfIt) {
+  TempDir dir;
+  Farm farm(dir);
+  farm.start_coordinator();
+  FakeWorker submitter(farm.endpoint);
+  // A few status rounds into the writing, then kill -9.
+  const int answered = status_replies_while_submitting(farm, submitter, million_cell_job(), 3, nullptr);
+  ASSERT_EQ(answered, 3) << "the job was written before the coordinator could be killed";
+  farm.coordinator->signal(SIGKILL);
+  ASSERT_NE(farm.coordinator->wait_for(10s), -1);
+  {
+    const Db db(farm.db);
+    EXPECT_EQ(db.scalar("SELECT n_cells FROM jobs"), 0);  // the mark of an unfinished job
+  }
+  farm.start_coordinator();
+  EXPECT_EQ(farm.status().jobs_size(), 0);
+  const Db db(farm.db);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM jobs"), 0);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM cells"), 0);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM axes"), 0);
+  expect_intact(farm.db);
+  // A small job afterwards is job 1 with all its cells.
+  const proto::SubmitReply sub = farm.client().submit(small_catch_job());
+  EXPECT_EQ(sub.n_cells(), 8u);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM cells WHERE job_id=" + std::to_string(sub.job_id())), 8);
 }
 
 }  // namespace

@@ -146,6 +146,7 @@ Store::Store(const std::string& path) : lock_(path), db_(open_file(path)), path_
       exec(db_.get(), "COMMIT");
     }
     // 0 < version < kSchemaVersion cannot occur yet: 1 is the first schema.
+    remove_unfinished_jobs();
   } catch (const std::exception& e) {
     // db_ closes as the constructor unwinds, which rolls back an unfinished schema.
     throw std::runtime_error("database '" + path + "': " + e.what());
@@ -236,8 +237,49 @@ std::optional<std::int64_t> Store::find_running_job(const std::string& spec_hash
   return std::nullopt;
 }
 
+void Store::remove_unfinished_jobs() {
+  Transaction tx(*this);
+  for (const char* sql :
+       {"DELETE FROM cells WHERE job_id IN (SELECT job_id FROM jobs WHERE n_cells=0)",
+        "DELETE FROM axes WHERE job_id IN (SELECT job_id FROM jobs WHERE n_cells=0)",
+        "DELETE FROM job_files WHERE job_id IN (SELECT job_id FROM jobs WHERE n_cells=0)",
+        "DELETE FROM jobs WHERE n_cells=0"}) {
+    Statement(db_.get(), sql).run();
+  }
+  tx.commit();
+}
+
 std::int64_t Store::create_job(const NewJob& job, double now) {
   Transaction tx(*this);
+  const std::int64_t job_id = insert_job(job, static_cast<std::int64_t>(job.cell_params.size()), now);
+  insert_cells(job_id, 0, job.cell_params);
+  tx.commit();
+  return job_id;
+}
+
+std::int64_t Store::begin_job(const NewJob& job, double now) {
+  Transaction tx(*this);
+  const std::int64_t job_id = insert_job(job, 0, now);
+  tx.commit();
+  return job_id;
+}
+
+void Store::finish_job(std::int64_t job, std::int64_t n_cells) {
+  Statement s(db_.get(), "UPDATE jobs SET n_cells=?2 WHERE job_id=?1");
+  s.bind(1, job).bind(2, n_cells).run();
+}
+
+void Store::insert_cells(std::int64_t job_id, std::int64_t first_cell,
+                         const std::vector<std::vector<double>>& params) {
+  Statement cell(db_.get(),
+                 "INSERT INTO cells (job_id, cell_id, params, state) VALUES (?1, ?2, ?3, 'pending')");
+  for (std::size_t i = 0; i < params.size(); ++i) {
+    cell.bind(1, job_id).bind(2, first_cell + static_cast<std::int64_t>(i))
+        .bind(3, json_array(params[i])).run();
+  }
+}
+
+std::int64_t Store::insert_job(const NewJob& job, std::int64_t n_cells, double now) {
   Statement ins(db_.get(),
                 "INSERT INTO jobs (name, state, spec_hash, scenario_name, scenario_yaml, n_axes, "
                 "n_cells, created_at) VALUES (?1, 'running', ?2, ?3, ?4, ?5, ?6, ?7)");
@@ -246,7 +288,7 @@ std::int64_t Store::create_job(const NewJob& job, double now) {
       .bind(3, job.scenario.name())
       .bind(4, job.scenario.yaml())
       .bind(5, static_cast<std::int64_t>(job.axes.size()))
-      .bind(6, static_cast<std::int64_t>(job.cell_params.size()))
+      .bind(6, n_cells)
       .bind(7, now)
       .run();
   const std::int64_t job_id = sqlite3_last_insert_rowid(db_.get());
@@ -262,14 +304,6 @@ std::int64_t Store::create_job(const NewJob& job, double now) {
     axis.bind(1, job_id).bind(2, static_cast<std::int64_t>(i)).bind(3, a.name).bind(4, a.min)
         .bind(5, a.max).bind(6, a.points).run();
   }
-  Statement cell(db_.get(),
-                 "INSERT INTO cells (job_id, cell_id, params, state) VALUES (?1, ?2, ?3, 'pending')");
-  for (std::size_t i = 0; i < job.cell_params.size(); ++i) {
-    const auto& p = job.cell_params[i];
-    cell.bind(1, job_id).bind(2, static_cast<std::int64_t>(i))
-        .bind(3, json_array(p)).run();
-  }
-  tx.commit();
   return job_id;
 }
 

@@ -88,6 +88,14 @@ class Store {
   std::optional<std::int64_t> find_running_job(const std::string& spec_hash);
   // One transaction: the job, its files, axes and every cell (pending).
   std::int64_t create_job(const NewJob& job, double now);
+  // A large job is created across several transactions: begin_job writes the job, its
+  // files and axes with n_cells 0 (its own transaction), insert_cells its cells in batches
+  // and finish_job sets n_cells (both in the caller's transaction).  A job left with
+  // n_cells 0 by a crash is removed, with its rows, when the store is next opened.
+  std::int64_t begin_job(const NewJob& job, double now);
+  void insert_cells(std::int64_t job, std::int64_t first_cell,
+                    const std::vector<std::vector<double>>& params);
+  void finish_job(std::int64_t job, std::int64_t n_cells);
 
   // The following expect the caller's Transaction.
   void mark_leased(std::int64_t job, std::int64_t cell, int attempt);
@@ -112,6 +120,9 @@ class Store {
   // reset/rebound on each use; finalized before the connection closes.
   struct Cached;
   Cached& hot();
+  // The job row, its files and axes (caller's transaction); returns the job id.
+  std::int64_t insert_job(const NewJob& job, std::int64_t n_cells, double now);
+  void remove_unfinished_jobs();
 
   WriterLock lock_;  // first in, last out: held while SQLite has the file open
   Database db_;
