@@ -14,6 +14,7 @@
 #include "job_id.h"
 #include "job_spec.h"
 #include "progress.h"
+#include "text_format.h"
 #include "trajlut/daemon/stop_signals.h"
 
 namespace trajlut::cli {
@@ -166,7 +167,7 @@ std::string format_status(const proto::StatusReply& reply) {
                   static_cast<unsigned long long>(finished),
                   static_cast<unsigned long long>(j.n_cells()), percent);
     std::snprintf(line, sizeof line, "%-5llu %-20.20s %-10s %21s %7llu %7llu %9.2f %8s\n",
-                  static_cast<unsigned long long>(j.job_id()), j.name().c_str(),
+                  static_cast<unsigned long long>(j.job_id()), printable(j.name()).c_str(),
                   j.state().c_str(), done,
                   static_cast<unsigned long long>(j.failed() + j.solver_failed()),
                   static_cast<unsigned long long>(j.infeasible()), j.rate_cells_per_s(),

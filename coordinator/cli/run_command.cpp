@@ -15,6 +15,7 @@
 #include "exit_codes.h"
 #include "job_spec.h"
 #include "progress.h"
+#include "text_format.h"
 #include "trajlut/coordinator/client.h"
 #include "trajlut/coordinator/coordinator.h"
 #include "trajlut/daemon/stop_signals.h"
@@ -139,7 +140,7 @@ void run_embedded(const RunOptions& o) {
   proto::JobStatus status = job_status();
   const std::uint64_t done_at_start = status.done() + status.failed();
   std::fprintf(stderr, "trajlut run: job %llu '%s' %s in %s: %llu cells, %llu stored already%s\n",
-               static_cast<unsigned long long>(job_id), status.name().c_str(),
+               static_cast<unsigned long long>(job_id), printable(status.name()).c_str(),
                submitted.resumed() ? "resumed" : "created", o.db.c_str(),
                static_cast<unsigned long long>(status.n_cells()),
                static_cast<unsigned long long>(done_at_start),
@@ -202,7 +203,7 @@ void run_embedded(const RunOptions& o) {
   }
   std::printf("job %llu '%s': %llu cells in %s (converged %llu, infeasible %llu, failed %llu); "
               "computed now %llu, already stored %llu; %.1f s\n",
-              static_cast<unsigned long long>(job_id), status.name().c_str(),
+              static_cast<unsigned long long>(job_id), printable(status.name()).c_str(),
               static_cast<unsigned long long>(status.n_cells()), o.db.c_str(),
               static_cast<unsigned long long>(status.converged()),
               static_cast<unsigned long long>(status.infeasible()),

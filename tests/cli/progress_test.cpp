@@ -1,6 +1,7 @@
 // The progress arithmetic of `trajlut run`: rate over this session only, ETA, formatting,
 // and no division by zero for empty grids or a rate not yet measured.
 #include "progress.h"
+#include "text_format.h"
 
 #include <gtest/gtest.h>
 
@@ -46,6 +47,13 @@ TEST(Progress, Formatting) {
   ProgressSnapshot empty;  // an empty grid is complete, not 0/0
   EXPECT_EQ(format_progress(empty, 0),
             "0/0 cells (100.0%)  failed 0  infeasible 0  0.00 cells/s  ETA --");
+}
+
+// Job names reach the terminal in status and run lines: control characters are escaped.
+TEST(TextFormat, ControlCharactersInNamesAreEscaped) {
+  EXPECT_EQ(printable("catch"), "catch");
+  EXPECT_EQ(printable("a\x1b[2Jb\r\n\x7f"), "a\\x1b[2Jb\\x0d\\x0a\\x7f");
+  EXPECT_EQ(printable("caf\xc3\xa9"), "caf\xc3\xa9");  // UTF-8 passes
 }
 
 }  // namespace
