@@ -40,6 +40,9 @@ int main(int argc, char** argv) {
   app.add_option("--max-worker-losses", config.max_worker_losses,
                  "worker losses after which a cell is marked failed")
       ->capture_default_str()->check(CLI::Range(1, 1000));
+  app.add_option("--unproven-loss-budget", config.unproven_loss_budget,
+                 "losses of workers lost before their first result that still count against cells")
+      ->capture_default_str()->check(CLI::Range(0, 1000000));
   app.add_option("--max-seeds", config.max_seeds, "seeds sent with a cell (converged axis neighbours and extrapolations from two along an axis)")
       ->capture_default_str()->check(CLI::Range(0, 64));
   bool no_extrapolated_seeds = false;

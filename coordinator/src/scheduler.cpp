@@ -219,10 +219,19 @@ void Scheduler::on_scenario_request(WorkerState& w, const proto::ScenarioRequest
 void Scheduler::release_all(WorkerState& w, bool lost) {
   const std::vector<CellKey> cells(w.in_flight.begin(), w.in_flight.end());
   if (cells.empty()) return;
+  const bool over_budget =
+      lost && w.results == 0 && unproven_losses_charged_ >= config_.unproven_loss_budget;
+  if (over_budget) {
+    spdlog::warn("worker {} lost before any result, loss budget spent: its {} cells are not charged",
+                 w.ready.worker_name(), cells.size());
+  } else if (lost && w.results == 0) {
+    ++unproven_losses_charged_;
+  }
+  const bool charged = lost && !over_budget;
   Store& store = out_.write();
   std::vector<std::pair<CellKey, CellState>> outcome;
   for (const CellKey& key : cells) {
-    if (!lost) {
+    if (!charged) {
       store.return_to_pending(key.first, key.second);
       outcome.emplace_back(key, CellState::kPending);
       continue;
@@ -234,7 +243,7 @@ void Scheduler::release_all(WorkerState& w, bool lost) {
   }
   for (const auto& [key, to] : outcome) {
     JobState& job = jobs_.at(key.first);
-    if (lost) ++job.cells[key.second].losses;
+    if (charged) ++job.cells[key.second].losses;
     if (to == CellState::kFailed) {
       counters_.set_cells_abandoned(counters_.cells_abandoned() + 1);
       job.cells[key.second].status = proto::CELL_FAILED;

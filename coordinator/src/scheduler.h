@@ -86,6 +86,7 @@ class Scheduler {
   proto::Counters& counters_;
   WorkerRegistry& workers_;
   SeedPolicy seeds_;
+  int unproven_losses_charged_ = 0;  // CoordinatorConfig::unproven_loss_budget
   std::map<std::int64_t, JobState> jobs_;
   std::map<CellKey, Lease> leases_;
 };

@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 #include <zmq.hpp>
@@ -349,8 +350,8 @@ int status_replies_while_submitting(Farm& farm, FakeWorker& submitter, const pro
     zmq::pollitem_t item{submitter.s.handle(), 0, ZMQ_POLLIN, 0};
     zmq::poll(&item, 1, 0ms);
     if (item.revents & ZMQ_POLLIN) break;
-    const proto::StatusReply st = farm.status();
-    EXPECT_EQ(st.jobs_size(), 0);  // the job appears once all its cells are stored
+    // The job appears once all its cells are stored, with its SUBMIT_REPLY (same flush).
+    if (farm.status().jobs_size() != 0) break;
     ++answered;
   }
   if (reply) *reply = submitter.receive(120s);
@@ -413,6 +414,44 @@ TEST(FaultSubmit, ACoordinatorKilledWhileWritingAJobLeavesNoPartOfIt) {
   const proto::SubmitReply sub = farm.client().submit(small_catch_job());
   EXPECT_EQ(sub.n_cells(), 8u);
   EXPECT_EQ(db.scalar("SELECT count(*) FROM cells WHERE job_id=" + std::to_string(sub.job_id())), 8);
+}
+
+// ---- admission: a flood of silent peers fails no cell -----------------------------------
+
+TEST(FaultAdmission, RoundsOfSilentPeersFailNoCellOnceTheLossBudgetIsSpent) {
+  TempDir dir;
+  Farm farm(dir);
+  farm.start_coordinator({"--max-worker-losses", "3", "--unproven-loss-budget", "16"});
+  const proto::SubmitReply sub = farm.client().submit(small_catch_job());
+  // Three rounds of 8 peers, each READY + REQUEST 1 and then silent: each round takes all
+  // 8 cells and is lost.  Without the budget the third round would fail every cell.
+  for (int round = 0; round < 3; ++round) {
+    SCOPED_TRACE("round " + std::to_string(round));
+    std::vector<std::unique_ptr<FakeWorker>> peers;
+    for (int i = 0; i < 8; ++i) {
+      peers.push_back(std::make_unique<FakeWorker>(farm.endpoint));
+      peers.back()->ready("silent-" + std::to_string(round) + "-" + std::to_string(i));
+      peers.back()->request(1);
+    }
+    ASSERT_TRUE(wait_until([&] { return only_job(farm.status(sub.job_id())).leased() == 8; }, 20s));
+    // Silent: lost after the liveness, every cell pending again.
+    ASSERT_TRUE(wait_until([&] { return only_job(farm.status(sub.job_id())).pending() == 8; }, 20s));
+  }
+  const proto::StatusReply st = farm.status(sub.job_id());
+  EXPECT_EQ(only_job(st).failed(), 0u);
+  EXPECT_EQ(st.counters().cells_abandoned(), 0u);
+  EXPECT_EQ(st.counters().worker_losses(), 24u);
+  {
+    const Db db(farm.db);
+    // The first 16 peers were charged (two rounds: one loss per cell each), the rest not.
+    EXPECT_EQ(db.scalar("SELECT sum(losses) FROM cells"), 16);
+    EXPECT_EQ(db.scalar("SELECT count(*) FROM cells WHERE state='failed'"), 0);
+  }
+  farm.start_worker("w1");
+  ASSERT_TRUE(wait_until([&] { return only_job(farm.status(sub.job_id())).state() == "done"; }, 120s));
+  const Db db(farm.db);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM cells WHERE state='done'"), 8);
+  expect_intact(farm.db);
 }
 
 }  // namespace

@@ -21,6 +21,10 @@ struct CoordinatorConfig {
   std::chrono::milliseconds heartbeat_interval{1000};
   int liveness = 3;           // a worker silent for liveness x interval is dead
   int max_worker_losses = 3;  // a cell whose worker died this often is marked failed
+  // Losses of workers that never delivered a result (a crash on their first cell, or a
+  // silent peer) charged to their cells, in this coordinator's lifetime; beyond it such a
+  // worker's cells go back to pending uncharged, so a flood of dead peers fails no cell.
+  int unproven_loss_budget = 16;
   // Seeds sent with a cell: converged axis neighbours and extrapolations along
   // an axis from two of them (coordinator/src/seed_policy.h).  12 holds all of
   // them for a 6-axis grid swept from the corner (6 neighbours before a cell,
