@@ -11,8 +11,10 @@
 #include <sstream>
 #include <thread>
 
+#include "job_id.h"
 #include "job_spec.h"
 #include "progress.h"
+#include "text_format.h"
 #include "trajlut/daemon/stop_signals.h"
 
 namespace trajlut::cli {
@@ -165,7 +167,7 @@ std::string format_status(const proto::StatusReply& reply) {
                   static_cast<unsigned long long>(finished),
                   static_cast<unsigned long long>(j.n_cells()), percent);
     std::snprintf(line, sizeof line, "%-5llu %-20.20s %-10s %21s %7llu %7llu %9.2f %8s\n",
-                  static_cast<unsigned long long>(j.job_id()), j.name().c_str(),
+                  static_cast<unsigned long long>(j.job_id()), printable(j.name()).c_str(),
                   j.state().c_str(), done,
                   static_cast<unsigned long long>(j.failed() + j.solver_failed()),
                   static_cast<unsigned long long>(j.infeasible()), j.rate_cells_per_s(),
@@ -224,7 +226,7 @@ void add_control_commands(CLI::App& app) {
 
   auto status = std::make_shared<StatusOptions>();
   CLI::App* st = app.add_subcommand("status", "Jobs, workers and counters of a coordinator");
-  st->add_option("--job", status->job_id, "Only this job (default: all)");
+  st->add_option("--job", status->job_id, "Only this job (default: all)")->check(job_id_check());
   st->add_flag("--watch,-w", status->watch, "Refresh until Ctrl-C");
   st->add_option("--interval", status->interval_s, "Seconds between refreshes with --watch")
       ->check(CLI::Range(0.1, 3600.0))
@@ -241,7 +243,7 @@ void add_control_commands(CLI::App& app) {
 
   auto cancel = std::make_shared<CancelOptions>();
   CLI::App* c = app.add_subcommand("cancel", "Cancel a job (stored results stay in the table)");
-  c->add_option("job", cancel->job_id, "Job id (see trajlut status)")->required();
+  c->add_option("job", cancel->job_id, "Job id (see trajlut status)")->required()->check(job_id_check());
   add_connection_options(c, &cancel->connection);
   c->footer(
       "Examples:\n"

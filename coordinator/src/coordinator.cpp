@@ -131,6 +131,7 @@ struct Coordinator::Impl {
   std::string endpoint;
   std::string curve_public;
   std::atomic<bool> stop{false};
+  std::atomic<bool> loop_ended{false};
   std::thread loop_thread;
   std::exception_ptr loop_error;
   Clock::time_point started_at = Clock::now();
@@ -141,7 +142,11 @@ struct Coordinator::Impl {
   // Validates the config, opens the store, loads its jobs, starts the ZAP
   // handler (with CURVE) and binds; the loop starts in Coordinator's constructor.
   explicit Impl(const CoordinatorConfig& c) : config(validated(c)), store(config.db_path) {
-    scheduler.load_jobs();
+    try {
+      scheduler.load_jobs();
+    } catch (const store::SqliteError& e) {
+      throw naming_the_file(e);
+    }
     if (!config.curve_secret_key_file.empty()) zap.emplace(ctx, config.curve_allow_list_file);
     bind();
   }
@@ -158,12 +163,25 @@ struct Coordinator::Impl {
       router.set(zmq::sockopt::curve_secretkey, secret);
     }
     if (config.endpoint.find("tcp://[") == 0) router.set(zmq::sockopt::ipv6, true);
+    // ZeroMQ binds to addresses and interface names, not host names: localhost (which
+    // is_loopback_endpoint accepts) is bound as 127.0.0.1.
+    const std::string localhost = "tcp://localhost:";
+    const std::string address = config.endpoint.rfind(localhost, 0) == 0
+                                    ? "tcp://127.0.0.1:" + config.endpoint.substr(localhost.size())
+                                    : config.endpoint;
     try {
-      router.bind(config.endpoint);
+      router.bind(address);
     } catch (const zmq::error_t& e) {
       throw std::runtime_error("coordinator: cannot bind " + config.endpoint + ": " + e.what());
     }
     endpoint = router.get(zmq::sockopt::last_endpoint);
+  }
+
+  store::SqliteError naming_the_file(const store::SqliteError& e) const {
+    const std::string what = e.what();
+    const std::string prefix = "sqlite: ";
+    return store::SqliteError(e.code(), "database '" + config.db_path + "'",
+                              what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what, "");
   }
 
   // Thread- and async-signal-safe.
@@ -208,11 +226,15 @@ struct Coordinator::Impl {
           sd_notify(0, "WATCHDOG=1");
           next_watchdog = now + watchdog_period;
         }
+        control.advance();
         scheduler.dispatch();
         out.flush(router);
       }
       if (config.systemd_notify) sd_notify(0, "STOPPING=1");
       spdlog::info("coordinator stopped");
+    } catch (const store::SqliteError& e) {
+      loop_error = std::make_exception_ptr(naming_the_file(e));
+      spdlog::critical("coordinator loop failed: {}", naming_the_file(e).what());
     } catch (...) {
       loop_error = std::current_exception();
       try {
@@ -226,6 +248,7 @@ struct Coordinator::Impl {
   // Never infinite: at most one heartbeat interval, less when a worker expires
   // or a heartbeat is due sooner.
   std::chrono::milliseconds poll_timeout() const {
+    if (control.creating()) return std::chrono::milliseconds(0);
     const Clock::time_point now = Clock::now();
     Clock::time_point next = std::min(next_heartbeat, now + config.heartbeat_interval);
     if (const auto expiry = workers.next_expiry()) next = std::min(next, *expiry);
@@ -331,7 +354,10 @@ struct Coordinator::Impl {
 
 Coordinator::Coordinator(const CoordinatorConfig& config) : impl_(std::make_unique<Impl>(config)) {
   Impl& m = *impl_;
-  m.loop_thread = std::thread([&m] { m.run(); });
+  m.loop_thread = std::thread([&m] {
+    m.run();
+    m.loop_ended.store(true);
+  });
 }
 
 Coordinator::~Coordinator() {
@@ -343,6 +369,8 @@ const std::string& Coordinator::endpoint() const { return impl_->endpoint; }
 const std::string& Coordinator::curve_public_key() const { return impl_->curve_public; }
 
 void Coordinator::request_stop() { impl_->request_stop(); }
+
+bool Coordinator::stopped() const { return impl_->loop_ended.load(); }
 
 void Coordinator::wait() {
   if (impl_->loop_thread.joinable()) impl_->loop_thread.join();

@@ -46,6 +46,8 @@ void Scheduler::load_jobs() {
     job.name = row.name;
     job.state = row.state;
     job.scenario = std::move(row.scenario);
+    job.shape = result_shape(job.scenario);
+    if (!job.shape) spdlog::warn("job {}: its scenario does not parse; results get the wire checks only", job.id);
     job.axes = row.axes;
     job.grid = grid_of(row.axes);
     job.created_at = row.created_at;
@@ -68,6 +70,7 @@ JobState& Scheduler::add_job(std::int64_t id, NewJob job, double now) {
   state.name = job.name;
   state.state = "running";
   state.scenario = job.scenario;
+  state.shape = result_shape(job.scenario);
   state.axes = job.axes;
   state.grid = grid_of(job.axes);
   state.cells.resize(job.cell_params.size());
@@ -147,7 +150,8 @@ void Scheduler::on_result(const std::string& identity, const proto::Result& msg)
   }
   WorkerState& w = workers_.at(identity);  // a lease implies a registered worker
   JobState& job = jobs_.at(key.first);
-  const std::string invalid = proto::validate(msg.result());
+  const std::string invalid =
+      job.shape ? check_result(msg.result(), *job.shape) : proto::validate(msg.result());
   if (!invalid.empty()) {
     counters_.set_invalid_results(counters_.invalid_results() + 1);
     spdlog::warn("invalid result job {} cell {} from {}: {}", key.first, key.second, w.ready.worker_name(),
@@ -215,10 +219,19 @@ void Scheduler::on_scenario_request(WorkerState& w, const proto::ScenarioRequest
 void Scheduler::release_all(WorkerState& w, bool lost) {
   const std::vector<CellKey> cells(w.in_flight.begin(), w.in_flight.end());
   if (cells.empty()) return;
+  const bool over_budget =
+      lost && w.results == 0 && unproven_losses_charged_ >= config_.unproven_loss_budget;
+  if (over_budget) {
+    spdlog::warn("worker {} lost before any result, loss budget spent: its {} cells are not charged",
+                 w.ready.worker_name(), cells.size());
+  } else if (lost && w.results == 0) {
+    ++unproven_losses_charged_;
+  }
+  const bool charged = lost && !over_budget;
   Store& store = out_.write();
   std::vector<std::pair<CellKey, CellState>> outcome;
   for (const CellKey& key : cells) {
-    if (!lost) {
+    if (!charged) {
       store.return_to_pending(key.first, key.second);
       outcome.emplace_back(key, CellState::kPending);
       continue;
@@ -230,7 +243,7 @@ void Scheduler::release_all(WorkerState& w, bool lost) {
   }
   for (const auto& [key, to] : outcome) {
     JobState& job = jobs_.at(key.first);
-    if (lost) ++job.cells[key.second].losses;
+    if (charged) ++job.cells[key.second].losses;
     if (to == CellState::kFailed) {
       counters_.set_cells_abandoned(counters_.cells_abandoned() + 1);
       job.cells[key.second].status = proto::CELL_FAILED;

@@ -188,6 +188,56 @@ TEST_F(CliErrorsTest, ExportMissingDb) {
                  missing);
 }
 
+// ---- export outputs: never a database, never an existing file without --force ----------
+
+TEST_F(CliErrorsTest, ExportOutIsTheDatabase) {
+  expect_failure({"export", "--db", table_, "--format", "csv", "--out", table_}, 2,
+                 "is the database being exported", table_);
+  expect_failure({"export", "--db", table_, "--format", "json", "--out", table_, "--force"}, 2,
+                 "is the database being exported", table_);
+}
+
+TEST_F(CliErrorsTest, ExportOutIsTheDatabaseUnderAnotherName) {
+  fs::create_directories(dir_ / "sub");
+  expect_failure({"export", "--db", table_, "--format", "csv", "--out", path("sub/../table.sqlite")},
+                 2, "is the database being exported", table_);
+  const std::string link = path("link.sqlite");
+  fs::create_hard_link(table_, link);
+  expect_failure({"export", "--db", link, "--format", "csv", "--out", table_}, 2,
+                 "is the database being exported", table_);
+}
+
+TEST_F(CliErrorsTest, ExportOutIsAnotherSqliteFileEvenWithForce) {
+  const std::string other = path("other.sqlite");
+  write_fixture_table(other, store::kSchemaSql, store::kSchemaVersion);
+  expect_failure({"export", "--db", table_, "--format", "csv", "--out", other, "--force"}, 2,
+                 "is an SQLite database; export never replaces one", other);
+  EXPECT_EQ(read_file(other).substr(0, 15), "SQLite format 3");
+}
+
+TEST_F(CliErrorsTest, ExportOutIsADatabasesWalFile) {
+  const std::string other = path("other.sqlite");
+  write_fixture_table(other, store::kSchemaSql, store::kSchemaVersion);
+  const std::string wal = other + "-wal";
+  std::ofstream(wal) << "wal bytes";
+  expect_failure({"export", "--db", table_, "--format", "csv", "--out", wal, "--force"}, 2,
+                 "belongs to the SQLite database", table_);
+  EXPECT_EQ(read_file(wal), "wal bytes");
+}
+
+TEST_F(CliErrorsTest, ExportOutExistingFileNeedsForce) {
+  const std::string notes = path("notes.csv");
+  std::ofstream(notes) << "keep me\n";
+  expect_failure({"export", "--db", table_, "--format", "csv", "--out", notes}, 2,
+                 "exists; pass --force to replace it", table_);
+  EXPECT_EQ(read_file(notes), "keep me\n");
+  const ChildResult r = run_child(
+      {kTrajlut, "export", "--db", table_, "--format", "csv", "--out", notes, "--force"},
+      dir_.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(read_file(notes).rfind("job_id,cell_id,a,b,c,state", 0), 0u) << read_file(notes);
+}
+
 // ---- query parameters -------------------------------------------------------------------
 
 TEST_F(CliErrorsTest, QueryUnknownAxis) {
@@ -215,12 +265,59 @@ TEST_F(CliErrorsTest, QueryUnknownJob) {
                  "no job 7", table_);
 }
 
+// ---- job ids: positive integers only (no wrap-around of -1, no 0 for "the default job") --
+
+TEST_F(CliErrorsTest, NegativeJobIdIsRefusedBeforeConnecting) {
+  expect_failure({"cancel", "-1", "--endpoint", "tcp://127.0.0.1:1", "--timeout", "0.3"}, 2,
+                 "job id '-1': expected a positive integer");
+  expect_failure({"status", "--job", "-7", "--endpoint", "tcp://127.0.0.1:1", "--timeout", "0.3"},
+                 2, "job id '-7': expected a positive integer");
+}
+
+TEST_F(CliErrorsTest, JobZeroIsNotTheDefaultJob) {
+  expect_failure({"export", "--db", table_, "--format", "csv", "--job", "0"}, 2,
+                 "job id '0': expected a positive integer", table_);
+  expect_failure({"query", "--db", table_, "--job", "0", "--param", "a=0", "--param", "b=0"}, 2,
+                 "job id '0': expected a positive integer", table_);
+  expect_failure({"cancel", "0", "--endpoint", "tcp://127.0.0.1:1", "--timeout", "0.3"}, 2,
+                 "job id '0'");
+}
+
 // ---- coordinator ------------------------------------------------------------------------
 
 TEST_F(CliErrorsTest, StatusWithoutCoordinatorTimesOut) {
   // Nothing listens on loopback port 1: the request times out (exit 5), it does not hang.
   expect_failure({"status", "--endpoint", "tcp://127.0.0.1:1", "--timeout", "0.3"}, 5,
                  "tcp://127.0.0.1:1");
+}
+
+// ---- the disk fails under `run` -----------------------------------------------------------
+
+TEST_F(CliErrorsTest, RunOnAFullDiskFailsNamingTheTableAndTheTableSurvives) {
+  const std::string db = path("full.sqlite");
+  const std::string run = kTrajlut + " run " + kSource +
+                          "/examples/catch.yaml --db " + db + " --cpu --threads 1 --grid-points 2";
+  // A file-size limit of 70 KiB (SIGXFSZ ignored: writes past it fail with EFBIG) is room
+  // for the job but not for all its results: the coordinator's commit fails mid-run.
+  const ChildResult full =
+      run_child({"/bin/bash", "-c", "trap '' XFSZ; ulimit -f 70; exec " + run}, dir_.string());
+  EXPECT_EQ(full.exit_code, 1) << full.err;
+  EXPECT_NE(full.err.find("trajlut: error: sqlite: database '" + db + "'"), std::string::npos)
+      << full.err;
+  EXPECT_EQ(full.err.find("no reply from the coordinator"), std::string::npos) << full.err;
+  {
+    const store::Database check(db, SQLITE_OPEN_READONLY);
+    store::Statement s(check.get(), "PRAGMA integrity_check");
+    ASSERT_TRUE(s.step());
+    EXPECT_EQ(s.text(0), "ok");
+  }
+  // With room again the same command resumes and completes the table.
+  const ChildResult resumed = run_child({"/bin/bash", "-c", "exec " + run}, dir_.string());
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  const store::Database check(db, SQLITE_OPEN_READONLY);
+  store::Statement s(check.get(), "SELECT count(*) FROM cells WHERE state='done'");
+  ASSERT_TRUE(s.step());
+  EXPECT_EQ(s.int64(0), 8);
 }
 
 // ---- the good path of the same fixture, so the checks above cannot pass vacuously -------

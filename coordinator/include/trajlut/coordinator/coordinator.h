@@ -21,6 +21,10 @@ struct CoordinatorConfig {
   std::chrono::milliseconds heartbeat_interval{1000};
   int liveness = 3;           // a worker silent for liveness x interval is dead
   int max_worker_losses = 3;  // a cell whose worker died this often is marked failed
+  // Losses of workers that never delivered a result (a crash on their first cell, or a
+  // silent peer) charged to their cells, in this coordinator's lifetime; beyond it such a
+  // worker's cells go back to pending uncharged, so a flood of dead peers fails no cell.
+  int unproven_loss_budget = 16;
   // Seeds sent with a cell: converged axis neighbours and extrapolations along
   // an axis from two of them (coordinator/src/seed_policy.h).  12 holds all of
   // them for a 6-axis grid swept from the corner (6 neighbours before a cell,
@@ -46,7 +50,8 @@ class Coordinator {
   // Validates the config, opens (and if needed creates or migrates) the store,
   // returns leased cells of a previous run to pending, binds, and starts the
   // event loop.  Throws std::runtime_error with a clear message: unopenable or
-  // foreign database, newer schema, bind failure, non-loopback without CURVE.
+  // foreign database, newer schema, bind failure, non-loopback without CURVE; an SQLite
+  // error while loading the jobs is a store::SqliteError naming the file.
   explicit Coordinator(const CoordinatorConfig& config);
   // Stops the loop (if still running) and closes everything.
   ~Coordinator();
@@ -60,8 +65,12 @@ class Coordinator {
 
   // Asks the loop to stop (thread- and async-signal-safe) and returns.
   void request_stop();
-  // Blocks until the loop has stopped; rethrows if the loop died of an error.
+  // Blocks until the loop has stopped; rethrows if the loop died of an error.  An SQLite
+  // error (full disk, corrupt page, read-only file) is rethrown as a store::SqliteError
+  // whose message names the database file.
   void wait();
+  // True once the loop has ended (stopped, or died of an error: wait() then rethrows it).
+  bool stopped() const;
 
  private:
   struct Impl;

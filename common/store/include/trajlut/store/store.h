@@ -14,6 +14,7 @@
 #include "trajlut/common/cell_result.h"
 #include "trajlut/proto/messages.pb.h"
 #include "trajlut/store/sqlite.h"
+#include "trajlut/store/writer_lock.h"
 
 namespace trajlut::store {
 
@@ -59,7 +60,8 @@ struct ResultMeta {
 
 class Store {
  public:
-  // Opens or creates; throws std::runtime_error naming the file and the problem.
+  // Takes the writer lock, then opens or creates; throws std::runtime_error naming the
+  // file and the problem (another coordinator holding it included).
   explicit Store(const std::string& path);
   ~Store();
   Store(const Store&) = delete;
@@ -86,6 +88,14 @@ class Store {
   std::optional<std::int64_t> find_running_job(const std::string& spec_hash);
   // One transaction: the job, its files, axes and every cell (pending).
   std::int64_t create_job(const NewJob& job, double now);
+  // A large job is created across several transactions: begin_job writes the job, its
+  // files and axes with n_cells 0 (its own transaction), insert_cells its cells in batches
+  // and finish_job sets n_cells (both in the caller's transaction).  A job left with
+  // n_cells 0 by a crash is removed, with its rows, when the store is next opened.
+  std::int64_t begin_job(const NewJob& job, double now);
+  void insert_cells(std::int64_t job, std::int64_t first_cell,
+                    const std::vector<std::vector<double>>& params);
+  void finish_job(std::int64_t job, std::int64_t n_cells);
 
   // The following expect the caller's Transaction.
   void mark_leased(std::int64_t job, std::int64_t cell, int attempt);
@@ -110,7 +120,11 @@ class Store {
   // reset/rebound on each use; finalized before the connection closes.
   struct Cached;
   Cached& hot();
+  // The job row, its files and axes (caller's transaction); returns the job id.
+  std::int64_t insert_job(const NewJob& job, std::int64_t n_cells, double now);
+  void remove_unfinished_jobs();
 
+  WriterLock lock_;  // first in, last out: held while SQLite has the file open
   Database db_;
   std::string path_;
   std::unique_ptr<Cached> hot_;
