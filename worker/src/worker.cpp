@@ -40,8 +40,17 @@ struct Task {
   std::uint32_t attempt = 0;
   std::vector<double> params;
   std::vector<trajlut::Seed> seeds;
+  planner::StartPolicy starts = planner::StartPolicy::kConfigured;
   std::shared_ptr<const trajlut::Scenario> scenario;
 };
+
+planner::StartPolicy start_policy(proto::StartPolicy p) {
+  switch (p) {
+    case proto::START_ALL: return planner::StartPolicy::kAll;
+    case proto::START_SEEDS_ONLY: return planner::StartPolicy::kSeedsOnly;
+    default: return planner::StartPolicy::kConfigured;
+  }
+}
 
 struct Done {
   std::uint64_t job_id = 0;
@@ -212,7 +221,7 @@ struct Worker::Impl {
             solver = std::make_unique<planner::CellSolver>(task.scenario, sc);
             solver_job = task.job_id;
           }
-          d.result = solver->solve(task.params, task.seeds);
+          d.result = solver->solve(task.params, task.seeds, task.starts);
         }
       } catch (const std::exception& e) {
         // Not a crash: a result the table records (status failed, with the reason).
@@ -526,6 +535,7 @@ struct Worker::Impl {
     t.attempt = cell.attempt();
     t.params.assign(cell.params().begin(), cell.params().end());
     for (const proto::Seed& seed : cell.seeds()) t.seeds.push_back(proto::from_proto(seed));
+    t.starts = start_policy(cell.starts());
     const auto sc = scenarios.find(cell.job_id());
     if (sc != scenarios.end()) t.scenario = sc->second;
     if (config.bench_fake_solver_ms == 0 && !t.scenario) {

@@ -71,9 +71,10 @@ struct CellSolver::Impl {
 
   // The steps of solve(), in its order.
   int max_starts(bool seeded) const;
-  void add_seed_starts(const std::vector<Seed>& seeds, int max_starts, std::vector<std::vector<double>>& starts,
+  void add_seed_starts(const std::vector<Seed>& seeds, size_t max_seeds, std::vector<std::vector<double>>& starts,
                        CellResult& result);
-  BestRun run_starts(const std::vector<std::vector<double>>& starts, size_t n_seeds, CellResult& result);
+  BestRun run_starts(const std::vector<std::vector<double>>& starts, size_t n_seeds, bool stop_at_converged_seed,
+                     CellResult& result);
   void write_solution(const BestRun& best, CellResult& result);
 };
 
@@ -105,7 +106,7 @@ int CellSolver::Impl::max_starts(bool seeded) const {
                                                 : scenario_starts;
 }
 
-void CellSolver::Impl::add_seed_starts(const std::vector<Seed>& seeds, int max_starts,
+void CellSolver::Impl::add_seed_starts(const std::vector<Seed>& seeds, size_t max_seeds,
                                        std::vector<std::vector<double>>& starts, CellResult& result) {
   // Best seed first, judged at this cell: every seed is evaluated once
   // (no gradient) and they run in order of raw constraint violation,
@@ -141,16 +142,11 @@ void CellSolver::Impl::add_seed_starts(const std::vector<Seed>& seeds, int max_s
   std::stable_sort(ranked.begin(), ranked.end(), [](const Ranked& a, const Ranked& b) {
     return a.violation != b.violation ? a.violation < b.violation : a.cost < b.cost;
   });
-  // One start of the budget stays heuristic (when the budget has more
-  // than one): a cell whose seeds all fail (an infeasible region, a
-  // neighbour in another basin) still gets a cold guess, as a cell
-  // without neighbours would.
-  const size_t max_seeds = static_cast<size_t>(std::max(1, max_starts - 1));
   for (size_t i = 0; i < ranked.size() && i < max_seeds; ++i) starts.push_back(std::move(ranked[i].x));
 }
 
 BestRun CellSolver::Impl::run_starts(const std::vector<std::vector<double>>& starts, size_t n_seeds,
-                                     CellResult& result) {
+                                     bool stop_at_converged_seed, CellResult& result) {
   const Scenario& sc = *scenario;
   SlsqpSettings settings = slsqp_settings(sc);
   settings.gradient_every_evaluation = config.gradient_every_evaluation;
@@ -159,7 +155,7 @@ BestRun CellSolver::Impl::run_starts(const std::vector<std::vector<double>>& sta
   size_t n_run = 0;
   bool seed_converged = false;
   for (size_t s = 0; s < starts.size(); ++s) {
-    if (seed_converged && config.stop_at_converged_seed) break;
+    if (seed_converged && stop_at_converged_seed) break;
     ++n_run;
     SlsqpRun run;
     if (preconditioned) {
@@ -232,7 +228,8 @@ void CellSolver::Impl::write_solution(const BestRun& best, CellResult& result) {
   result.min_signed_distance = pr.min_enforced_distance();
 }
 
-CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::vector<Seed>& seeds) {
+CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::vector<Seed>& seeds,
+                             StartPolicy policy) {
   const Scenario& sc = *impl_->scenario;
   if (cell_params.size() != sc.axes.size()) {
     throw std::invalid_argument("CellSolver::solve: " + std::to_string(cell_params.size()) +
@@ -253,14 +250,27 @@ CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::
 
     // Initial guesses: seeds first (when allowed), then heuristics.
     const bool seeded = impl_->config.use_seeds && !seeds.empty();
-    const int max_starts = impl_->max_starts(seeded);
     std::vector<std::vector<double>> starts;
-    if (seeded) impl_->add_seed_starts(seeds, max_starts, starts, result);
+    int n_heuristic = 0;
+    bool stop_at_converged_seed = false;
+    if (policy == StartPolicy::kConfigured) {
+      const int max_starts = impl_->max_starts(seeded);
+      // One start of the budget stays heuristic (when the budget has more
+      // than one): a cell whose seeds all fail (an infeasible region, a
+      // neighbour in another basin) still gets a cold guess, as a cell
+      // without neighbours would.
+      if (seeded) impl_->add_seed_starts(seeds, static_cast<size_t>(std::max(1, max_starts - 1)), starts, result);
+      n_heuristic = max_starts - static_cast<int>(starts.size());
+      stop_at_converged_seed = impl_->config.stop_at_converged_seed;
+    } else {
+      if (seeded) impl_->add_seed_starts(seeds, seeds.size(), starts, result);
+      // kAll: the cold solve's starts, whatever the seeds.
+      if (policy == StartPolicy::kAll) n_heuristic = impl_->max_starts(false);
+    }
     const size_t n_seeds = starts.size();
-    const int n_heuristic = max_starts - static_cast<int>(n_seeds);
     for (auto& x : heuristic_guesses(sc, target, problem, n_heuristic)) starts.push_back(std::move(x));
 
-    const BestRun best = impl_->run_starts(starts, n_seeds, result);
+    const BestRun best = impl_->run_starts(starts, n_seeds, stop_at_converged_seed, result);
     if (best.x.empty()) {
       result.status = CellStatus::kFailed;
       result.reason = starts.empty() ? "no initial guess" : "every start failed in NLopt: " + best.last_error;

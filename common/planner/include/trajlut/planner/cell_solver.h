@@ -37,6 +37,21 @@ struct SolverConfig {
   bool precondition = true;
 };
 
+// Which starts solve() runs.
+enum class StartPolicy {
+  // SolverConfig's budget: max_starts in all, seeds first (capped by
+  // max_seeded_starts), stopping at the first converged seed when
+  // stop_at_converged_seed (the single-pass table).
+  kConfigured,
+  // Every seed and all the scenario's heuristic starts (SolverConfig::max_starts
+  // of them), each run to completion: the cell is never worse than its cold
+  // solve, nor than any seed's (a cell of a neighbour-consistent table).
+  kAll,
+  // The seeds alone, each run to completion (a refinement from one
+  // neighbour's solution).
+  kSeedsOnly,
+};
+
 // SLSQP's settings from the scenario's solver block: what CellSolver runs every start with
 // (before SolverConfig::gradient_every_evaluation).
 SlsqpSettings slsqp_settings(const Scenario& scenario);
@@ -66,7 +81,9 @@ class CellSolver {
   // stop_at_converged_seed, the starts after the first converged seed are
   // skipped.  CellResult.starts counts the starts run; iterations /
   // evaluations are summed over them (evaluations include the ranking's).
-  CellResult solve(const std::vector<double>& cell_params, const std::vector<Seed>& seeds);
+  // `policy` chooses the starts (StartPolicy); kConfigured is the above.
+  CellResult solve(const std::vector<double>& cell_params, const std::vector<Seed>& seeds,
+                   StartPolicy policy = StartPolicy::kConfigured);
 
   // The problem and collision model behind solve() (for tests and benches).
   TrajectoryProblem& problem();
