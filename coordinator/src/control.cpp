@@ -89,6 +89,16 @@ void Control::on_status(const std::string& identity, const proto::StatusRequest&
     const double elapsed = std::chrono::duration<double>(now - job.loaded_at).count();
     // Guard the division: a job loaded this very instant has no rate yet.
     j->set_rate_cells_per_s(elapsed > 1e-3 ? static_cast<double>(job.stored_since_load) / elapsed : 0);
+    j->set_table(job.consistent ? proto::TABLE_NEIGHBOUR_CONSISTENT : proto::TABLE_SINGLE_PASS);
+    j->set_refinements_pending(job.refine_pending.size());
+    j->set_refinements_leased(job.refining.size());
+    for (const auto& [sweep, count] : job.sweeps) {
+      proto::SweepStatus* sw = j->add_sweeps();
+      sw->set_sweep(sweep);
+      sw->set_queued(count.queued);
+      sw->set_done(count.done);
+      sw->set_improved(count.improved);
+    }
     for (const AxisRow& a : job.axes) {
       proto::AxisInfo* ax = j->add_axes();
       ax->set_name(a.name);

@@ -29,6 +29,8 @@ std::string spec_hash(const proto::JobSpec& spec, int planner_version) {
   // Counts first, so the file list and the grid cannot run into each other.
   h.field(std::to_string(spec.grid().points_size()));
   for (const int n : spec.grid().points()) h.field(std::to_string(n));
+  // The default table adds nothing, so its hashes are those of earlier builds.
+  if (spec.table() == proto::TABLE_SINGLE_PASS) h.field("table single-pass");
   return h.hex();
 }
 
@@ -76,6 +78,7 @@ NewJob build_job(const proto::JobSpec& spec) {
   NewJob job;
   job.name = spec.name().empty() ? (scenario.name.empty() ? source.path : scenario.name) : spec.name();
   job.spec_hash = spec_hash(spec);
+  job.table_mode = spec.table() == proto::TABLE_SINGLE_PASS ? "single-pass" : "neighbour-consistent";
   job.scenario = spec.scenario();
   for (const GridAxis& a : scenario.axes) job.axes.push_back({a.name, a.lo, a.hi, a.n});
   job.cell_params.reserve(static_cast<std::size_t>(n_cells));

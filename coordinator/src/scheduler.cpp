@@ -16,11 +16,25 @@ Grid grid_of(const std::vector<AxisRow>& axes) {
   return Grid(points);
 }
 
-void count_status(JobState& job, int status) {
-  if (status == proto::CELL_CONVERGED) ++job.n_converged;
-  if (status == proto::CELL_INFEASIBLE) ++job.n_infeasible;
-  if (status == proto::CELL_FAILED) ++job.n_solver_failed;
+void count_status(JobState& job, int status, int by = 1) {
+  if (status == proto::CELL_CONVERGED) job.n_converged += by;
+  if (status == proto::CELL_INFEASIBLE) job.n_infeasible += by;
+  if (status == proto::CELL_FAILED) job.n_solver_failed += by;
 }
+
+// A neighbour's solution may improve a cell, and a refinement's result
+// replaces the cell's row, only by more than this share of its cost: the
+// cost depends on the trajectory alone, so a solution that costs less than
+// the cell's converged one by this much, or a converged solution where the
+// cell has none, is a better answer for the cell if it converges there.
+constexpr double kImprovement = 1e-3;
+
+bool may_improve(const CellRow& target, double cost) {
+  return target.state == CellState::kDone &&
+         (target.status != proto::CELL_CONVERGED || cost < target.cost * (1 - kImprovement));
+}
+
+bool converged(const CellRow& c) { return c.state == CellState::kDone && c.status == proto::CELL_CONVERGED; }
 
 }  // namespace
 
@@ -51,6 +65,16 @@ void Scheduler::load_jobs() {
     job.created_at = row.created_at;
     job.finished_at = row.finished_at;
     job.cells = store.load_cells(row.job_id);
+    job.consistent = row.table_mode != "single-pass";
+    for (store::RefinementRow& r : store.load_refinements(row.job_id)) {
+      const RefKey key{r.cell_id, r.seed_cell, r.seed_cost};
+      SweepCount& sweep = job.sweeps[r.sweep];
+      ++sweep.queued;
+      if (r.state == "done") ++sweep.done;
+      if (r.outcome == "improved") ++sweep.improved;
+      if (r.state != "done") job.refine_pending.emplace(r.sweep, key);
+      job.refinements.emplace(key, std::move(r));
+    }
     if (static_cast<std::int64_t>(job.cells.size()) != row.n_cells || job.grid.n_cells() != row.n_cells) {
       throw std::runtime_error("store: job " + std::to_string(row.job_id) + " has an inconsistent cell count");
     }
@@ -75,6 +99,7 @@ JobState& Scheduler::add_job(std::int64_t id, NewJob job, double now) {
     state.cells[c].cell_id = static_cast<std::int64_t>(c);
     state.cells[c].params = std::move(job.cell_params[c]);
   }
+  state.consistent = job.table_mode != "single-pass";
   state.created_at = now;
   state.loaded_at = Clock::now();
   index_cells(state);
@@ -152,10 +177,21 @@ void Scheduler::on_result(const std::string& identity, const proto::Result& msg)
     counters_.set_invalid_results(counters_.invalid_results() + 1);
     spdlog::warn("invalid result job {} cell {} from {}: {}", key.first, key.second, w.ready.worker_name(),
                  invalid);
-    out_.write().return_to_pending(key.first, key.second);
-    release(w, job, key, CellState::kPending);
+    if (const std::optional<RefKey> ref = lease->second.refinement) {
+      out_.write().release_refinement(job.id, job.refinements.at(*ref), /*lost=*/false, config_.max_worker_losses);
+      release_refinement(w, job, key, *ref, /*to_pending=*/true);
+    } else {
+      out_.write().return_to_pending(key.first, key.second);
+      release(w, job, key, CellState::kPending);
+    }
     counters_.set_cells_reissued(counters_.cells_reissued() + 1);
     out_.send_error(identity, proto::ERROR_INVALID_RESULT, "result." + invalid);
+    return;
+  }
+  if (lease->second.refinement) {
+    const Lease refinement = lease->second;
+    on_refinement_result(w, job, key, refinement, msg, ack);
+    out_.send(identity, ack_env);
     return;
   }
   const ResultMeta meta{w.ready.worker_name(), w.ready.backend(), w.ready.gpu_name(), lease->second.n_seeds};
@@ -167,13 +203,121 @@ void Scheduler::on_result(const std::string& identity, const proto::Result& msg)
                              std::to_string(key.first) + " is leased in memory but not on disk");
   }
   job.cells[key.second].status = msg.result().status();
+  job.cells[key.second].cost = msg.result().cost();
   count_status(job, msg.result().status());
   ++job.stored_since_load;
   ++w.results;
   counters_.set_results_stored(counters_.results_stored() + 1);
+  job.cells[key.second].state = CellState::kDone;  // before queueing: a stored cell is a refinement target
+  if (job.consistent) queue_refinements(job, key.second, 0);
   release(w, job, key, CellState::kDone);
   ack->set_stored(true);
   out_.send(identity, ack_env);
+}
+
+void Scheduler::queue_refinements(JobState& job, std::int64_t cell, int sweep) {
+  const CellRow& c = job.cells[cell];
+  for (const Grid::AxisRay& ray : job.grid.rays(cell)) {
+    const std::int64_t n = ray.near;
+    if (n < 0) continue;
+    if (converged(c) && may_improve(job.cells[n], c.cost)) queue_refinement(job, n, cell, sweep + 1);
+    // A neighbour's solution was a seed of the first pass only if that
+    // neighbour had converged when the cell was issued: run it here anyway
+    // (a refinement of a key already queued is not queued again).
+    if (sweep == 0 && converged(job.cells[n]) && may_improve(c, job.cells[n].cost)) {
+      queue_refinement(job, cell, n, 1);
+    }
+  }
+}
+
+void Scheduler::queue_refinement(JobState& job, std::int64_t cell, std::int64_t seed_cell, int sweep) {
+  store::RefinementRow r;
+  r.cell_id = cell;
+  r.seed_cell = seed_cell;
+  r.seed_cost = job.cells[seed_cell].cost;
+  r.sweep = sweep;
+  const RefKey key{cell, seed_cell, r.seed_cost};
+  if (job.refinements.count(key) != 0) return;
+  out_.write().add_refinement(job.id, r);
+  ++job.sweeps[sweep].queued;
+  job.refine_pending.emplace(sweep, key);
+  job.refinements.emplace(key, std::move(r));
+}
+
+void Scheduler::on_refinement_result(WorkerState& w, JobState& job, const CellKey& key, const Lease& lease,
+                                     const proto::Result& msg, proto::ResultAck* ack) {
+  const RefKey ref = *lease.refinement;
+  store::RefinementRow& row = job.refinements.at(ref);
+  CellRow& cell = job.cells[key.second];
+  const proto::CellResult& r = msg.result();
+  const bool better = r.status() == proto::CELL_CONVERGED && may_improve(cell, r.cost());
+  Store& store = out_.write();
+  const ResultMeta meta{w.ready.worker_name(), w.ready.backend(), w.ready.gpu_name(), lease.n_seeds};
+  // One group transaction: the row (only if better, checked again in SQL),
+  // the refinement's outcome and the refinements the improvement queues.
+  const bool improved =
+      better && store.replace_result(job.id, key.second, lease.attempt, r, meta, unix_now(), kImprovement);
+  store.finish_refinement(job.id, row, improved ? "improved" : "kept");
+  SweepCount& sweep = job.sweeps[row.sweep];
+  ++sweep.done;
+  if (improved) {
+    ++sweep.improved;
+    count_status(job, cell.status, -1);
+    cell.status = r.status();
+    cell.cost = r.cost();
+    count_status(job, cell.status);
+    queue_refinements(job, key.second, row.sweep);
+  }
+  row.state = "done";
+  row.outcome = improved ? "improved" : "kept";
+  ++w.results;
+  ack->set_stored(improved);
+  if (!improved) ack->set_reason("refinement kept the stored result (not better)");
+  release_refinement(w, job, key, ref, /*to_pending=*/false);
+}
+
+void Scheduler::release_refinement(WorkerState& w, JobState& job, const CellKey& key, const RefKey& ref,
+                                   bool to_pending) {
+  leases_.erase(key);
+  w.in_flight.erase(key);
+  job.refining.erase(key.second);
+  store::RefinementRow& row = job.refinements.at(ref);
+  if (to_pending) {
+    row.state = "pending";
+    job.refine_pending.emplace(row.sweep, ref);
+  }
+  maybe_finish(job);
+}
+
+std::optional<RefKey> Scheduler::next_refinement(JobState& job) {
+  for (auto it = job.refine_pending.begin(); it != job.refine_pending.end();) {
+    const RefKey key = it->second;
+    const auto [cell, seed_cell, seed_cost] = key;
+    if (job.refining.count(cell) != 0) {
+      ++it;
+      continue;
+    }
+    it = job.refine_pending.erase(it);
+    store::RefinementRow& row = job.refinements.at(key);
+    // Stale: the seed cell has improved since (its new solution is queued
+    // under its new cost), or the cell has become as good.
+    const CellRow& seed = job.cells[seed_cell];
+    if (converged(seed) && seed.cost == seed_cost && may_improve(job.cells[cell], seed_cost)) return key;
+    out_.write().finish_refinement(job.id, row, "skipped");
+    row.state = "done";
+    row.outcome = "skipped";
+    ++job.sweeps[row.sweep].done;
+  }
+  maybe_finish(job);
+  return std::nullopt;
+}
+
+bool Scheduler::has_work(const JobState& job) const {
+  if (!job.pending.empty()) return true;
+  for (const auto& [sweep, key] : job.refine_pending) {
+    if (job.refining.count(std::get<0>(key)) == 0) return true;
+  }
+  return false;
 }
 
 void Scheduler::release(WorkerState& w, JobState& job, const CellKey& key, CellState to) {
@@ -189,7 +333,10 @@ void Scheduler::release(WorkerState& w, JobState& job, const CellKey& key, CellS
 }
 
 void Scheduler::maybe_finish(JobState& job) {
-  if (job.state != "running" || !job.pending.empty() || job.n_leased != 0) return;
+  if (job.state != "running" || !job.pending.empty() || job.n_leased != 0 || !job.refine_pending.empty() ||
+      !job.refining.empty()) {
+    return;
+  }
   job.state = "done";
   job.finished_at = unix_now();
   out_.write().set_job_state(job.id, job.state, job.finished_at);
@@ -217,7 +364,24 @@ void Scheduler::release_all(WorkerState& w, bool lost) {
   if (cells.empty()) return;
   Store& store = out_.write();
   std::vector<std::pair<CellKey, CellState>> outcome;
+  std::vector<std::pair<CellKey, RefKey>> refinements;
   for (const CellKey& key : cells) {
+    if (const std::optional<RefKey> ref = leases_.at(key).refinement) {
+      JobState& job = jobs_.at(key.first);
+      const bool abandoned = store.release_refinement(job.id, job.refinements.at(*ref), lost, config_.max_worker_losses);
+      refinements.emplace_back(key, *ref);
+      if (abandoned) {
+        store::RefinementRow& row = job.refinements.at(*ref);
+        row.state = "done";
+        row.outcome = "abandoned";
+        ++job.sweeps[row.sweep].done;
+        spdlog::warn("job {} refinement of cell {} from cell {} abandoned after {} worker losses", key.first,
+                     key.second, row.seed_cell, config_.max_worker_losses);
+      } else {
+        counters_.set_cells_reissued(counters_.cells_reissued() + 1);
+      }
+      continue;
+    }
     if (!lost) {
       store.return_to_pending(key.first, key.second);
       outcome.emplace_back(key, CellState::kPending);
@@ -241,11 +405,15 @@ void Scheduler::release_all(WorkerState& w, bool lost) {
     }
     release(w, job, key, to);
   }
+  for (const auto& [key, ref] : refinements) {
+    JobState& job = jobs_.at(key.first);
+    release_refinement(w, job, key, ref, job.refinements.at(ref).state != "done");
+  }
 }
 
 JobState* Scheduler::next_job() {
   for (auto& [id, job] : jobs_) {
-    if (job.state == "running" && !job.pending.empty()) return &job;
+    if (job.state == "running" && has_work(job)) return &job;
   }
   return nullptr;
 }
@@ -254,6 +422,7 @@ void Scheduler::dispatch() {
   struct Issue {
     std::string identity;
     proto::Envelope env;
+    std::optional<RefKey> refinement;
   };
   std::vector<Issue> issues;
   // Round-robin over the workers with credits, one cell per worker per pass,
@@ -263,6 +432,37 @@ void Scheduler::dispatch() {
     for (auto it = workers_.hungry().begin(); it != workers_.hungry().end() && job;) {
       const std::string& identity = *it;
       WorkerState& w = workers_.at(identity);
+      if (job->pending.empty()) {
+        // First-pass cells first; then the refinements, one per cell at a time.
+        const std::optional<RefKey> ref = next_refinement(*job);
+        if (!ref) {
+          job = next_job();
+          continue;
+        }
+        const std::int64_t cell_id = std::get<0>(*ref);
+        CellRow& cell = job->cells[cell_id];
+        cell.attempts += 1;
+        job->refining.insert(cell_id);
+        job->refinements.at(*ref).state = "leased";
+        const CellKey key{job->id, cell_id};
+        w.in_flight.insert(key);
+        Issue issue{identity, {}, ref};
+        proto::Cell* msg = issue.env.mutable_cell();
+        msg->set_job_id(static_cast<std::uint64_t>(job->id));
+        msg->set_cell_id(static_cast<std::uint64_t>(cell_id));
+        msg->set_attempt(static_cast<std::uint32_t>(cell.attempts));
+        msg->mutable_params()->Assign(cell.params.begin(), cell.params.end());
+        msg->set_starts(proto::START_SEEDS_ONLY);
+        for (auto& [c, seed] : out_.store().converged_splines(job->id, {std::get<1>(*ref)})) {
+          proto::to_proto(seed, msg->add_seeds());
+        }
+        if (w.jobs_sent.insert(job->id).second) *msg->mutable_scenario() = job->scenario;
+        leases_[key] = Lease{identity, cell.attempts, msg->seeds_size(), ref};
+        issues.push_back(std::move(issue));
+        if (!has_work(*job)) job = next_job();
+        it = workers_.spend_credit(it);
+        continue;
+      }
       const std::int64_t cell_id = job->pending.begin()->second;
       job->pending.erase(job->pending.begin());
       CellRow& cell = job->cells[cell_id];
@@ -271,17 +471,18 @@ void Scheduler::dispatch() {
       ++job->n_leased;
       const CellKey key{job->id, cell_id};
       w.in_flight.insert(key);
-      Issue issue{identity, {}};
+      Issue issue{identity, {}, std::nullopt};
       proto::Cell* msg = issue.env.mutable_cell();
+      if (job->consistent) msg->set_starts(proto::START_ALL);
       msg->set_job_id(static_cast<std::uint64_t>(job->id));
       msg->set_cell_id(static_cast<std::uint64_t>(cell_id));
       msg->set_attempt(static_cast<std::uint32_t>(cell.attempts));
       msg->mutable_params()->Assign(cell.params.begin(), cell.params.end());
       const int n_seeds = seeds_.add_seeds(out_.store(), job->id, job->grid, job->cells, cell_id, msg);
       if (w.jobs_sent.insert(job->id).second) *msg->mutable_scenario() = job->scenario;
-      leases_[key] = Lease{identity, cell.attempts, n_seeds};
+      leases_[key] = Lease{identity, cell.attempts, n_seeds, std::nullopt};
       issues.push_back(std::move(issue));
-      if (job->pending.empty()) job = next_job();
+      if (!has_work(*job)) job = next_job();
       it = workers_.spend_credit(it);
     }
   }
@@ -292,8 +493,14 @@ void Scheduler::dispatch() {
   // group transaction this is one UPDATE, no fsync of its own.
   Store& store = out_.write();
   for (const Issue& i : issues) {
-    store.mark_leased(static_cast<std::int64_t>(i.env.cell().job_id()),
-                      static_cast<std::int64_t>(i.env.cell().cell_id()), static_cast<int>(i.env.cell().attempt()));
+    const auto job_id = static_cast<std::int64_t>(i.env.cell().job_id());
+    const auto cell_id = static_cast<std::int64_t>(i.env.cell().cell_id());
+    const int attempt = static_cast<int>(i.env.cell().attempt());
+    if (i.refinement) {
+      store.lease_refinement(job_id, jobs_.at(job_id).refinements.at(*i.refinement), attempt);
+    } else {
+      store.mark_leased(job_id, cell_id, attempt);
+    }
   }
   for (Issue& i : issues) out_.send(i.identity, i.env);
 }

@@ -6,7 +6,9 @@
 #include <cstdint>
 #include <map>
 #include <set>
+#include <optional>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -23,6 +25,14 @@ namespace trajlut::coordinator {
 // Seconds since the epoch: the clock of the store's timestamps.
 double unix_now();
 
+// A refinement's key: the cell re-solved, the neighbour whose solution seeds
+// it and that solution's cost when queued (store::RefinementRow).
+using RefKey = std::tuple<std::int64_t, std::int64_t, double>;
+
+struct SweepCount {
+  std::uint64_t queued = 0, done = 0, improved = 0;
+};
+
 struct JobState {
   std::int64_t id = 0;
   std::string name, state;
@@ -36,12 +46,19 @@ struct JobState {
   double created_at = 0, finished_at = 0;
   Clock::time_point loaded_at;
   std::uint64_t stored_since_load = 0;
+  // Neighbour-consistent table: refinements follow the first pass.
+  bool consistent = true;
+  std::map<RefKey, store::RefinementRow> refinements;        // every one queued
+  std::set<std::pair<int, RefKey>> refine_pending;           // (sweep, key)
+  std::set<std::int64_t> refining;                           // cells with a refinement in flight
+  std::map<int, SweepCount> sweeps;                          // by sweep
 };
 
 struct Lease {
   std::string identity;
   int attempt = 0;
   int n_seeds = 0;
+  std::optional<RefKey> refinement;  // set: a refinement of a stored cell
 };
 
 class Scheduler {
@@ -78,6 +95,20 @@ class Scheduler {
   void release(WorkerState& w, JobState& job, const CellKey& key, CellState to);
   void maybe_finish(JobState& job);
   JobState* next_job();
+  // Neighbour-consistent tables.  After cell `cell`'s row was written by a
+  // result of sweep `sweep` (0: the first pass), queues the refinements it
+  // may bring: its solution at every stored neighbour that it may improve,
+  // and (first pass) every converged neighbour's solution at it.
+  void queue_refinements(JobState& job, std::int64_t cell, int sweep);
+  void queue_refinement(JobState& job, std::int64_t cell, std::int64_t seed_cell, int sweep);
+  void on_refinement_result(WorkerState& w, JobState& job, const CellKey& key, const Lease& lease,
+                            const proto::Result& msg, proto::ResultAck* ack);
+  // Ends a refinement's lease; to_pending: it is issued again later.
+  void release_refinement(WorkerState& w, JobState& job, const CellKey& key, const RefKey& ref, bool to_pending);
+  // The next refinement to issue (none: nullopt); those made stale by a
+  // later result are finished as skipped on the way.
+  std::optional<RefKey> next_refinement(JobState& job);
+  bool has_work(const JobState& job) const;
 
   const CoordinatorConfig& config_;
   GroupCommit& out_;

@@ -54,6 +54,15 @@ int pragma_int(sqlite3* db, const char* sql) {
   return static_cast<int>(s.int64(0));
 }
 
+// The result columns that store_result and replace_result write (?3: attempt).
+constexpr const char* kResultColumns =
+    "status=?4, reason=?5, cost=?6, max_violation=?7, "
+    "T=?8, n_joints=?9, n_ctrl=?10, coefficients=?11, n_via=?12, t_via=?13, q_via=?14, "
+    "base_pose_via=?15, min_signed_distance=?16, iterations=?17, evaluations=?18, "
+    "starts=?19, best_start=?20, wall_s=?21, collision_s=?22, gpu_wait_s=?23, "
+    "dynamics_s=?24, solver_s=?25, worker=?26, backend=?27, gpu_name=?28, attempt=?3, "
+    "n_seeds=?29, stored_at=?30 ";
+
 }  // namespace
 
 struct Store::Cached {
@@ -74,23 +83,24 @@ struct Store::Cached {
                     "stored_at=CASE WHEN losses+1>=?3 THEN ?5 ELSE stored_at END "
                     "WHERE job_id=?1 AND cell_id=?2 AND state='leased' RETURNING state",
                     true),
-        store_result(
-            db,
-            "UPDATE cells SET state='done', status=?4, reason=?5, cost=?6, max_violation=?7, "
-            "T=?8, n_joints=?9, n_ctrl=?10, coefficients=?11, n_via=?12, t_via=?13, q_via=?14, "
-            "base_pose_via=?15, min_signed_distance=?16, iterations=?17, evaluations=?18, "
-            "starts=?19, best_start=?20, wall_s=?21, collision_s=?22, gpu_wait_s=?23, "
-            "dynamics_s=?24, solver_s=?25, worker=?26, backend=?27, gpu_name=?28, attempt=?3, "
-            "n_seeds=?29, stored_at=?30 "
-            "WHERE job_id=?1 AND cell_id=?2 AND state='leased' AND attempts=?3",
-            true),
+        store_result(db,
+                     (std::string("UPDATE cells SET state='done', ") + kResultColumns +
+                      "WHERE job_id=?1 AND cell_id=?2 AND state='leased' AND attempts=?3")
+                         .c_str(),
+                     true),
+        replace_result(db,
+                       (std::string("UPDATE cells SET ") + kResultColumns +
+                        "WHERE job_id=?1 AND cell_id=?2 AND state='done' AND attempts=?3 "
+                        "AND ?4='converged' AND (status IS NOT 'converged' OR ?6 < cost * (1 - ?31))")
+                           .c_str(),
+                       true),
         set_job_state(db, "UPDATE jobs SET state=?2, finished_at=?3 WHERE job_id=?1", true),
         converged_spline(db,
                          "SELECT T, coefficients FROM cells WHERE job_id=?1 AND cell_id=?2 "
                          "AND state='done' AND status='converged'",
                          true) {}
   Statement begin, commit, rollback;
-  Statement mark_leased, return_to_pending, record_loss, store_result, set_job_state;
+  Statement mark_leased, return_to_pending, record_loss, store_result, replace_result, set_job_state;
   Statement converged_spline;
 };
 
@@ -141,11 +151,20 @@ Store::Store(const std::string& path) : db_(open_file(path)), path_(path) {
       // the catch below closes the connection, which rolls this back.
       exec(db_.get(), "BEGIN IMMEDIATE");
       exec(db_.get(), kSchemaSql);
+      exec(db_.get(), kRefinementsSql);
       exec(db_.get(), ("PRAGMA user_version=" + std::to_string(kSchemaVersion)).c_str());
       exec(db_.get(), ("PRAGMA application_id=" + std::to_string(kApplicationId)).c_str());
       exec(db_.get(), "COMMIT");
+    } else if (version == 1) {
+      // Schema 1 -> 2 in one transaction: its jobs were single-pass tables.
+      exec(db_.get(), "BEGIN IMMEDIATE");
+      exec(db_.get(),
+           "ALTER TABLE jobs ADD COLUMN table_mode TEXT NOT NULL DEFAULT 'single-pass' "
+           "CHECK (table_mode IN ('neighbour-consistent', 'single-pass'))");
+      exec(db_.get(), kRefinementsSql);
+      exec(db_.get(), ("PRAGMA user_version=" + std::to_string(kSchemaVersion)).c_str());
+      exec(db_.get(), "COMMIT");
     }
-    // 0 < version < kSchemaVersion cannot occur yet: 1 is the first schema.
   } catch (const std::exception& e) {
     // db_ closes as the constructor unwinds, which rolls back an unfinished schema.
     throw std::runtime_error("database '" + path + "': " + e.what());
@@ -173,7 +192,8 @@ void Store::Transaction::commit() {
 
 int Store::reset_leased() {
   Transaction tx(*this);
-  const int n = Statement(db_.get(), "UPDATE cells SET state='pending' WHERE state='leased'").run();
+  int n = Statement(db_.get(), "UPDATE cells SET state='pending' WHERE state='leased'").run();
+  n += Statement(db_.get(), "UPDATE refinements SET state='pending' WHERE state='leased'").run();
   tx.commit();
   return n;
 }
@@ -182,7 +202,7 @@ std::vector<JobRow> Store::load_jobs() {
   std::vector<JobRow> jobs;
   Statement s(db_.get(),
               "SELECT job_id, name, state, spec_hash, scenario_name, scenario_yaml, n_cells, "
-              "created_at, coalesce(finished_at, 0) FROM jobs ORDER BY job_id");
+              "created_at, coalesce(finished_at, 0), table_mode FROM jobs ORDER BY job_id");
   while (s.step()) {
     JobRow j;
     j.job_id = s.int64(0);
@@ -194,6 +214,7 @@ std::vector<JobRow> Store::load_jobs() {
     j.n_cells = s.int64(6);
     j.created_at = s.real(7);
     j.finished_at = s.real(8);
+    j.table_mode = s.text(9);
     jobs.push_back(std::move(j));
   }
   for (JobRow& j : jobs) {
@@ -211,7 +232,8 @@ std::vector<JobRow> Store::load_jobs() {
 std::vector<CellRow> Store::load_cells(std::int64_t job_id) {
   std::vector<CellRow> cells;
   Statement s(db_.get(),
-              "SELECT cell_id, state, attempts, losses, params, coalesce(status, '') FROM cells "
+              "SELECT cell_id, state, attempts, losses, params, coalesce(status, ''), coalesce(cost, 0) "
+              "FROM cells "
               "WHERE job_id=?1 ORDER BY cell_id");
   s.bind(1, job_id);
   while (s.step()) {
@@ -222,9 +244,71 @@ std::vector<CellRow> Store::load_cells(std::int64_t job_id) {
     c.losses = static_cast<int>(s.int64(3));
     c.params = numbers_of(s.text(4), "params", c.cell_id);
     c.status = parse_status(s.text(5));
+    c.cost = s.real(6);
     cells.push_back(std::move(c));
   }
   return cells;
+}
+
+std::vector<RefinementRow> Store::load_refinements(std::int64_t job_id) {
+  std::vector<RefinementRow> out;
+  Statement s(db_.get(),
+              "SELECT cell_id, seed_cell, seed_cost, sweep, state, attempts, losses, coalesce(outcome, '') "
+              "FROM refinements WHERE job_id=?1 ORDER BY sweep, cell_id, seed_cell");
+  s.bind(1, job_id);
+  while (s.step()) {
+    RefinementRow r;
+    r.cell_id = s.int64(0);
+    r.seed_cell = s.int64(1);
+    r.seed_cost = s.real(2);
+    r.sweep = static_cast<int>(s.int64(3));
+    r.state = s.text(4);
+    r.attempts = static_cast<int>(s.int64(5));
+    r.losses = static_cast<int>(s.int64(6));
+    r.outcome = s.text(7);
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+void Store::add_refinement(std::int64_t job, const RefinementRow& r) {
+  Statement s(db_.get(),
+              "INSERT OR IGNORE INTO refinements (job_id, cell_id, seed_cell, seed_cost, sweep, state) "
+              "VALUES (?1, ?2, ?3, ?4, ?5, 'pending')");
+  s.bind(1, job).bind(2, r.cell_id).bind(3, r.seed_cell).bind(4, r.seed_cost).bind(5, r.sweep).run();
+}
+
+void Store::lease_refinement(std::int64_t job, const RefinementRow& r, int attempt) {
+  Statement s(db_.get(),
+              "UPDATE refinements SET state='leased', attempts=attempts+1 "
+              "WHERE job_id=?1 AND cell_id=?2 AND seed_cell=?3 AND seed_cost=?4");
+  s.bind(1, job).bind(2, r.cell_id).bind(3, r.seed_cell).bind(4, r.seed_cost);
+  if (s.run() != 1) throw std::runtime_error("store: no refinement of cell " + std::to_string(r.cell_id));
+  Statement c(db_.get(), "UPDATE cells SET attempts=?3 WHERE job_id=?1 AND cell_id=?2 AND state='done'");
+  c.bind(1, job).bind(2, r.cell_id).bind(3, attempt);
+  if (c.run() != 1) throw std::runtime_error("store: refined cell " + std::to_string(r.cell_id) + " is not done");
+}
+
+bool Store::release_refinement(std::int64_t job, const RefinementRow& r, bool lost, int max_losses) {
+  Statement s(db_.get(),
+              "UPDATE refinements SET losses=losses+?5, "
+              "state=CASE WHEN losses+?5>=?6 THEN 'done' ELSE 'pending' END, "
+              "outcome=CASE WHEN losses+?5>=?6 THEN 'abandoned' ELSE outcome END "
+              "WHERE job_id=?1 AND cell_id=?2 AND seed_cell=?3 AND seed_cost=?4 AND state='leased' "
+              "RETURNING state");
+  s.bind(1, job).bind(2, r.cell_id).bind(3, r.seed_cell).bind(4, r.seed_cost).bind(5, lost ? 1 : 0)
+      .bind(6, max_losses);
+  bool abandoned = false;
+  if (s.step()) abandoned = s.text(0) == "done";
+  s.reset();
+  return abandoned;
+}
+
+void Store::finish_refinement(std::int64_t job, const RefinementRow& r, const std::string& outcome) {
+  Statement s(db_.get(),
+              "UPDATE refinements SET state='done', outcome=?5 "
+              "WHERE job_id=?1 AND cell_id=?2 AND seed_cell=?3 AND seed_cost=?4");
+  s.bind(1, job).bind(2, r.cell_id).bind(3, r.seed_cell).bind(4, r.seed_cost).bind(5, outcome).run();
 }
 
 std::optional<std::int64_t> Store::find_running_job(const std::string& spec_hash) {
@@ -240,7 +324,7 @@ std::int64_t Store::create_job(const NewJob& job, double now) {
   Transaction tx(*this);
   Statement ins(db_.get(),
                 "INSERT INTO jobs (name, state, spec_hash, scenario_name, scenario_yaml, n_axes, "
-                "n_cells, created_at) VALUES (?1, 'running', ?2, ?3, ?4, ?5, ?6, ?7)");
+                "n_cells, created_at, table_mode) VALUES (?1, 'running', ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
   ins.bind(1, job.name)
       .bind(2, job.spec_hash)
       .bind(3, job.scenario.name())
@@ -248,6 +332,7 @@ std::int64_t Store::create_job(const NewJob& job, double now) {
       .bind(5, static_cast<std::int64_t>(job.axes.size()))
       .bind(6, static_cast<std::int64_t>(job.cell_params.size()))
       .bind(7, now)
+      .bind(8, job.table_mode)
       .run();
   const std::int64_t job_id = sqlite3_last_insert_rowid(db_.get());
   Statement file(db_.get(), "INSERT INTO job_files (job_id, path, content) VALUES (?1, ?2, ?3)");
@@ -294,9 +379,10 @@ bool Store::record_loss(std::int64_t job, std::int64_t cell, int max_losses,
   return failed;
 }
 
-bool Store::store_result(std::int64_t job, std::int64_t cell, int attempt,
-                         const proto::CellResult& r, const ResultMeta& meta, double now) {
-  Statement& s = hot().store_result;
+namespace {
+
+void bind_result(Statement& s, std::int64_t job, std::int64_t cell, int attempt, const proto::CellResult& r,
+                 const ResultMeta& meta, double now) {
   s.bind(1, job).bind(2, cell).bind(3, attempt)
       .bind(4, std::string(proto::status_name(r.status())))
       .bind(5, r.reason())
@@ -325,6 +411,22 @@ bool Store::store_result(std::int64_t job, std::int64_t cell, int attempt,
       .bind(28, meta.gpu_name)
       .bind(29, meta.n_seeds)
       .bind(30, now);
+}
+
+}  // namespace
+
+bool Store::store_result(std::int64_t job, std::int64_t cell, int attempt,
+                         const proto::CellResult& r, const ResultMeta& meta, double now) {
+  Statement& s = hot().store_result;
+  bind_result(s, job, cell, attempt, r, meta, now);
+  return s.run() == 1;
+}
+
+bool Store::replace_result(std::int64_t job, std::int64_t cell, int attempt, const proto::CellResult& r,
+                           const ResultMeta& meta, double now, double improvement) {
+  Statement& s = hot().replace_result;
+  bind_result(s, job, cell, attempt, r, meta, now);
+  s.bind(31, improvement);
   return s.run() == 1;
 }
 

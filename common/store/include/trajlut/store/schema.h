@@ -16,10 +16,11 @@
 //    submitted; the result columns are NULL until a result is stored.
 namespace trajlut::store {
 
-inline constexpr int kSchemaVersion = 1;
+inline constexpr int kSchemaVersion = 2;
 // PRAGMA application_id: 'TLUT', so a foreign SQLite file is recognised and refused.
 inline constexpr int kApplicationId = 0x544C5554;
 
+// Schema 1's tables (with schema 2's jobs.table_mode); a new file gets these and kRefinementsSql.
 inline constexpr const char* kSchemaSql = R"sql(
 CREATE TABLE jobs (
   job_id        INTEGER PRIMARY KEY,          -- 1, 2, ...
@@ -31,7 +32,9 @@ CREATE TABLE jobs (
   n_axes        INTEGER NOT NULL,
   n_cells       INTEGER NOT NULL,
   created_at    REAL NOT NULL,
-  finished_at   REAL                          -- NULL until done or cancelled
+  finished_at   REAL,                         -- NULL until done or cancelled
+  table_mode    TEXT NOT NULL DEFAULT 'neighbour-consistent'
+                CHECK (table_mode IN ('neighbour-consistent', 'single-pass'))
 );
 CREATE TABLE job_files (                      -- files the scenario refers to (URDFs, ...)
   job_id  INTEGER NOT NULL REFERENCES jobs(job_id),
@@ -88,6 +91,24 @@ CREATE TABLE cells (
   PRIMARY KEY (job_id, cell_id)
 ) WITHOUT ROWID;
 CREATE INDEX cells_by_state ON cells (job_id, state);
+)sql";
+
+// Schema 2: jobs.table_mode and the refinements of neighbour-consistent tables.
+// A refinement re-solves a stored cell from one converged neighbour's
+// solution; its result replaces the cell's row only if it is better.
+inline constexpr const char* kRefinementsSql = R"sql(
+CREATE TABLE refinements (
+  job_id    INTEGER NOT NULL REFERENCES jobs(job_id),
+  cell_id   INTEGER NOT NULL,                 -- the cell re-solved
+  seed_cell INTEGER NOT NULL,                 -- the neighbour whose solution is the one start
+  seed_cost REAL NOT NULL,                    -- that solution's cost when queued
+  sweep     INTEGER NOT NULL,                 -- 1: queued by a first-pass result; k+1: by an improvement of sweep k
+  state     TEXT NOT NULL CHECK (state IN ('pending', 'leased', 'done')),
+  attempts  INTEGER NOT NULL DEFAULT 0,       -- times issued to a worker
+  losses    INTEGER NOT NULL DEFAULT 0,       -- workers lost while holding it
+  outcome   TEXT CHECK (outcome IN ('improved', 'kept', 'skipped', 'abandoned')),
+  PRIMARY KEY (job_id, cell_id, seed_cell, seed_cost)
+) WITHOUT ROWID;
 )sql";
 
 }  // namespace trajlut::store

@@ -29,6 +29,8 @@ struct AxisRow {
 struct NewJob {
   std::string name;
   std::string spec_hash;
+  std::string table_mode = "neighbour-consistent";  // or "single-pass"
+
   proto::ScenarioSource scenario;
   std::vector<AxisRow> axes;
   std::vector<std::vector<double>> cell_params;  // one entry per cell
@@ -41,11 +43,24 @@ struct CellRow {
   int losses = 0;
   std::vector<double> params;
   int status = -1;  // proto::CellStatus of a stored result, -1 if none
+  double cost = 0;  // of a stored result
+};
+
+// A row of the refinements table; (job, cell, seed_cell, seed_cost) is its key.
+struct RefinementRow {
+  std::int64_t cell_id = 0, seed_cell = 0;
+  double seed_cost = 0;
+  int sweep = 1;
+  std::string state = "pending";  // pending, leased, done
+  int attempts = 0, losses = 0;
+  std::string outcome;  // improved, kept, skipped, abandoned ("" until done)
 };
 
 struct JobRow {
   std::int64_t job_id = 0;
   std::string name, state, spec_hash;
+  std::string table_mode = "neighbour-consistent";  // or "single-pass"
+
   proto::ScenarioSource scenario;
   std::vector<AxisRow> axes;
   std::int64_t n_cells = 0;
@@ -79,10 +94,11 @@ class Store {
     bool done_ = false;
   };
 
-  // Cells left 'leased' by a previous run go back to 'pending'; returns how many.
+  // Cells and refinements left 'leased' by a previous run go back to 'pending'; returns how many.
   int reset_leased();
   std::vector<JobRow> load_jobs();
   std::vector<CellRow> load_cells(std::int64_t job_id);
+  std::vector<RefinementRow> load_refinements(std::int64_t job_id);
   std::optional<std::int64_t> find_running_job(const std::string& spec_hash);
   // One transaction: the job, its files, axes and every cell (pending).
   std::int64_t create_job(const NewJob& job, double now);
@@ -98,6 +114,22 @@ class Store {
   bool store_result(std::int64_t job, std::int64_t cell, int attempt, const proto::CellResult& r,
                     const ResultMeta& meta, double now);
   void set_job_state(std::int64_t job, const std::string& state, double finished_at);
+
+  // Refinements (the caller's Transaction).  add_refinement: a no-op for a key
+  // already queued (idempotent).
+  void add_refinement(std::int64_t job, const RefinementRow& r);
+  // Issues a refinement: the refinement is leased and the cell's attempts
+  // become `attempt` (its state stays 'done'), so no attempt number repeats.
+  void lease_refinement(std::int64_t job, const RefinementRow& r, int attempt);
+  // A leased refinement back to pending; lost: counts a loss (at max_losses it
+  // ends 'abandoned' and this returns true).
+  bool release_refinement(std::int64_t job, const RefinementRow& r, bool lost, int max_losses);
+  void finish_refinement(std::int64_t job, const RefinementRow& r, const std::string& outcome);
+  // Replaces the stored result of a done cell issued as `attempt` iff the new
+  // result is converged and the stored one is not, or costs less than the
+  // stored cost x (1 - improvement); returns whether it did.
+  bool replace_result(std::int64_t job, std::int64_t cell, int attempt, const proto::CellResult& r,
+                      const ResultMeta& meta, double now, double improvement);
 
   // Splines (T, coefficients) of the converged cells among `cells`, in that order.
   std::vector<std::pair<std::int64_t, trajlut::Seed>> converged_splines(
