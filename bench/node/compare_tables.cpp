@@ -3,7 +3,7 @@
 //   trajlut-compare-tables A.sqlite B.sqlite [--job-a ID] [--job-b ID] [--json | --summary] [--cells]
 //                          [--label-a TEXT] [--label-b TEXT]
 //
-// Reads both files read-only through the documented schema (PRAGMA user_version 1,
+// Reads both files read-only through the documented schema (PRAGMA user_version = kSchemaVersion,
 // common/store/include/trajlut/store/schema.h).  Default job: the highest job_id in
 // each file.  Cells are matched by their parameter values (not by cell_id: the two tables may
 // use different grids, e.g. a sub-grid), which must agree within 1e-9 absolute per axis (the
@@ -36,6 +36,10 @@
 // cold result's basin were 1e-8..1e-4 relative in cost and 1e-4..2.7e-2 rad from it; runs ending
 // elsewhere were >= 1.5e-3 in cost (most >= 8e-2 and 0.2-3 rad).  The strict verdict stays the
 // headline; this count says how much of "other optimum" is stopping accuracy, not another basin.
+// Cost ratios B / A (the table against its baseline) over the cells converged in both: median,
+// p90, p99 (nearest rank), max, and the share of cells above 1.001, 1.1 and 1.5.
+// Refinement work (a neighbour-consistent table's re-solves, from its refinements table) is
+// reported per table apart from the cells' rows, which hold only the solve whose result is stored.
 // Cost of B against A among cells converged in both: how often B's cost is lower / higher than
 // A's by more than the 1e-6 relative tolerance (a seeded table may settle in another local
 // optimum, better or worse).
@@ -130,6 +134,9 @@ struct Table {
   };
   Work work_all, work_seeded, work_cold;
   Work work_not_converged;  // cells that ended infeasible or failed: all their starts ran
+  // Refinements solved (outcome improved or kept): count and sums.
+  int refinements = 0, improvements = 0;
+  double refine_starts = 0, refine_iterations = 0, refine_wall = 0;
 };
 
 using Query = trajlut::store::Statement;
@@ -230,6 +237,20 @@ Table load(const std::string& path, std::int64_t job_id) {
       ++t.status_counts["(no result)"];
     }
     t.cells.push_back(std::move(c));
+  }
+  {
+    Query r(db,
+            "SELECT count(*), coalesce(sum(outcome = 'improved'), 0), coalesce(sum(starts), 0), "
+            "coalesce(sum(iterations), 0), coalesce(sum(wall_s), 0) FROM refinements "
+            "WHERE job_id = ?1 AND outcome IN ('improved', 'kept')");
+    r.bind(1, job_id);
+    if (r.step()) {
+      t.refinements = static_cast<int>(r.int64(0));
+      t.improvements = static_cast<int>(r.int64(1));
+      t.refine_starts = r.real(2);
+      t.refine_iterations = r.real(3);
+      t.refine_wall = r.real(4);
+    }
   }
   t.n_workers = static_cast<int>(workers.size());
   t.work_all.finish();
@@ -332,6 +353,18 @@ struct Summary {
   double worst_rel_cost = 0, worst_dq = 0, worst_dT = 0;
   const Pair* worst_rel_cost_at = nullptr;
   const Pair* worst_dq_at = nullptr;
+  // Cost ratios B / A over the cells converged in both (sorted).
+  std::vector<double> ratios;
+  double ratio_quantile(double q) const {
+    if (ratios.empty()) return 0;
+    // Nearest rank: the smallest ratio with at least q of the ratios at or below it.
+    const auto rank = static_cast<std::size_t>(std::ceil(q * static_cast<double>(ratios.size())));
+    return ratios[std::min(ratios.size(), std::max<std::size_t>(rank, 1)) - 1];
+  }
+  double share_above(double x) const {
+    const auto n = std::count_if(ratios.begin(), ratios.end(), [x](double r) { return r > x; });
+    return ratios.empty() ? 0 : 100.0 * static_cast<double>(n) / static_cast<double>(ratios.size());
+  }
 };
 
 Summary summarize(const std::vector<Pair>& pairs) {
@@ -360,12 +393,31 @@ Summary summarize(const std::vector<Pair>& pairs) {
       }
       s.worst_dT = std::max(s.worst_dT, p.dT);
       if (p.rel_cost > kCostRelTol) ++(p.b->cost < p.a->cost ? s.b_lower : s.b_higher);
+      // A zero baseline cost: equal costs are ratio 1, any other is unbounded.
+      s.ratios.push_back(p.a->cost != 0 ? p.b->cost / p.a->cost : (p.b->cost == 0 ? 1.0 : INFINITY));
     }
   }
+  std::sort(s.ratios.begin(), s.ratios.end());
   return s;
 }
 
 double pct(int n, int d) { return d > 0 ? 100.0 * n / d : 0.0; }
+
+void print_ratios(const Summary& s) {
+  std::printf("cost ratio B/A over %zu cells converged in both: median %.4f, p90 %.4f, p99 %.4f, max %.4f; "
+              "above 1.001: %.1f%%, above 1.1: %.1f%%, above 1.5: %.1f%%\n",
+              s.ratios.size(), s.ratio_quantile(0.5), s.ratio_quantile(0.9), s.ratio_quantile(0.99),
+              s.ratios.empty() ? 0.0 : s.ratios.back(), s.share_above(1.001), s.share_above(1.1), s.share_above(1.5));
+}
+
+void print_refinements(const char* label, const Table& t) {
+  if (t.refinements == 0) return;
+  std::printf("%s refinements: %d solved (%d improved a cell), per refinement %.2f starts, %.1f iterations, %.3f s; "
+              "per cell with them: %.1f iterations, %.3f s\n",
+              label, t.refinements, t.improvements, t.refine_starts / t.refinements, t.refine_iterations / t.refinements,
+              t.refine_wall / t.refinements, t.n_results ? t.work_all.iterations + t.refine_iterations / t.n_results : 0.0,
+              t.n_results ? t.work_all.wall + t.refine_wall / t.n_results : 0.0);
+}
 
 void print_table_text(const char* label, const Table& t) {
   std::printf("table %s: %s (job %lld '%s', scenario %s): %d of %lld grid cells with a result\n", label,
@@ -422,6 +474,11 @@ Json table_json(const Table& t) {
   o["seeded"] = t.n_seeded;
   o["span_s"] = t.n_results ? t.last_stored - t.created_at : 0.0;
   o["cells_per_hour"] = t.cells_per_hour;
+  o["refinements"] = {{"solved", t.refinements},
+                      {"improved", t.improvements},
+                      {"starts", t.refine_starts},
+                      {"iterations", t.refine_iterations},
+                      {"wall_s", t.refine_wall}};
   Json& mean = o["mean_s"];
   mean["wall"] = t.mean_wall;
   mean["collision"] = t.mean_collision;
@@ -485,6 +542,9 @@ void print_summary(const Table& a, const Table& b, const Summary& s, double rati
                 "in %d cells, higher in %d\n",
                 s.worst_rel_cost, s.worst_dq, s.worst_dT, s.b_lower, s.b_higher);
   }
+  print_ratios(s);
+  print_refinements(label_a.c_str(), a);
+  print_refinements(label_b.c_str(), b);
 }
 
 int run(const std::string& path_a, const std::string& path_b, std::int64_t job_a, std::int64_t job_b, bool json,
@@ -534,6 +594,15 @@ int run(const std::string& path_a, const std::string& path_b, std::int64_t job_a
     agree["worst_rel_cost"] = s.worst_rel_cost;
     agree["worst_max_dq"] = s.worst_dq;
     agree["worst_dT"] = s.worst_dT;
+    Json& ratios = doc["cost_ratio_b_over_a"];
+    ratios["cells"] = s.ratios.size();
+    ratios["median"] = s.ratio_quantile(0.5);
+    ratios["p90"] = s.ratio_quantile(0.9);
+    ratios["p99"] = s.ratio_quantile(0.99);
+    ratios["max"] = s.ratios.empty() ? 0.0 : s.ratios.back();
+    ratios["pct_above_1.001"] = s.share_above(1.001);
+    ratios["pct_above_1.1"] = s.share_above(1.1);
+    ratios["pct_above_1.5"] = s.share_above(1.5);
     Json& cells = doc["cells"] = Json::array();
     for (const Pair& p : pairs) {
       Json c;
@@ -577,6 +646,9 @@ int run(const std::string& path_a, const std::string& path_b, std::int64_t job_a
                 s.worst_rel_cost, static_cast<long long>(s.worst_rel_cost_at->a->cell_id), s.worst_dq,
                 static_cast<long long>(s.worst_dq_at->a->cell_id), s.worst_dT);
   }
+  print_ratios(s);
+  print_refinements("A", a);
+  print_refinements("B", b);
   // Always list the cells that are not the same optimum; every common cell with --cells.
   std::printf("%7s %7s %-10s %-10s %11s %11s %9s %9s %8s %-14s %s\n", "cell_A", "cell_B", "status_A", "status_B", "cost_A",
               "cost_B", "rel_dcost", "max_dq", "dT", "verdict", "params");

@@ -6,6 +6,7 @@ find_package(Protobuf REQUIRED)
 # trajlut_cli: the subcommands (everything but main.cpp), one library for the
 # `trajlut` executable and the tests of its parts.
 add_library(trajlut_cli STATIC
+  check_table_command.cpp
   control_commands.cpp
   export_command.cpp
   job_spec.cpp

@@ -171,6 +171,8 @@ std::string format_status(const proto::StatusReply& reply) {
                   static_cast<unsigned long long>(j.infeasible()), j.rate_cells_per_s(),
                   format_duration(eta).c_str());
     out << line;
+    const std::string refinements = format_refinements(j);
+    if (!refinements.empty()) out << "      " << refinements << '\n';
   }
   std::size_t in_flight = 0;
   std::size_t cuda = 0;
@@ -192,6 +194,15 @@ std::string format_status(const proto::StatusReply& reply) {
   return out.str();
 }
 
+std::string format_refinements(const proto::JobStatus& job) {
+  if (job.table() == proto::TABLE_SINGLE_PASS) return "";
+  std::string text = "refinements left " + std::to_string(job.refinements_pending() + job.refinements_leased()) +
+                     ", improved per sweep";
+  if (job.sweeps().empty()) text += " -";
+  for (const proto::SweepStatus& s : job.sweeps()) text += " " + std::to_string(s.improved());
+  return text;
+}
+
 std::string status_json(const proto::StatusReply& reply, bool pretty) {
   google::protobuf::util::JsonPrintOptions options;
   options.add_whitespace = pretty;
@@ -210,6 +221,7 @@ void add_control_commands(CLI::App& app) {
   s->add_option("--name", submit->job.name, "Job name (default: the scenario's name)");
   s->add_option("--grid-points", submit->job.grid_points,
                 "Override the grid: N (every multi-point axis) or N1,N2,... (per axis)");
+  add_table_option(s, &submit->job);
   s->add_flag("--resume", submit->resume,
               "Return the existing job with the same scenario and grid instead of a new one");
   add_connection_options(s, &submit->connection);

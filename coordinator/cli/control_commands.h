@@ -16,6 +16,9 @@ void add_control_commands(CLI::App& app);
 // The status table `trajlut status` prints.
 std::string format_status(const proto::StatusReply& reply);
 // StatusReply as JSON (proto field names, defaults included); one line unless pretty.
+// A neighbour-consistent job's refinements, e.g. "refinements left 12, improved per
+// sweep 40 5 1"; "" for a single-pass job.
+std::string format_refinements(const proto::JobStatus& job);
 std::string status_json(const proto::StatusReply& reply, bool pretty);
 
 // The exit code for a coordinator's Error reply / a client timeout.

@@ -32,6 +32,15 @@ std::vector<int> parse_counts(const std::string& text) {
 
 }  // namespace
 
+void add_table_option(CLI::App* app, JobFileOptions* options) {
+  app->add_option("--table", options->table,
+                  "neighbour-consistent (default): every cell runs all its cold starts and its "
+                  "neighbours' seeds, then neighbours' solutions are re-solved where they may "
+                  "improve a cell until none does; single-pass: faster, seeds first and the first "
+                  "converged seed ends a cell (a cell may be worse than its cold solve)")
+      ->check(CLI::IsMember({"neighbour-consistent", "single-pass"}));
+}
+
 proto::JobSpec make_job_spec(const JobFileOptions& options, bool resume_existing) {
   std::error_code ec;
   if (!std::filesystem::exists(options.path, ec)) {
@@ -52,6 +61,7 @@ proto::JobSpec make_job_spec(const JobFileOptions& options, bool resume_existing
   }
   spec.set_name(options.name);
   spec.set_resume_existing(resume_existing);
+  spec.set_table(options.table == "single-pass" ? proto::TABLE_SINGLE_PASS : proto::TABLE_NEIGHBOUR_CONSISTENT);
 
   if (!options.grid_points.empty()) {
     const std::vector<int> counts = parse_counts(options.grid_points);

@@ -3,6 +3,8 @@
 // coordinator.  Everything is validated here, before any coordinator or database is
 // touched: a bad job file fails with the parser's message naming the field, and nothing is
 // written anywhere.
+#include <CLI/CLI.hpp>
+
 #include <string>
 
 #include "trajlut/proto/messages.pb.h"
@@ -16,7 +18,12 @@ struct JobFileOptions {
   // than one point; single-point axes stay), or "N1,N2,..." (one count per axis, axis
   // order).  Counts >= 1; an axis overridden to 1 point sits at its lower bound.
   std::string grid_points;
+  // "neighbour-consistent" (default) or "single-pass" (proto::TableMode).
+  std::string table = "neighbour-consistent";
 };
+
+// The --table option of `trajlut run` and `trajlut submit`.
+void add_table_option(CLI::App* app, JobFileOptions* options);
 
 // Throws CliError: kNotFound for a missing file, kUsage for a bad scenario (the
 // ScenarioError message: "<file>: <yaml.path>: <what>") or a bad --grid-points.

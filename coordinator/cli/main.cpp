@@ -8,6 +8,7 @@
 #include <iostream>
 #include <string>
 
+#include "check_table_command.h"
 #include "control_commands.h"
 #include "exit_codes.h"
 #include "export_command.h"
@@ -60,6 +61,7 @@ int main(int argc, char** argv) {
   trajlut::cli::add_export_command(app);
   trajlut::cli::add_query_command(app);
   trajlut::cli::add_keygen_command(app);
+  trajlut::cli::add_check_table_command(app);
   add_solve_command(app);
 
   std::string unknown;

@@ -46,7 +46,7 @@ std::string format_progress(const ProgressSnapshot& now, std::uint64_t done_at_s
                 static_cast<unsigned long long>(now.failed),
                 static_cast<unsigned long long>(now.infeasible), rate.cells_per_s,
                 format_duration(rate.eta_s).c_str());
-  return buf;
+  return now.refinements.empty() ? std::string(buf) : std::string(buf) + "  " + now.refinements;
 }
 
 ProgressReporter::ProgressReporter(std::FILE* out, bool tty, double log_interval_s,

@@ -13,6 +13,7 @@ struct ProgressSnapshot {
   std::uint64_t failed = 0;      // of done: solver failures + cells abandoned after worker losses
   std::uint64_t infeasible = 0;  // of done
   double elapsed_s = 0;          // since this process started the job
+  std::string refinements;       // format_refinements of the job ("" for a single-pass table)
 };
 
 // Rate over this session only: cells already stored when the run resumed do not count, so

@@ -52,11 +52,13 @@ ProgressSnapshot snapshot(const proto::JobStatus& j, double elapsed_s) {
   s.failed = j.failed() + j.solver_failed();
   s.infeasible = j.infeasible();
   s.elapsed_s = elapsed_s;
+  s.refinements = format_refinements(j);
   return s;
 }
 
 bool finished(const proto::JobStatus& j) {
-  return j.state() != "running" || j.done() + j.failed() >= j.n_cells();
+  return j.state() != "running" || (j.done() + j.failed() >= j.n_cells() && j.refinements_pending() == 0 &&
+                                    j.refinements_leased() == 0);
 }
 
 void run_embedded(const RunOptions& o) {
@@ -189,6 +191,7 @@ void add_run_command(CLI::App& app) {
   sub->add_option("--grid-points", o->job.grid_points,
                   "Override the grid: N (every multi-point axis) or N1,N2,... (per axis)");
   sub->add_option("--name", o->job.name, "Job name (default: the scenario's name)");
+  add_table_option(sub, &o->job);
   sub->add_option("--workers", o->workers,
                   "In-process workers, each with --threads solver threads (default: one per GPU, "
                   "worker i on GPU i mod the GPU count; one CPU worker when there is no GPU)")

@@ -257,7 +257,7 @@ void Scheduler::on_refinement_result(WorkerState& w, JobState& job, const CellKe
   // the refinement's outcome and the refinements the improvement queues.
   const bool improved =
       better && store.replace_result(job.id, key.second, lease.attempt, r, meta, unix_now(), kImprovement);
-  store.finish_refinement(job.id, row, improved ? "improved" : "kept");
+  store.finish_refinement(job.id, row, improved ? "improved" : "kept", &r);
   SweepCount& sweep = job.sweeps[row.sweep];
   ++sweep.done;
   if (improved) {
@@ -303,7 +303,7 @@ std::optional<RefKey> Scheduler::next_refinement(JobState& job) {
     // under its new cost), or the cell has become as good.
     const CellRow& seed = job.cells[seed_cell];
     if (converged(seed) && seed.cost == seed_cost && may_improve(job.cells[cell], seed_cost)) return key;
-    out_.write().finish_refinement(job.id, row, "skipped");
+    out_.write().finish_refinement(job.id, row, "skipped", nullptr);
     row.state = "done";
     row.outcome = "skipped";
     ++job.sweeps[row.sweep].done;

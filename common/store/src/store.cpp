@@ -304,11 +304,18 @@ bool Store::release_refinement(std::int64_t job, const RefinementRow& r, bool lo
   return abandoned;
 }
 
-void Store::finish_refinement(std::int64_t job, const RefinementRow& r, const std::string& outcome) {
+void Store::finish_refinement(std::int64_t job, const RefinementRow& r, const std::string& outcome,
+                              const proto::CellResult* solved) {
   Statement s(db_.get(),
-              "UPDATE refinements SET state='done', outcome=?5 "
+              "UPDATE refinements SET state='done', outcome=?5, starts=?6, iterations=?7, evaluations=?8, wall_s=?9 "
               "WHERE job_id=?1 AND cell_id=?2 AND seed_cell=?3 AND seed_cost=?4");
-  s.bind(1, job).bind(2, r.cell_id).bind(3, r.seed_cell).bind(4, r.seed_cost).bind(5, outcome).run();
+  s.bind(1, job).bind(2, r.cell_id).bind(3, r.seed_cell).bind(4, r.seed_cost).bind(5, outcome);
+  if (solved) {
+    s.bind(6, solved->starts()).bind(7, solved->iterations()).bind(8, solved->evaluations()).bind(9, solved->time().wall_s());
+  } else {
+    s.bind_null(6).bind_null(7).bind_null(8).bind_null(9);
+  }
+  s.run();
 }
 
 std::optional<std::int64_t> Store::find_running_job(const std::string& spec_hash) {

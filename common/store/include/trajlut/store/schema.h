@@ -107,6 +107,11 @@ CREATE TABLE refinements (
   attempts  INTEGER NOT NULL DEFAULT 0,       -- times issued to a worker
   losses    INTEGER NOT NULL DEFAULT 0,       -- workers lost while holding it
   outcome   TEXT CHECK (outcome IN ('improved', 'kept', 'skipped', 'abandoned')),
+  -- the solve's work (NULL unless solved: outcome improved or kept)
+  starts      INTEGER,
+  iterations  INTEGER,
+  evaluations INTEGER,
+  wall_s      REAL,
   PRIMARY KEY (job_id, cell_id, seed_cell, seed_cost)
 ) WITHOUT ROWID;
 )sql";

@@ -124,7 +124,9 @@ class Store {
   // A leased refinement back to pending; lost: counts a loss (at max_losses it
   // ends 'abandoned' and this returns true).
   bool release_refinement(std::int64_t job, const RefinementRow& r, bool lost, int max_losses);
-  void finish_refinement(std::int64_t job, const RefinementRow& r, const std::string& outcome);
+  // solved: the result of its solve (its work is recorded), nullptr when skipped.
+  void finish_refinement(std::int64_t job, const RefinementRow& r, const std::string& outcome,
+                         const proto::CellResult* solved);
   // Replaces the stored result of a done cell issued as `attempt` iff the new
   // result is converged and the stored one is not, or costs less than the
   // stored cost x (1 - improvement); returns whether it did.
