@@ -270,7 +270,6 @@ void Scheduler::on_refinement_result(WorkerState& w, JobState& job, const CellKe
   }
   row.state = "done";
   row.outcome = improved ? "improved" : "kept";
-  ++w.results;
   ack->set_stored(improved);
   if (!improved) ack->set_reason("refinement kept the stored result (not better)");
   release_refinement(w, job, key, ref, /*to_pending=*/false);

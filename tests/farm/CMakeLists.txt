@@ -2,13 +2,14 @@
 # the real planner on a small grid of examples/catch.yaml.
 pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
 
-add_executable(trajlut_farm_tests farm_test.cpp wire_test.cpp spec_hash_test.cpp farm_harness.cpp)
+add_executable(trajlut_farm_tests farm_test.cpp quality_test.cpp wire_test.cpp spec_hash_test.cpp farm_harness.cpp)
 target_link_libraries(trajlut_farm_tests PRIVATE
   trajlut::coordinator trajlut::store trajlut::proto trajlut::planner trajlut::common
   PkgConfig::ZMQ GTest::gtest_main)
 target_compile_definitions(trajlut_farm_tests PRIVATE
   TRAJLUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   TRAJLUT_COORDINATOR_BIN="$<TARGET_FILE:trajlut-coordinator>"
-  TRAJLUT_WORKER_BIN="$<TARGET_FILE:trajlut-worker>")
-add_dependencies(trajlut_farm_tests trajlut-coordinator trajlut-worker)
+  TRAJLUT_WORKER_BIN="$<TARGET_FILE:trajlut-worker>"
+  TRAJLUT_CLI_BIN="$<TARGET_FILE:trajlut>")
+add_dependencies(trajlut_farm_tests trajlut-coordinator trajlut-worker trajlut)
 gtest_discover_tests(trajlut_farm_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS farm TIMEOUT 300)

@@ -22,6 +22,7 @@ namespace trajlut::farm_test {
 
 std::string coordinator_bin() { return TRAJLUT_COORDINATOR_BIN; }
 std::string worker_bin() { return TRAJLUT_WORKER_BIN; }
+std::string cli_bin() { return TRAJLUT_CLI_BIN; }
 std::string source_dir() { return TRAJLUT_SOURCE_DIR; }
 
 Process::Process(const std::string& exe, const std::vector<std::string>& args,
@@ -167,7 +168,12 @@ proto::JobSpec small_catch_job(int points_first_axis) {
   std::vector<int> points(scenario.axes.size(), 1);
   for (std::size_t i = 0; i < points.size() && i < 3; ++i) points[i] = 2;
   if (!points.empty()) points[0] = points_first_axis;
-  return coordinator::make_job_spec(path, points);
+  proto::JobSpec spec = coordinator::make_job_spec(path, points);
+  // The farm's reliability tests count results and compare stored rows across
+  // crashes: a single pass, whose rows are written once.  tests/farm/quality_test.cpp
+  // covers the default, neighbour-consistent table.
+  spec.set_table(proto::TABLE_SINGLE_PASS);
+  return spec;
 }
 
 Db::Db(const std::string& path) : db_(path, SQLITE_OPEN_READONLY) {}

@@ -83,7 +83,7 @@ struct Farm {
 };
 
 // The small real job every test runs: examples/catch.yaml on a 2 x 2 x 2 grid
-// (first three axes, any further axes at one point) = 8 cells.
+// (first three axes, any further axes at one point) = 8 cells, a single-pass table.
 proto::JobSpec small_catch_job(int points_first_axis = 2);
 
 // Read-only SQLite access (what sqlite3 or Python would do).
@@ -100,6 +100,7 @@ class Db {
 
 std::string coordinator_bin();
 std::string worker_bin();
+std::string cli_bin();
 std::string source_dir();
 
 }  // namespace trajlut::farm_test
