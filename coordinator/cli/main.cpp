@@ -1,6 +1,6 @@
 // trajlut: the command line tool.  One binary, one subcommand per use case (docs/cli.md):
 //   run (embedded farm), submit/status/cancel (cluster), export, query (online phase),
-//   solve (one cell, for debugging), keygen (CURVE keys for deploy/).
+//   solve (one cell, for debugging), keygen (CURVE keys for deploy/), check-table (consistency of a table).
 #include <CLI/CLI.hpp>
 
 #include <cstring>
@@ -23,7 +23,7 @@
 namespace {
 
 const char* const kSubcommands[] = {"run", "submit", "status", "cancel", "export",
-                                    "query", "solve", "keygen"};
+                                    "query", "solve", "keygen", "check-table"};
 
 // CLI11 reports an unknown subcommand as "arguments were not expected"; say what it is.
 bool is_unknown_subcommand(int argc, char** argv, std::string* name) {
@@ -53,6 +53,7 @@ int main(int argc, char** argv) {
                          "  trajlut export --db capture.sqlite --format csv --out capture.csv\n"
                          "  trajlut query --db capture.sqlite --param wx=0.02 --param wy=-0.01\n"
                          "  trajlut solve examples/capture.yaml --param wx=0.02\n"
+                         "  trajlut check-table --db capture.sqlite --sample 300\n"
                          "Run `trajlut SUBCOMMAND --help` for each subcommand's options.\n\n") +
              trajlut::cli::exit_codes_help());
 

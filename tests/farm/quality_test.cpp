@@ -125,8 +125,14 @@ Json check_table(const TempDir& dir, const std::string& db, int sample) {
   const int status = p.wait_for(kJobTimeout);
   EXPECT_TRUE(status != -1 && WIFEXITED(status) && WEXITSTATUS(status) == 0) << p.log();
   const std::string log = p.log();
-  const auto start = log.rfind("\n{");
-  return Json::parse(log.substr(start == std::string::npos ? log.find('{') : start + 1));
+  // The JSON object is the last line that starts with '{' (log lines go before it).
+  const auto line = log.rfind("\n{");
+  const auto start = line == std::string::npos ? log.find('{') : line + 1;
+  if (start == std::string::npos) {
+    ADD_FAILURE() << "no JSON from check-table: " << log;
+    return Json::object({{"sampled", -1}, {"improvable_pct", 100.0}});
+  }
+  return Json::parse(log.substr(start));
 }
 
 // The table against its baseline; returns the number of common converged cells.
