@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "trajlut/proto/convert.h"
@@ -22,11 +23,12 @@ void count_status(JobState& job, int status, int by = 1) {
   if (status == proto::CELL_FAILED) job.n_solver_failed += by;
 }
 
-// A neighbour's solution may improve a cell, and a refinement's result
-// replaces the cell's row, only by more than this share of its cost: the
-// cost depends on the trajectory alone, so a solution that costs less than
-// the cell's converged one by this much, or a converged solution where the
-// cell has none, is a better answer for the cell if it converges there.
+// A refinement's result replaces the cell's row when it converges where the
+// cell has no converged result, or costs less than the stored one by more
+// than this share: every accepted improvement lowers a cost by a fixed
+// factor, so the refinements end.  Any converged neighbour's solution is
+// tried, whatever its own cost: a seed adapts to the cell's terminal
+// constraints and may end below its neighbour's cost and the cell's.
 constexpr double kImprovement = 1e-3;
 
 bool may_improve(const CellRow& target, double cost) {
@@ -209,24 +211,21 @@ void Scheduler::on_result(const std::string& identity, const proto::Result& msg)
   ++w.results;
   counters_.set_results_stored(counters_.results_stored() + 1);
   job.cells[key.second].state = CellState::kDone;  // before queueing: a stored cell is a refinement target
-  if (job.consistent) queue_refinements(job, key.second, 0);
+  if (job.consistent) queue_refinements(job, key.second, 0, lease->second.seeded);
   release(w, job, key, CellState::kDone);
   ack->set_stored(true);
   out_.send(identity, ack_env);
 }
 
-void Scheduler::queue_refinements(JobState& job, std::int64_t cell, int sweep) {
+void Scheduler::queue_refinements(JobState& job, std::int64_t cell, int sweep,
+                                  const std::vector<std::pair<std::int64_t, double>>& seeded) {
   const CellRow& c = job.cells[cell];
   for (const Grid::AxisRay& ray : job.grid.rays(cell)) {
     const std::int64_t n = ray.near;
     if (n < 0) continue;
-    if (converged(c) && may_improve(job.cells[n], c.cost)) queue_refinement(job, n, cell, sweep + 1);
-    // A neighbour's solution was a seed of the first pass only if that
-    // neighbour had converged when the cell was issued: run it here anyway
-    // (a refinement of a key already queued is not queued again).
-    if (sweep == 0 && converged(job.cells[n]) && may_improve(c, job.cells[n].cost)) {
-      queue_refinement(job, cell, n, 1);
-    }
+    if (converged(c) && job.cells[n].state == CellState::kDone) queue_refinement(job, n, cell, sweep + 1);
+    const bool was_seed = std::find(seeded.begin(), seeded.end(), std::make_pair(n, job.cells[n].cost)) != seeded.end();
+    if (sweep == 0 && converged(job.cells[n]) && !was_seed) queue_refinement(job, cell, n, 1);
   }
 }
 
@@ -299,9 +298,9 @@ std::optional<RefKey> Scheduler::next_refinement(JobState& job) {
     it = job.refine_pending.erase(it);
     store::RefinementRow& row = job.refinements.at(key);
     // Stale: the seed cell has improved since (its new solution is queued
-    // under its new cost), or the cell has become as good.
+    // under its new cost).
     const CellRow& seed = job.cells[seed_cell];
-    if (converged(seed) && seed.cost == seed_cost && may_improve(job.cells[cell], seed_cost)) return key;
+    if (converged(seed) && seed.cost == seed_cost) return key;
     out_.write().finish_refinement(job.id, row, "skipped", nullptr);
     row.state = "done";
     row.outcome = "skipped";
@@ -456,7 +455,7 @@ void Scheduler::dispatch() {
           proto::to_proto(seed, msg->add_seeds());
         }
         if (w.jobs_sent.insert(job->id).second) *msg->mutable_scenario() = job->scenario;
-        leases_[key] = Lease{identity, cell.attempts, msg->seeds_size(), ref};
+        leases_[key] = Lease{identity, cell.attempts, msg->seeds_size(), ref, {}};
         issues.push_back(std::move(issue));
         if (!has_work(*job)) job = next_job();
         it = workers_.spend_credit(it);
@@ -477,9 +476,12 @@ void Scheduler::dispatch() {
       msg->set_cell_id(static_cast<std::uint64_t>(cell_id));
       msg->set_attempt(static_cast<std::uint32_t>(cell.attempts));
       msg->mutable_params()->Assign(cell.params.begin(), cell.params.end());
-      const int n_seeds = seeds_.add_seeds(out_.store(), job->id, job->grid, job->cells, cell_id, msg);
+      std::vector<std::int64_t> neighbours;
+      const int n_seeds = seeds_.add_seeds(out_.store(), job->id, job->grid, job->cells, cell_id, msg, &neighbours);
       if (w.jobs_sent.insert(job->id).second) *msg->mutable_scenario() = job->scenario;
-      leases_[key] = Lease{identity, cell.attempts, n_seeds, std::nullopt};
+      Lease lease{identity, cell.attempts, n_seeds, std::nullopt, {}};
+      for (const std::int64_t n : neighbours) lease.seeded.emplace_back(n, job->cells[n].cost);
+      leases_[key] = std::move(lease);
       issues.push_back(std::move(issue));
       if (!has_work(*job)) job = next_job();
       it = workers_.spend_credit(it);

@@ -59,6 +59,9 @@ struct Lease {
   int attempt = 0;
   int n_seeds = 0;
   std::optional<RefKey> refinement;  // set: a refinement of a stored cell
+  // First pass: the neighbours whose solutions went as seeds, with their
+  // costs then (the cell has run them: no refinement from them is queued).
+  std::vector<std::pair<std::int64_t, double>> seeded;
 };
 
 class Scheduler {
@@ -97,9 +100,11 @@ class Scheduler {
   JobState* next_job();
   // Neighbour-consistent tables.  After cell `cell`'s row was written by a
   // result of sweep `sweep` (0: the first pass), queues the refinements it
-  // may bring: its solution at every stored neighbour that it may improve,
-  // and (first pass) every converged neighbour's solution at it.
-  void queue_refinements(JobState& job, std::int64_t cell, int sweep);
+  // brings: its (converged) solution at every stored neighbour, and (first
+  // pass) every converged neighbour's solution at it, except those in
+  // `seeded` (already run as seeds of that first pass).
+  void queue_refinements(JobState& job, std::int64_t cell, int sweep,
+                         const std::vector<std::pair<std::int64_t, double>>& seeded = {});
   void queue_refinement(JobState& job, std::int64_t cell, std::int64_t seed_cell, int sweep);
   void on_refinement_result(WorkerState& w, JobState& job, const CellKey& key, const Lease& lease,
                             const proto::Result& msg, proto::ResultAck* ack);

@@ -9,7 +9,7 @@
 namespace trajlut::coordinator {
 
 int SeedPolicy::add_seeds(Store& store, std::int64_t job_id, const Grid& grid, const std::vector<CellRow>& cells,
-                          std::int64_t cell_id, proto::Cell* msg) const {
+                          std::int64_t cell_id, proto::Cell* msg, std::vector<std::int64_t>* neighbours) const {
   if (max_seeds_ <= 0) return 0;
   const auto converged = [&](std::int64_t c) {
     return c >= 0 && cells[c].state == CellState::kDone && cells[c].status == proto::CELL_CONVERGED;
@@ -40,6 +40,7 @@ int SeedPolicy::add_seeds(Store& store, std::int64_t job_id, const Grid& grid, c
     if (near == splines.end()) continue;
     if (cand.far < 0) {
       proto::to_proto(near->second, msg->add_seeds());
+      if (neighbours) neighbours->push_back(cand.near);
       ++n;
       continue;
     }

@@ -22,9 +22,10 @@ class SeedPolicy {
 
   // Adds the seeds of `cell_id` of job `job_id` (grid `grid`, cells `cells`,
   // index = cell id) to `msg`, reading the converged splines from `store`.
-  // Returns how many it added.
+  // Returns how many it added; `neighbours` (if given) receives the cells
+  // whose own solution went as a seed.
   int add_seeds(Store& store, std::int64_t job_id, const Grid& grid, const std::vector<CellRow>& cells,
-                std::int64_t cell_id, proto::Cell* msg) const;
+                std::int64_t cell_id, proto::Cell* msg, std::vector<std::int64_t>* neighbours = nullptr) const;
 
  private:
   int max_seeds_;
