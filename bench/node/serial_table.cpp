@@ -123,6 +123,7 @@ void write_job(const Database& db, const trajlut::ScenarioSource& src, const Sce
   db.exec("PRAGMA application_id = " + std::to_string(trajlut::store::kApplicationId) + ";");
   db.exec("BEGIN IMMEDIATE;");
   db.exec(trajlut::store::kSchemaSql);
+  db.exec(trajlut::store::kRefinementsSql);
   db.exec("PRAGMA user_version = " + std::to_string(trajlut::store::kSchemaVersion) + ";");
   Stmt job(db,
                "INSERT INTO jobs (job_id, name, state, spec_hash, scenario_name, scenario_yaml, n_axes, n_cells, "

@@ -537,8 +537,10 @@ TEST(FarmSeeds, CellTwoStepsAlongAnAxisAlsoGetsTheExtrapolation) {
     Farm farm(dir);
     farm.start_coordinator(extrapolate ? std::vector<std::string>{} : std::vector<std::string>{"--no-extrapolated-seeds"});
     farm.start_worker("w1");
-    const proto::SubmitReply sub =
-        farm.client().submit(coordinator::make_job_spec(source_dir() + "/examples/capture.yaml", {3, 1, 1, 1, 1, 1}));
+    // Single pass: the stored rows are the first pass's (no refinement replaces them).
+    proto::JobSpec spec = coordinator::make_job_spec(source_dir() + "/examples/capture.yaml", {3, 1, 1, 1, 1, 1});
+    spec.set_table(proto::TABLE_SINGLE_PASS);
+    const proto::SubmitReply sub = farm.client().submit(spec);
     ASSERT_TRUE(wait_until([&] { return job_finished(farm, sub.job_id()); }, kJobTimeout));
     expect_complete_table(farm.db, sub.job_id(), 3);
     const Db db(farm.db);
