@@ -201,8 +201,8 @@ void add_run_command(CLI::App& app) {
       ->check(CLI::Range(0, 4096));
   sub->add_flag("--cpu", o->cpu, "CPU collision even when a GPU is available");
   sub->add_option("--seeded-starts", o->seeded_starts,
-                  "Starts of a cell that has seeds (at most max(1, N - 1) seeds, then heuristic guesses; "
-                  "default: the scenario's starts, as for a cell without seeds)")
+                  "Single-pass tables: starts of a cell that has seeds (at most max(1, N - 1) seeds, then "
+                  "heuristic guesses; default: the scenario's starts, as for a cell without seeds)")
       ->check(CLI::Range(1, 1000));
   sub->add_option("--max-seeds", o->max_seeds,
                   "Seeds sent with a cell, as trajlut-coordinator --max-seeds (0: every cell from "

@@ -320,7 +320,8 @@ TEST_F(CliEndToEnd, SubmitStatusCancelAgainstTheDaemon) {
   EXPECT_EQ(stopped.exit_code, 0) << stopped.err;
 }
 
-// --seeded-starts reaches the embedded workers: on the whole catch grid (27 cells, some
+// --seeded-starts reaches the embedded workers of a single-pass table (the budget it bounds):
+// on the whole catch grid (27 cells, some
 // infeasible, whose seeds all fail) no seeded cell runs more than 2 starts and the
 // infeasible seeded ones run exactly 2 (the default would run 3 seeds + 1 heuristic),
 // while cells without seeds keep the scenario's 4 cold starts.
@@ -328,7 +329,8 @@ TEST_F(CliEndToEnd, RunSeededStartsBoundsSeededCells) {
   // One solver thread: cells are handed out and finished one at a time, so which
   // cells have seeds (converged neighbours) is the same on every run.
   const std::vector<std::string> args = {"run", kCatch, "--db", db_, "--grid-points", "3", "--threads", "1",
-                                         "--log-interval", "0", "--cpu", "--seeded-starts", "2"};
+                                         "--log-interval", "0", "--cpu", "--seeded-starts", "2",
+                                         "--table", "single-pass"};
   const ChildResult r = trajlut(args);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   sqlite3* db = nullptr;

@@ -41,8 +41,9 @@ inline void write_fixture_table(const std::string& path, const char* schema_sql,
   db.exec("BEGIN");
   db.exec(schema_sql);
   db.exec("PRAGMA user_version = " + std::to_string(user_version));
-  db.exec("INSERT INTO jobs VALUES (1, 'fixture', 'running', '0', 'fixture.yaml', "
-               "'name: x', 3, 15, 1000.5, NULL)");
+  db.exec("INSERT INTO jobs (job_id, name, state, spec_hash, scenario_name, scenario_yaml, n_axes, n_cells, "
+          "created_at, finished_at) VALUES (1, 'fixture', 'running', '0', 'fixture.yaml', 'name: x', 3, 15, 1000.5, "
+          "NULL)");
   db.exec("INSERT INTO job_files VALUES (1, 'robot.urdf', X'3c726f626f742f3e')");
   db.exec("INSERT INTO axes VALUES (1, 0, 'a', -1, 1, 5), (1, 1, 'b', 0, 10, 3), "
                "(1, 2, 'c', 2, 2, 1)");

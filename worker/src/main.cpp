@@ -41,8 +41,8 @@ int main(int argc, char** argv) {
       ->excludes(cpu);
   app.add_option("--name", config.name, "worker name in status and the table (default host:pid)");
   app.add_option("--seeded-starts", config.max_seeded_starts,
-                 "starts of a cell that has seeds (at most max(1, N - 1) seeds, then heuristic guesses); "
-                 "default: the scenario's starts, as for a cell without seeds")
+                 "single-pass cells: starts of a cell that has seeds (at most max(1, N - 1) seeds, then "
+                 "heuristic guesses); default: the scenario's starts, as for a cell without seeds")
       ->check(CLI::Range(1, 1000));
   app.add_option("--heartbeat-ms", heartbeat_ms, "heartbeat interval [ms]")
       ->capture_default_str()->check(CLI::Range(1, 600000));
