@@ -5,6 +5,7 @@
 // coordinator while refinements are in flight.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sqlite3.h>
 
 #include <cmath>
 #include <future>
@@ -22,6 +23,7 @@
 #include "trajlut/coordinator/client.h"
 #include "trajlut/planner/cell_solver.h"
 #include "trajlut/proto/convert.h"
+#include "trajlut/store/sqlite.h"
 
 namespace trajlut::farm_test {
 namespace {
@@ -281,6 +283,36 @@ TEST(FarmQuality, Kill9CoordinatorMidRefinementLosesNothingAndNeverStoresWorse) 
   const proto::JobStatus* j = find_job(farm, sub.job_id());
   ASSERT_NE(j, nullptr);
   expect_sweeps_match_store(*j, farm.db);
+}
+
+// A schema-1 file (a table of the single-pass build, before table modes):
+// the coordinator migrates it in place, its job becomes a single-pass job,
+// and a new job in it is neighbour-consistent.
+TEST(FarmQuality, SchemaOneFileIsMigratedAndItsJobsAreSinglePass) {
+  TempDir dir;
+  Farm farm(dir);
+  farm.db = dir.file("old.sqlite");
+  farm.start_coordinator();
+  const proto::SubmitReply first = farm.client().submit(small_catch_job());
+  farm.coordinator->signal(SIGKILL);
+  ASSERT_NE(farm.coordinator->wait_for(5s), -1);
+  {
+    // Back to schema 1: no table_mode, no refinements.
+    store::Database db(farm.db, SQLITE_OPEN_READWRITE);
+    db.exec("ALTER TABLE jobs DROP COLUMN table_mode; DROP TABLE refinements; PRAGMA user_version=1;");
+  }
+  farm.start_coordinator();
+  const Db db(farm.db);
+  EXPECT_EQ(db.scalar("PRAGMA user_version"), 2);
+  EXPECT_EQ(db.text("SELECT table_mode FROM jobs WHERE job_id=" + std::to_string(first.job_id())), "single-pass");
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM refinements"), 0);
+  const proto::JobSpec spec = coordinator::make_job_spec(source_dir() + "/examples/catch.yaml", {2, 1, 1});
+  const proto::SubmitReply second = farm.client().submit(spec);
+  EXPECT_EQ(db.text("SELECT table_mode FROM jobs WHERE job_id=" + std::to_string(second.job_id())),
+            "neighbour-consistent");
+  const proto::JobStatus* j = find_job(farm, first.job_id());
+  ASSERT_NE(j, nullptr);
+  EXPECT_EQ(j->table(), proto::TABLE_SINGLE_PASS);
 }
 
 }  // namespace
