@@ -362,8 +362,10 @@ TEST_F(CliEndToEnd, RunSeededStartsBoundsSeededCells) {
 
 TEST_F(CliEndToEnd, InterruptedRunResumesWithoutRecomputing) {
   // 3 x 2 x 1 = 6 cells, one solver thread so the run is still going when interrupted.
+  // A single-pass table: its committed rows are final, so "kept as is" is exact (a
+  // neighbour-consistent table may replace a row by a better one).
   std::vector<std::string> args = {kTrajlut, "run", kCatch, "--db", db_, "--grid-points", "3,2,1",
-                                   "--threads", "1", "--log-interval", "0"};
+                                   "--threads", "1", "--log-interval", "0", "--table", "single-pass"};
   const pid_t pid = start_child(args, dir_.string());
   // Interrupt once at least one cell is committed (the table exists and has a result).
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
