@@ -1,6 +1,6 @@
 // trajlut: the command line tool.  One binary, one subcommand per use case (docs/cli.md):
 //   run (embedded farm), submit/status/cancel (cluster), export, query (online phase),
-//   solve (one cell, for debugging), keygen (CURVE keys for deploy/).
+//   solve (one cell, for debugging), keygen (CURVE keys for deploy/), check-table (consistency of a table).
 #include <CLI/CLI.hpp>
 
 #include <cstring>
@@ -8,6 +8,7 @@
 #include <iostream>
 #include <string>
 
+#include "check_table_command.h"
 #include "control_commands.h"
 #include "exit_codes.h"
 #include "export_command.h"
@@ -22,7 +23,7 @@
 namespace {
 
 const char* const kSubcommands[] = {"run", "submit", "status", "cancel", "export",
-                                    "query", "solve", "keygen"};
+                                    "query", "solve", "keygen", "check-table"};
 
 // CLI11 reports an unknown subcommand as "arguments were not expected"; say what it is.
 bool is_unknown_subcommand(int argc, char** argv, std::string* name) {
@@ -52,6 +53,7 @@ int main(int argc, char** argv) {
                          "  trajlut export --db capture.sqlite --format csv --out capture.csv\n"
                          "  trajlut query --db catch.sqlite -p y=0.05 -p vx=-0.6 -p vz=4.7 --reoptimize\n"
                          "  trajlut solve examples/catch.yaml --param y=0.05 --param vx=-0.6 --param vz=4.7\n"
+                         "  trajlut check-table --db catch.sqlite --sample 20\n"
                          "Run `trajlut SUBCOMMAND --help` for each subcommand's options.\n\n") +
              trajlut::cli::exit_codes_help());
 
@@ -60,6 +62,7 @@ int main(int argc, char** argv) {
   trajlut::cli::add_export_command(app);
   trajlut::cli::add_query_command(app);
   trajlut::cli::add_keygen_command(app);
+  trajlut::cli::add_check_table_command(app);
   add_solve_command(app);
 
   std::string unknown;

@@ -54,6 +54,7 @@ ProgressSnapshot snapshot(const proto::JobStatus& j, double elapsed_s) {
   s.failed = j.failed() + j.solver_failed();
   s.infeasible = j.infeasible();
   s.elapsed_s = elapsed_s;
+  s.refinements = format_refinements(j);
   return s;
 }
 
@@ -74,7 +75,8 @@ Exit exit_for_sqlite(int code) {
 }
 
 bool finished(const proto::JobStatus& j) {
-  return j.state() != "running" || j.done() + j.failed() >= j.n_cells();
+  return j.state() != "running" || (j.done() + j.failed() >= j.n_cells() && j.refinements_pending() == 0 &&
+                                    j.refinements_leased() == 0);
 }
 
 void run_embedded(const RunOptions& o) {
@@ -223,6 +225,7 @@ void add_run_command(CLI::App& app) {
   sub->add_option("--grid-points", o->job.grid_points,
                   "Override the grid: N (every multi-point axis) or N1,N2,... (per axis)");
   sub->add_option("--name", o->job.name, "Job name (default: the scenario's name)");
+  add_table_option(sub, &o->job);
   sub->add_option("--workers", o->workers,
                   "In-process workers, each with --threads solver threads (default: one per GPU, "
                   "worker i on GPU i mod the GPU count; one CPU worker when there is no GPU)")
@@ -232,8 +235,8 @@ void add_run_command(CLI::App& app) {
       ->check(CLI::Range(0, 4096));
   sub->add_flag("--cpu", o->cpu, "CPU collision even when a GPU is available");
   sub->add_option("--seeded-starts", o->seeded_starts,
-                  "Starts of a cell that has seeds (at most max(1, N - 1) seeds, then heuristic guesses; "
-                  "default: the scenario's starts, as for a cell without seeds)")
+                  "Single-pass tables: starts of a cell that has seeds (at most max(1, N - 1) seeds, then "
+                  "heuristic guesses; default: the scenario's starts, as for a cell without seeds)")
       ->check(CLI::Range(1, 1000));
   sub->add_option("--max-seeds", o->max_seeds,
                   "Seeds sent with a cell, as trajlut-coordinator --max-seeds (0: every cell from "

@@ -10,11 +10,12 @@ target_link_libraries(trajlut_farm_harness PUBLIC
 target_compile_definitions(trajlut_farm_harness PRIVATE
   TRAJLUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   TRAJLUT_COORDINATOR_BIN="$<TARGET_FILE:trajlut-coordinator>"
-  TRAJLUT_WORKER_BIN="$<TARGET_FILE:trajlut-worker>")
+  TRAJLUT_WORKER_BIN="$<TARGET_FILE:trajlut-worker>"
+  TRAJLUT_CLI_BIN="$<TARGET_FILE:trajlut>")
 
-add_executable(trajlut_farm_tests farm_test.cpp wire_test.cpp spec_hash_test.cpp)
+add_executable(trajlut_farm_tests farm_test.cpp quality_test.cpp wire_test.cpp spec_hash_test.cpp)
 target_link_libraries(trajlut_farm_tests PRIVATE trajlut_farm_harness GTest::gtest_main)
-add_dependencies(trajlut_farm_tests trajlut-coordinator trajlut-worker)
+add_dependencies(trajlut_farm_tests trajlut-coordinator trajlut-worker trajlut)
 gtest_discover_tests(trajlut_farm_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS farm TIMEOUT 300)
 
 # Fault injection: what operators type and peers send never destroys or corrupts a table.
