@@ -7,6 +7,7 @@ const char* to_string(CellStatus s) {
     case CellStatus::kConverged: return "converged";
     case CellStatus::kInfeasible: return "infeasible";
     case CellStatus::kFailed: return "failed";
+    case CellStatus::kFeasible: return "feasible";
   }
   return "unknown";  // an out-of-range value read from a peer: named, not UB
 }

@@ -167,11 +167,12 @@ void run_embedded(const RunOptions& o) {
   if (status.state() == "cancelled") {
     throw CliError(Exit::kRuntime, "job " + std::to_string(job_id) + " was cancelled");
   }
-  std::printf("job %llu '%s': %llu cells in %s (converged %llu, infeasible %llu, failed %llu); "
+  std::printf("job %llu '%s': %llu cells in %s (converged %llu, feasible %llu, infeasible %llu, failed %llu); "
               "computed now %llu, already stored %llu; %.1f s\n",
               static_cast<unsigned long long>(job_id), status.name().c_str(),
               static_cast<unsigned long long>(status.n_cells()), o.db.c_str(),
               static_cast<unsigned long long>(status.converged()),
+              static_cast<unsigned long long>(status.feasible()),
               static_cast<unsigned long long>(status.infeasible()),
               static_cast<unsigned long long>(status.solver_failed() + status.failed()),
               static_cast<unsigned long long>(stored - done_at_start),

@@ -82,6 +82,7 @@ void Control::on_status(const std::string& identity, const proto::StatusRequest&
     j->set_done(job.n_done);
     j->set_failed(job.n_failed);
     j->set_converged(job.n_converged);
+    j->set_feasible(job.n_feasible);
     j->set_infeasible(job.n_infeasible);
     j->set_solver_failed(job.n_solver_failed);
     j->set_created_unix(job.created_at);

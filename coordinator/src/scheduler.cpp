@@ -18,6 +18,7 @@ Grid grid_of(const std::vector<AxisRow>& axes) {
 
 void count_status(JobState& job, int status) {
   if (status == proto::CELL_CONVERGED) ++job.n_converged;
+  if (status == proto::CELL_FEASIBLE) ++job.n_feasible;
   if (status == proto::CELL_INFEASIBLE) ++job.n_infeasible;
   if (status == proto::CELL_FAILED) ++job.n_solver_failed;
 }
@@ -193,9 +194,9 @@ void Scheduler::maybe_finish(JobState& job) {
   job.state = "done";
   job.finished_at = unix_now();
   out_.write().set_job_state(job.id, job.state, job.finished_at);
-  spdlog::info("job {} '{}' done: {} results ({} converged, {} infeasible, {} solver failed), "
-               "{} cells failed",
-               job.id, job.name, job.n_done, job.n_converged, job.n_infeasible, job.n_solver_failed,
+  spdlog::info("job {} '{}' done: {} results ({} converged, {} feasible, {} infeasible, "
+               "{} solver failed), {} cells failed",
+               job.id, job.name, job.n_done, job.n_converged, job.n_feasible, job.n_infeasible, job.n_solver_failed,
                job.n_failed);
 }
 

@@ -32,7 +32,7 @@ struct JobState {
   std::vector<CellRow> cells;                              // index = cell id
   std::set<std::pair<std::int64_t, std::int64_t>> pending;  // (rank, cell)
   std::uint64_t n_leased = 0, n_done = 0, n_failed = 0;
-  std::uint64_t n_converged = 0, n_infeasible = 0, n_solver_failed = 0;
+  std::uint64_t n_converged = 0, n_feasible = 0, n_infeasible = 0, n_solver_failed = 0;
   double created_at = 0, finished_at = 0;
   Clock::time_point loaded_at;
   std::uint64_t stored_since_load = 0;

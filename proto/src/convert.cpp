@@ -135,6 +135,7 @@ const char* status_name(CellStatus status) {
     case CELL_CONVERGED: return "converged";
     case CELL_INFEASIBLE: return "infeasible";
     case CELL_FAILED: return "failed";
+    case CELL_FEASIBLE: return "feasible";
     default: break;
   }
   return "failed";

@@ -20,6 +20,8 @@
 #include "trajlut/proto/convert.h"
 #include "trajlut/proto/curve_keys.h"
 #include "trajlut/proto/wire.h"
+#include "trajlut/store/schema.h"
+#include "trajlut/store/store.h"
 
 namespace trajlut::farm_test {
 namespace {
@@ -699,6 +701,41 @@ TEST(FarmStore, RefusesForeignOrNewerDatabase) {
   EXPECT_EQ(Db(newer).scalar("PRAGMA user_version"), 99);
   EXPECT_EQ(Db(foreign).text("PRAGMA journal_mode"), "delete");  // not even switched to WAL
   EXPECT_EQ(Db(newer).text("PRAGMA journal_mode"), "delete");
+}
+
+// A schema-1 file (cells.status without 'feasible') is migrated in place when
+// the store opens it: its rows kept, the version raised, 'feasible' accepted.
+TEST(FarmStore, MigratesSchemaOneKeepingRows) {
+  TempDir dir;
+  const std::string path = dir.file("v1.sqlite");
+  std::string v1 = store::kSchemaSql;
+  const std::string v2_check = "CHECK (status IN ('converged', 'feasible', 'infeasible', 'failed'))";
+  ASSERT_NE(v1.find(v2_check), std::string::npos);
+  v1.replace(v1.find(v2_check), v2_check.size(), "CHECK (status IN ('converged', 'infeasible', 'failed'))");
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+    const std::string sql =
+        v1 + "PRAGMA application_id=1414288724; PRAGMA user_version=1;"
+             "INSERT INTO jobs VALUES (1, 'j', 'running', 'h', 's', 'y', 1, 2, 0, NULL);"
+             "INSERT INTO cells (job_id, cell_id, params, state, status, cost) "
+             "VALUES (1, 0, '[0]', 'done', 'converged', 2.5), (1, 1, '[1]', 'pending', NULL, NULL);";
+    ASSERT_EQ(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK) << sqlite3_errmsg(db);
+    EXPECT_NE(sqlite3_exec(db, "UPDATE cells SET status='feasible' WHERE cell_id=1", nullptr, nullptr, nullptr),
+              SQLITE_OK);  // schema 1 refuses the new status
+    sqlite3_close(db);
+  }
+  { const store::Store opened(path); }
+  const Db db(path);
+  EXPECT_EQ(db.scalar("PRAGMA user_version"), store::kSchemaVersion);
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM cells"), 2);
+  EXPECT_EQ(db.text("SELECT status FROM cells WHERE cell_id=0"), "converged");
+  EXPECT_EQ(db.scalar("SELECT count(*) FROM sqlite_master WHERE name='cells_by_state'"), 1);
+  sqlite3* raw = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &raw), SQLITE_OK);
+  EXPECT_EQ(sqlite3_exec(raw, "UPDATE cells SET status='feasible' WHERE cell_id=1", nullptr, nullptr, nullptr),
+            SQLITE_OK) << sqlite3_errmsg(raw);
+  sqlite3_close(raw);
 }
 
 }  // namespace

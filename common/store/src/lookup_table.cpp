@@ -111,6 +111,7 @@ std::vector<double> json_column(const Statement& s, int i, const std::string& pa
 CellStatus status_from_text(const std::string& text, const std::string& path,
                             std::uint64_t cell_id) {
   if (text == "converged") return CellStatus::kConverged;
+  if (text == "feasible") return CellStatus::kFeasible;
   if (text == "infeasible") return CellStatus::kInfeasible;
   if (text == "failed") return CellStatus::kFailed;
   throw_db(path, "cells.status of cell " + std::to_string(cell_id) + " is '" + text + "'");
@@ -255,6 +256,7 @@ const char* status_name(CellStatus status) {
     case CellStatus::kConverged: return "converged";
     case CellStatus::kInfeasible: return "infeasible";
     case CellStatus::kFailed: return "failed";
+    case CellStatus::kFeasible: return "feasible";
   }
   return "failed";
 }

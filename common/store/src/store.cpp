@@ -20,6 +20,7 @@ CellState parse_state(const std::string& s) {
 
 int parse_status(const std::string& s) {
   if (s == "converged") return proto::CELL_CONVERGED;
+  if (s == "feasible") return proto::CELL_FEASIBLE;
   if (s == "infeasible") return proto::CELL_INFEASIBLE;
   if (s == "failed") return proto::CELL_FAILED;
   return -1;
@@ -52,6 +53,34 @@ int pragma_int(sqlite3* db, const char* sql) {
   Statement s(db, sql);
   if (!s.step()) throw std::runtime_error(std::string("store: no value from ") + sql);
   return static_cast<int>(s.int64(0));
+}
+
+// Schema 1 -> 2: cells.status also admits 'feasible'.  SQLite cannot alter a
+// CHECK constraint, so cells is rebuilt (SQLite's documented procedure for
+// other table changes): the new table from the stored definition with the
+// widened CHECK, every row copied, the old one dropped, its index recreated.
+// Nothing references cells, so the foreign keys stay valid throughout.
+void migrate_1_to_2(sqlite3* db) {
+  std::string sql;
+  {
+    Statement s(db, "SELECT sql FROM sqlite_master WHERE type='table' AND name='cells'");
+    if (!s.step()) throw std::runtime_error("schema 1 without a cells table");
+    sql = s.text(0);
+  }
+  const std::string old_check = "CHECK (status IN ('converged', 'infeasible', 'failed'))";
+  const std::string new_check = "CHECK (status IN ('converged', 'feasible', 'infeasible', 'failed'))";
+  const std::string old_name = "CREATE TABLE cells (";
+  const std::size_t at_check = sql.find(old_check);
+  if (sql.rfind(old_name, 0) != 0 || at_check == std::string::npos) {
+    throw std::runtime_error("schema 1 with an unexpected cells definition");
+  }
+  sql.replace(at_check, old_check.size(), new_check);
+  sql.replace(0, old_name.size(), "CREATE TABLE cells_v2 (");
+  exec(db, sql.c_str());
+  exec(db,
+       "INSERT INTO cells_v2 SELECT * FROM cells; DROP TABLE cells; "
+       "ALTER TABLE cells_v2 RENAME TO cells; "
+       "CREATE INDEX cells_by_state ON cells (job_id, state);");
 }
 
 }  // namespace
@@ -145,7 +174,12 @@ Store::Store(const std::string& path) : db_(open_file(path)), path_(path) {
       exec(db_.get(), ("PRAGMA application_id=" + std::to_string(kApplicationId)).c_str());
       exec(db_.get(), "COMMIT");
     }
-    // 0 < version < kSchemaVersion cannot occur yet: 1 is the first schema.
+    if (version > 0 && version < kSchemaVersion) {
+      exec(db_.get(), "BEGIN IMMEDIATE");
+      migrate_1_to_2(db_.get());
+      exec(db_.get(), ("PRAGMA user_version=" + std::to_string(kSchemaVersion)).c_str());
+      exec(db_.get(), "COMMIT");
+    }
   } catch (const std::exception& e) {
     // db_ closes as the constructor unwinds, which rolls back an unfinished schema.
     throw std::runtime_error("database '" + path + "': " + e.what());

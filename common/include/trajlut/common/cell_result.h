@@ -18,9 +18,19 @@ namespace trajlut {
 // job started by another version starts a new job instead (spec_hash).
 //   1: SLSQP in the spline coefficients (its spec_hash names no version)
 //   2: SLSQP in preconditioned coefficients (PreconditionedProblem)
-inline constexpr int kPlannerVersion = 2;
+//   3: every kept result re-checked on a 10x finer grid (refined when the
+//      margin fails between via points); a run stopped before a stationary
+//      point is kFeasible, not kConverged
+inline constexpr int kPlannerVersion = 3;
 
-enum class CellStatus : int { kConverged = 0, kInfeasible = 1, kFailed = 2 };
+// kConverged: feasible on the continuous trajectory (constraints at the via
+//   points, the collision margin on a grid 10x finer) at a stationary point of
+//   the solver (NLopt stopped on ftol/xtol or success).
+// kFeasible: feasible as kConverged, but the solver stopped before a
+//   stationary point (its evaluation cap, a time limit, a forced stop): a
+//   usable trajectory whose cost may still improve.
+// kInfeasible: no start reached a feasible trajectory; kFailed: no answer.
+enum class CellStatus : int { kConverged = 0, kInfeasible = 1, kFailed = 2, kFeasible = 3 };
 const char* to_string(CellStatus s);
 
 // A previously solved trajectory offered as an initial guess (e.g. a solved
@@ -53,8 +63,9 @@ struct CellResult {
   std::vector<double> t_via;          // n_via sample times
   std::vector<double> q_via;          // n_via * n_joints, via-point-major
   std::vector<double> base_pose_via;  // n_via * 7: x y z qw qx qy qz (world), empty for fixed base
-  double min_signed_distance = 0;     // over all enforced (pair, via point) of the kept solution
-                                      // (exempt pairs near T excluded; t = 0 included)
+  double min_signed_distance = 0;     // over all enforced pairs on a grid 10x finer than the via
+                                      // points (via points and t = 0 included; exempt pairs near T
+                                      // excluded): the continuous trajectory's clearance
   int iterations = 0;                 // SLSQP iterations (gradient evaluations), summed over starts
   int evaluations = 0;                // distinct points evaluated, summed over starts
   int starts = 0;                     // initial guesses tried

@@ -23,6 +23,6 @@ trajlut::ScenarioSource from_proto(const ScenarioSource& in);
 // is finite; otherwise a reason naming the field.
 std::string validate(const CellResult& result);
 
-const char* status_name(CellStatus status);  // "converged", "infeasible", "failed"
+const char* status_name(CellStatus status);  // "converged", "feasible", "infeasible", "failed"
 
 }  // namespace trajlut::proto

@@ -148,7 +148,7 @@ class LookupTable {
   std::unique_ptr<Impl> impl_;
 };
 
-// The store's text for a status: "converged", "infeasible", "failed".
+// The store's text for a status: "converged", "feasible", "infeasible", "failed".
 const char* status_name(CellStatus status);
 
 }  // namespace trajlut::lookup

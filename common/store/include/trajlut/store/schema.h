@@ -16,7 +16,8 @@
 //    submitted; the result columns are NULL until a result is stored.
 namespace trajlut::store {
 
-inline constexpr int kSchemaVersion = 1;
+// 1: first schema.  2: cells.status admits 'feasible'.
+inline constexpr int kSchemaVersion = 2;
 // PRAGMA application_id: 'TLUT', so a foreign SQLite file is recognised and refused.
 inline constexpr int kApplicationId = 0x544C5554;
 
@@ -57,7 +58,9 @@ CREATE TABLE cells (
   losses    INTEGER NOT NULL DEFAULT 0,       -- workers lost while holding it
   -- state 'done': the solver's result (status may still be infeasible/failed);
   -- state 'failed': abandoned after max worker losses (status 'failed', reason says so).
-  status        TEXT CHECK (status IN ('converged', 'infeasible', 'failed')),
+  -- 'converged': feasible on the continuous trajectory at a stationary point; 'feasible': the
+  -- same but stopped before one (evaluation cap): usable, cost may improve (docs/schema.md).
+  status        TEXT CHECK (status IN ('converged', 'feasible', 'infeasible', 'failed')),
   reason        TEXT,
   cost          REAL,
   max_violation REAL,
