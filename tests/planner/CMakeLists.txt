@@ -11,6 +11,7 @@ add_executable(trajlut_planner_tests
   overlap_test.cpp
   device_rows_test.cpp
   preconditioned_test.cpp
+  truth_test.cpp
 )
 target_link_libraries(trajlut_planner_tests PRIVATE trajlut::planner GTest::gtest_main)
 # no_alloc_test.cpp counts malloc/calloc/realloc calls of the statically linked libraries (Eigen).

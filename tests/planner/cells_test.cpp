@@ -44,15 +44,16 @@ void solve_and_recheck(const std::string& file, const std::vector<std::int64_t>&
     const bool limits_ok = c.position_limit_excess <= 1e-12 && c.velocity_limit_excess <= 1e-5;
     const bool terminal_ok = c.terminal_position_error <= tol.position && c.terminal_angle_error <= tol.orientation &&
                              c.terminal_velocity_error <= tol.velocity;
-    if (r.status == CellStatus::kConverged) {
+    if (r.status == CellStatus::kConverged || r.status == CellStatus::kFeasible) {
       ++converged;
       EXPECT_TRUE(collision_ok) << "cell " << id << " d at via " << c.min_distance_at_via;
       EXPECT_TRUE(limits_ok) << "cell " << id;
       EXPECT_TRUE(terminal_ok) << "cell " << id;
-      // Between via points the margin is the only guard: no penetration.
-      EXPECT_GT(c.min_distance_between, 0.0) << "cell " << id << " " << c.closest_pair;
+      // The planner re-checks the same fine grid: the margin holds between via points too.
+      EXPECT_GE(c.min_distance_between, sc->safety_margin - 1e-6) << "cell " << id << " " << c.closest_pair;
       EXPECT_LE(r.max_violation, std::max({tol.position, tol.orientation, tol.velocity}));
-      EXPECT_NEAR(r.min_signed_distance, c.min_distance_at_via, 1e-6) << "cell " << id;
+      EXPECT_NEAR(r.min_signed_distance, std::min(c.min_distance_at_via, c.min_distance_between), 1e-12)
+          << "cell " << id;
     } else {
       EXPECT_FALSE(collision_ok && limits_ok && terminal_ok)
           << "cell " << id << " reported infeasible but passes the re-check: " << r.reason;

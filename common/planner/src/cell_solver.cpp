@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -10,12 +11,31 @@
 #include "trajlut/planner/initial_guess.h"
 #include "trajlut/planner/preconditioned_problem.h"
 #include "trajlut/planner/slsqp.h"
+#include "trajlut/planner/trajectory_check.h"
 #include "trajlut/planner/trajectory_problem.h"
 
 namespace trajlut::planner {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// The re-check of a kept result samples the trajectory this many times finer
+// than its via points (the scenario's margin must hold on the continuous path).
+constexpr int kCheckRefine = 10;
+// A distance this far below the margin still holds it: the collision rows'
+// NLopt tolerance (TrajectoryProblem's ineq_tolerance, 1e-6 m), so a via point
+// SLSQP accepts as feasible is accepted by the re-check too.
+constexpr double kMarginTolerance = 1e-6;
+// Re-solves of a result whose margin fails between via points, each with the
+// failing pairs' margins raised by their deficits so far; a result still
+// failing after them is stored infeasible.
+constexpr int kRefineRounds = 3;
+
+std::string short_text(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", v);
+  return buf;
+}
 
 // Index and text of the worst violated row (for the infeasible reason).
 std::string worst_violation(const TrajectoryProblem& problem, const Evaluation& e) {
@@ -43,6 +63,7 @@ std::string worst_violation(const TrajectoryProblem& problem, const Evaluation& 
 struct BestRun {
   std::vector<double> x;  // empty: no start ran to an answer
   bool feasible = false;
+  bool stationary = false;  // NLopt stopped at a stationary point (not a cap)
   double cost = std::numeric_limits<double>::infinity();
   double violation = std::numeric_limits<double>::infinity();
   std::string reason;
@@ -75,6 +96,11 @@ struct CellSolver::Impl {
                        CellResult& result);
   BestRun run_starts(const std::vector<std::vector<double>>& starts, size_t n_seeds, CellResult& result);
   void write_solution(const BestRun& best, CellResult& result);
+  void hold_margin_between_via_points(const std::vector<double>& cell_params, BestRun best, CellResult& result);
+
+  // One SLSQP run from x0 (in the problem's current margins) and its judgement.
+  SlsqpRun run_one(const std::vector<double>& x0, CellResult& result);
+  bool judge(const SlsqpRun& run, double& violation);  // feasible?; evaluates run.x into eval
 };
 
 CellSolver::CellSolver(std::shared_ptr<const Scenario> scenario, const SolverConfig& config)
@@ -149,11 +175,32 @@ void CellSolver::Impl::add_seed_starts(const std::vector<Seed>& seeds, int max_s
   for (size_t i = 0; i < ranked.size() && i < max_seeds; ++i) starts.push_back(std::move(ranked[i].x));
 }
 
+SlsqpRun CellSolver::Impl::run_one(const std::vector<double>& x0, CellResult& result) {
+  SlsqpSettings settings = slsqp_settings(*scenario);
+  settings.gradient_every_evaluation = config.gradient_every_evaluation;
+  SlsqpRun run;
+  if (preconditioned) {
+    run = run_slsqp(*preconditioned, preconditioned->to_y(x0), settings);
+    run.x = preconditioned->to_x_within_bounds(run.x);
+  } else {
+    run = run_slsqp(*problem, x0, settings);
+  }
+  result.evaluations += run.evaluations;
+  result.iterations += run.iterations;
+  return run;
+}
+
+bool CellSolver::Impl::judge(const SlsqpRun& run, double& violation) {
+  problem->evaluate(run.x.data(), false, eval);
+  const Tolerances& tol = scenario->tolerances;
+  violation = max_violation(*problem, run.x, eval);
+  return is_feasible(*problem, run.x, eval) && std::isfinite(eval.cost) &&
+         problem->terminal_position_error() <= tol.position && problem->terminal_angle_error() <= tol.orientation &&
+         problem->terminal_velocity_error() <= tol.velocity;
+}
+
 BestRun CellSolver::Impl::run_starts(const std::vector<std::vector<double>>& starts, size_t n_seeds,
                                      CellResult& result) {
-  const Scenario& sc = *scenario;
-  SlsqpSettings settings = slsqp_settings(sc);
-  settings.gradient_every_evaluation = config.gradient_every_evaluation;
   // Ties keep the earlier start.
   BestRun best;
   size_t n_run = 0;
@@ -161,32 +208,20 @@ BestRun CellSolver::Impl::run_starts(const std::vector<std::vector<double>>& sta
   for (size_t s = 0; s < starts.size(); ++s) {
     if (seed_converged && config.stop_at_converged_seed) break;
     ++n_run;
-    SlsqpRun run;
-    if (preconditioned) {
-      run = run_slsqp(*preconditioned, preconditioned->to_y(starts[s]), settings);
-      run.x = preconditioned->to_x_within_bounds(run.x);
-    } else {
-      run = run_slsqp(*problem, starts[s], settings);
-    }
-    result.evaluations += run.evaluations;
-    result.iterations += run.iterations;
+    const SlsqpRun run = run_one(starts[s], result);
     if (run.solver_error) {
       ++best.n_errors;
       best.last_error = run.reason;
       continue;
     }
-    problem->evaluate(run.x.data(), false, eval);
-    const Tolerances& tol = sc.tolerances;
-    const bool feasible = is_feasible(*problem, run.x, eval) && std::isfinite(eval.cost) &&
-                          problem->terminal_position_error() <= tol.position &&
-                          problem->terminal_angle_error() <= tol.orientation &&
-                          problem->terminal_velocity_error() <= tol.velocity;
-    const double violation = max_violation(*problem, run.x, eval);
+    double violation = 0;
+    const bool feasible = judge(run, violation);
     const bool better = feasible ? (!best.feasible || eval.cost < best.cost)
                                  : (!best.feasible && violation < best.violation);
     if (better) {
       best.x = run.x;
       best.feasible = feasible;
+      best.stationary = stopped_at_stationary_point(run.nlopt_code);
       best.cost = eval.cost;
       best.violation = violation;
       best.reason = feasible ? run.reason : run.reason + "; worst: " + worst_violation(*problem, eval);
@@ -201,7 +236,9 @@ BestRun CellSolver::Impl::run_starts(const std::vector<std::vector<double>>& sta
 void CellSolver::Impl::write_solution(const BestRun& best, CellResult& result) {
   TrajectoryProblem& pr = *problem;
   pr.evaluate(best.x.data(), false, eval);
-  result.status = best.feasible ? CellStatus::kConverged : CellStatus::kInfeasible;
+  result.status = !best.feasible  ? CellStatus::kInfeasible
+                  : best.stationary ? CellStatus::kConverged
+                                    : CellStatus::kFeasible;
   result.reason = best.reason;
   if (best.n_errors > 0) result.reason += "; " + std::to_string(best.n_errors) + " start(s) failed in NLopt";
   result.cost = eval.cost;
@@ -232,6 +269,44 @@ void CellSolver::Impl::write_solution(const BestRun& best, CellResult& result) {
   result.min_signed_distance = pr.min_enforced_distance();
 }
 
+void CellSolver::Impl::hold_margin_between_via_points(const std::vector<double>& cell_params, BestRun best,
+                                                      CellResult& result) {
+  const double margin = scenario->safety_margin;
+  std::vector<double> raise(collision.model.pairs.size(), 0.0);
+  for (int round = 0;; ++round) {
+    const TrajectoryCheck check = check_trajectory(*scenario, cell_params, result, kCheckRefine);
+    const double d_min = std::min(check.min_distance_at_via, check.min_distance_between);
+    result.min_signed_distance = d_min;
+    if (result.status == CellStatus::kInfeasible || d_min >= margin - kMarginTolerance) break;
+    const std::string failure = check.closest_pair + " at t = " + short_text(check.closest_s * result.T) +
+                                " s: " + short_text(d_min) + " m (margin " + short_text(margin) + " m)";
+    if (round == kRefineRounds) {
+      result.status = CellStatus::kInfeasible;
+      result.reason = "margin fails between via points after " + std::to_string(round) +
+                      " refinement(s): " + failure;
+      break;
+    }
+    for (size_t p = 0; p < raise.size(); ++p) {
+      if (check.pair_min_distance[p] < margin - kMarginTolerance) raise[p] += margin - check.pair_min_distance[p];
+    }
+    problem->set_margin_raise(raise);
+    const SlsqpRun run = run_one(best.x, result);
+    double violation = 0;
+    if (run.solver_error || !judge(run, violation)) {
+      result.status = CellStatus::kInfeasible;
+      result.reason = "margin fails between via points: " + failure + "; its refinement " +
+                      (run.solver_error ? "failed in NLopt: " + run.reason
+                                        : "is infeasible: " + run.reason + "; worst: " + worst_violation(*problem, eval));
+      break;
+    }
+    best.x = run.x;
+    best.stationary = stopped_at_stationary_point(run.nlopt_code);
+    best.reason = run.reason + "; refined " + std::to_string(round + 1) + "x for " + failure;
+    write_solution(best, result);
+  }
+  problem->set_margin_raise(std::vector<double>(raise.size(), 0.0));
+}
+
 CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::vector<Seed>& seeds) {
   const Scenario& sc = *impl_->scenario;
   if (cell_params.size() != sc.axes.size()) {
@@ -242,6 +317,7 @@ CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::
   const auto t_start = Clock::now();
   TrajectoryProblem& problem = *impl_->problem;
   problem.timers().reset();
+  problem.set_margin_raise(std::vector<double>(impl_->collision.model.pairs.size(), 0.0));  // after a throw
 
   CellResult result;
   result.n_joints = problem.n_joints();
@@ -266,6 +342,7 @@ CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::
       result.reason = starts.empty() ? "no initial guess" : "every start failed in NLopt: " + best.last_error;
     } else {
       impl_->write_solution(best, result);
+      impl_->hold_margin_between_via_points(cell_params, best, result);
     }
   } catch (const std::invalid_argument&) {
     throw;  // caller's error (parameters, seeds): not a solver result

@@ -102,6 +102,10 @@ void equalities(unsigned m, double* result, unsigned n, const double* x, double*
 
 }  // namespace
 
+bool stopped_at_stationary_point(int nlopt_code) {
+  return nlopt_code == nlopt::SUCCESS || nlopt_code == nlopt::FTOL_REACHED || nlopt_code == nlopt::XTOL_REACHED;
+}
+
 SlsqpRun run_slsqp(SmoothProblem& problem, const std::vector<double>& x0,
                    const SlsqpSettings& settings) {
   const int n = problem.n_x();

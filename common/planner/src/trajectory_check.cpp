@@ -83,6 +83,7 @@ TrajectoryCheck check_trajectory(const Scenario& sc, const std::vector<double>& 
   evaluator->evaluate(poses, nf, out);
   const int n_pairs = static_cast<int>(col.model.pairs.size());
   c.min_distance_at_via = c.min_distance_between = std::numeric_limits<double>::infinity();
+  c.pair_min_distance.assign(n_pairs, std::numeric_limits<double>::infinity());
   double overall = std::numeric_limits<double>::infinity();
   for (int f = 0; f < nf; ++f) {
     for (int p = 0; p < n_pairs; ++p) {
@@ -90,6 +91,7 @@ TrajectoryCheck check_trajectory(const Scenario& sc, const std::vector<double>& 
       const double d = out[static_cast<size_t>(f) * n_pairs + p].distance;
       double& slot = (f % refine == 0) ? c.min_distance_at_via : c.min_distance_between;
       slot = std::min(slot, d);
+      c.pair_min_distance[p] = std::min(c.pair_min_distance[p], d);
       if (d < overall) {
         overall = d;
         c.closest_pair = col.geometry_names[col.model.pairs[p].first] + " vs " +

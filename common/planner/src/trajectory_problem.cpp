@@ -94,6 +94,7 @@ TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCol
   if (options_.softmin_beta <= 0) throw std::invalid_argument("TrajectoryProblem: softmin_beta must be > 0");
   if (options_.base_substeps < 1) throw std::invalid_argument("TrajectoryProblem: base_substeps must be >= 1");
 
+  margin_raise_.assign(collision.model.pairs.size(), 0.0);
   set_bounds();
   set_via_basis();
   set_collision_rows();
@@ -612,6 +613,14 @@ void TrajectoryProblem::collision_rows(bool with_gradient, Evaluation& out) {
   timers_.collision_s += seconds_since(t0);
 }
 
+void TrajectoryProblem::set_margin_raise(const std::vector<double>& raise) {
+  if (raise.size() != margin_raise_.size()) {
+    throw std::invalid_argument("TrajectoryProblem::set_margin_raise: " + std::to_string(raise.size()) +
+                                " values, the model has " + std::to_string(margin_raise_.size()) + " pairs");
+  }
+  margin_raise_ = raise;
+}
+
 double TrajectoryProblem::per_via_rows(bool with_gradient, double dmin, Evaluation& out) {
   const Scratch& S = *scratch_;
   const int n_pairs = static_cast<int>(col_.model.pairs.size());
@@ -622,7 +631,7 @@ double TrajectoryProblem::per_via_rows(bool with_gradient, double dmin, Evaluati
       if (r < 0) continue;
       const double d = S.distances[static_cast<size_t>(k) * n_pairs + p];
       dmin = std::min(dmin, d);
-      out.ineq[r] = margin - d;
+      out.ineq[r] = margin + margin_raise_[p] - d;
       if (with_gradient) {
         double* row = &out.ineq_jac[static_cast<size_t>(r) * n_x_];
         start_pair(p);
@@ -663,7 +672,7 @@ double TrajectoryProblem::softmin_rows(bool with_gradient, double dmin, Evaluati
     }
     const double sum = softmin_weights(d, k_min, k_end, m);
     dmin = std::min(dmin, m);
-    out.ineq[r] = softmin_row_value(margin, m, sum, beta);
+    out.ineq[r] = softmin_row_value(margin + margin_raise_[p], m, sum, beta);
     if (with_gradient) {
       double* row = &out.ineq_jac[static_cast<size_t>(r) * n_x_];
       start_pair(p);
@@ -805,7 +814,7 @@ void TrajectoryProblem::collision_rows_from_device(Evaluation& out) {
     const double m = h[0], sum = h[1];
     const int r = row0 + c;
     dmin = std::min(dmin, m);
-    out.ineq[r] = softmin_row_value(margin, m, sum, beta);
+    out.ineq[r] = softmin_row_value(margin + margin_raise_[pair_of_row_[c]], m, sum, beta);
     double* row = &out.ineq_jac[static_cast<size_t>(r) * n_x_];
     row[nz_] = h[2];
     timers_.distance_gradients += static_cast<long long>(h[3]);

@@ -40,6 +40,11 @@ struct SlsqpRun {
   double callback_s = 0;     // time inside the problem's evaluate()
 };
 
+// Whether NLopt's return code says the run ended at a stationary point (success,
+// ftol or xtol reached) rather than being cut short (evaluation or time cap,
+// forced stop, no progress in the line search, an error).
+bool stopped_at_stationary_point(int nlopt_code);
+
 // Runs SLSQP from x0 (clipped into the bounds).  Exceptions thrown by the
 // problem are rethrown here.
 SlsqpRun run_slsqp(SmoothProblem& problem, const std::vector<double>& x0,

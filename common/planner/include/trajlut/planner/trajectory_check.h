@@ -21,6 +21,8 @@ struct TrajectoryCheck {
   int n_points = 0;                  // fine grid size
   double min_distance_at_via = 0;    // over enforced pairs at the planner's via points [m]
   double min_distance_between = 0;   // over enforced pairs at fine points between via points [m]
+  std::vector<double> pair_min_distance;  // per collision pair, over its enforced fine points
+                                          // (via points included; +inf where never enforced) [m]
   std::string closest_pair;          // names of the pair at the overall minimum
   double closest_s = 0;              // its normalized time
   double position_limit_excess = 0;  // max(0, q - upper, lower - q) over the fine grid [rad | m]

@@ -156,6 +156,12 @@ class TrajectoryProblem final : public SmoothProblem {
   // rotation), of the last evaluate() with gradient on a free-floating base.
   // For tests.
   void base_sensitivity(int k, Matrix6Xd& D) const;
+  // Clearance each pair must keep beyond the safety margin at the via points
+  // (one value per collision pair, >= 0; all zero after construction).
+  // CellSolver raises a pair's where the trajectory between via points comes
+  // closer than the margin, so the via points keep it away there.
+  void set_margin_raise(const std::vector<double>& raise);
+  const std::vector<double>& margin_raise() const { return margin_raise_; }
   // Smallest signed distance over enforced (pair, via point), k = 0 included.
   double min_enforced_distance() const { return min_distance_; }
   // Terminal errors of the last evaluate(): |dp| [m], angle [rad], |dv| [m/s].
@@ -252,6 +258,7 @@ class TrajectoryProblem final : public SmoothProblem {
   std::vector<BasePose> base_;
   std::vector<Eigen::MatrixXd> dbase_;   // 7 x nz per via point (free-floating base, with gradient only)
   double min_distance_ = 0;
+  std::vector<double> margin_raise_;  // per pair, added to the safety margin
   double terminal_scale_[3] = {1, 1, 1};  // position, sin(orientation), velocity tolerances
   double terminal_position_ = 0, terminal_angle_ = 0, terminal_velocity_ = 0;
   std::unique_ptr<Scratch> scratch_;
