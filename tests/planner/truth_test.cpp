@@ -119,12 +119,13 @@ TEST(PlannerTruth, WholeCaptureBoxTableHoldsTheMarginBetweenViaPoints) {
   EXPECT_EQ(t.violating, 0);
 }
 
-// Five via points over a catch: at that spacing the via-point solution cuts
-// the margin between them (the fine grid sees it; before the refinement the
-// cell was stored converged with the via points' clearance).  After solve()
-// the cell either holds the margin on the fine grid or says it does not.
+// capture_box at 12 via points: the forearm's via-point solution passes the
+// bus closer than the margin between via points (the fine grid sees it;
+// before the refinement such cells were stored converged with the via
+// points' clearance).  After solve() each cell either holds the margin on the
+// fine grid or says it does not.
 TEST(PlannerTruth, ACollisionBetweenViaPointsIsRefinedOrReported) {
-  const auto sc = edited_example("catch.yaml", {{"via_points: 30", "via_points: 5"}});
+  const auto sc = edited_example("capture_box.yaml", {{"via_points: 30", "via_points: 12"}});
   CellSolver solver(sc, SolverConfig{});
   int refined = 0, reported = 0;
   for (std::int64_t id = 0; id < sc->n_cells(); ++id) {
@@ -143,7 +144,7 @@ TEST(PlannerTruth, ACollisionBetweenViaPointsIsRefinedOrReported) {
       EXPECT_NE(r.reason.find(" at t = "), std::string::npos) << r.reason;
     }
   }
-  std::printf("catch at 5 via points: %d cells refined, %d reported infeasible between via points\n", refined,
+  std::printf("capture_box at 12 via points: %d cells refined, %d reported infeasible between via points\n", refined,
               reported);
   EXPECT_GE(refined + reported, 1);  // the constructed case does arise
 }
@@ -151,15 +152,19 @@ TEST(PlannerTruth, ACollisionBetweenViaPointsIsRefinedOrReported) {
 // An evaluation cap far below what SLSQP needs: the run stops early, and a
 // feasible answer at that point is "feasible", never "converged".
 TEST(PlannerTruth, AnEvaluationCapIsNotConverged) {
-  const auto sc = edited_example("catch.yaml", {{"max_evaluations: 300", "max_evaluations: 8"}});
+  const auto sc = edited_example("catch.yaml", {{"max_evaluations: 300", "max_evaluations: 15"}});
   CellSolver solver(sc, SolverConfig{});
+  int feasible = 0;
   for (const std::int64_t id : {0, 13, 26}) {
     const CellResult r = solver.solve(sc->cell_params(id), {});
     EXPECT_NE(r.status, CellStatus::kConverged) << "cell " << id << ": " << r.reason;
     if (r.status == CellStatus::kFeasible) {
+      ++feasible;
       EXPECT_NE(r.reason.find("MAXEVAL"), std::string::npos) << r.reason;
+      EXPECT_GE(r.min_signed_distance, sc->safety_margin - kTol);
     }
   }
+  EXPECT_GE(feasible, 1);  // a capped run does reach a feasible point here (the case that was "converged")
 }
 
 }  // namespace
