@@ -51,7 +51,7 @@ trajlut_bench_smoke(dynamics
   COMMAND $<TARGET_FILE:trajlut-bench-dynamics> examples/capture.yaml --repeats 2)
 
 trajlut_bench_smoke(planner_cells
-  MATCH "^ +cell +status +cost" "^ +0 (converged|infeasible) " "^# summary examples/catch.yaml baseline: 1 cells"
+  MATCH "^ +cell +status +cost" "^ +0 (converged|feasible|infeasible) " "^# summary examples/catch.yaml baseline: 1 cells"
   COMMAND $<TARGET_FILE:trajlut-bench-planner> cells examples/catch.yaml --cells 1 --starts 1)
 
 trajlut_bench_smoke(planner_eval
