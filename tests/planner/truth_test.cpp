@@ -94,18 +94,18 @@ TEST(PlannerTruth, WholeCatchTableHoldsTheMarginBetweenViaPoints) {
   EXPECT_EQ(t.violating, 0);
 }
 
-// A capture sub-grid: attitude and wy at their centre, wx over its three
-// points, wz at its centre and top (6 cells, 2 cold starts each).
+// A capture sub-grid: ry and rz at their centre, rx and the three tumbling
+// axes over their three points (81 cells, the scenario's 4 cold starts).
 TEST(PlannerTruth, CaptureSubGridHoldsTheMarginBetweenViaPoints) {
-  const auto sc = edited_example("capture.yaml", {{"starts: 4 ", "starts: 2 "}});
+  const auto sc = test::load_example("capture.yaml");
   std::vector<std::int64_t> cells;
   for (std::int64_t c = 0; c < sc->n_cells(); ++c) {
     const auto p = sc->cell_params(c);
-    if (p[0] == 0 && p[1] == 0 && p[2] == 0 && p[4] == 0 && p[5] != sc->axes[5].lo) cells.push_back(c);
+    if (p[1] == 0 && p[2] == 0) cells.push_back(c);
   }
-  ASSERT_EQ(cells.size(), 6u);
+  ASSERT_EQ(cells.size(), 81u);
   const TableCheck t = check_cells(sc, cells);
-  EXPECT_GE(t.usable, 1);
+  EXPECT_GE(t.usable, 40);
   EXPECT_EQ(t.violating, 0);
 }
 
