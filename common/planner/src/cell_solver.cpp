@@ -30,6 +30,9 @@ constexpr double kMarginTolerance = 1e-6;
 // failing pairs' margins raised by their deficits so far; a result still
 // failing after them is stored infeasible.
 constexpr int kRefineRounds = 3;
+// Extra raise per round beyond a pair's deficit [m]: 0.1 mm, small against
+// any margin and large against the 1e-6 m tolerance.
+constexpr double kRaiseOvershoot = 1e-4;
 
 std::string short_text(double v) {
   char buf[32];
@@ -272,7 +275,8 @@ void CellSolver::Impl::write_solution(const BestRun& best, CellResult& result) {
 void CellSolver::Impl::hold_margin_between_via_points(const std::vector<double>& cell_params, BestRun best,
                                                       CellResult& result) {
   const double margin = scenario->safety_margin;
-  std::vector<double> raise(collision.model.pairs.size(), 0.0);
+  const std::vector<double> zero_raise(collision.model.pairs.size(), 0.0);
+  std::vector<double> raise = zero_raise;
   for (int round = 0;; ++round) {
     const TrajectoryCheck check = check_trajectory(*scenario, cell_params, result, kCheckRefine);
     const double d_min = std::min(check.min_distance_at_via, check.min_distance_between);
@@ -286,11 +290,18 @@ void CellSolver::Impl::hold_margin_between_via_points(const std::vector<double>&
                       " refinement(s): " + failure;
       break;
     }
+    // Raised by the deficit and kRaiseOvershoot more, so a round does not
+    // land a hair below the margin again.
     for (size_t p = 0; p < raise.size(); ++p) {
-      if (check.pair_min_distance[p] < margin - kMarginTolerance) raise[p] += margin - check.pair_min_distance[p];
+      if (check.pair_min_distance[p] < margin - kMarginTolerance) {
+        raise[p] += margin - check.pair_min_distance[p] + kRaiseOvershoot;
+      }
     }
+    // The raised margins steer the re-solve only: its result is judged by
+    // the scenario's own constraints here and by the fine grid next round.
     problem->set_margin_raise(raise);
     const SlsqpRun run = run_one(best.x, result);
+    problem->set_margin_raise(zero_raise);
     double violation = 0;
     if (run.solver_error || !judge(run, violation)) {
       result.status = CellStatus::kInfeasible;
@@ -304,7 +315,6 @@ void CellSolver::Impl::hold_margin_between_via_points(const std::vector<double>&
     best.reason = run.reason + "; refined " + std::to_string(round + 1) + "x for " + failure;
     write_solution(best, result);
   }
-  problem->set_margin_raise(std::vector<double>(raise.size(), 0.0));
 }
 
 CellResult CellSolver::solve(const std::vector<double>& cell_params, const std::vector<Seed>& seeds) {
