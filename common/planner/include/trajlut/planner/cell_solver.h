@@ -65,7 +65,15 @@ class CellSolver {
   // cell whose seeds all fail still gets a heuristic guess.  With
   // stop_at_converged_seed, the starts after the first converged seed are
   // skipped.  CellResult.starts counts the starts run; iterations /
-  // evaluations are summed over them (evaluations include the ranking's).
+  // evaluations are summed over them (evaluations include the ranking's and
+  // the refinement's).
+  //
+  // The kept result is re-checked on a grid 10x finer than the via points
+  // (check_trajectory); where the margin fails between via points it is
+  // solved again from itself with the failing pairs' margins raised, at most
+  // 3 rounds, and stored infeasible if it still fails (docs/planner.md).
+  // min_signed_distance is the fine grid's minimum.  A feasible run that
+  // NLopt stopped before a stationary point is kFeasible, not kConverged.
   CellResult solve(const std::vector<double>& cell_params, const std::vector<Seed>& seeds);
 
   // The problem and collision model behind solve() (for tests and benches).
