@@ -21,6 +21,7 @@ void count_status(JobState& job, int status, int by = 1) {
   if (status == proto::CELL_CONVERGED) job.n_converged += by;
   if (status == proto::CELL_INFEASIBLE) job.n_infeasible += by;
   if (status == proto::CELL_FAILED) job.n_solver_failed += by;
+  if (status == proto::CELL_FEASIBLE) job.n_feasible += by;
 }
 
 // A refinement's result replaces the cell's row when it converges where the
@@ -342,9 +343,9 @@ void Scheduler::maybe_finish(JobState& job) {
   job.state = "done";
   job.finished_at = unix_now();
   out_.write().set_job_state(job.id, job.state, job.finished_at);
-  spdlog::info("job {} '{}' done: {} results ({} converged, {} infeasible, {} solver failed), "
-               "{} cells failed",
-               job.id, job.name, job.n_done, job.n_converged, job.n_infeasible, job.n_solver_failed,
+  spdlog::info("job {} '{}' done: {} results ({} converged, {} feasible, {} infeasible, "
+               "{} solver failed), {} cells failed",
+               job.id, job.name, job.n_done, job.n_converged, job.n_feasible, job.n_infeasible, job.n_solver_failed,
                job.n_failed);
 }
 

@@ -20,6 +20,7 @@ CellState parse_state(const std::string& s) {
 
 int parse_status(const std::string& s) {
   if (s == "converged") return proto::CELL_CONVERGED;
+  if (s == "feasible") return proto::CELL_FEASIBLE;
   if (s == "infeasible") return proto::CELL_INFEASIBLE;
   if (s == "failed") return proto::CELL_FAILED;
   return -1;
@@ -62,6 +63,34 @@ constexpr const char* kResultColumns =
     "starts=?19, best_start=?20, wall_s=?21, collision_s=?22, gpu_wait_s=?23, "
     "dynamics_s=?24, solver_s=?25, worker=?26, backend=?27, gpu_name=?28, attempt=?3, "
     "n_seeds=?29, stored_at=?30 ";
+
+// Part of schema 1 -> 2: cells.status also admits 'feasible'.  SQLite cannot alter a
+// CHECK constraint, so cells is rebuilt (SQLite's documented procedure for
+// other table changes): the new table from the stored definition with the
+// widened CHECK, every row copied, the old one dropped, its index recreated.
+// Nothing references cells, so the foreign keys stay valid throughout.
+void migrate_1_to_2(sqlite3* db) {
+  std::string sql;
+  {
+    Statement s(db, "SELECT sql FROM sqlite_master WHERE type='table' AND name='cells'");
+    if (!s.step()) throw std::runtime_error("schema 1 without a cells table");
+    sql = s.text(0);
+  }
+  const std::string old_check = "CHECK (status IN ('converged', 'infeasible', 'failed'))";
+  const std::string new_check = "CHECK (status IN ('converged', 'feasible', 'infeasible', 'failed'))";
+  const std::string old_name = "CREATE TABLE cells (";
+  const std::size_t at_check = sql.find(old_check);
+  if (sql.rfind(old_name, 0) != 0 || at_check == std::string::npos) {
+    throw std::runtime_error("schema 1 with an unexpected cells definition");
+  }
+  sql.replace(at_check, old_check.size(), new_check);
+  sql.replace(0, old_name.size(), "CREATE TABLE cells_v2 (");
+  exec(db, sql.c_str());
+  exec(db,
+       "INSERT INTO cells_v2 SELECT * FROM cells; DROP TABLE cells; "
+       "ALTER TABLE cells_v2 RENAME TO cells; "
+       "CREATE INDEX cells_by_state ON cells (job_id, state);");
+}
 
 }  // namespace
 
@@ -161,6 +190,7 @@ Store::Store(const std::string& path) : lock_(path), db_(open_file(path)), path_
       exec(db_.get(),
            "ALTER TABLE jobs ADD COLUMN table_mode TEXT NOT NULL DEFAULT 'single-pass' "
            "CHECK (table_mode IN ('neighbour-consistent', 'single-pass'))");
+      migrate_1_to_2(db_.get());  // before refinements, which may refer to cells
       exec(db_.get(), kRefinementsSql);
       exec(db_.get(), ("PRAGMA user_version=" + std::to_string(kSchemaVersion)).c_str());
       exec(db_.get(), "COMMIT");
