@@ -2,10 +2,13 @@
 
 #include <cmath>
 #include <limits>
+#include <mutex>
+#include <optional>
 #include <sstream>
 
 #include <Eigen/Eigenvalues>
 
+#include <console_bridge/console.h>
 #include <urdf_parser/urdf_parser.h>
 
 namespace trajlut {
@@ -45,8 +48,42 @@ Eigen::Isometry3d joint_motion(const RobotJoint& joint, double q) {
   return X;
 }
 
+// Collects urdfdom's console_bridge messages while it parses, so a parse
+// error becomes one line of RobotModelError instead of text on stderr.
+// console_bridge's handler is process-wide: parses are serialised.
+class CapturedUrdfLog : public console_bridge::OutputHandler {
+ public:
+  void log(const std::string& text, console_bridge::LogLevel level, const char*, int) override {
+    if (level < console_bridge::CONSOLE_BRIDGE_LOG_WARN) return;
+    std::string line = text;
+    while (!line.empty() && (line.back() == '\n' || line.back() == ' ')) line.pop_back();
+    for (char& c : line)
+      if (c == '\n') c = ' ';
+    if (!line.empty()) messages += (messages.empty() ? "" : "; ") + line;
+  }
+  std::string messages;
+};
+
+urdf::ModelInterfaceSharedPtr parse_urdf_quietly(const std::string& urdf_text, std::string& messages) {
+  static std::mutex mutex;
+  const std::lock_guard<std::mutex> lock(mutex);
+  CapturedUrdfLog log;
+  console_bridge::useOutputHandler(&log);
+  urdf::ModelInterfaceSharedPtr model;
+  try {
+    model = urdf::parseURDF(urdf_text);
+  } catch (...) {
+    console_bridge::restorePreviousOutputHandler();
+    throw;
+  }
+  console_bridge::restorePreviousOutputHandler();
+  messages = log.messages;
+  return model;
+}
+
 struct Builder {
   std::string source;
+  const std::map<std::string, double>* locked = nullptr;
   std::vector<RobotBody> bodies;
   std::vector<RobotJoint> joints;
   std::vector<RobotFrame> frames;
@@ -137,44 +174,67 @@ struct Builder {
       const urdf::Link& child = *link.child_links[c];
       if (child.name != j.child_link_name) fail("internal: urdfdom child order mismatch at joint '" + j.name + "'");
       const Eigen::Isometry3d X_BJ = X_BL * to_isometry(j.parent_to_joint_origin_transform);
-      switch (j.type) {
-        case urdf::Joint::FIXED:
-          visit(child, body, X_BJ);
-          break;
-        case urdf::Joint::REVOLUTE:
-        case urdf::Joint::PRISMATIC: {
-          RobotJoint rj;
-          rj.name = j.name;
-          rj.type = j.type == urdf::Joint::REVOLUTE ? JointType::kRevolute : JointType::kPrismatic;
-          const Eigen::Vector3d axis(j.axis.x, j.axis.y, j.axis.z);
-          if (!(axis.norm() > 1e-9)) fail("joint '" + j.name + "': axis is zero");
-          rj.axis_J = axis.normalized();
-          if (!j.limits) fail("joint '" + j.name + "': <limit> is required (lower, upper, velocity)");
-          rj.lower = j.limits->lower;
-          rj.upper = j.limits->upper;
-          rj.velocity_limit = j.limits->velocity;
-          if (!(rj.lower <= rj.upper) || !std::isfinite(rj.lower) || !std::isfinite(rj.upper))
-            fail("joint '" + j.name + "': limits need finite lower <= upper");
-          if (!(rj.velocity_limit > 0) || !std::isfinite(rj.velocity_limit))
-            fail("joint '" + j.name + "': velocity limit must be > 0");
-          const int new_body = static_cast<int>(bodies.size());
-          rj.body = new_body;
-          RobotBody nb;
-          nb.name = child.name;
-          nb.parent = body;
-          nb.joint = static_cast<int>(joints.size());
-          nb.X_PJ = X_BJ;
-          bodies.push_back(nb);
-          joints.push_back(rj);
-          visit(child, new_body, Eigen::Isometry3d::Identity());
-          break;
-        }
-        case urdf::Joint::CONTINUOUS:
-          fail("joint '" + j.name + "': continuous joints are not supported (use revolute with limits)");
-        default:
-          fail("joint '" + j.name + "': only revolute, prismatic and fixed joints are supported");
+      if (j.type == urdf::Joint::FIXED) {
+        visit(child, body, X_BJ);
+        continue;
       }
+      if (j.type != urdf::Joint::REVOLUTE && j.type != urdf::Joint::PRISMATIC && j.type != urdf::Joint::CONTINUOUS)
+        fail("joint '" + j.name + "': only revolute, continuous, prismatic and fixed joints are supported");
+      RobotJoint rj;
+      rj.name = j.name;
+      rj.type = j.type == urdf::Joint::PRISMATIC ? JointType::kPrismatic : JointType::kRevolute;
+      rj.continuous = j.type == urdf::Joint::CONTINUOUS;
+      const Eigen::Vector3d axis(j.axis.x, j.axis.y, j.axis.z);
+      if (!(axis.norm() > 1e-9)) fail("joint '" + j.name + "': axis is zero");
+      rj.axis_J = axis.normalized();
+      const std::optional<double> lock = locked_value(j);
+      if (lock) {
+        // A locked joint is a fixed joint at its locked value.
+        visit(child, body, X_BJ * joint_motion(rj, *lock));
+        continue;
+      }
+      if (j.mimic)
+        fail("joint '" + j.name + "' mimics joint '" + j.mimic->joint_name +
+             "', which is planned; lock '" + j.mimic->joint_name + "' (robot.locked) to fix both");
+      if (!j.limits) fail("joint '" + j.name + "': <limit> is required (velocity; lower and upper unless continuous)");
+      if (rj.continuous) {
+        rj.lower = -std::numeric_limits<double>::infinity();
+        rj.upper = std::numeric_limits<double>::infinity();
+      } else {
+        rj.lower = j.limits->lower;
+        rj.upper = j.limits->upper;
+        if (!(rj.lower <= rj.upper) || !std::isfinite(rj.lower) || !std::isfinite(rj.upper))
+          fail("joint '" + j.name + "': limits need finite lower <= upper");
+      }
+      rj.velocity_limit = j.limits->velocity;
+      if (!(rj.velocity_limit > 0) || !std::isfinite(rj.velocity_limit))
+        fail("joint '" + j.name + "': velocity limit must be > 0");
+      const int new_body = static_cast<int>(bodies.size());
+      rj.body = new_body;
+      RobotBody nb;
+      nb.name = child.name;
+      nb.parent = body;
+      nb.joint = static_cast<int>(joints.size());
+      nb.X_PJ = X_BJ;
+      bodies.push_back(nb);
+      joints.push_back(rj);
+      visit(child, new_body, Eigen::Isometry3d::Identity());
     }
+  }
+
+  // The value a joint is held at: its entry in `locked`, or for a mimic joint
+  // whose leader is locked, multiplier * leader + offset.  Empty: planned.
+  std::optional<double> locked_value(const urdf::Joint& j) const {
+    const auto it = locked->find(j.name);
+    if (it != locked->end()) {
+      if (j.mimic) fail("joint '" + j.name + "' mimics '" + j.mimic->joint_name + "': lock '" + j.mimic->joint_name + "' instead");
+      return it->second;
+    }
+    if (j.mimic) {
+      const auto lead = locked->find(j.mimic->joint_name);
+      if (lead != locked->end()) return j.mimic->multiplier * lead->second + j.mimic->offset;
+    }
+    return std::nullopt;
   }
 };
 
@@ -263,14 +323,31 @@ RobotData::RobotData(const RobotModel& model, int n_sensitivity)
 }
 
 RobotModel RobotModel::from_urdf(const std::string& urdf_text, const std::string& source_name,
-                                 const Eigen::Isometry3d& X_BaseRoot, BaseModel base) {
-  const urdf::ModelInterfaceSharedPtr urdf_model = urdf::parseURDF(urdf_text);
-  if (!urdf_model) throw RobotModelError(source_name + ": not a valid URDF (urdfdom could not parse it)");
+                                 const Eigen::Isometry3d& X_BaseRoot, BaseModel base,
+                                 const std::map<std::string, double>& locked) {
+  std::string urdf_messages;
+  const urdf::ModelInterfaceSharedPtr urdf_model = parse_urdf_quietly(urdf_text, urdf_messages);
+  if (!urdf_model)
+    throw RobotModelError(source_name + ": not a valid URDF (urdfdom: " +
+                          (urdf_messages.empty() ? std::string("could not parse it") : urdf_messages) + ")");
   const urdf::LinkConstSharedPtr root = urdf_model->getRoot();
   if (!root) throw RobotModelError(source_name + ": URDF has no root link");
+  for (const auto& [name, value] : locked) {
+    const urdf::JointConstSharedPtr j = urdf_model->getJoint(name);
+    if (!j || j->type == urdf::Joint::FIXED)
+      throw RobotModelError(source_name + ": locked joint '" + name + "' is not a movable joint of the URDF");
+    if (!std::isfinite(value)) throw RobotModelError(source_name + ": locked joint '" + name + "': value must be finite");
+    if (j->type != urdf::Joint::CONTINUOUS && j->limits && (value < j->limits->lower || value > j->limits->upper)) {
+      std::ostringstream os;
+      os << source_name << ": locked joint '" << name << "' value " << value << " is outside its limits ["
+         << j->limits->lower << ", " << j->limits->upper << "]";
+      throw RobotModelError(os.str());
+    }
+  }
 
   Builder b;
   b.source = source_name;
+  b.locked = &locked;
   RobotBody root_body;
   root_body.name = root->name;
   root_body.X_PJ = X_BaseRoot;

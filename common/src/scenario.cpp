@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -311,17 +312,21 @@ std::vector<int> resolve_group(const Scenario& sc, const GeometryTable& g, const
     for (int i = 0; i < n; ++i)
       if (g.body[i] == g.target_body) out.push_back(i);
     if (out.empty()) error = "the target has no collision shapes (target.shapes)";
-  } else if (group.rfind("target/", 0) == 0) {
+  } else if (group.rfind("target/", 0) == 0 || group.rfind("base/", 0) == 0) {
+    const bool target = group[0] == 't';
     for (int i = 0; i < n; ++i)
       if (g.name[i] == group) out.push_back(i);
     if (out.empty()) {
       std::vector<std::string> names;
-      for (const auto& s : sc.target.shapes) names.push_back("target/" + s.name);
-      error = "unknown target shape '" + group + "' (target shapes: " + join(names) + ")";
+      for (const auto& s : target ? sc.target.shapes : sc.robot.base().shapes)
+        names.push_back((target ? "target/" : "base/") + s.name);
+      error = std::string("unknown ") + (target ? "target" : "base") + " shape '" + group + "' (" +
+              (target ? "target" : "base") + " shapes: " + (names.empty() ? std::string("none") : join(names)) + ")";
     }
   } else {
     if (sc.robot.body_of_link(group) < 0) {
-      error = "unknown collision group '" + group + "' (expected a URDF link, arm, base, target or target/<shape>)";
+      error = "unknown collision group '" + group +
+              "' (expected a URDF link, arm, base, base/<shape>, target or target/<shape>)";
     } else {
       for (int i = 0; i < n; ++i)
         if (g.robot_link[i] == group) out.push_back(i);
@@ -358,10 +363,32 @@ std::string resolve_relative(const std::string& yaml_path, const std::string& re
   return slash == std::string::npos ? ref : yaml_path.substr(0, slash + 1) + ref;
 }
 
+// yaml-cpp keeps both entries of a repeated key and node[key] finds the
+// first: a repeated key is refused, naming its path and both lines.
+void refuse_duplicate_keys(const std::string& file, const YAML::Node& node, const std::string& path) {
+  if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i)
+      refuse_duplicate_keys(file, node[i], path + "[" + std::to_string(i) + "]");
+  } else if (node.IsMap()) {
+    std::map<std::string, int> line_of;
+    for (const auto& kv : node) {
+      const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : std::string("(non-scalar key)");
+      const std::string sub = path.empty() ? key : path + "." + key;
+      const int line = kv.first.Mark().line + 1;
+      const auto [it, fresh] = line_of.emplace(key, line);
+      if (!fresh)
+        throw ScenarioError(file, sub,
+                            "duplicate key (lines " + std::to_string(it->second) + " and " + std::to_string(line) + ")");
+      refuse_duplicate_keys(file, kv.second, sub);
+    }
+  }
+}
+
 YAML::Node parse_yaml(const std::string& file, const std::string& text) {
   try {
     const YAML::Node root = YAML::Load(text);
     if (!root.IsMap()) throw ScenarioError(file, "(top level)", "expected a YAML map");
+    refuse_duplicate_keys(file, root, "");
     return root;
   } catch (const YAML::ParserException& e) {
     throw ScenarioError(file, "(syntax)", std::string("YAML syntax error: ") + e.what());
@@ -394,15 +421,24 @@ BaseModel parse_base(const Field& base, Scenario& sc, Eigen::Isometry3d& X_BaseR
 // The robot block: the URDF (from the source's files) and the gripper frame.
 void parse_robot(const Field& robot, const ScenarioSource& source, const Eigen::Isometry3d& X_BaseRoot,
                  const BaseModel& bm, Scenario& sc) {
-  robot.only_keys({"urdf", "gripper"});
+  robot.only_keys({"urdf", "gripper", "locked"});
   const Field urdf = robot.required("urdf");
   const std::string urdf_ref = urdf.as_string();
   const auto file_it = source.files.find(urdf_ref);
   if (file_it == source.files.end()) urdf.fail("file '" + urdf_ref + "' is not in the scenario source");
+  std::map<std::string, double> locked;
+  const Field lf = robot.child("locked");
+  if (lf.defined()) {
+    if (!lf.node().IsMap()) lf.fail("expected a map {joint name: value}");
+    for (const auto& kv : lf.node()) {
+      const std::string name = kv.first.as<std::string>();
+      locked[name] = lf.child(name).as_double();
+    }
+  }
   try {
-    sc.robot = RobotModel::from_urdf(file_it->second, resolve_relative(source.path, urdf_ref), X_BaseRoot, bm);
+    sc.robot = RobotModel::from_urdf(file_it->second, resolve_relative(source.path, urdf_ref), X_BaseRoot, bm, locked);
   } catch (const RobotModelError& e) {
-    urdf.fail(e.what());
+    (std::string(e.what()).find("locked joint '") != std::string::npos ? lf : urdf).fail(e.what());
   }
   const Field gripper = robot.required("gripper");
   gripper.only_keys({"link", "xyz", "rpy"});
@@ -493,24 +529,57 @@ void parse_task_space(const Field& ts, Scenario& sc) {
   for (std::size_t i = 0; i < ts.node().size(); ++i) sc.axes.push_back(parse_axis(ts.item(i), sc.axes, cells));
 }
 
-// An integer field that must be >= lowest.
-int int_at_least(const Field& parent, const std::string& key, int lowest, const std::string& what) {
+// An integer field in [lowest, highest]; `what` names its unit in the message.
+int int_in_range(const Field& parent, const std::string& key, int lowest, int highest, const std::string& what) {
   const Field f = parent.required(key);
   const int v = f.as_int();
-  if (v < lowest) f.fail(what);
+  if (v < lowest || v > highest)
+    f.fail("must be in [" + std::to_string(lowest) + ", " + std::to_string(highest) + "] " + what + " (got " +
+           std::to_string(v) + ")");
   return v;
 }
 
+std::string format_number(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+// q0: a list in joint order, or a map {joint name: value} naming every planned joint.
 void parse_q0(const Field& q0, Scenario& sc) {
-  const auto v = q0.as_doubles(sc.robot.n_joints());
-  sc.q0 = Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
-  for (int j = 0; j < sc.robot.n_joints(); ++j) {
-    const RobotJoint& jt = sc.robot.joints()[j];
+  const RobotModel& robot = sc.robot;
+  const int n = robot.n_joints();
+  std::vector<std::string> names;
+  for (const auto& jt : robot.joints()) names.push_back(jt.name);
+  sc.q0 = Eigen::VectorXd::Zero(n);
+  std::vector<Field> value_field;
+  if (q0.node().IsMap()) {
+    for (const auto& kv : q0.node()) {
+      const std::string name = kv.first.as<std::string>();
+      if (robot.joint_index(name) < 0)
+        q0.child(name).fail("unknown or locked joint '" + name + "' (planned joints: " + join(names) + ")");
+    }
+    for (int j = 0; j < n; ++j) {
+      value_field.push_back(q0.required(names[j]));
+      sc.q0[j] = value_field.back().as_double();
+    }
+  } else {
+    if (!q0.node().IsSequence() || static_cast<int>(q0.node().size()) != n)
+      q0.fail("expected " + std::to_string(n) + " values, one per planned joint in this order: " + join(names) +
+              " (or a map {joint: value})" +
+              (q0.node().IsSequence() ? ", got " + std::to_string(q0.node().size()) : std::string()));
+    for (int j = 0; j < n; ++j) {
+      value_field.push_back(q0.item(static_cast<std::size_t>(j)));
+      sc.q0[j] = value_field.back().as_double();
+    }
+  }
+  for (int j = 0; j < n; ++j) {
+    const RobotJoint& jt = robot.joints()[j];
     if (sc.q0[j] < jt.lower || sc.q0[j] > jt.upper) {
       std::ostringstream os;
       os << "joint '" << jt.name << "' value " << sc.q0[j] << " is outside its limits [" << jt.lower << ", "
          << jt.upper << "]";
-      q0.item(j).fail(os.str());
+      value_field[j].fail(os.str());
     }
   }
 }
@@ -519,15 +588,22 @@ void parse_q0(const Field& q0, Scenario& sc) {
 void parse_problem(const Field& pr, const BaseModel& bm, Scenario& sc) {
   pr.only_keys({"q0", "via_points", "control_points", "T_min", "T_max", "tolerances", "weights"});
   parse_q0(pr.required("q0"), sc);
-  sc.n_via = int_at_least(pr, "via_points", 2, "need at least 2 via points (t = 0 and t = T)");
-  sc.n_ctrl = int_at_least(pr, "control_points", 1, "need at least 1 free control point per joint");
+  sc.n_via = int_in_range(pr, "via_points", 2, kMaxViaPoints, "via points (t = 0 and t = T included)");
+  // The cubic B-spline has control_points + 2 points and needs at least 4.
+  sc.n_ctrl = int_in_range(pr, "control_points", 2, kMaxControlPoints, "free control points per joint");
   sc.T_min = pr.positive("T_min");
   sc.T_max = pr.positive("T_max");
   if (!(sc.T_min < sc.T_max)) pr.child("T_max").fail("T_max must be > T_min");
+  // The target's motion is tabulated up to T_max at a fixed step: memory grows with T_max.
+  if (sc.T_max > kMaxDuration)
+    pr.child("T_max").fail("must be <= " + format_number(kMaxDuration) + " s (the target motion is tabulated up to T_max)");
   const Field tol = pr.required("tolerances");
   tol.only_keys({"position", "orientation", "velocity"});
   sc.tolerances.position = tol.positive("position");
   sc.tolerances.orientation = tol.positive("orientation");
+  // The orientation row is sin(angle): monotonic only below pi/2.
+  if (!(sc.tolerances.orientation < kMaxOrientationTolerance))
+    tol.child("orientation").fail("must be < " + format_number(kMaxOrientationTolerance) + " rad");
   sc.tolerances.velocity = tol.positive("velocity");
   const Field w = pr.required("weights");
   w.only_keys({"joint_acceleration", "base_attitude"});
@@ -541,10 +617,10 @@ void parse_problem(const Field& pr, const BaseModel& bm, Scenario& sc) {
 
 void parse_solver(const Field& so, Scenario& sc) {
   so.only_keys({"max_evaluations", "ftol_rel", "xtol_rel", "starts"});
-  sc.solver.max_evaluations = int_at_least(so, "max_evaluations", 1, "must be >= 1");
+  sc.solver.max_evaluations = int_in_range(so, "max_evaluations", 1, kMaxEvaluations, "evaluations per start");
   sc.solver.ftol_rel = so.non_negative("ftol_rel");
   sc.solver.xtol_rel = so.non_negative("xtol_rel");
-  sc.solver.starts = int_at_least(so, "starts", 1, "must be >= 1");
+  sc.solver.starts = int_in_range(so, "starts", 1, kMaxStarts, "starts per cell");
 }
 
 // A collision entry's group names (a or b) and their geometry indices.

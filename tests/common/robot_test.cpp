@@ -297,7 +297,7 @@ TEST(RobotModel, RejectsUnsupportedUrdf) {
     <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" velocity="1" effort="1"/></joint></robot>)",
                "link 'b'");
   expect_error(head + R"(<link name="b"/><joint name="jc" type="continuous"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/></joint></robot>)",
-               "joint 'jc'");
+               "joint 'jc': <limit> is required (velocity");
   expect_error(head + R"(<link name="b"/><joint name="jv" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" velocity="0" effort="1"/></joint></robot>)",
                "joint 'jv': velocity limit");
   expect_error(head + R"(<link name="b"/><joint name="f" type="fixed"><parent link="a"/><child link="b"/></joint></robot>)",
@@ -305,6 +305,71 @@ TEST(RobotModel, RejectsUnsupportedUrdf) {
   BaseModel massless;
   massless.type = BaseType::kFreeFloating;
   EXPECT_THROW(RobotModel::from_urdf(kChainUrdf, "c.urdf", Eigen::Isometry3d::Identity(), massless), RobotModelError);
+}
+
+TEST(RobotModel, ContinuousJointIsUnboundedRevolute) {
+  const std::string urdf = R"(<robot name="r"><link name="a"/><link name="b"/>
+    <joint name="wheel" type="continuous"><parent link="a"/><child link="b"/><origin xyz="0 0 0.1"/>
+      <axis xyz="0 0 1"/><limit velocity="2" effort="1"/></joint></robot>)";
+  const RobotModel m = RobotModel::from_urdf(urdf, "c.urdf", Eigen::Isometry3d::Identity(), {});
+  ASSERT_EQ(m.n_joints(), 1);
+  EXPECT_TRUE(m.joints()[0].continuous);
+  EXPECT_EQ(m.joints()[0].type, JointType::kRevolute);
+  EXPECT_EQ(m.lower_limits()[0], -std::numeric_limits<double>::infinity());
+  EXPECT_EQ(m.upper_limits()[0], std::numeric_limits<double>::infinity());
+  EXPECT_EQ(m.velocity_limits()[0], 2.0);
+  // No wrap-around: 2 pi + 0.3 is a distinct coordinate with the pose of 0.3 (1e-12).
+  RobotData d(m);
+  Eigen::VectorXd q(1);
+  q[0] = 2 * M_PI + 0.3;
+  m.forward_kinematics(Eigen::Isometry3d::Identity(), q, d);
+  const Eigen::Matrix3d R = d.X_WB[1].linear();
+  EXPECT_NEAR(std::atan2(R(1, 0), R(0, 0)), 0.3, 1e-12);
+}
+
+TEST(RobotModel, LockedAndMimicJointsFoldIntoTheParent) {
+  // A two-finger gripper as common descriptions write it: finger 2 mimics finger 1.
+  const std::string urdf = R"(<robot name="g"><link name="a"/><link name="hand"/><link name="f1"/><link name="f2"/>
+    <joint name="wrist" type="revolute"><parent link="a"/><child link="hand"/><axis xyz="0 0 1"/>
+      <limit lower="-3" upper="3" velocity="1" effort="1"/></joint>
+    <joint name="finger1" type="prismatic"><parent link="hand"/><child link="f1"/><axis xyz="0 1 0"/>
+      <limit lower="0" upper="0.04" velocity="0.2" effort="1"/></joint>
+    <joint name="finger2" type="prismatic"><parent link="hand"/><child link="f2"/><axis xyz="0 1 0"/>
+      <limit lower="-0.04" upper="0" velocity="0.2" effort="1"/><mimic joint="finger1" multiplier="-1" offset="0"/></joint>
+    </robot>)";
+  try {
+    RobotModel::from_urdf(urdf, "g.urdf", Eigen::Isometry3d::Identity(), {});
+    FAIL() << "a mimic of a planned joint must be refused";
+  } catch (const RobotModelError& e) {
+    EXPECT_NE(std::string(e.what()).find("joint 'finger2' mimics joint 'finger1', which is planned"), std::string::npos)
+        << e.what();
+  }
+  const RobotModel m = RobotModel::from_urdf(urdf, "g.urdf", Eigen::Isometry3d::Identity(), {}, {{"finger1", 0.03}});
+  ASSERT_EQ(m.n_joints(), 1);
+  EXPECT_EQ(m.joints()[0].name, "wrist");
+  const int f1 = m.frame_index("f1"), f2 = m.frame_index("f2");
+  ASSERT_GE(f1, 0);
+  ASSERT_GE(f2, 0);
+  EXPECT_EQ(m.frames()[f1].body, m.frames()[f2].body);
+  EXPECT_NEAR(m.frames()[f1].X_BF.translation().y(), 0.03, 1e-15);
+  EXPECT_NEAR(m.frames()[f2].X_BF.translation().y(), -0.03, 1e-15);
+  EXPECT_THROW(RobotModel::from_urdf(urdf, "g.urdf", Eigen::Isometry3d::Identity(), {}, {{"finger1", 0.05}}),
+               RobotModelError);
+}
+
+TEST(RobotModel, UrdfdomMessagesGoIntoTheOneLineError) {
+  const std::string urdf = R"(<robot name="r"><link name="a"/>
+    <joint name="j" type="revolute"><parent link="a"/><child link="missing"/><axis xyz="0 0 1"/>
+      <limit lower="-1" upper="1" velocity="1" effort="1"/></joint></robot>)";
+  try {
+    RobotModel::from_urdf(urdf, "m.urdf", Eigen::Isometry3d::Identity(), {});
+    FAIL() << "expected RobotModelError";
+  } catch (const RobotModelError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("m.urdf: not a valid URDF (urdfdom: "), std::string::npos) << what;
+    EXPECT_NE(what.find("missing"), std::string::npos) << what;
+    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+  }
 }
 
 }  // namespace

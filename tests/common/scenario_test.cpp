@@ -183,10 +183,35 @@ INSTANTIATE_TEST_SUITE_P(
                 "(0, 1]"},
         BadCase{"typo_field", "  safety_margin: 0.02", "  safety_margn: 0.02", "collision.safety_margn", "unknown field"},
         BadCase{"q0_length", "q0: [0.0, -0.51, 0.0, -1.77, 0.0, 0.32, 0.0]", "q0: [0.0, -0.51, 0.0]", "problem.q0",
-                "expected 7 numbers"},
+                "expected 7 values, one per planned joint in this order: iiwa_joint_1, iiwa_joint_2, iiwa_joint_3, "
+                "iiwa_joint_4, iiwa_joint_5, iiwa_joint_6, iiwa_joint_7"},
+        BadCase{"q0_unknown_joint", "q0: [0.0, -0.51, 0.0, -1.77, 0.0, 0.32, 0.0]",
+                "q0: {iiwa_joint_1: 0, iiwa_joint_8: 0}", "problem.q0.iiwa_joint_8", "unknown or locked joint"},
+        BadCase{"q0_missing_joint", "q0: [0.0, -0.51, 0.0, -1.77, 0.0, 0.32, 0.0]",
+                "q0: {iiwa_joint_1: 0, iiwa_joint_2: -0.51}", "problem.q0.iiwa_joint_3", "missing required field"},
+        BadCase{"q0_by_name_limits", "q0: [0.0, -0.51, 0.0, -1.77, 0.0, 0.32, 0.0]",
+                "q0: {iiwa_joint_1: 0, iiwa_joint_2: -0.51, iiwa_joint_3: 0, iiwa_joint_4: -2.5, iiwa_joint_5: 0, "
+                "iiwa_joint_6: 0.32, iiwa_joint_7: 0}", "problem.q0.iiwa_joint_4", "outside its limits"},
+        BadCase{"via_points_huge", "  via_points: 40", "  via_points: 100000", "problem.via_points",
+                "must be in [2, 1000] via points"},
+        BadCase{"control_points_one", "  control_points: 6", "  control_points: 1", "problem.control_points",
+                "must be in [2, 64] free control points per joint (got 1)"},
+        BadCase{"T_max_huge", "  T_max: 12", "  T_max: 1e5", "problem.T_max", "must be <= 1000 s"},
+        BadCase{"orientation_tolerance", "orientation: 0.035", "orientation: 1.5", "problem.tolerances.orientation",
+                "must be < 1.5 rad"},
+        BadCase{"starts_huge", "  starts: 4", "  starts: 1000", "solver.starts", "must be in [1, 64] starts per cell"},
+        BadCase{"duplicate_key", "  T_max: 12", "  T_max: 12\n  T_min: 3", "problem.T_min", "duplicate key (lines"},
+        BadCase{"duplicate_key_nested", "    position: 0.005", "    position: 0.005\n    position: 0.5",
+                "problem.tolerances.position", "duplicate key"},
+        BadCase{"unknown_base_shape", "b: base}", "b: base/pedestal}", "collision.pairs[1].b",
+                "unknown base shape 'base/pedestal' (base shapes: base/bus)"},
+        BadCase{"locked_unknown", "  gripper:", "  locked: {iiwa_joint_9: 0}\n  gripper:", "robot.locked",
+                "locked joint 'iiwa_joint_9' is not a movable joint"},
+        BadCase{"locked_limits", "  gripper:", "  locked: {iiwa_joint_7: 9}\n  gripper:", "robot.locked",
+                "outside its limits"},
         BadCase{"q0_limits", "q0: [0.0, -0.51, 0.0, -1.77, 0.0, 0.32, 0.0]", "q0: [0.0, -0.51, 0.0, -2.5, 0.0, 0.32, 0.0]",
                 "problem.q0[3]", "outside its limits"},
-        BadCase{"via_points", "  via_points: 40", "  via_points: 1", "problem.via_points", "at least 2"},
+        BadCase{"via_points", "  via_points: 40", "  via_points: 1", "problem.via_points", "must be in [2, 1000]"},
         BadCase{"base_type", "  type: free_floating", "  type: floating", "base.type", "expected fixed or free_floating"},
         BadCase{"base_mass_missing", "  mass: 500\n", "", "base.mass", "missing required field"},
         BadCase{"motion_type", "motion: {type: tumbling}", "motion: {type: spinning}", "target.motion.type", "unknown motion type"},
@@ -229,6 +254,73 @@ TEST(Scenario, MissingFilesAndBadUrdfAreScenarioErrors) {
     EXPECT_NE(std::string(e.what()).find("cannot read file"), std::string::npos) << e.what();
   }
   std::remove(tmp.c_str());
+}
+
+}  // namespace
+}  // namespace trajlut
+
+namespace trajlut {
+namespace {
+
+const std::string kExamplesDir = TRAJLUT_EXAMPLES_DIR;
+
+ScenarioSource edited_capture(const std::vector<std::pair<std::string, std::string>>& edits) {
+  ScenarioSource src = read_scenario_source(kExamplesDir + "/capture.yaml");
+  for (const auto& [from, to] : edits) {
+    const std::size_t at = src.yaml.find(from);
+    if (at == std::string::npos) throw std::logic_error("test setup: '" + from + "' not in capture.yaml");
+    src.yaml.replace(at, from.size(), to);
+  }
+  return src;
+}
+
+TEST(Scenario, Q0ByJointNameEqualsTheList) {
+  const Scenario by_list = parse_scenario(edited_capture({}));
+  const Scenario by_name = parse_scenario(edited_capture(
+      {{"q0: [0.0, -0.51, 0.0, -1.77, 0.0, 0.32, 0.0]",
+        "q0: {iiwa_joint_7: 0.0, iiwa_joint_6: 0.32, iiwa_joint_5: 0, iiwa_joint_4: -1.77, iiwa_joint_3: 0, "
+        "iiwa_joint_2: -0.51, iiwa_joint_1: 0}"}}));
+  ASSERT_EQ(by_name.q0.size(), 7);
+  EXPECT_EQ((by_name.q0 - by_list.q0).cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(Scenario, LockedJointsLeaveQAndKeepTheGeometry) {
+  const Scenario full = parse_scenario(edited_capture({}));
+  const Scenario locked = parse_scenario(edited_capture(
+      {{"  gripper:", "  locked: {iiwa_joint_7: 0.4}\n  gripper:"},
+       {"q0: [0.0, -0.51, 0.0, -1.77, 0.0, 0.32, 0.0]", "q0: [0.0, -0.51, 0.0, -1.77, 0.0, 0.32]"}}));
+  ASSERT_EQ(locked.robot.n_joints(), 6);
+  EXPECT_EQ(locked.robot.joint_index("iiwa_joint_7"), -1);
+  // The gripper frame with joint 7 locked at 0.4 equals the full arm's at q7 = 0.4 (1e-12 m, rad).
+  RobotData d_full(full.robot), d_locked(locked.robot);
+  Eigen::VectorXd q = full.q0;
+  q[6] = 0.4;
+  const Eigen::Isometry3d X_base = full.base_pose.isometry();
+  full.robot.forward_kinematics(X_base, q, d_full);
+  locked.robot.forward_kinematics(X_base, locked.q0, d_locked);
+  const Eigen::Isometry3d a = full.robot.frame_pose(full.gripper_frame, d_full);
+  const Eigen::Isometry3d b = locked.robot.frame_pose(locked.gripper_frame, d_locked);
+  EXPECT_LT((a.translation() - b.translation()).norm(), 1e-12);
+  EXPECT_LT((a.linear() - b.linear()).cwiseAbs().maxCoeff(), 1e-12);
+  // Collision geometry count unchanged: the locked link's shapes moved to the parent body.
+  EXPECT_EQ(locked.collision().model.geometries.size(), full.collision().model.geometries.size());
+}
+
+TEST(Scenario, BaseShapesAddressableByName) {
+  const Scenario sc = parse_scenario(edited_capture(
+      {{"    - {name: bus, type: box, size: [1.5, 1.5, 1.5]}",
+        "    - {name: bus, type: box, size: [1.5, 1.5, 1.5]}\n    - {name: antenna, type: sphere, radius: 0.1, xyz: [0, 0, -3]}"},
+       {"b: base}", "b: base/bus}"}}));
+  const ScenarioCollision col = sc.collision();
+  int with_bus = 0, with_antenna = 0;
+  for (const auto& [a, b] : col.model.pairs) {
+    for (const int g : {a, b}) {
+      with_bus += col.geometry_names[g] == "base/bus";
+      with_antenna += col.geometry_names[g] == "base/antenna";
+    }
+  }
+  EXPECT_EQ(with_bus, 7);       // the seven links of that entry against the bus only
+  EXPECT_EQ(with_antenna, 0);
 }
 
 }  // namespace

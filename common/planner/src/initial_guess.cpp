@@ -34,7 +34,9 @@ double solve_ik(const Scenario& sc, const Eigen::Isometry3d& X_WBase, const Eige
     q += dq / scale;
     // Stay a little inside the limits (1e-3 of the range) so the control
     // points that end there do not start on a bound.
+    // A continuous joint (infinite range) is not clamped.
     for (int j = 0; j < n; ++j) {
+      if (!std::isfinite(hi[j] - lo[j])) continue;
       const double margin = 1e-3 * (hi[j] - lo[j]);
       q[j] = std::clamp(q[j], lo[j] + margin, hi[j] - margin);
     }

@@ -29,8 +29,14 @@
 //
 // URDF mapping
 //   revolute, prismatic: movable joints; position limits and a velocity limit
-//     (> 0) are required.  fixed: folded.  continuous, floating, planar:
-//     rejected (RobotModelError naming the joint).
+//     (> 0) are required.  continuous: a revolute joint with an unbounded
+//     angle (lower = -inf, upper = +inf; the angle is not wrapped, so a
+//     trajectory may turn it past +-pi); a velocity limit is required.
+//     fixed: folded.  Locked joints (from_urdf's `locked`: name -> value) are
+//     folded like fixed joints at that value and are not part of q.  mimic:
+//     a joint that mimics a locked joint is locked at multiplier * value +
+//     offset; one that mimics a planned joint is rejected (lock its leader).
+//     floating, planar: rejected (RobotModelError naming the joint).
 //   <inertial>: mass, origin (COM) and inertia; folded links are merged into
 //     their body (parallel-axis theorem).  A link without <inertial> is massless.
 //   <collision>: sphere -> sphere; box -> OBB; cylinder (radius r, length L,
@@ -42,6 +48,7 @@
 //     rejected (RobotModelError naming the link).  A collision without a name
 //     is named "<link>#<k>" (k = its index within the link).
 #include <functional>
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -89,7 +96,8 @@ struct RobotJoint {
   JointType type = JointType::kRevolute;
   int body = -1;                        // the child body it moves
   Eigen::Vector3d axis_J = Eigen::Vector3d::UnitZ();  // unit axis in J (normalised on load)
-  double lower = 0, upper = 0;          // position limits [rad | m], lower <= upper
+  double lower = 0, upper = 0;          // position limits [rad | m], lower <= upper; +-inf if continuous
+  bool continuous = false;              // URDF continuous: revolute without position limits
   double velocity_limit = 0;            // |qdot| limit [rad/s | m/s], > 0
 };
 
@@ -178,11 +186,14 @@ using JointTrajectorySensitivityFn =
 
 class RobotModel {
  public:
-  // Parses URDF text (urdf::parseURDF).  source_name (usually the file path)
-  // appears in error messages.  X_BaseRoot: pose of the URDF root link in the
-  // base frame (the arm's mount).  Throws RobotModelError.
+  // Parses URDF text (urdf::parseURDF; urdfdom's messages go into the
+  // error, not to stderr).  source_name (usually the file path) appears in
+  // error messages.  X_BaseRoot: pose of the URDF root link in the base frame
+  // (the arm's mount).  locked: movable joints held at a value (within its
+  // limits) and left out of q.  Throws RobotModelError.
   static RobotModel from_urdf(const std::string& urdf_text, const std::string& source_name,
-                              const Eigen::Isometry3d& X_BaseRoot, BaseModel base);
+                              const Eigen::Isometry3d& X_BaseRoot, BaseModel base,
+                              const std::map<std::string, double>& locked = {});
 
   int n_joints() const { return static_cast<int>(joints_.size()); }
   int n_bodies() const { return static_cast<int>(bodies_.size()); }

@@ -36,6 +36,17 @@
 
 namespace trajlut {
 
+// Bounds refused on load (each error names the field and the bound).  Sizes
+// that cost memory per solve: via points (scratch per via point), control
+// points (decision variables per joint), T_max (the target motion is
+// tabulated up to T_max); starts and evaluations bound the work per cell.
+inline constexpr int kMaxViaPoints = 1000;
+inline constexpr int kMaxControlPoints = 64;
+inline constexpr double kMaxDuration = 1000.0;             // T_max [s]
+inline constexpr double kMaxOrientationTolerance = 1.5;    // [rad], below pi/2 (the row is sin(angle))
+inline constexpr int kMaxStarts = 64;
+inline constexpr int kMaxEvaluations = 1000000;
+
 // Message format: "<file>: <yaml.path>: <what was expected / what is wrong>".
 class ScenarioError : public std::runtime_error {
  public:
@@ -113,8 +124,8 @@ struct ScenarioCollision {
 
 // One entry of the collision matrix after resolving group names: every shape
 // of group a against every shape of group b.  Group names: a URDF link name,
-// `arm` (every arm shape), `base`, `target` (every target shape) or
-// `target/<shape>`.
+// `arm` (every arm shape), `base` (every base shape), `base/<shape>`,
+// `target` (every target shape) or `target/<shape>`.
 struct CollisionPairSpec {
   std::vector<std::string> a, b;
 };
