@@ -8,7 +8,7 @@ packages=(
   build-essential cmake ninja-build pkg-config git
   libeigen3-dev libnlopt-cxx-dev libnlopt-dev libzmq3-dev cppzmq-dev
   libprotobuf-dev protobuf-compiler libsqlite3-dev sqlite3 libspdlog-dev
-  liburdfdom-dev libyaml-cpp-dev libcli11-dev libnanoflann-dev nlohmann-json3-dev libsystemd-dev
+  liburdfdom-dev libassimp-dev libyaml-cpp-dev libcli11-dev libnanoflann-dev nlohmann-json3-dev libsystemd-dev
   libgtest-dev libfcl-dev libode-dev systemd
   slurm-wlm munge jq iproute2
 )

@@ -1,5 +1,6 @@
 #include "trajlut/common/robot.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <mutex>
@@ -84,6 +85,8 @@ urdf::ModelInterfaceSharedPtr parse_urdf_quietly(const std::string& urdf_text, s
 struct Builder {
   std::string source;
   const std::map<std::string, double>* locked = nullptr;
+  const UrdfMeshes* meshes = nullptr;
+  std::vector<MeshFitRecord> mesh_fits;
   std::vector<RobotBody> bodies;
   std::vector<RobotJoint> joints;
   std::vector<RobotFrame> frames;
@@ -97,11 +100,12 @@ struct Builder {
     const int link_slot = static_cast<int>(b.links.size()) - 1;
     if (link.inertial) add_inertial(link, b, X_BL);
     for (std::size_t k = 0; k < link.collision_array.size(); ++k) {
-      const CollisionShape s = collision_shape(link, k, X_BL);
-      for (const auto& other : b.shapes)
-        if (other.name == s.name) fail("link '" + link.name + "': duplicate collision name '" + s.name + "' in body '" + b.name + "'");
-      b.shapes.push_back(s);
-      b.link_of_shape.push_back(link_slot);
+      for (const CollisionShape& s : collision_shapes(link, k, X_BL)) {
+        for (const auto& other : b.shapes)
+          if (other.name == s.name) fail("link '" + link.name + "': duplicate collision name '" + s.name + "' in body '" + b.name + "'");
+        b.shapes.push_back(s);
+        b.link_of_shape.push_back(link_slot);
+      }
     }
   }
 
@@ -127,14 +131,45 @@ struct Builder {
     merge_inertia(b.inertia, part);
   }
 
-  // Collision k of the link as a shape in the body frame.
-  CollisionShape collision_shape(const urdf::Link& link, std::size_t k, const Eigen::Isometry3d& X_BL) const {
+  // A mesh collision: its fitted primitives, in the body frame.
+  std::vector<CollisionShape> mesh_shapes(const urdf::Link& link, const urdf::Mesh& g, const std::string& name,
+                                          const Eigen::Isometry3d& X_BM) {
+    if (!meshes->read)
+      fail("link '" + link.name + "': collision '" + name + "' is a mesh ('" + g.filename +
+           "') and no mesh files were supplied");
+    std::string bytes;
+    try {
+      bytes = meshes->read(g.filename);
+    } catch (const std::exception& e) {
+      fail("link '" + link.name + "': collision '" + name + "': " + e.what());
+    }
+    try {
+      const Mesh mesh = read_mesh(bytes, g.filename, Eigen::Vector3d(g.scale.x, g.scale.y, g.scale.z));
+      std::vector<CollisionShape> shapes = fit_mesh(mesh, meshes->fit, name);
+      MeshFitRecord rec{link.name, name, g.filename, static_cast<int>(mesh.vertices.size()), mesh_volume(mesh), 0,
+                        max_vertex_excess(mesh, shapes), {}};
+      for (CollisionShape& sh : shapes) {
+        rec.fitted_volume += shape_volume(sh);
+        rec.shapes.push_back(sh.name);
+        sh.X_BG = X_BM * sh.X_BG;
+      }
+      mesh_fits.push_back(rec);
+      return shapes;
+    } catch (const MeshError& e) {
+      fail("link '" + link.name + "': collision '" + name + "': " + e.what());
+    }
+  }
+
+  // Collision k of the link as shapes in the body frame (one, or a mesh's fit).
+  std::vector<CollisionShape> collision_shapes(const urdf::Link& link, std::size_t k, const Eigen::Isometry3d& X_BL) {
     const urdf::Collision& col = *link.collision_array[k];
     if (!col.geometry) fail("link '" + link.name + "': collision without geometry");
     CollisionShape s;
     s.name = col.name.empty() ? link.name + "#" + std::to_string(k) : col.name;
     s.X_BG = X_BL * to_isometry(col.origin);
     switch (col.geometry->type) {
+      case urdf::Geometry::MESH:
+        return mesh_shapes(link, static_cast<const urdf::Mesh&>(*col.geometry), s.name, s.X_BG);
       case urdf::Geometry::SPHERE: {
         const auto& g = static_cast<const urdf::Sphere&>(*col.geometry);
         s.type = collision::ShapeType::kSphere;
@@ -158,13 +193,12 @@ struct Builder {
         break;
       }
       default:
-        fail("link '" + link.name + "': collision '" + s.name +
-             "' is a mesh; only sphere, box and cylinder (capsule) are supported");
+        fail("link '" + link.name + "': collision '" + s.name + "' has an unknown geometry type");
     }
     if (!(s.radius >= 0) || !(s.half_length >= 0) || !(s.half.minCoeff() >= 0) ||
         !std::isfinite(s.radius + s.half_length + s.half.sum()))
       fail("link '" + link.name + "': collision '" + s.name + "' has a negative or non-finite size");
-    return s;
+    return {s};
   }
 
   void visit(const urdf::Link& link, int body, const Eigen::Isometry3d& X_BL) {
@@ -322,9 +356,24 @@ RobotData::RobotData(const RobotModel& model, int n_sensitivity)
   integration.resize(model.n_joints(), n_sensitivity);
 }
 
+std::vector<std::string> urdf_mesh_files(const std::string& urdf_text) {
+  std::string messages;
+  const urdf::ModelInterfaceSharedPtr model = parse_urdf_quietly(urdf_text, messages);
+  std::vector<std::string> out;
+  if (!model) return out;
+  for (const auto& [name, link] : model->links_) {
+    for (const auto& col : link->collision_array) {
+      if (!col->geometry || col->geometry->type != urdf::Geometry::MESH) continue;
+      const std::string& f = static_cast<const urdf::Mesh&>(*col->geometry).filename;
+      if (std::find(out.begin(), out.end(), f) == out.end()) out.push_back(f);
+    }
+  }
+  return out;
+}
+
 RobotModel RobotModel::from_urdf(const std::string& urdf_text, const std::string& source_name,
                                  const Eigen::Isometry3d& X_BaseRoot, BaseModel base,
-                                 const std::map<std::string, double>& locked) {
+                                 const std::map<std::string, double>& locked, const UrdfMeshes& meshes) {
   std::string urdf_messages;
   const urdf::ModelInterfaceSharedPtr urdf_model = parse_urdf_quietly(urdf_text, urdf_messages);
   if (!urdf_model)
@@ -348,6 +397,7 @@ RobotModel RobotModel::from_urdf(const std::string& urdf_text, const std::string
   Builder b;
   b.source = source_name;
   b.locked = &locked;
+  b.meshes = &meshes;
   RobotBody root_body;
   root_body.name = root->name;
   root_body.X_PJ = X_BaseRoot;
@@ -368,6 +418,7 @@ RobotModel RobotModel::from_urdf(const std::string& urdf_text, const std::string
   m.bodies_ = std::move(b.bodies);
   m.joints_ = std::move(b.joints);
   m.frames_ = std::move(b.frames);
+  m.mesh_fits_ = std::move(b.mesh_fits);
   m.base_ = std::move(base);
   m.supports_.resize(m.bodies_.size());
   for (std::size_t k = 1; k < m.bodies_.size(); ++k) {

@@ -384,6 +384,40 @@ void refuse_duplicate_keys(const std::string& file, const YAML::Node& node, cons
   }
 }
 
+// A URDF mesh filename as a path: file:// stripped (package:// is kept, and
+// does not resolve: ROS package paths are not searched).
+std::string mesh_path(const std::string& filename) {
+  return filename.rfind("file://", 0) == 0 ? filename.substr(7) : filename;
+}
+// The source's key of a mesh file (the URDF's own key is its YAML path, without this prefix).
+std::string mesh_file_key(const std::string& filename) { return "mesh:" + filename; }
+
+// robot.mesh_fit: {shape: capsule | box | spheres, spheres: N}.
+MeshFitSettings parse_mesh_fit(const Field& f) {
+  MeshFitSettings out;
+  if (!f.defined()) return out;
+  f.only_keys({"shape", "spheres"});
+  const Field shape = f.required("shape");
+  const std::string t = shape.as_string();
+  if (t == "capsule") {
+    out.shape = MeshFitShape::kCapsule;
+  } else if (t == "box") {
+    out.shape = MeshFitShape::kBox;
+  } else if (t == "spheres") {
+    out.shape = MeshFitShape::kSpheres;
+  } else {
+    shape.fail("unknown mesh fit '" + t + "' (expected capsule, box or spheres)");
+  }
+  const Field n = f.child("spheres");
+  if (n.defined()) {
+    if (out.shape != MeshFitShape::kSpheres) n.fail("only a spheres fit has a sphere count");
+    out.spheres = n.as_int();
+    if (out.spheres < 1 || out.spheres > kMaxMeshSpheres)
+      n.fail("must be in [1, " + std::to_string(kMaxMeshSpheres) + "] spheres per mesh");
+  }
+  return out;
+}
+
 YAML::Node parse_yaml(const std::string& file, const std::string& text) {
   try {
     const YAML::Node root = YAML::Load(text);
@@ -421,7 +455,7 @@ BaseModel parse_base(const Field& base, Scenario& sc, Eigen::Isometry3d& X_BaseR
 // The robot block: the URDF (from the source's files) and the gripper frame.
 void parse_robot(const Field& robot, const ScenarioSource& source, const Eigen::Isometry3d& X_BaseRoot,
                  const BaseModel& bm, Scenario& sc) {
-  robot.only_keys({"urdf", "gripper", "locked"});
+  robot.only_keys({"urdf", "gripper", "locked", "mesh_fit"});
   const Field urdf = robot.required("urdf");
   const std::string urdf_ref = urdf.as_string();
   const auto file_it = source.files.find(urdf_ref);
@@ -435,8 +469,18 @@ void parse_robot(const Field& robot, const ScenarioSource& source, const Eigen::
       locked[name] = lf.child(name).as_double();
     }
   }
+  UrdfMeshes meshes;
+  meshes.fit = parse_mesh_fit(robot.child("mesh_fit"));
+  meshes.read = [&source](const std::string& filename) -> std::string {
+    const auto it = source.files.find(mesh_file_key(filename));
+    if (it == source.files.end())
+      throw std::runtime_error("cannot read mesh file '" + filename +
+                               "' (paths are relative to the URDF's directory; package:// is not resolved)");
+    return it->second;
+  };
   try {
-    sc.robot = RobotModel::from_urdf(file_it->second, resolve_relative(source.path, urdf_ref), X_BaseRoot, bm, locked);
+    sc.robot =
+        RobotModel::from_urdf(file_it->second, resolve_relative(source.path, urdf_ref), X_BaseRoot, bm, locked, meshes);
   } catch (const RobotModelError& e) {
     (std::string(e.what()).find("locked joint '") != std::string::npos ? lf : urdf).fail(e.what());
   }
@@ -720,6 +764,16 @@ ScenarioSource read_scenario_source(const std::string& path) {
   const Field urdf = top.required("robot").required("urdf");
   const std::string ref = urdf.as_string();
   src.files[ref] = read_file(resolve_relative(path, ref), path, urdf.path());
+  // Meshes travel too, keyed by the filename as the URDF writes it; one that
+  // cannot be read is left out and reported, naming its link, by the parse.
+  const std::string urdf_path = resolve_relative(path, ref);
+  for (const std::string& mesh : urdf_mesh_files(src.files[ref])) {
+    std::ifstream in(resolve_relative(urdf_path, mesh_path(mesh)), std::ios::binary);
+    if (!in) continue;
+    std::ostringstream os;
+    os << in.rdbuf();
+    src.files[mesh_file_key(mesh)] = os.str();
+  }
   return src;
 }
 

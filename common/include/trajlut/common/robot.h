@@ -44,9 +44,12 @@
 //     hemispherical caps stick out by r beyond each flat face), exact = false.
 //     Capsule convention: a cylinder whose <collision name="..."> starts with
 //     "capsule" IS a capsule: radius r, segment length L between the two cap
-//     centres (so the tip-to-tip length is L + 2r), exact = true.  mesh:
-//     rejected (RobotModelError naming the link).  A collision without a name
-//     is named "<link>#<k>" (k = its index within the link).
+//     centres (so the tip-to-tip length is L + 2r), exact = true.  mesh
+//     (with its scale): read through UrdfMeshes::read and replaced by the
+//     fitted primitives of UrdfMeshes::fit (mesh_fit.h; exact = false; a
+//     sphere set's spheres are named "<collision>_<k>"); without a reader,
+//     rejected naming the link.  A collision without a name is named
+//     "<link>#<k>" (k = its index within the link).
 #include <functional>
 #include <map>
 #include <stdexcept>
@@ -58,6 +61,7 @@
 #include <Eigen/Geometry>
 
 #include "trajlut/common/geometry.h"
+#include "trajlut/common/mesh_fit.h"
 
 namespace trajlut {
 
@@ -123,6 +127,24 @@ struct BasePose {
   Eigen::Quaterniond q_WBase = Eigen::Quaterniond::Identity();
   Eigen::Isometry3d isometry() const;
   static BasePose from_isometry(const Eigen::Isometry3d& X_WBase);
+};
+
+// How from_urdf treats <mesh> collisions.  read: the file's bytes for the
+// filename exactly as the URDF writes it (throws on failure); empty: meshes
+// are refused.
+struct UrdfMeshes {
+  std::function<std::string(const std::string& filename)> read;
+  MeshFitSettings fit;
+};
+
+// One fitted mesh collision, for reports (`trajlut fit`).
+struct MeshFitRecord {
+  std::string link, collision, file;
+  int n_vertices = 0;
+  double mesh_volume = 0;    // enclosed by the mesh [m^3]
+  double fitted_volume = 0;  // of the primitives (sphere sets: the sum) [m^3]
+  double max_excess = 0;     // largest vertex distance outside the fit [m]; <= 0: all inside
+  std::vector<std::string> shapes;  // the primitives' names in the link's body
 };
 
 class RobotModel;
@@ -193,7 +215,8 @@ class RobotModel {
   // limits) and left out of q.  Throws RobotModelError.
   static RobotModel from_urdf(const std::string& urdf_text, const std::string& source_name,
                               const Eigen::Isometry3d& X_BaseRoot, BaseModel base,
-                              const std::map<std::string, double>& locked = {});
+                              const std::map<std::string, double>& locked = {},
+                              const UrdfMeshes& meshes = {});
 
   int n_joints() const { return static_cast<int>(joints_.size()); }
   int n_bodies() const { return static_cast<int>(bodies_.size()); }
@@ -204,6 +227,8 @@ class RobotModel {
   BaseType base_type() const { return base_.type; }
   const Eigen::Isometry3d& X_BaseRoot() const { return bodies_.front().X_PJ; }
   const std::string& name() const { return name_; }
+  // The mesh collisions from_urdf fitted, in URDF order.
+  const std::vector<MeshFitRecord>& mesh_fits() const { return mesh_fits_; }
 
   // Index lookups; -1 when absent.
   int body_index(const std::string& name) const;   // body named by its first link
@@ -287,9 +312,14 @@ class RobotModel {
   std::vector<RobotJoint> joints_;
   std::vector<RobotFrame> frames_;
   BaseModel base_;
+  std::vector<MeshFitRecord> mesh_fits_;
   // supports_[k]: joints between the root and body k (those that move it), ascending.
   std::vector<std::vector<int>> supports_;
 };
+
+// The mesh files a URDF's <collision> elements name, as written, each once
+// (empty when the text does not parse: from_urdf reports that).
+std::vector<std::string> urdf_mesh_files(const std::string& urdf_text);
 
 // ---- Base pose integration -------------------------------------------------
 // Integrates the free-floating base pose along a joint trajectory, from

@@ -46,6 +46,7 @@ inline constexpr double kMaxDuration = 1000.0;             // T_max [s]
 inline constexpr double kMaxOrientationTolerance = 1.5;    // [rad], below pi/2 (the row is sin(angle))
 inline constexpr int kMaxStarts = 64;
 inline constexpr int kMaxEvaluations = 1000000;
+inline constexpr int kMaxMeshSpheres = 64;                 // robot.mesh_fit.spheres
 
 // Message format: "<file>: <yaml.path>: <what was expected / what is wrong>".
 class ScenarioError : public std::runtime_error {
@@ -71,7 +72,9 @@ struct ScenarioSource {
   std::string path;   // the YAML file's path (used in error messages)
   std::string yaml;   // its text
   // Referenced files, keyed by the path exactly as written in the YAML
-  // (relative to the YAML's directory, or absolute): the URDF.
+  // (relative to the YAML's directory, or absolute): the URDF; and the URDF's
+  // collision meshes, keyed "mesh:" + the filename as the URDF writes it
+  // (relative to the URDF's directory, absolute, or file://).
   std::map<std::string, std::string> files;
 };
 
