@@ -8,6 +8,7 @@ find_package(Protobuf REQUIRED)
 add_library(trajlut_cli STATIC
   control_commands.cpp
   export_command.cpp
+  fit_command.cpp
   job_spec.cpp
   keygen_command.cpp
   progress.cpp

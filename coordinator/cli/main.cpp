@@ -1,6 +1,6 @@
 // trajlut: the command line tool.  One binary, one subcommand per use case (docs/cli.md):
 //   run (embedded farm), submit/status/cancel (cluster), export, query (online phase),
-//   solve (one cell, for debugging), keygen (CURVE keys for deploy/).
+//   solve (one cell, for debugging), keygen (CURVE keys for deploy/), fit (collision meshes).
 #include <CLI/CLI.hpp>
 
 #include <cstring>
@@ -11,6 +11,7 @@
 #include "control_commands.h"
 #include "exit_codes.h"
 #include "export_command.h"
+#include "fit_command.h"
 #include "keygen_command.h"
 #include "lookup_errors.h"
 #include "query_command.h"
@@ -22,7 +23,7 @@
 namespace {
 
 const char* const kSubcommands[] = {"run", "submit", "status", "cancel", "export",
-                                    "query", "solve", "keygen"};
+                                    "query", "solve", "keygen", "fit"};
 
 // CLI11 reports an unknown subcommand as "arguments were not expected"; say what it is.
 bool is_unknown_subcommand(int argc, char** argv, std::string* name) {
@@ -52,6 +53,7 @@ int main(int argc, char** argv) {
                          "  trajlut export --db capture.sqlite --format csv --out capture.csv\n"
                          "  trajlut query --db capture.sqlite --param wx=0.02 --param wy=-0.01\n"
                          "  trajlut solve examples/capture.yaml --param wx=0.02\n"
+                         "  trajlut fit robots/arm.urdf --out arm-fit.json\n"
                          "Run `trajlut SUBCOMMAND --help` for each subcommand's options.\n\n") +
              trajlut::cli::exit_codes_help());
 
@@ -60,6 +62,7 @@ int main(int argc, char** argv) {
   trajlut::cli::add_export_command(app);
   trajlut::cli::add_query_command(app);
   trajlut::cli::add_keygen_command(app);
+  trajlut::cli::add_fit_command(app);
   add_solve_command(app);
 
   std::string unknown;
