@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -22,6 +23,7 @@ struct FitOptions {
   std::string shape = "capsule";
   int spheres = 4;
   std::string out;
+  std::vector<std::string> locks;  // JOINT=VALUE
 };
 
 std::string read_text(const fs::path& path) {
@@ -83,9 +85,23 @@ void run_fit(const FitOptions& o) {
     os << in.rdbuf();
     return os.str();
   };
+  std::map<std::string, double> locked;
+  for (const std::string& l : o.locks) {
+    const std::size_t eq = l.find('=');
+    std::size_t used = 0;
+    double v = 0;
+    try {
+      v = eq == std::string::npos ? 0 : std::stod(l.substr(eq + 1), &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (eq == std::string::npos || used == 0 || used != l.size() - eq - 1)
+      throw CliError(Exit::kUsage, "--lock '" + l + "': expected JOINT=VALUE");
+    locked[l.substr(0, eq)] = v;
+  }
   RobotModel robot;
   try {
-    robot = RobotModel::from_urdf(read_text(urdf_path), o.urdf, Eigen::Isometry3d::Identity(), {}, {}, meshes);
+    robot = RobotModel::from_urdf(read_text(urdf_path), o.urdf, Eigen::Isometry3d::Identity(), {}, locked, meshes);
   } catch (const RobotModelError& e) {
     throw CliError(Exit::kUsage, e.what());
   }
@@ -135,13 +151,16 @@ void add_fit_command(CLI::App& app) {
   sub->add_option("--shape", options->shape, "Fitted primitive: capsule, box or spheres")->capture_default_str();
   sub->add_option("--spheres", options->spheres, "Spheres per mesh (--shape spheres)")->capture_default_str();
   sub->add_option("--out,-o", options->out, "Write the fitted model (JSON, shapes in their link frames)");
+  sub->add_option("--lock", options->locks,
+                  "JOINT=VALUE: hold a joint (as robot.locked does), e.g. the leader of mimic fingers");
   sub->footer(
       "Prints per mesh: vertices, the mesh's enclosed volume, the fitted primitives' volume, their\n"
       "ratio and the largest vertex distance outside the fit (<= 0: every vertex inside).  A\n"
       "scenario chooses the same fit with robot.mesh_fit: {shape: capsule | box | spheres, spheres: N}.\n\n"
       "Examples:\n"
       "  trajlut fit robots/arm.urdf\n"
-      "  trajlut fit robots/arm.urdf --shape spheres --spheres 6 --out arm-fit.json\n");
+      "  trajlut fit robots/arm.urdf --shape spheres --spheres 6 --out arm-fit.json\n"
+      "  trajlut fit robots/arm.urdf --lock finger_joint1=0.04\n");
   sub->callback([options] { run_fit(*options); });
 }
 

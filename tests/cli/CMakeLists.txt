@@ -34,3 +34,10 @@ gtest_discover_tests(trajlut_cli_e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEO
 add_executable(trajlut_cli_progress_tests progress_test.cpp)
 target_link_libraries(trajlut_cli_progress_tests PRIVATE trajlut::cli GTest::gtest_main)
 gtest_discover_tests(trajlut_cli_progress_tests DISCOVERY_TIMEOUT 60)
+
+# `trajlut fit` on a mesh-described arm written by the test.
+add_executable(trajlut_cli_fit_tests fit_command_test.cpp)
+target_compile_definitions(trajlut_cli_fit_tests PRIVATE TRAJLUT_BIN="$<TARGET_FILE:trajlut>")
+target_link_libraries(trajlut_cli_fit_tests PRIVATE trajlut::test_support GTest::gtest_main)
+add_dependencies(trajlut_cli_fit_tests trajlut)
+gtest_discover_tests(trajlut_cli_fit_tests DISCOVERY_TIMEOUT 60)
