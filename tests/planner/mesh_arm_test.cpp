@@ -147,5 +147,27 @@ TEST(MeshArm, SolvesACaptureCell) {
   EXPECT_FALSE(r.base_pose_via.empty());
 }
 
+TEST(MeshArm, AnAlwaysOverlappingPairIsReportedAsTheCollision) {
+  const fs::path dir = arm_dir();
+  const Scenario probe = load(dir, "probe.yaml", catch_yaml({1, 0, 0}, {0, 0, 0}, {0, 0, 0}));
+  const Eigen::Isometry3d X_goal = goal_pose(probe);
+  const double t_star = 0.7;
+  const Eigen::Vector3d g(0, 0, -9.81);
+  const Eigen::Vector3d v0 = -0.3 * X_goal.linear().col(2) - g * t_star;
+  const Eigen::Vector3d p0 = X_goal.translation() - v0 * t_star - 0.5 * g * t_star * t_star;
+  std::string yaml = catch_yaml(p0, v0, rpy_of(X_goal.linear()));
+  // A base shape around the whole arm, paired with the forearm: overlapping at every via point.
+  const auto add = [&yaml](const std::string& after, const std::string& text) {
+    yaml.insert(yaml.find(after) + after.size(), text);
+  };
+  add("xyz: [0, 0, -0.05]}\n", "    - {name: cage, type: sphere, radius: 3.0}\n");
+  add("  pairs:\n", "    - {a: forearm_link, b: base/cage}\n");
+  auto sc = std::make_shared<const Scenario>(load(dir, "overlap.yaml", yaml));
+  CellSolver solver(sc, SolverConfig{});
+  const CellResult r = solver.solve(sc->cell_params(0), {});
+  EXPECT_EQ(r.status, CellStatus::kInfeasible) << r.reason;
+  EXPECT_NE(r.reason.find("worst: collision forearm_link/forearm_shell vs base/cage"), std::string::npos) << r.reason;
+}
+
 }  // namespace
 }  // namespace trajlut::planner

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <stdexcept>
 #include <string>
 
@@ -17,25 +18,40 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// Index and text of the worst violated row (for the infeasible reason).
+// The worst violated row, for the infeasible reason.  Rows of different
+// families have different units (collision rows in m, joint velocity rows in
+// s, terminal rows in m, sin(rad) or m/s), so no raw excess is compared
+// across families: a violated collision row ranks first (a colliding
+// trajectory is unusable whatever else holds), then the row of largest
+// excess relative to its tolerance.  The other violated families follow by name.
 std::string worst_violation(const TrajectoryProblem& problem, const Evaluation& e) {
-  double worst = 0;
-  std::string name = "bounds";
-  for (int r = 0; r < problem.n_ineq(); ++r) {
-    const double v = e.ineq[r] - problem.ineq_tolerance()[r];
-    if (v > worst) {
-      worst = v;
-      name = problem.ineq_name(r) + " = " + std::to_string(e.ineq[r]);
-    }
-  }
-  for (int r = 0; r < problem.n_eq(); ++r) {
-    const double v = std::abs(e.eq[r]) - problem.eq_tolerance()[r];
-    if (v > worst) {
-      worst = v;
-      name = problem.eq_name(r) + " = " + std::to_string(e.eq[r]);
-    }
-  }
-  return name;
+  struct Worst {
+    double rank = 0;
+    std::string text;
+  };
+  std::map<std::string, Worst> by_family;
+  auto consider = [&by_family](const std::string& name, double value, double excess, double tol) {
+    if (!(excess > 0)) return;
+    const std::string family = name.rfind("collision", 0) == 0  ? "collision"
+                               : name.rfind("velocity", 0) == 0 ? "joint velocity"
+                                                                : name.substr(0, name.find(' ', 9));
+    const double rank = (family == "collision" ? 1e300 : 0) + excess / std::max(tol, 1e-12);
+    Worst& w = by_family[family];
+    if (rank > w.rank) w = {rank, name + " = " + std::to_string(value)};
+  };
+  for (int r = 0; r < problem.n_ineq(); ++r)
+    consider(problem.ineq_name(r), e.ineq[r], e.ineq[r] - problem.ineq_tolerance()[r], problem.ineq_tolerance()[r]);
+  for (int r = 0; r < problem.n_eq(); ++r)
+    consider(problem.eq_name(r), e.eq[r], std::abs(e.eq[r]) - problem.eq_tolerance()[r], problem.eq_tolerance()[r]);
+  if (by_family.empty()) return "bounds";
+  const auto worst = std::max_element(by_family.begin(), by_family.end(),
+                                      [](const auto& a, const auto& b) { return a.second.rank < b.second.rank; });
+  std::string text = worst->second.text;
+  std::string others;
+  for (const auto& [family, w] : by_family)
+    if (family != worst->first) others += (others.empty() ? "" : ", ") + family;
+  if (!others.empty()) text += " (also violated: " + others + ")";
+  return text;
 }
 
 // The start that solve() keeps: the feasible run of lowest cost; without any,
