@@ -630,7 +630,7 @@ void parse_q0(const Field& q0, Scenario& sc) {
 
 // The problem block: start configuration, spline size, duration range, tolerances, weights.
 void parse_problem(const Field& pr, const BaseModel& bm, Scenario& sc) {
-  pr.only_keys({"q0", "via_points", "control_points", "T_min", "T_max", "tolerances", "weights"});
+  pr.only_keys({"q0", "via_points", "control_points", "T_min", "T_max", "tolerances", "grasp", "weights"});
   parse_q0(pr.required("q0"), sc);
   sc.n_via = int_in_range(pr, "via_points", 2, kMaxViaPoints, "via points (t = 0 and t = T included)");
   // The cubic B-spline has control_points + 2 points and needs at least 4.
@@ -649,6 +649,33 @@ void parse_problem(const Field& pr, const BaseModel& bm, Scenario& sc) {
   if (!(sc.tolerances.orientation < kMaxOrientationTolerance))
     tol.child("orientation").fail("must be < " + format_number(kMaxOrientationTolerance) + " rad");
   sc.tolerances.velocity = tol.positive("velocity");
+  const Field grasp = pr.child("grasp");
+  if (grasp.defined()) {
+    grasp.only_keys({"form", "tolerances"});
+    const Field form = grasp.child("form");
+    if (form.defined()) {
+      const std::string f = form.as_string();
+      if (f == "full_pose") {
+        sc.grasp.form = GraspForm::kFullPose;
+      } else if (f == "approach_axis") {
+        sc.grasp.form = GraspForm::kApproachAxis;
+      } else if (f == "position") {
+        sc.grasp.form = GraspForm::kPosition;
+      } else {
+        form.fail("unknown grasp form '" + f + "' (expected full_pose, approach_axis or position)");
+      }
+    }
+    // A position-only grasp has no orientation rows to hold as equalities: slack by default.
+    sc.grasp.slack = sc.grasp.form == GraspForm::kPosition;
+    const Field mode = grasp.child("tolerances");
+    if (mode.defined()) {
+      const std::string m = mode.as_string();
+      if (m != "threshold" && m != "slack") mode.fail("expected threshold or slack (got '" + m + "')");
+      if (m == "threshold" && sc.grasp.form == GraspForm::kPosition)
+        mode.fail("a position-only grasp takes slack tolerances (its orientation rows would be empty equalities)");
+      sc.grasp.slack = m == "slack";
+    }
+  }
   const Field w = pr.required("weights");
   w.only_keys({"joint_acceleration", "base_attitude"});
   sc.weights.joint_acceleration = w.non_negative("joint_acceleration");
@@ -746,6 +773,20 @@ Scenario parse_scenario(const ScenarioSource& source) {
   return sc;
 }
 
+
+double grasp_angle_error(GraspForm form, const Eigen::Matrix3d& R_WE, const Eigen::Matrix3d& R_WG) {
+  switch (form) {
+    case GraspForm::kPosition:
+      return 0;
+    case GraspForm::kApproachAxis: {
+      const Eigen::Vector3d z_E = R_WE.col(2), z_G = R_WG.col(2);
+      return std::atan2(z_E.cross(z_G).norm(), z_E.dot(z_G));
+    }
+    case GraspForm::kFullPose:
+    default:
+      return rotation_vector_from_quaternion(Eigen::Quaterniond(R_WE.transpose() * R_WG)).norm();
+  }
+}
 
 ScenarioError::ScenarioError(const std::string& file, const std::string& field, const std::string& what)
     : std::runtime_error(file + ": " + field + ": " + what), file_(file), field_(field) {}

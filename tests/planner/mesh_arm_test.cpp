@@ -10,6 +10,7 @@
 
 #include "trajlut/common/scenario.h"
 #include "trajlut/planner/cell_solver.h"
+#include "trajlut/planner/trajectory_check.h"
 #include "trajlut/test_support/mesh_arm.h"
 
 namespace trajlut::planner {
@@ -145,6 +146,40 @@ TEST(MeshArm, SolvesACaptureCell) {
   std::printf("capture: %s cost %.4g T %.3f reason %s\n", to_string(r.status), r.cost, r.T, r.reason.c_str());
   EXPECT_EQ(r.status, CellStatus::kConverged) << r.reason;
   EXPECT_FALSE(r.base_pose_via.empty());
+}
+
+// The catch with each grasp form and tolerance mode: every one converges, and the
+// re-checked answer meets the constrained part (position, approach axis) within tolerance.
+TEST(MeshArm, CatchSolvesWithEachGraspForm) {
+  const fs::path dir = arm_dir();
+  const Scenario probe = load(dir, "probe.yaml", catch_yaml({1, 0, 0}, {0, 0, 0}, {0, 0, 0}));
+  const Eigen::Isometry3d X_goal = goal_pose(probe);
+  const double t_star = 0.7;
+  const Eigen::Vector3d g(0, 0, -9.81);
+  const Eigen::Vector3d v0 = -0.3 * X_goal.linear().col(2) - g * t_star;
+  const Eigen::Vector3d p0 = X_goal.translation() - v0 * t_star - 0.5 * g * t_star * t_star;
+  // The grasp frame rolled 1 rad about the approach axis: a full-pose grasp would have to roll too.
+  const Eigen::Matrix3d R_G = X_goal.linear() * Eigen::AngleAxisd(1.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  for (const std::string form : {"full_pose", "approach_axis", "position"}) {
+    for (const std::string mode : {"threshold", "slack"}) {
+      if (form == "position" && mode == "threshold") continue;  // refused on load (scenario_test)
+      std::string yaml = catch_yaml(p0, v0, rpy_of(R_G));
+      const std::string tol = "  tolerances: {position: 0.01, orientation: 0.5, velocity: 0.05}\n";
+      yaml.insert(yaml.find(tol) + tol.size(), "  grasp: {form: " + form + ", tolerances: " + mode + "}\n");
+      auto sc = std::make_shared<const Scenario>(load(dir, "grasp.yaml", yaml));
+      CellSolver solver(sc, SolverConfig{});
+      const CellResult r = solver.solve(sc->cell_params(0), {});
+      std::printf("catch %s %s: %s cost %.4g T %.3f\n", form.c_str(), mode.c_str(), to_string(r.status), r.cost, r.T);
+      EXPECT_EQ(r.status, CellStatus::kConverged) << form << " " << mode << ": " << r.reason;
+      if (r.status != CellStatus::kConverged) continue;
+      const TrajectoryCheck c = check_trajectory(*sc, sc->cell_params(0), r, 4);
+      EXPECT_LE(c.terminal_position_error, 0.01 * (1 + 1e-6)) << form << " " << mode;
+      EXPECT_LE(c.terminal_angle_error, 0.5 * (1 + 1e-6)) << form << " " << mode;
+      if (form == "position") {
+        EXPECT_EQ(c.terminal_angle_error, 0.0);
+      }
+    }
+  }
 }
 
 TEST(MeshArm, AnAlwaysOverlappingPairIsReportedAsTheCollision) {

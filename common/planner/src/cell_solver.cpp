@@ -193,10 +193,12 @@ BestRun CellSolver::Impl::run_starts(const std::vector<std::vector<double>>& sta
     }
     problem->evaluate(run.x.data(), false, eval);
     const Tolerances& tol = sc.tolerances;
+    // Slack grasp tolerances end on |e| = tol, accepted by their rows to 1e-6 of |e|^2 / tol^2.
+    const double accept = sc.grasp.slack ? 1 + 1e-6 : 1;
     const bool feasible = is_feasible(*problem, run.x, eval) && std::isfinite(eval.cost) &&
-                          problem->terminal_position_error() <= tol.position &&
-                          problem->terminal_angle_error() <= tol.orientation &&
-                          problem->terminal_velocity_error() <= tol.velocity;
+                          problem->terminal_position_error() <= tol.position * accept &&
+                          problem->terminal_angle_error() <= tol.orientation * accept &&
+                          problem->terminal_velocity_error() <= tol.velocity * accept;
     const double violation = max_violation(*problem, run.x, eval);
     const bool better = feasible ? (!best.feasible || eval.cost < best.cost)
                                  : (!best.feasible && violation < best.violation);

@@ -112,8 +112,7 @@ TrajectoryCheck check_trajectory(const Scenario& sc, const std::vector<double>& 
                            J * qd;
   const TargetState ts = target.state_at(T);
   c.terminal_position_error = (X_WE.translation() - ts.X_WG.translation()).norm();
-  c.terminal_angle_error =
-      rotation_vector_from_quaternion(Eigen::Quaterniond(X_WE.rotation().transpose() * ts.X_WG.rotation())).norm();
+  c.terminal_angle_error = grasp_angle_error(sc.grasp.form, X_WE.rotation(), ts.X_WG.rotation());
   c.terminal_velocity_error = (twist_E.head<3>() - ts.v_WG).norm();
   return c;
 }

@@ -63,6 +63,7 @@ struct TrajectoryProblem::Scratch {
   std::vector<double> soft_e;               // per via: exp(-beta (d_k - min)) of the current soft-min row
   Matrix6Xd J, d_dq, d_dqdot;
   double e[9];                           // terminal errors e_p, e_R, e_v
+  Eigen::Vector3d z_E, z_G;              // approach axes of the gripper and grasp frames at T
   std::vector<double> e_jac;             // 9 x n_x
   TwistSensitivityChainFn chain;            // d(base twist)/d(q, q') -> d/dz (base integration)
   std::vector<std::vector<char>> supports;  // supports[i][j]: joint i moves joint j's body
@@ -71,13 +72,21 @@ struct TrajectoryProblem::Scratch {
   JointTrajectoryFn plain;                  // the same path without sensitivities
 };
 
+namespace {
+// Slack grasp tolerances (Scenario::grasp) are the norm-inequality terminal rows.
+ProblemOptions with_grasp_tolerances(ProblemOptions options, const Scenario& scenario) {
+  if (scenario.grasp.slack) options.terminal = TerminalForm::kNormInequality;
+  return options;
+}
+}  // namespace
+
 TrajectoryProblem::TrajectoryProblem(const Scenario& scenario, const ScenarioCollision& collision,
                                      collision::BatchEvaluator& evaluator,
                                      const ProblemOptions& options)
     : sc_(scenario),
       col_(collision),
       evaluator_(evaluator),
-      options_(options),
+      options_(with_grasp_tolerances(options, scenario)),
       basis_(scenario.n_ctrl + 2),
       nj_(scenario.robot.n_joints()),
       nc_(scenario.n_ctrl),
@@ -854,7 +863,15 @@ void TrajectoryProblem::evaluate_terminal(const double* x, bool with_gradient, E
   target_->state_at(T, ts);
   const Eigen::Vector3d p_G = ts.X_WG.translation();
   const Eigen::Matrix3d M = X_WE.rotation() * ts.X_WG.rotation().transpose();
-  const Eigen::Vector3d e_p = p_E - p_G, e_R = half_vee_antisym(M), e_v = v_E - ts.v_WG;
+  // Orientation rows by grasp form: sin(angle) * axis of M (full pose); z_E x z_G,
+  // sin of the angle between the approach axes (approach axis); none (position).
+  const Eigen::Vector3d z_E = X_WE.rotation().col(2), z_G = ts.X_WG.rotation().col(2);
+  const Eigen::Vector3d e_R = sc_.grasp.form == GraspForm::kFullPose       ? half_vee_antisym(M)
+                              : sc_.grasp.form == GraspForm::kApproachAxis ? Eigen::Vector3d(z_E.cross(z_G))
+                                                                            : Eigen::Vector3d::Zero();
+  S.z_E = z_E;
+  S.z_G = z_G;
+  const Eigen::Vector3d e_p = p_E - p_G, e_v = v_E - ts.v_WG;
   for (int i = 0; i < 3; ++i) {
     S.e[i] = e_p[i];
     S.e[3 + i] = e_R[i];
@@ -862,7 +879,9 @@ void TrajectoryProblem::evaluate_terminal(const double* x, bool with_gradient, E
   }
   terminal_position_ = e_p.norm();
   terminal_velocity_ = e_v.norm();
-  terminal_angle_ = std::atan2(e_R.norm(), 0.5 * (M.trace() - 1.0));  // in [0, pi], no division
+  terminal_angle_ = sc_.grasp.form == GraspForm::kFullPose
+                       ? std::atan2(e_R.norm(), 0.5 * (M.trace() - 1.0))  // in [0, pi], no division
+                       : grasp_angle_error(sc_.grasp.form, X_WE.rotation(), ts.X_WG.rotation());
   if (with_gradient) terminal_jacobian(T, ts, M, v_E, r_E, nu_local);
   write_terminal_rows(with_gradient, out);
 }
@@ -903,10 +922,19 @@ void TrajectoryProblem::terminal_jacobian(double T, const TargetState& ts, const
   // gripper (dM = [w_E] M) and the grasp frame (dM = -M [w_G]); linear in w,
   // so the columns are exact.
   Eigen::Matrix3d L_E, L_G;
-  for (int c = 0; c < 3; ++c) {
-    const Eigen::Matrix3d W = skew(Eigen::Vector3d::Unit(c));
-    L_E.col(c) = half_vee_antisym(W * M);
-    L_G.col(c) = half_vee_antisym(-M * W);
+  if (sc_.grasp.form == GraspForm::kFullPose) {
+    for (int c = 0; c < 3; ++c) {
+      const Eigen::Matrix3d W = skew(Eigen::Vector3d::Unit(c));
+      L_E.col(c) = half_vee_antisym(W * M);
+      L_G.col(c) = half_vee_antisym(-M * W);
+    }
+  } else if (sc_.grasp.form == GraspForm::kApproachAxis) {
+    // e = z_E x z_G with dz_E = w_E x z_E, dz_G = w_G x z_G.
+    L_E = skew(S.z_G) * skew(S.z_E);
+    L_G = -skew(S.z_E) * skew(S.z_G);
+  } else {
+    L_E.setZero();
+    L_G.setZero();
   }
 
   // Velocity rows: derivatives of v_E with respect to q and qdot.

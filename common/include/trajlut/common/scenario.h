@@ -93,6 +93,25 @@ struct Tolerances {
   double velocity = 1e-2;     // |v_gripper - v_grasp| at T [m/s]
 };
 
+// What the terminal grasp constraint asks of the gripper frame E against the
+// grasp frame G (problem.grasp in YAML):
+//   full_pose      position, and the full orientation (the angle of R_E R_G^T);
+//   approach_axis  position, and E's z axis along G's z axis (the roll about it free);
+//   position       position only (any orientation).
+// The velocity match applies to every form.  tolerances: threshold: the
+// terminal rows are equalities and Tolerances are acceptance thresholds of the
+// converged answer; slack: each group (position, orientation, velocity) is one
+// inequality |e| <= tolerance, so the optimizer may use the whole tolerance.
+enum class GraspForm { kFullPose, kApproachAxis, kPosition };
+struct GraspSettings {
+  GraspForm form = GraspForm::kFullPose;
+  bool slack = false;
+};
+// The orientation error the grasp form constrains [rad]: the rotation angle
+// between the frames (full_pose), the angle between their z axes
+// (approach_axis), 0 (position).
+double grasp_angle_error(GraspForm form, const Eigen::Matrix3d& R_WE, const Eigen::Matrix3d& R_WG);
+
 struct CostWeights {
   double joint_acceleration = 1.0;  // on integral of |qddot|^2 dt
   double base_attitude = 0.0;       // on |log(q_WBase(T) q_WBase(0)^-1)|^2 [rad^2]; free-floating only
@@ -161,6 +180,7 @@ struct Scenario {
   int n_ctrl = 6;                  // free spline control points per joint
   double T_min = 1, T_max = 10;    // 0 < T_min < T_max
   Tolerances tolerances;
+  GraspSettings grasp;
   CostWeights weights;
   SolverSettings solver;
 
