@@ -119,6 +119,17 @@ TEST_F(CliErrorsTest, RunWrongFieldTypeNamesTheField) {
   expect_failure({"run", bad, "--db", table_}, 2, "via_points", table_);
 }
 
+// Settings every solve would fail on are refused before any cell runs (formerly exit 0 with
+// every cell failed in the table).
+TEST_F(CliErrorsTest, RunUnsolvableSettingsNameTheFieldAndItsBounds) {
+  expect_failure({"run", scenario_variant("ctrl.yaml", "control_points: 6", "control_points: 1"), "--db", table_}, 2,
+                 "problem.control_points: must be in [2, 64]", table_);
+  expect_failure({"run", scenario_variant("tmax.yaml", "T_max: 12", "T_max: 1e7"), "--db", table_}, 2,
+                 "problem.T_max: must be <= 1000 s", table_);
+  expect_failure({"run", scenario_variant("dup.yaml", "  T_max: 12", "  T_max: 12\n  T_max: 13"), "--db", table_}, 2,
+                 "problem.T_max: duplicate key", table_);
+}
+
 TEST_F(CliErrorsTest, RunUnknownFieldNamesTheField) {
   const std::string bad =
       scenario_variant("typo.yaml", "safety_margin: 0.02", "safety_margn: 0.02");
