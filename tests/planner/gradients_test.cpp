@@ -34,8 +34,10 @@ void compare(const std::string& what, const double* a, const double* fd, int n, 
 }
 
 void check_example(const std::string& file, CollisionLayout layout, TerminalForm terminal,
-                   const std::vector<double>& params_frac) {
-  const auto sc = test::load_example(file);
+                   const std::vector<double>& params_frac, GraspForm grasp = GraspForm::kFullPose) {
+  auto edited = std::make_shared<Scenario>(*test::load_example(file));
+  edited->grasp.form = grasp;
+  const std::shared_ptr<const Scenario> sc = edited;
   const ScenarioCollision col = sc->collision();
   auto evaluator = collision::make_evaluator(col.model, collision::Backend::kCpu, collision::Precision::kDouble);
   ProblemOptions options;
@@ -108,6 +110,17 @@ TEST(PlannerGradients, CapturePerViaPointEqualityTerminal) {
 }
 TEST(PlannerGradients, CatchSoftMinEqualityTerminal) {
   check_example("catch.yaml", CollisionLayout::kSoftMinPerPair, TerminalForm::kEquality, {0.0, 1.0, 0.5});
+}
+TEST(PlannerGradients, CatchApproachAxisEqualityTerminal) {
+  check_example("catch.yaml", CollisionLayout::kSoftMinPerPair, TerminalForm::kEquality, {0.3, 0.6}, GraspForm::kApproachAxis);
+}
+TEST(PlannerGradients, CaptureApproachAxisNormTerminal) {
+  check_example("capture.yaml", CollisionLayout::kSoftMinPerPair, TerminalForm::kNormInequality, {0.4, 0.7},
+                GraspForm::kApproachAxis);
+}
+TEST(PlannerGradients, CapturePositionOnlyEqualityTerminal) {
+  check_example("capture.yaml", CollisionLayout::kSoftMinPerPair, TerminalForm::kEquality, {0.2, 0.5},
+                GraspForm::kPosition);
 }
 TEST(PlannerGradients, CatchPerViaPointNormTerminal) {
   check_example("catch.yaml", CollisionLayout::kPerViaPoint, TerminalForm::kNormInequality, {0.7, 0.3});
