@@ -8,6 +8,8 @@
 #include <memory>
 #include <sstream>
 
+#include <unistd.h>
+
 #include "trajlut/common/scenario.h"
 #include "trajlut/planner/cell_solver.h"
 #include "trajlut/planner/trajectory_check.h"
@@ -18,11 +20,21 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path arm_dir() {
-  const fs::path dir = fs::temp_directory_path() / ("trajlut_mesh_arm_" + std::to_string(::getpid()));
-  test_support::write_mesh_arm(dir);
-  return dir;
-}
+// The arm written into a fresh directory, removed when the test ends.
+struct ArmDir {
+  ArmDir()
+      : path(fs::temp_directory_path() /
+             ("trajlut_mesh_arm_" + std::to_string(::getpid()) + "_" +
+              ::testing::UnitTest::GetInstance()->current_test_info()->name())) {
+    fs::remove_all(path);
+    test_support::write_mesh_arm(path);
+  }
+  ~ArmDir() { fs::remove_all(path); }
+  ArmDir(const ArmDir&) = delete;
+  ArmDir& operator=(const ArmDir&) = delete;
+  operator const fs::path&() const { return path; }
+  fs::path path;
+};
 
 std::string vec(const Eigen::Vector3d& v) {
   std::ostringstream os;
@@ -97,7 +109,7 @@ Eigen::Isometry3d goal_pose(const Scenario& sc) {
 }
 
 TEST(MeshArm, LoadsWithEveryVertexInsideItsFit) {
-  const fs::path dir = arm_dir();
+  const ArmDir dir;
   const Scenario sc = load(dir, "probe.yaml", catch_yaml({1, 0, 0}, {0, 0, 0}, {0, 0, 0}));
   EXPECT_EQ(sc.robot.n_joints(), 6);  // the fingers are locked (one by robot.locked, one by its mimic)
   EXPECT_TRUE(sc.robot.joints()[5].continuous);
@@ -115,7 +127,7 @@ TEST(MeshArm, LoadsWithEveryVertexInsideItsFit) {
 }
 
 TEST(MeshArm, SolvesACatchCell) {
-  const fs::path dir = arm_dir();
+  const ArmDir dir;
   const Scenario probe = load(dir, "probe.yaml", catch_yaml({1, 0, 0}, {0, 0, 0}, {0, 0, 0}));
   const Eigen::Isometry3d X_goal = goal_pose(probe);
   ASSERT_GT(X_goal.translation().z(), 0.3) << "test setup: the goal is near the floor";
@@ -134,7 +146,7 @@ TEST(MeshArm, SolvesACatchCell) {
 }
 
 TEST(MeshArm, SolvesACaptureCell) {
-  const fs::path dir = arm_dir();
+  const ArmDir dir;
   const Scenario probe = load(dir, "probe.yaml", capture_yaml({3, 0, 0}, {0, 0, 0}, {0, 0, 0}));
   const Eigen::Isometry3d X_goal = goal_pose(probe);
   // The box's centre 0.35 m beyond the goal along the approach axis; B parallel to W at t = 0.
@@ -151,7 +163,7 @@ TEST(MeshArm, SolvesACaptureCell) {
 // The catch with each grasp form and tolerance mode: every one converges, and the
 // re-checked answer meets the constrained part (position, approach axis) within tolerance.
 TEST(MeshArm, CatchSolvesWithEachGraspForm) {
-  const fs::path dir = arm_dir();
+  const ArmDir dir;
   const Scenario probe = load(dir, "probe.yaml", catch_yaml({1, 0, 0}, {0, 0, 0}, {0, 0, 0}));
   const Eigen::Isometry3d X_goal = goal_pose(probe);
   const double t_star = 0.7;
@@ -183,7 +195,7 @@ TEST(MeshArm, CatchSolvesWithEachGraspForm) {
 }
 
 TEST(MeshArm, AnAlwaysOverlappingPairIsReportedAsTheCollision) {
-  const fs::path dir = arm_dir();
+  const ArmDir dir;
   const Scenario probe = load(dir, "probe.yaml", catch_yaml({1, 0, 0}, {0, 0, 0}, {0, 0, 0}));
   const Eigen::Isometry3d X_goal = goal_pose(probe);
   const double t_star = 0.7;
