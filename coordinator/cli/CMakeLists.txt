@@ -9,6 +9,7 @@ add_library(trajlut_cli STATIC
   check_table_command.cpp
   control_commands.cpp
   export_command.cpp
+  fit_command.cpp
   job_spec.cpp
   keygen_command.cpp
   progress.cpp

@@ -1,6 +1,7 @@
 // trajlut: the command line tool.  One binary, one subcommand per use case (docs/cli.md):
 //   run (embedded farm), submit/status/cancel (cluster), export, query (online phase),
-//   solve (one cell, for debugging), keygen (CURVE keys for deploy/), check-table (consistency of a table).
+//   solve (one cell, for debugging), keygen (CURVE keys for deploy/), check-table (consistency of a
+//   table), fit (collision meshes).
 #include <CLI/CLI.hpp>
 
 #include <cstring>
@@ -12,6 +13,7 @@
 #include "control_commands.h"
 #include "exit_codes.h"
 #include "export_command.h"
+#include "fit_command.h"
 #include "keygen_command.h"
 #include "lookup_errors.h"
 #include "query_command.h"
@@ -23,7 +25,7 @@
 namespace {
 
 const char* const kSubcommands[] = {"run", "submit", "status", "cancel", "export",
-                                    "query", "solve", "keygen", "check-table"};
+                                    "query", "solve", "keygen", "check-table", "fit"};
 
 // CLI11 reports an unknown subcommand as "arguments were not expected"; say what it is.
 bool is_unknown_subcommand(int argc, char** argv, std::string* name) {
@@ -54,6 +56,7 @@ int main(int argc, char** argv) {
                          "  trajlut query --db catch.sqlite -p y=0.05 -p vx=-0.6 -p vz=4.7 --reoptimize\n"
                          "  trajlut solve examples/catch.yaml --param y=0.05 --param vx=-0.6 --param vz=4.7\n"
                          "  trajlut check-table --db catch.sqlite --sample 20\n"
+                         "  trajlut fit robots/arm.urdf --out arm-fit.json\n"
                          "Run `trajlut SUBCOMMAND --help` for each subcommand's options.\n\n") +
              trajlut::cli::exit_codes_help());
 
@@ -63,6 +66,7 @@ int main(int argc, char** argv) {
   trajlut::cli::add_query_command(app);
   trajlut::cli::add_keygen_command(app);
   trajlut::cli::add_check_table_command(app);
+  trajlut::cli::add_fit_command(app);
   add_solve_command(app);
 
   std::string unknown;

@@ -29,8 +29,14 @@
 //
 // URDF mapping
 //   revolute, prismatic: movable joints; position limits and a velocity limit
-//     (> 0) are required.  fixed: folded.  continuous, floating, planar:
-//     rejected (RobotModelError naming the joint).
+//     (> 0) are required.  continuous: a revolute joint with an unbounded
+//     angle (lower = -inf, upper = +inf; the angle is not wrapped, so a
+//     trajectory may turn it past +-pi); a velocity limit is required.
+//     fixed: folded.  Locked joints (from_urdf's `locked`: name -> value) are
+//     folded like fixed joints at that value and are not part of q.  mimic:
+//     a joint that mimics a locked joint is locked at multiplier * value +
+//     offset; one that mimics a planned joint is rejected (lock its leader).
+//     floating, planar: rejected (RobotModelError naming the joint).
 //   <inertial>: mass, origin (COM) and inertia; folded links are merged into
 //     their body (parallel-axis theorem).  A link without <inertial> is massless.
 //   <collision>: sphere -> sphere; box -> OBB; cylinder (radius r, length L,
@@ -38,10 +44,14 @@
 //     hemispherical caps stick out by r beyond each flat face), exact = false.
 //     Capsule convention: a cylinder whose <collision name="..."> starts with
 //     "capsule" IS a capsule: radius r, segment length L between the two cap
-//     centres (so the tip-to-tip length is L + 2r), exact = true.  mesh:
-//     rejected (RobotModelError naming the link).  A collision without a name
-//     is named "<link>#<k>" (k = its index within the link).
+//     centres (so the tip-to-tip length is L + 2r), exact = true.  mesh
+//     (with its scale): read through UrdfMeshes::read and replaced by the
+//     fitted primitives of UrdfMeshes::fit (mesh_fit.h; exact = false; a
+//     sphere set's spheres are named "<collision>_<k>"); without a reader,
+//     rejected naming the link.  A collision without a name is named
+//     "<link>#<k>" (k = its index within the link).
 #include <functional>
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -51,6 +61,7 @@
 #include <Eigen/Geometry>
 
 #include "trajlut/common/geometry.h"
+#include "trajlut/common/mesh_fit.h"
 
 namespace trajlut {
 
@@ -89,7 +100,8 @@ struct RobotJoint {
   JointType type = JointType::kRevolute;
   int body = -1;                        // the child body it moves
   Eigen::Vector3d axis_J = Eigen::Vector3d::UnitZ();  // unit axis in J (normalised on load)
-  double lower = 0, upper = 0;          // position limits [rad | m], lower <= upper
+  double lower = 0, upper = 0;          // position limits [rad | m], lower <= upper; +-inf if continuous
+  bool continuous = false;              // URDF continuous: revolute without position limits
   double velocity_limit = 0;            // |qdot| limit [rad/s | m/s], > 0
 };
 
@@ -115,6 +127,24 @@ struct BasePose {
   Eigen::Quaterniond q_WBase = Eigen::Quaterniond::Identity();
   Eigen::Isometry3d isometry() const;
   static BasePose from_isometry(const Eigen::Isometry3d& X_WBase);
+};
+
+// How from_urdf treats <mesh> collisions.  read: the file's bytes for the
+// filename exactly as the URDF writes it (throws on failure); empty: meshes
+// are refused.
+struct UrdfMeshes {
+  std::function<std::string(const std::string& filename)> read;
+  MeshFitSettings fit;
+};
+
+// One fitted mesh collision, for reports (`trajlut fit`).
+struct MeshFitRecord {
+  std::string link, collision, file;
+  int n_vertices = 0;
+  double mesh_volume = 0;    // enclosed by the mesh [m^3]
+  double fitted_volume = 0;  // of the primitives (sphere sets: the sum) [m^3]
+  double max_excess = 0;     // largest vertex distance outside the fit [m]; <= 0: all inside
+  std::vector<std::string> shapes;  // the primitives' names in the link's body
 };
 
 class RobotModel;
@@ -178,11 +208,15 @@ using JointTrajectorySensitivityFn =
 
 class RobotModel {
  public:
-  // Parses URDF text (urdf::parseURDF).  source_name (usually the file path)
-  // appears in error messages.  X_BaseRoot: pose of the URDF root link in the
-  // base frame (the arm's mount).  Throws RobotModelError.
+  // Parses URDF text (urdf::parseURDF; urdfdom's messages go into the
+  // error, not to stderr).  source_name (usually the file path) appears in
+  // error messages.  X_BaseRoot: pose of the URDF root link in the base frame
+  // (the arm's mount).  locked: movable joints held at a value (within its
+  // limits) and left out of q.  Throws RobotModelError.
   static RobotModel from_urdf(const std::string& urdf_text, const std::string& source_name,
-                              const Eigen::Isometry3d& X_BaseRoot, BaseModel base);
+                              const Eigen::Isometry3d& X_BaseRoot, BaseModel base,
+                              const std::map<std::string, double>& locked = {},
+                              const UrdfMeshes& meshes = {});
 
   int n_joints() const { return static_cast<int>(joints_.size()); }
   int n_bodies() const { return static_cast<int>(bodies_.size()); }
@@ -193,6 +227,8 @@ class RobotModel {
   BaseType base_type() const { return base_.type; }
   const Eigen::Isometry3d& X_BaseRoot() const { return bodies_.front().X_PJ; }
   const std::string& name() const { return name_; }
+  // The mesh collisions from_urdf fitted, in URDF order.
+  const std::vector<MeshFitRecord>& mesh_fits() const { return mesh_fits_; }
 
   // Index lookups; -1 when absent.
   int body_index(const std::string& name) const;   // body named by its first link
@@ -276,9 +312,14 @@ class RobotModel {
   std::vector<RobotJoint> joints_;
   std::vector<RobotFrame> frames_;
   BaseModel base_;
+  std::vector<MeshFitRecord> mesh_fits_;
   // supports_[k]: joints between the root and body k (those that move it), ascending.
   std::vector<std::vector<int>> supports_;
 };
+
+// The mesh files a URDF's <collision> elements name, as written, each once
+// (empty when the text does not parse: from_urdf reports that).
+std::vector<std::string> urdf_mesh_files(const std::string& urdf_text);
 
 // ---- Base pose integration -------------------------------------------------
 // Integrates the free-floating base pose along a joint trajectory, from

@@ -36,6 +36,18 @@
 
 namespace trajlut {
 
+// Bounds refused on load (each error names the field and the bound).  Sizes
+// that cost memory per solve: via points (scratch per via point), control
+// points (decision variables per joint), T_max (the target motion is
+// tabulated up to T_max); starts and evaluations bound the work per cell.
+inline constexpr int kMaxViaPoints = 1000;
+inline constexpr int kMaxControlPoints = 64;
+inline constexpr double kMaxDuration = 1000.0;             // T_max [s]
+inline constexpr double kMaxOrientationTolerance = 1.5;    // [rad], below pi/2 (the row is sin(angle))
+inline constexpr int kMaxStarts = 64;
+inline constexpr int kMaxEvaluations = 1000000;
+inline constexpr int kMaxMeshSpheres = 64;                 // robot.mesh_fit.spheres
+
 // Message format: "<file>: <yaml.path>: <what was expected / what is wrong>".
 class ScenarioError : public std::runtime_error {
  public:
@@ -60,7 +72,9 @@ struct ScenarioSource {
   std::string path;   // the YAML file's path (used in error messages)
   std::string yaml;   // its text
   // Referenced files, keyed by the path exactly as written in the YAML
-  // (relative to the YAML's directory, or absolute): the URDF.
+  // (relative to the YAML's directory, or absolute): the URDF; and the URDF's
+  // collision meshes, keyed "mesh:" + the filename as the URDF writes it
+  // (relative to the URDF's directory, absolute, or file://).
   std::map<std::string, std::string> files;
 };
 
@@ -78,6 +92,25 @@ struct Tolerances {
   double orientation = 1e-2;  // rotation angle between gripper and grasp frames at T [rad]
   double velocity = 1e-2;     // |v_gripper - v_grasp| at T [m/s]
 };
+
+// What the terminal grasp constraint asks of the gripper frame E against the
+// grasp frame G (problem.grasp in YAML):
+//   full_pose      position, and the full orientation (the angle of R_E R_G^T);
+//   approach_axis  position, and E's z axis along G's z axis (the roll about it free);
+//   position       position only (any orientation).
+// The velocity match applies to every form.  tolerances: threshold: the
+// terminal rows are equalities and Tolerances are acceptance thresholds of the
+// converged answer; slack: each group (position, orientation, velocity) is one
+// inequality |e| <= tolerance, so the optimizer may use the whole tolerance.
+enum class GraspForm { kFullPose, kApproachAxis, kPosition };
+struct GraspSettings {
+  GraspForm form = GraspForm::kFullPose;
+  bool slack = false;
+};
+// The orientation error the grasp form constrains [rad]: the rotation angle
+// between the frames (full_pose), the angle between their z axes
+// (approach_axis), 0 (position).
+double grasp_angle_error(GraspForm form, const Eigen::Matrix3d& R_WE, const Eigen::Matrix3d& R_WG);
 
 struct CostWeights {
   double joint_acceleration = 1.0;  // on integral of |qddot|^2 dt
@@ -113,8 +146,8 @@ struct ScenarioCollision {
 
 // One entry of the collision matrix after resolving group names: every shape
 // of group a against every shape of group b.  Group names: a URDF link name,
-// `arm` (every arm shape), `base`, `target` (every target shape) or
-// `target/<shape>`.
+// `arm` (every arm shape), `base` (every base shape), `base/<shape>`,
+// `target` (every target shape) or `target/<shape>`.
 struct CollisionPairSpec {
   std::vector<std::string> a, b;
 };
@@ -147,6 +180,7 @@ struct Scenario {
   int n_ctrl = 6;                  // free spline control points per joint
   double T_min = 1, T_max = 10;    // 0 < T_min < T_max
   Tolerances tolerances;
+  GraspSettings grasp;
   CostWeights weights;
   SolverSettings solver;
 
