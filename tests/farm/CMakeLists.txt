@@ -5,7 +5,7 @@ pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
 # The harness (farm_harness.h): daemons as child processes, temp dirs, read-only SQLite.
 add_library(trajlut_farm_harness STATIC farm_harness.cpp)
 target_link_libraries(trajlut_farm_harness PUBLIC
-  trajlut::coordinator trajlut::store trajlut::proto trajlut::planner trajlut::common
+  trajlut::coordinator trajlut::store trajlut::proto trajlut::planner trajlut::common trajlut::test_support
   PkgConfig::ZMQ GTest::gtest)
 target_compile_definitions(trajlut_farm_harness PRIVATE
   TRAJLUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

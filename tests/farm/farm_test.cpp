@@ -14,6 +14,7 @@
 #include <zmq_addon.hpp>
 
 #include "farm_harness.h"
+#include "trajlut/test_support/schema_v1.h"
 #include "trajlut/common/scenario.h"
 #include "trajlut/coordinator/job_grid.h"
 #include "trajlut/planner/cell_solver.h"
@@ -710,10 +711,7 @@ TEST(FarmStore, RefusesForeignOrNewerDatabase) {
 TEST(FarmStore, MigratesSchemaOneKeepingRows) {
   TempDir dir;
   const std::string path = dir.file("v1.sqlite");
-  std::string v1 = store::kSchemaSql;
-  const std::string v2_check = "CHECK (status IN ('converged', 'feasible', 'infeasible', 'failed'))";
-  ASSERT_NE(v1.find(v2_check), std::string::npos);
-  v1.replace(v1.find(v2_check), v2_check.size(), "CHECK (status IN ('converged', 'infeasible', 'failed'))");
+  const std::string v1 = test_support::kSchemaV1Sql;
   {
     sqlite3* db = nullptr;
     ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);

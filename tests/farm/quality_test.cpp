@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "farm_harness.h"
+#include "trajlut/test_support/schema_v1.h"
 #include "trajlut/common/json.h"
 #include "trajlut/common/scenario.h"
 #include "trajlut/coordinator/client.h"
@@ -211,7 +212,9 @@ TEST(FarmQuality, WholeCatchGridIsAtLeastTheColdBaselineAndNeighbourConsistent) 
   ASSERT_NE(j, nullptr);
   expect_sweeps_match_store(*j, farm.db);
   const Json check = check_table(dir, farm.db, 27);
-  EXPECT_EQ(check["sampled"].get<int>(), common);
+  // Every converged cell of the table is sampled (a cell may converge here and not in the baseline).
+  EXPECT_EQ(check["sampled"].get<int>(), Db(farm.db).scalar("SELECT count(*) FROM cells WHERE status='converged'"));
+  EXPECT_GE(check["sampled"].get<int>(), common);
   EXPECT_LE(check["improvable_pct"].get<double>(), 1.0) << check.dump();
   RecordProperty("common_converged", common);
   RecordProperty("refinements_improved", run.changes);
@@ -232,7 +235,9 @@ TEST(FarmQuality, CaptureSubGridIsAtLeastTheColdBaselineAndNeighbourConsistent) 
   ASSERT_NE(j, nullptr);
   expect_sweeps_match_store(*j, farm.db);
   const Json check = check_table(dir, farm.db, 8);
-  EXPECT_EQ(check["sampled"].get<int>(), common);
+  // Every converged cell of the table is sampled (a cell may converge here and not in the baseline).
+  EXPECT_EQ(check["sampled"].get<int>(), Db(farm.db).scalar("SELECT count(*) FROM cells WHERE status='converged'"));
+  EXPECT_GE(check["sampled"].get<int>(), common);
   EXPECT_LE(check["improvable_pct"].get<double>(), 1.0) << check.dump();
 }
 
@@ -297,9 +302,19 @@ TEST(FarmQuality, SchemaOneFileIsMigratedAndItsJobsAreSinglePass) {
   farm.coordinator->signal(SIGKILL);
   ASSERT_NE(farm.coordinator->wait_for(5s), -1);
   {
-    // Back to schema 1: no table_mode, no refinements.
+    // Back to schema 1: no table_mode, no refinements, and cells.status without 'feasible'
+    // (rebuilt from the released schema 1's definition, rows copied).
     store::Database db(farm.db, SQLITE_OPEN_READWRITE);
-    db.exec("ALTER TABLE jobs DROP COLUMN table_mode; DROP TABLE refinements; PRAGMA user_version=1;");
+    const std::string v1 = test_support::kSchemaV1Sql;
+    const std::size_t at = v1.find("CREATE TABLE cells (");
+    const std::size_t end = v1.find("CREATE INDEX cells_by_state", at);  // the statement after it
+    ASSERT_NE(at, std::string::npos);
+    ASSERT_NE(end, std::string::npos);
+    // Created under its own name (a renamed table's stored definition would differ from a real one).
+    db.exec("BEGIN; ALTER TABLE jobs DROP COLUMN table_mode; DROP TABLE refinements; "
+            "CREATE TEMP TABLE kept AS SELECT * FROM cells; DROP TABLE cells; " + v1.substr(at, end - at) +
+            " INSERT INTO cells SELECT * FROM kept; DROP TABLE kept; "
+            "CREATE INDEX cells_by_state ON cells (job_id, state); PRAGMA user_version=1; COMMIT;");
   }
   farm.start_coordinator();
   const Db db(farm.db);

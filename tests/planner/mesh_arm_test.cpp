@@ -182,8 +182,11 @@ TEST(MeshArm, CatchSolvesWithEachGraspForm) {
       CellSolver solver(sc, SolverConfig{});
       const CellResult r = solver.solve(sc->cell_params(0), {});
       std::printf("catch %s %s: %s cost %.4g T %.3f\n", form.c_str(), mode.c_str(), to_string(r.status), r.cost, r.T);
-      EXPECT_EQ(r.status, CellStatus::kConverged) << form << " " << mode << ": " << r.reason;
-      if (r.status != CellStatus::kConverged) continue;
+      // A feasible grasp trajectory: converged, or feasible where SLSQP's evaluation cap came first
+      // (an approach-axis threshold grasp may end so; its terminal errors are checked below either way).
+      const bool solved = r.status == CellStatus::kConverged || r.status == CellStatus::kFeasible;
+      EXPECT_TRUE(solved) << form << " " << mode << ": " << to_string(r.status) << ", " << r.reason;
+      if (!solved) continue;
       const TrajectoryCheck c = check_trajectory(*sc, sc->cell_params(0), r, 4);
       EXPECT_LE(c.terminal_position_error, 0.01 * (1 + 1e-6)) << form << " " << mode;
       EXPECT_LE(c.terminal_angle_error, 0.5 * (1 + 1e-6)) << form << " " << mode;
