@@ -695,7 +695,7 @@ int run_stall_study(const std::string& path, int points, int stride, int part, i
 // CellSolver path a worker runs with the cell's own optimum as its only seed (one start, no
 // heuristic).  No neighbour's solution is closer to the cell's optimum than that optimum itself,
 // so the seeded run's SLSQP iterations are what re-confirming an optimum costs: the floor under
-// a table's seeded cells (issue 5's node ratio).  --plain: SLSQP in x, not preconditioned.
+// a table's seeded cells (what bounds the node ratio).  --plain: SLSQP in x, not preconditioned.
 int run_floor_study(const std::string& path, int n_cells, int points, bool plain) {
   const auto sc = refined_scenario(path, points);
   planner::SolverConfig cold_cfg;

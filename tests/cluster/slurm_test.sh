@@ -142,14 +142,19 @@ array=$(workers_sbatch --array=0-1 --gres=none --cpus-per-task=1 --export="$cpu_
 array=${array%%;*}
 w0=$host-${array}_0-cpu-0
 w1=$host-${array}_1-cpu-0
-# The job is submitted once both workers are registered: a task that Slurm launches late would
-# otherwise find every cell taken by the other one.
+# Both workers are stopped once registered, and then the job is submitted: the coordinator
+# leases each the cells its credits ask for, which the stopped worker holds and cannot finish.
+# (Stopping a running worker while it holds a cell races with catch's short cells, and a task
+# that Slurm launches late would find every cell taken by the other one.)
 both_registered() { registered "$w0" && registered "$w1"; }
 wait_until 120 "both array tasks' workers register" both_registered
+kill -STOP "$(worker_pid "$w0")" "$(worker_pid "$w1")"
 "$TRAJLUT" submit "$catch" --grid-points "$grid" --endpoint "$endpoint" > "$tmp/submit.out"
 grep -q "^job 1 submitted: $n_cells cells" "$tmp/submit.out" || fail "submit: $(cat "$tmp/submit.out")"
-held0=$(freeze_holding "$w0")
-held1=$(freeze_holding "$w1")
+both_hold() { [[ -n $(in_flight "$w0") && -n $(in_flight "$w1") ]]; }
+wait_until 60 "both stopped workers are leased cells" both_hold
+held0=$(in_flight "$w0")
+held1=$(in_flight "$w1")
 pending=$(job_field 1 pending)
 ((pending > 0)) || fail "the job ran out of pending cells before the workers were stopped"
 echo "slurm: array $array: $w0 holds ${held0//$'\n'/ }, $w1 holds ${held1//$'\n'/ }; $pending cells pending"

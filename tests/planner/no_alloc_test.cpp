@@ -1,4 +1,4 @@
-// The NLP evaluation allocates nothing of its own (issue 4: no allocation
+// The NLP evaluation allocates nothing of its own (no allocation
 // inside the NLopt callbacks): every heap allocation made during
 // TrajectoryProblem::evaluate, with and without gradients, on both shipped
 // examples, and none inside the collision batch call either: the batch
