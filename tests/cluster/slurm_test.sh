@@ -16,7 +16,7 @@
 #     window and resumed (scontrol suspend/resume), its worker keeps its session;
 #   - the table: one row per cell, every cell done, integrity_check ok, and every cell's
 #     status, cost, T, max_violation and coefficients exactly (17 digits) those of
-#     `trajlut run` of the same job (seeds off in both, --max-seeds 0, so that a cell's result
+#     `trajlut run` of the same job (single-pass tables with seeds off in both, --max-seeds 0, so that a cell's result
 #     does not depend on which cells were solved before it).
 # Exit 77 (ctest SKIP) when not root or Slurm/munge are not installed.
 set -euo pipefail
@@ -57,7 +57,7 @@ cleanup() {
 trap cleanup EXIT
 
 # ---- the reference: `trajlut run` of the same job, while the cluster starts --------------
-"$TRAJLUT" run "$catch" --db "$tmp/run.sqlite" --grid-points "$grid" --cpu --threads 2 \
+"$TRAJLUT" run "$catch" --db "$tmp/run.sqlite" --grid-points "$grid" --table single-pass --cpu --threads 2 \
   --max-seeds 0 --log-interval 0 > "$tmp/run.out" 2> "$tmp/run.err" &
 run_pid=$!
 
@@ -149,7 +149,7 @@ w1=$host-${array}_1-cpu-0
 both_registered() { registered "$w0" && registered "$w1"; }
 wait_until 120 "both array tasks' workers register" both_registered
 kill -STOP "$(worker_pid "$w0")" "$(worker_pid "$w1")"
-"$TRAJLUT" submit "$catch" --grid-points "$grid" --endpoint "$endpoint" > "$tmp/submit.out"
+"$TRAJLUT" submit "$catch" --grid-points "$grid" --table single-pass --endpoint "$endpoint" > "$tmp/submit.out"
 grep -q "^job 1 submitted: $n_cells cells" "$tmp/submit.out" || fail "submit: $(cat "$tmp/submit.out")"
 both_hold() { [[ -n $(in_flight "$w0") && -n $(in_flight "$w1") ]]; }
 wait_until 60 "both stopped workers are leased cells" both_hold
