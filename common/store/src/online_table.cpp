@@ -147,16 +147,22 @@ bool OnlineTable::interpolated_start(const std::vector<double>& params, Seed& se
   // The corners that carry weight; the heaviest converged one is the reference that the
   // others must agree with.
   const std::uint64_t n_corners = std::uint64_t{1} << m;
-  double total = 0, heaviest_w = -1;
-  std::uint64_t heaviest = 0;
-  for (std::uint64_t corner = 0; corner < n_corners; ++corner) {
+  // A corner's multilinear weight and cell id (bit j of `corner`: the upper end of axis[j]).
+  const auto corner_weight = [&](std::uint64_t corner, std::uint64_t& id) {
     double w = 1;
-    std::uint64_t id = base_id;
+    id = base_id;
     for (std::size_t j = 0; j < m; ++j) {
       const bool up = (corner >> j) & 1U;
       w *= up ? frac[axis[j]] : 1 - frac[axis[j]];
       if (up) id += stride[axis[j]];
     }
+    return w;
+  };
+  double total = 0, heaviest_w = -1;
+  std::uint64_t heaviest = 0;
+  for (std::uint64_t corner = 0; corner < n_corners; ++corner) {
+    std::uint64_t id = 0;
+    const double w = corner_weight(corner, id);
     if (w <= 0 || !converged(id)) continue;
     total += w;
     if (w > heaviest_w) {
@@ -171,13 +177,8 @@ bool OnlineTable::interpolated_start(const std::vector<double>& params, Seed& se
   seed.coefficients.resize(nz);
   std::fill(seed.coefficients.begin(), seed.coefficients.end(), 0.0);
   for (std::uint64_t corner = 0; corner < n_corners; ++corner) {
-    double w = 1;
-    std::uint64_t id = base_id;
-    for (std::size_t j = 0; j < m; ++j) {
-      const bool up = (corner >> j) & 1U;
-      w *= up ? frac[axis[j]] : 1 - frac[axis[j]];
-      if (up) id += stride[axis[j]];
-    }
+    std::uint64_t id = 0;
+    const double w = corner_weight(corner, id);
     if (w <= 0 || !converged(id)) continue;
     const double* c = coefficients(id);
     for (std::size_t i = 0; i < nz; ++i) {
