@@ -567,10 +567,33 @@ GridAxis parse_axis(const Field& ax, const std::vector<GridAxis>& axes, std::int
   return a;
 }
 
+std::string format_number(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
 void parse_task_space(const Field& ts, Scenario& sc) {
   if (!ts.node().IsSequence() || ts.node().size() == 0) ts.fail("expected a non-empty list of axes");
   std::int64_t cells = 1;
-  for (std::size_t i = 0; i < ts.node().size(); ++i) sc.axes.push_back(parse_axis(ts.item(i), sc.axes, cells));
+  // An axis replaces its component of target.initial_state in every cell, so the initial
+  // state's value there is the nominal point and must lie on the axis: one outside its range is
+  // a conflict the user did not mean (the value would never be used), refused here.
+  const std::vector<double> nominal = state_to_params(sc.nominal_initial);
+  const auto& names = parameter_names();
+  for (std::size_t i = 0; i < ts.node().size(); ++i) {
+    sc.axes.push_back(parse_axis(ts.item(i), sc.axes, cells));
+    const GridAxis& a = sc.axes.back();
+    const double v = nominal[static_cast<std::size_t>(std::find(names.begin(), names.end(), a.name) - names.begin())];
+    // 1e-6 relative: the axis bounds and the initial state are often written with different
+    // numbers of decimals (an n = 1 axis pinned at a value printed to 6 digits).
+    const double slack = 1e-6 * std::max({1.0, std::abs(a.lo), std::abs(a.hi)});
+    if (v < a.lo - slack || v > a.hi + slack) {
+      ts.item(i).fail("axis '" + a.name + "' replaces target.initial_state's " + a.name + " = " + format_number(v) +
+                      " in every cell, and that value lies outside the axis range [" + format_number(a.lo) + ", " +
+                      format_number(a.hi) + "]: put it inside the range (it is the nominal point) or drop the axis");
+    }
+  }
 }
 
 // An integer field in [lowest, highest]; `what` names its unit in the message.
@@ -581,12 +604,6 @@ int int_in_range(const Field& parent, const std::string& key, int lowest, int hi
     f.fail("must be in [" + std::to_string(lowest) + ", " + std::to_string(highest) + "] " + what + " (got " +
            std::to_string(v) + ")");
   return v;
-}
-
-std::string format_number(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
 }
 
 // q0: a list in joint order, or a map {joint name: value} naming every planned joint.

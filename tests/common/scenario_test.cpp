@@ -167,6 +167,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"T_min_ge_T_max", "  T_max: 12", "  T_max: 4", "problem.T_max", "T_max must be > T_min"},
         BadCase{"empty_range", "{param: wx, lo: -0.0698, hi: 0.0698, n: 3}", "{param: wx, lo: 0.0698, hi: -0.0698, n: 3}",
                 "task_space[3].hi", "empty range"},
+        BadCase{"axis_excludes_initial_state", "{param: wx, lo: -0.0698, hi: 0.0698, n: 3}",
+                "{param: wx, lo: 0.01, hi: 0.0698, n: 3}", "task_space[3]", "lies outside the axis range"},
         BadCase{"n_zero", "{param: rx, lo: -0.1745, hi: 0.1745, n: 3}", "{param: rx, lo: -0.1745, hi: 0.1745, n: 0}",
                 "task_space[0].n", "n must be >= 1"},
         BadCase{"n_not_integer", "{param: rx, lo: -0.1745, hi: 0.1745, n: 3}", "{param: rx, lo: -0.1745, hi: 0.1745, n: 2.5}",
